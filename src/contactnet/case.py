@@ -1,0 +1,475 @@
+"""Case files: a TOML scene read into a validated, typed `Case`.
+
+Every mistake a user can make in a case file is caught here, before anything is launched,
+with the file, the line, the key, the value given and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from .errors import ContactnetError, locate
+from .materials import NAMED_MATERIALS, Material
+
+CONTAINER_SHAPES = ("cuboid", "cylinder")
+FILLING_METHODS = ("centric", "dispersed", "in_volume")
+CONTACT_MODELS = ("kuwabara_kono", "hertz_restitution")
+EFFECTS = ("gravity", "walls", "friction", "tangential_damping", "rolling_resistance")
+DUMP_KINDS = ("atoms", "pairs")
+# Densest random packing of equal spheres: a container holds at most this volume fraction.
+RANDOM_CLOSE_PACKING = 0.64
+# Fill-height estimate for a poured bed (random loose packing, PHYSICS.md 0.55-0.60).
+POURED_PACKING = 0.58
+
+
+@dataclass(frozen=True)
+class Particles:
+    count: int
+    diameter: float
+    material: Material
+    friction: float
+    rolling_friction: float = 0.0
+
+    @property
+    def radius(self) -> float:
+        return self.diameter / 2.0
+
+    @property
+    def volume(self) -> float:
+        return math.pi / 6.0 * self.diameter ** 3
+
+    @property
+    def mass(self) -> float:
+        return self.volume * self.material.density
+
+
+@dataclass(frozen=True)
+class Walls:
+    material: Material
+    friction: float
+
+
+@dataclass(frozen=True)
+class Container:
+    """A flat-floored container, axis z, floor at z = 0, centred on x = y = 0.
+
+    width_in_diameters is the side of a cuboid's square base or a cylinder's diameter.
+    """
+
+    shape: str
+    width_in_diameters: float
+    height_in_diameters: float
+
+    def base_area(self, d: float) -> float:
+        w = self.width_in_diameters * d
+        return w * w if self.shape == "cuboid" else math.pi * w * w / 4.0
+
+    def volume(self, d: float) -> float:
+        return self.base_area(d) * self.height_in_diameters * d
+
+
+@dataclass(frozen=True)
+class Filling:
+    """How particles enter. centric: one by one on the axis; dispersed: a stream over
+    `stream_fraction` of the cross-section; in_volume: random positions below
+    `fill_height_in_diameters`, then released. Speeds in m/s, rate in particles per second."""
+
+    method: str
+    rate: float
+    drop_height_in_diameters: float
+    initial_speed: float
+    stream_fraction: float
+    fill_height_in_diameters: float
+
+
+@dataclass(frozen=True)
+class Contact:
+    model: str
+    effective_modulus: str
+    limit_force: bool
+    restitution_speed: float
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Time step (seconds, or a fraction of the Rayleigh time), neighbour skin, and when to stop.
+
+    A run is settled when every particle is inserted and the maximum particle speed is below
+    settle_max_speed (and the mean kinetic energy per particle below settle_kinetic_energy when
+    that is given), checked every check_interval of simulated time, up to max_time.
+    """
+
+    timestep: float | None
+    timestep_rayleigh_fraction: float | None
+    skin_in_diameters: float
+    settle_max_speed: float
+    settle_kinetic_energy: float | None
+    check_interval: float
+    max_time: float
+    allow_unstable_timestep: bool
+
+
+@dataclass(frozen=True)
+class Output:
+    dumps: tuple[str, ...]
+    every: float | None      # simulated seconds between frames; None: the final frame only
+    vtk: bool
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    description: str
+    seed: int
+    particles: Particles
+    walls: Walls
+    container: Container
+    filling: Filling
+    contact: Contact
+    numerics: Numerics
+    effects: frozenset[str]
+    gravity: float
+    output: Output
+    source: Path | None = None
+    text: str = field(default="", repr=False, compare=False)
+
+    def has(self, effect: str) -> bool:
+        return effect in self.effects
+
+    def with_changes(self, **sections: Any) -> "Case":
+        """A copy with whole sections or top-level fields replaced (used by studies)."""
+        return replace(self, **sections)
+
+
+# --------------------------------------------------------------------------- reading
+
+_SCHEMA: dict[str, dict[str, type | tuple[type, ...]]] = {
+    "": {"name": str, "description": str, "seed": int},
+    "particles": {"count": int, "diameter": (int, float), "material": (str, dict),
+                  "friction": (int, float), "rolling_friction": (int, float)},
+    "walls": {"material": (str, dict), "friction": (int, float)},
+    "container": {"shape": str, "side_in_diameters": (int, float),
+                  "diameter_in_diameters": (int, float), "height_in_diameters": (int, float)},
+    "filling": {"method": str, "rate": (int, float), "drop_height_in_diameters": (int, float),
+                "initial_speed": (int, float), "stream_fraction": (int, float),
+                "fill_height_in_diameters": (int, float)},
+    "contact": {"model": str, "effective_modulus": str, "limit_force": bool,
+                "restitution_speed": (int, float)},
+    "numerics": {"timestep": (int, float), "timestep_rayleigh_fraction": (int, float),
+                 "skin_in_diameters": (int, float), "settle_max_speed": (int, float),
+                 "settle_kinetic_energy": (int, float), "check_interval": (int, float),
+                 "max_time": (int, float), "allow_unstable_timestep": bool},
+    "effects": {"enabled": list, "gravity": (int, float)},
+    "output": {"dumps": list, "every": (int, float), "vtk": bool},
+}
+_MATERIAL_KEYS = {"youngs_modulus": (int, float), "poisson_ratio": (int, float),
+                  "bulk_viscosity": (int, float), "viscous_poisson": (int, float),
+                  "density": (int, float), "name": str}
+_REQUIRED_SECTIONS = ("particles", "container", "filling")
+
+
+class _Reader:
+    """Typed access to the parsed TOML that turns every problem into a located error."""
+
+    def __init__(self, path: Path, text: str, data: dict):
+        self.path, self.text, self.data = path, text, data
+
+    def line_of(self, section: str, key: str | None = None) -> int | None:
+        lines = self.text.splitlines()
+        start = 0
+        if section:
+            pat = re.compile(r"^\s*\[\s*" + re.escape(section) + r"\s*\]")
+            for i, line in enumerate(lines):
+                if pat.match(line):
+                    start = i
+                    break
+            else:
+                return None
+        if key is None:
+            return start + 1
+        kpat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+        for i in range(start, len(lines)):
+            if i > start and section and lines[i].lstrip().startswith("["):
+                break
+            if not section and lines[i].lstrip().startswith("["):
+                break
+            if kpat.match(lines[i]):
+                return i + 1
+        return start + 1 if section else None
+
+    def fail(self, section: str, key: str | None, what: str, fix: str) -> ContactnetError:
+        dotted = f"{section}.{key}" if section and key else (key or section)
+        return ContactnetError(what, locate(self.path, self.line_of(section, key), dotted), fix)
+
+    def table(self, section: str) -> dict:
+        raw = self.data.get(section, {}) if section else self.data
+        if not isinstance(raw, dict):
+            raise self.fail("", section, f"'{section}' must be a table ([{section}]), not a value",
+                            f"write it as a [{section}] section")
+        return raw
+
+    def get(self, section: str, key: str, default: Any = None, *, required: bool = False) -> Any:
+        tab = self.table(section)
+        if key not in tab:
+            if required:
+                raise self.fail(section, None, f"missing required key '{key}' in [{section}]",
+                                f"add `{key} = ...` to the [{section}] section")
+            return default
+        value = tab[key]
+        expected = _SCHEMA[section][key]
+        # bool is an int in Python: refuse true/false where a number is expected
+        if isinstance(value, bool) and expected is not bool:
+            ok = False
+        else:
+            ok = isinstance(value, expected)
+        if not ok:
+            names = expected.__name__ if isinstance(expected, type) else " or ".join(t.__name__ for t in expected)
+            raise self.fail(section, key, f"'{key}' must be {names}, got {value!r} ({type(value).__name__})",
+                            f"give {key} a value of type {names}")
+        return value
+
+    def positive(self, section: str, key: str, default: Any = None, *, required: bool = False,
+                 allow_zero: bool = False) -> Any:
+        value = self.get(section, key, default, required=required)
+        if value is None:
+            return None
+        if not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
+            bound = ">= 0" if allow_zero else "> 0"
+            raise self.fail(section, key, f"'{key}' = {value!r} is not physical: it must be {bound}",
+                            f"set {key} to a finite value {bound}")
+        return value
+
+    def choice(self, section: str, key: str, allowed: tuple[str, ...], default: str | None = None) -> str:
+        value = self.get(section, key, default, required=default is None)
+        if value not in allowed:
+            raise self.fail(section, key, f"'{key}' = {value!r} is not one of {', '.join(allowed)}",
+                            f"use one of: {', '.join(repr(a) for a in allowed)}")
+        return value
+
+    def check_keys(self) -> None:
+        for section, value in self.data.items():
+            if isinstance(value, dict):
+                if section not in _SCHEMA or section == "":
+                    raise self.fail(section, None, f"unknown section [{section}]",
+                                    f"allowed sections: {', '.join('[' + s + ']' for s in _SCHEMA if s)}")
+                for key in value:
+                    if key not in _SCHEMA[section]:
+                        allowed = ", ".join(_SCHEMA[section])
+                        raise self.fail(section, key, f"unknown key '{key}' in [{section}]",
+                                        f"allowed keys in [{section}]: {allowed}")
+            elif section not in _SCHEMA[""]:
+                raise self.fail("", section, f"unknown top-level key '{section}'",
+                                f"allowed top-level keys: {', '.join(_SCHEMA[''])}; sections: "
+                                + ", ".join('[' + s + ']' for s in _SCHEMA if s))
+        for section in _REQUIRED_SECTIONS:
+            if section not in self.data:
+                raise ContactnetError(f"missing required section [{section}]", str(self.path),
+                                      f"add a [{section}] section (see the case-file reference in README.md)")
+
+    def material(self, section: str, default: str | Material) -> Material:
+        value = self.get(section, "material", default)
+        if isinstance(value, Material):
+            return value
+        if isinstance(value, str):
+            if value not in NAMED_MATERIALS:
+                raise self.fail(section, "material", f"unknown material {value!r}",
+                                f"use one of {', '.join(NAMED_MATERIALS)} or an inline table "
+                                "{ youngs_modulus = ..., poisson_ratio = ..., bulk_viscosity = ..., "
+                                "viscous_poisson = ..., density = ... }")
+            return NAMED_MATERIALS[value]
+        for k in value:
+            if k not in _MATERIAL_KEYS:
+                raise self.fail(section, "material", f"unknown material property '{k}'",
+                                f"allowed: {', '.join(_MATERIAL_KEYS)}")
+        props = {}
+        for k in ("youngs_modulus", "poisson_ratio", "bulk_viscosity", "viscous_poisson", "density"):
+            if k not in value:
+                raise self.fail(section, "material", f"material table lacks '{k}'",
+                                f"give all of youngs_modulus, poisson_ratio, bulk_viscosity, viscous_poisson, density")
+            v = value[k]
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise self.fail(section, "material", f"material '{k}' must be a number, got {v!r}",
+                                f"give {k} as a number in SI units")
+            props[k] = float(v)
+        for k in ("poisson_ratio", "viscous_poisson"):
+            if not 0.0 <= props[k] < 0.5:
+                raise self.fail(section, "material", f"material {k} = {props[k]} is outside [0, 0.5)",
+                                f"a Poisson-like ratio must satisfy 0 <= {k} < 0.5")
+        for k in ("youngs_modulus", "bulk_viscosity", "density"):
+            if not props[k] > 0.0:
+                raise self.fail(section, "material", f"material {k} = {props[k]} must be > 0",
+                                f"give {k} > 0 in SI units")
+        return Material(name=str(value.get("name", "custom")), **props)
+
+
+def load_case(path: str | Path) -> Case:
+    """Read and validate a TOML case file. Raises ContactnetError naming file, line and key."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ContactnetError(f"case file not found: {path}", str(path),
+                              "check the path; the shipped cases are under cases/paper and cases/smoke") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ContactnetError(f"cannot read case file: {exc}", str(path), "make sure it is a UTF-8 text file") from None
+    return parse_case(text, path)
+
+
+def parse_case(text: str, path: str | Path = "<case>") -> Case:
+    """Validate TOML text as a case (see load_case)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"line (\d+)", str(exc))
+        raise ContactnetError(f"case file is not valid TOML: {exc}",
+                              locate(path, int(m.group(1)) if m else None),
+                              "fix the TOML syntax (strings in quotes, one key = value per line)") from None
+    r = _Reader(path, text, data)
+    r.check_keys()
+
+    particle_material = r.material("particles", "rapeseed")
+    count = r.get("particles", "count", required=True)
+    if count < 1:
+        raise r.fail("particles", "count", f"'count' = {count} must be at least 1", "request one particle or more")
+    particles = Particles(
+        count=count,
+        diameter=float(r.positive("particles", "diameter", required=True)),
+        material=particle_material,
+        friction=float(r.positive("particles", "friction", 0.3, allow_zero=True)),
+        rolling_friction=float(r.positive("particles", "rolling_friction", 0.0, allow_zero=True)),
+    )
+    walls = Walls(material=r.material("walls", particle_material),
+                  friction=float(r.positive("walls", "friction", particles.friction, allow_zero=True)))
+
+    shape = r.choice("container", "shape", CONTAINER_SHAPES)
+    width_key = "side_in_diameters" if shape == "cuboid" else "diameter_in_diameters"
+    other_key = "diameter_in_diameters" if shape == "cuboid" else "side_in_diameters"
+    if other_key in r.table("container"):
+        raise r.fail("container", other_key, f"'{other_key}' does not apply to a {shape}",
+                     f"a {shape} takes '{width_key}'")
+    container = Container(shape, float(r.positive("container", width_key, required=True)),
+                          float(r.positive("container", "height_in_diameters", required=True)))
+    if container.width_in_diameters < 1.0:
+        raise r.fail("container", width_key, f"'{width_key}' = {container.width_in_diameters} is narrower than one particle",
+                     "the container must be at least 1 particle diameter wide")
+
+    method = r.choice("filling", "method", FILLING_METHODS)
+    filling = Filling(
+        method=method,
+        # one by one on the axis needs each sphere out of the inlet before the next: a low rate
+        rate=float(r.positive("filling", "rate", 250.0 if method == "centric" else 2000.0)),
+        drop_height_in_diameters=float(r.positive("filling", "drop_height_in_diameters",
+                                                  container.height_in_diameters - 1.0)),
+        initial_speed=float(r.positive("filling", "initial_speed", 0.0 if method == "in_volume" else 0.5,
+                                       allow_zero=True)),
+        stream_fraction=float(r.positive("filling", "stream_fraction", 0.8)),
+        fill_height_in_diameters=float(r.positive("filling", "fill_height_in_diameters",
+                                                  container.height_in_diameters - 0.5)),
+    )
+    if filling.stream_fraction > 1.0:
+        raise r.fail("filling", "stream_fraction", f"'stream_fraction' = {filling.stream_fraction} exceeds 1",
+                     "give the fraction of the cross-section the stream covers, in (0, 1]")
+    for key, value in (("drop_height_in_diameters", filling.drop_height_in_diameters),
+                       ("fill_height_in_diameters", filling.fill_height_in_diameters)):
+        if value > container.height_in_diameters:
+            raise r.fail("filling", key, f"'{key}' = {value} is above the container top "
+                         f"(height_in_diameters = {container.height_in_diameters})",
+                         f"lower {key} or raise container.height_in_diameters")
+
+    contact = Contact(
+        model=r.choice("contact", "model", CONTACT_MODELS, "kuwabara_kono"),
+        effective_modulus=r.choice("contact", "effective_modulus", ("paper", "standard"), "standard"),
+        limit_force=bool(r.get("contact", "limit_force", True)),
+        restitution_speed=float(r.positive("contact", "restitution_speed", 1.0)),
+    )
+
+    has_dt = "timestep" in r.table("numerics")
+    has_frac = "timestep_rayleigh_fraction" in r.table("numerics")
+    if has_dt and has_frac:
+        raise r.fail("numerics", "timestep", "give either 'timestep' (seconds) or 'timestep_rayleigh_fraction', not both",
+                     "delete one of the two keys")
+    numerics = Numerics(
+        timestep=float(r.positive("numerics", "timestep")) if has_dt else None,
+        timestep_rayleigh_fraction=(float(r.positive("numerics", "timestep_rayleigh_fraction", 0.15))
+                                    if not has_dt else None),
+        skin_in_diameters=float(r.positive("numerics", "skin_in_diameters", 0.25)),
+        settle_max_speed=float(r.positive("numerics", "settle_max_speed", 0.01)),
+        settle_kinetic_energy=(float(r.positive("numerics", "settle_kinetic_energy"))
+                               if "settle_kinetic_energy" in r.table("numerics") else None),
+        check_interval=float(r.positive("numerics", "check_interval", 0.02)),
+        max_time=float(r.positive("numerics", "max_time", 10.0)),
+        allow_unstable_timestep=bool(r.get("numerics", "allow_unstable_timestep", False)),
+    )
+
+    enabled = r.get("effects", "enabled", ["gravity", "walls", "friction"])
+    for e in enabled:
+        if e not in EFFECTS:
+            raise r.fail("effects", "enabled", f"unknown effect {e!r}", f"effects are: {', '.join(EFFECTS)}")
+    effects = frozenset(enabled)
+    if "rolling_resistance" in effects and particles.rolling_friction <= 0.0:
+        raise r.fail("particles", "rolling_friction", "effect 'rolling_resistance' is enabled but "
+                     "particles.rolling_friction is 0", "give particles.rolling_friction > 0 (e.g. 0.05)")
+    if "tangential_damping" in effects and "friction" not in effects:
+        raise r.fail("effects", "enabled", "'tangential_damping' needs the 'friction' effect (the tangential spring)",
+                     "add 'friction' to effects.enabled or remove 'tangential_damping'")
+
+    dumps = r.get("output", "dumps", ["atoms", "pairs"])
+    for dk in dumps:
+        if dk not in DUMP_KINDS:
+            raise r.fail("output", "dumps", f"unknown dump {dk!r}", f"dumps are: {', '.join(DUMP_KINDS)}")
+    output = Output(dumps=tuple(dumps),
+                    every=float(r.positive("output", "every")) if "every" in r.table("output") else None,
+                    vtk=bool(r.get("output", "vtk", False)))
+
+    case = Case(
+        name=r.get("", "name", path.stem) or path.stem,
+        description=r.get("", "description", ""),
+        seed=r.get("", "seed", 1),
+        particles=particles, walls=walls, container=container, filling=filling, contact=contact,
+        numerics=numerics, effects=effects,
+        gravity=float(r.positive("effects", "gravity", 9.81)),
+        output=output, source=path, text=text,
+    )
+    if case.seed < 1:
+        raise r.fail("", "seed", f"'seed' = {case.seed} must be a positive integer",
+                     "LIGGGHTS needs a positive seed (a large prime such as 32452843 is customary)")
+    _check_capacity(case, r)
+    return case
+
+
+def capacity(case: Case, packing_fraction: float = RANDOM_CLOSE_PACKING) -> int:
+    """How many particles fit in the container at `packing_fraction`."""
+    d = case.particles.diameter
+    return int(case.container.volume(d) * packing_fraction / case.particles.volume)
+
+
+def expected_fill_height(case: Case, packing_fraction: float = POURED_PACKING) -> float:
+    """Bed height [m] of the requested particles at a poured packing fraction."""
+    d = case.particles.diameter
+    return case.particles.count * case.particles.volume / (packing_fraction * case.container.base_area(d))
+
+
+def _check_capacity(case: Case, r: _Reader) -> None:
+    most = capacity(case)
+    if case.particles.count > most:
+        raise r.fail("particles", "count",
+                     f"the container cannot hold {case.particles.count} particles: at a packing fraction of "
+                     f"{RANDOM_CLOSE_PACKING} the largest count that fits is {most}",
+                     "lower particles.count or enlarge the container (height_in_diameters)")
+    if case.filling.method == "in_volume":
+        d = case.particles.diameter
+        region = case.container.base_area(d) * case.filling.fill_height_in_diameters * d
+        # random sequential insertion without overlap jams near a volume fraction of 0.38
+        most_in_region = int(region * 0.3 / case.particles.volume)
+        if case.particles.count > most_in_region:
+            raise r.fail("filling", "fill_height_in_diameters",
+                         f"in-volume insertion places particles at random without overlap; above a volume "
+                         f"fraction of about 0.3 it fails. The region holds at most {most_in_region} of the "
+                         f"{case.particles.count} requested",
+                         "raise filling.fill_height_in_diameters (and container.height_in_diameters) or lower the count")

@@ -1,0 +1,135 @@
+"""From a Case to the numbers both engines run with: contact laws, time step, geometry in metres.
+
+This is the "contact parameters (physics)" arrow of the design: the deck generator and the
+mini DEM take a `CaseParameters` and nothing else derived.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from . import physics
+from .case import Case, expected_fill_height
+from .errors import ContactnetError, locate
+from .physics import ContactLaw, TimestepLimit
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Container and insertion geometry in metres; floor at z = 0, axis at x = y = 0.
+
+    half_width: half the cuboid side or the cylinder radius. box: (3, 2) simulation box.
+    insertion: the region particles are created in, as (shape, x/y half-size or radius, z_lo, z_hi).
+    """
+
+    shape: str
+    half_width: float
+    height: float
+    box: tuple[tuple[float, float], ...]
+    insertion_shape: str          # "cylinder" or "block"
+    insertion_half_width: float
+    insertion_z: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class CaseParameters:
+    pair: ContactLaw
+    wall: ContactLaw
+    rayleigh_time: float
+    timestep: float
+    timestep_limit: TimestepLimit
+    impact_speed: float
+    expected_fill_height: float
+    check_every_steps: int
+    max_steps: int
+    insertion_steps: int
+    geometry: Geometry
+    hertz_restitution: float | None   # the constant e for model hertz, when that model is chosen
+
+    @property
+    def timestep_rayleigh_fraction(self) -> float:
+        return self.timestep / self.rayleigh_time
+
+    def to_dict(self) -> dict:
+        out = asdict(self)
+        out["timestep_rayleigh_fraction"] = self.timestep_rayleigh_fraction
+        return out
+
+
+def largest_impact_speed(case: Case) -> float:
+    """Fastest expected contact: free fall from the drop (or fill) height plus the inlet speed."""
+    d = case.particles.diameter
+    f = case.filling
+    height = (f.fill_height_in_diameters if f.method == "in_volume" else f.drop_height_in_diameters) * d
+    g = case.gravity if case.has("gravity") else 0.0
+    return max(physics.free_fall_speed(height, f.initial_speed, g), 0.1)
+
+
+def geometry(case: Case) -> Geometry:
+    """Container, box and insertion region of a case in metres."""
+    d = case.particles.diameter
+    r = d / 2.0
+    c, f = case.container, case.filling
+    half = c.width_in_diameters * d / 2.0
+    height = c.height_in_diameters * d
+    margin = d
+    box = ((-half - margin, half + margin), (-half - margin, half + margin), (-margin, height + margin))
+    top = f.drop_height_in_diameters * d
+    if f.method == "in_volume":
+        # all_in yes keeps every sphere inside the region, so the region may touch the walls
+        return Geometry(c.shape, half, height, box, "cylinder" if c.shape == "cylinder" else "block",
+                        half, (0.0, f.fill_height_in_diameters * d))
+    if f.method == "centric":
+        # a short cylinder on the axis, a little wider than one sphere so that all_in can place it
+        # The inlet must be long enough that the previous sphere, moving at the inlet speed, has
+        # left it before the next one is placed (one sphere per insertion event).
+        length = max(1.2 * d, 1.5 * f.initial_speed / f.rate + d)
+        return Geometry(c.shape, half, height, box, "cylinder", 0.6 * d, (top - length, top))
+    # dispersed: a stream over stream_fraction of the cross-section (area fraction)
+    width = half * math.sqrt(f.stream_fraction)
+    width = min(width, half - r)
+    return Geometry(c.shape, half, height, box, "cylinder" if c.shape == "cylinder" else "block",
+                    width, (top - 2.0 * d, top))
+
+
+def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
+    """Every derived number of a case. Refuses a time step above the stability limit unless
+    the case allows it (numerics.allow_unstable_timestep) or check_timestep is False."""
+    p = case.particles
+    formula = case.contact.effective_modulus
+    tangential_damping = case.has("tangential_damping")
+    pair = physics.contact_law("pair", p.material, p.material, p.radius,
+                               p.friction if case.has("friction") else 0.0, formula, tangential_damping)
+    wall = physics.contact_law("wall", p.material, case.walls.material, p.radius,
+                               case.walls.friction if case.has("friction") else 0.0, formula, tangential_damping)
+    t_r = physics.rayleigh_time(p.radius, p.material)
+    dt = case.numerics.timestep if case.numerics.timestep is not None else case.numerics.timestep_rayleigh_fraction * t_r
+    v = largest_impact_speed(case)
+    limit = physics.timestep_limit([pair, wall] if case.has("walls") else [pair], p.material, p.radius, v)
+    if check_timestep and dt > limit.limit and not case.numerics.allow_unstable_timestep:
+        key = "numerics.timestep" if case.numerics.timestep is not None else "numerics.timestep_rayleigh_fraction"
+        raise ContactnetError(
+            f"time step {dt:.4g} s ({dt / t_r:.3f} t_R) is above the stability limit "
+            f"{limit.limit:.4g} s ({limit.limit / t_r:.3f} t_R): {limit.reason}",
+            locate(case.source or "<case>", key=key),
+            f"lower the time step to at most {limit.limit:.4g} s "
+            f"(timestep_rayleigh_fraction <= {limit.limit / t_r:.3f}), or set "
+            "numerics.allow_unstable_timestep = true to run anyway")
+    check_every = max(1, round(case.numerics.check_interval / dt))
+    if case.filling.method == "in_volume":
+        insertion_time = 0.0
+    else:
+        insertion_time = p.count / case.filling.rate
+    e_hertz = None
+    if case.contact.model == "hertz_restitution":
+        e_hertz = physics.equivalent_restitution(pair, case.contact.restitution_speed)
+    return CaseParameters(
+        pair=pair, wall=wall, rayleigh_time=t_r, timestep=dt, timestep_limit=limit, impact_speed=v,
+        expected_fill_height=expected_fill_height(case),
+        check_every_steps=check_every,
+        max_steps=int(math.ceil(case.numerics.max_time / dt)),
+        insertion_steps=int(math.ceil(insertion_time / dt)),
+        geometry=geometry(case),
+        hertz_restitution=e_hertz,
+    )
