@@ -23,6 +23,7 @@ import numpy as np
 from scipy import stats as scipy_stats
 
 from .projection import ContactMap, binning, density_from_probability
+from .stats import row_solid_angle, theta_profile
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"
@@ -76,24 +77,11 @@ def _rows(cmap: ContactMap, lo_deg: float, hi_deg: float) -> np.ndarray:
     return (edges[:-1] >= lo_deg - 1e-9) & (edges[1:] <= hi_deg + 1e-9)
 
 
-def theta_profile(cmap: ContactMap) -> tuple[np.ndarray, np.ndarray]:
-    """θ row centres (degrees) and the density per steradian of each θ-row (isotropic 1/4π).
-
-    A row's density is its share of all normals divided by the row's solid angle, so it is
-    comparable between rows of different size, unlike the row sum of P.
-    """
-    grid = cmap.binning
-    row_share = cmap.counts.sum(axis=1) / max(cmap.total, 1)
-    row_solid_angle = grid.cell_solid_angle * grid.n_phi
-    return np.degrees(grid.theta_centres), row_share / row_solid_angle
-
-
 def band_density_ratio(cmap: ContactMap, lo_deg: float, hi_deg: float) -> float:
     """Density per steradian of the θ-band [lo, hi] over the isotropic 1/4π (isotropic: 1)."""
     rows = _rows(cmap, lo_deg, hi_deg)
-    grid = cmap.binning
     share = cmap.counts[rows].sum() / max(cmap.total, 1)
-    solid_angle = float((grid.cell_solid_angle[rows] * grid.n_phi).sum())
+    solid_angle = float(row_solid_angle(cmap.binning)[rows].sum())
     return share / solid_angle * 4.0 * math.pi
 
 
@@ -117,7 +105,8 @@ def band_contrast(cmap: ContactMap, band: tuple[float, float],
 
 def band_peak_deg(cmap: ContactMap, window: tuple[float, float]) -> float:
     """θ (degrees, row centre) of the largest per-steradian density within a search window."""
-    centres, density = theta_profile(cmap)
+    centres = np.degrees(cmap.binning.theta_centres)
+    density = theta_profile(cmap.probability, cmap.binning).density
     inside = (centres >= window[0]) & (centres <= window[1])
     return float(centres[inside][np.argmax(density[inside])])
 
