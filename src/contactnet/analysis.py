@@ -1,0 +1,353 @@
+"""Orchestration of one analysis: dumps -> frames -> contacts -> maps, statistics, figures, files.
+
+`analyze(paths, out_dir)` takes dump files or glob patterns (atom and pair dumps may be mixed:
+each file is classified by its content, `ITEM: ATOMS` or `ITEM: ENTRIES`) or a run folder;
+`analyze_run(run_dir)` reads the run's record for the dump patterns, pair keywords, material
+and container; `analyze_frames(atoms, pairs, out_dir)` does the work on frames already read.
+"""
+
+from __future__ import annotations
+
+import gzip
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from . import export, plots
+from .contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
+from .errors import ContactnetError
+from .io.frames import AtomFrame, ContactFrame
+from .materials import RAPESEED, Material
+from .physics import ContactLaw, contact_law
+from .projection import ContactMap, angles, binning, cells, project
+from .runrecord import PAIR_KEYWORDS, is_run_folder, read_record
+from .stats import (Container, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
+                    bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
+                    theta_profile)
+
+Progress = Callable[[str], None]
+SUMMARY_KEYS = ("n_particles", "n_contacts", "coordination_number", "coordination_number_without_rattlers",
+                "packing_fraction_core", "packing_profile", "fabric_tensor", "fabric_eigenvalues",
+                "fabric_anisotropy", "equator_fraction", "theta_profile", "noise", "timestep", "source",
+                "input_files")
+# Lines scanned for an ITEM header when classifying a dump by content.
+SNIFF_LINES = 40
+# Forces from overlaps need a material; plain dumps (no run folder) are assumed to be the paper's.
+DEFAULT_MATERIAL = RAPESEED
+DEFAULT_MODULUS_FORMULA = "paper"
+
+
+def _stderr(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+@dataclass
+class AnalysisResult:
+    """Everything one analysis computed, and the files it wrote (name -> path)."""
+
+    atoms: AtomFrame
+    contacts: ContactSet
+    map: ContactMap
+    coordination: Coordination
+    packing: PackingProfile | None
+    fabric: Fabric
+    theta_profile: ThetaProfile
+    equator_fraction: float
+    noise: MapNoise
+    summary: dict[str, Any]
+    files: dict[str, Path] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+
+
+# --------------------------------------------------------------------------- input files
+
+def dump_kind(path: Path) -> str:
+    """'atoms' (dump custom) or 'pairs' (dump local) from the first ITEM header of a text dump;
+    VTK files by name (a name with 'pair' or 'local' holds contacts)."""
+    path = Path(path)
+    name = path.name.lower()
+    if name.endswith((".vtk", ".vtu", ".vtp")):
+        return "pairs" if ("pair" in name or "local" in name) else "atoms"
+    opener = gzip.open if name.endswith(".gz") else open
+    try:
+        with opener(path, "rt", encoding="utf-8", errors="replace") as fh:
+            for _, line in zip(range(SNIFF_LINES), fh):
+                if line.startswith("ITEM: ATOMS"):
+                    return "atoms"
+                if line.startswith("ITEM: ENTRIES"):
+                    return "pairs"
+    except OSError as exc:
+        raise ContactnetError(f"cannot read {path}: {exc}", str(path), "check the path and permissions") from None
+    raise ContactnetError(f"{path} is neither an atom dump (ITEM: ATOMS) nor a pair dump (ITEM: ENTRIES)",
+                          str(path), "give LIGGGHTS dump custom or dump local files")
+
+
+def split_inputs(paths: Sequence[str | Path]) -> tuple[list[Path], list[Path]]:
+    """Expand files and patterns and sort them into atom dumps and pair dumps by content."""
+    from .io import expand_paths
+
+    files = expand_paths(list(paths))
+    atom_files = [p for p in files if dump_kind(p) == "atoms"]
+    pair_files = [p for p in files if p not in atom_files]
+    return atom_files, pair_files
+
+
+def _timesteps(frames) -> list[int]:
+    return [frame.timestep for frame in frames]
+
+
+def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | int = "last",
+                pair_keywords: Sequence[str] | None = None, radius: float | None = None,
+                skip_incomplete: bool = False, progress: Progress = _stderr
+                ) -> tuple[AtomFrame, ContactFrame | None, list[str]]:
+    """The atom frame and the pair frame of the same timestep, with notes on what was chosen.
+
+    frame='last' takes the last frame of each; if those timesteps differ, the latest timestep
+    both have is taken and a note says so (no common one is an error). An integer frame is a
+    timestep both must have.
+    """
+    from .io import iter_atom_frames, iter_contact_frames, read_atoms, read_contacts
+
+    if not atom_files:
+        raise ContactnetError("no atom dump among the inputs", ", ".join(map(str, pair_files)) or "<none>",
+                              "give a dump custom file (id x y z radius ...) as well")
+    keywords = list(pair_keywords) if pair_keywords else list(PAIR_KEYWORDS)
+    notes: list[str] = []
+    progress(f"reading atoms from {len(atom_files)} file(s), frame {frame}")
+    atoms = read_atoms(atom_files, frame=frame, radius=radius, skip_incomplete=skip_incomplete)
+    progress(f"  atoms: step {atoms.timestep}, {atoms.n} particles")
+    if not pair_files:
+        return atoms, None, notes
+    progress(f"reading contacts from {len(pair_files)} file(s), frame {frame}")
+    pairs = read_contacts(pair_files, keywords=keywords, frame=frame)
+    progress(f"  contacts: step {pairs.timestep}, {pairs.n} pairs")
+    if pairs.timestep == atoms.timestep:
+        return atoms, pairs, notes
+    where = f"atoms {atom_files[0]}…, pairs {pair_files[0]}…"
+    if frame != "last":
+        raise ContactnetError(f"atom frame is step {atoms.timestep} but pair frame is step {pairs.timestep}",
+                              where, "give dumps of the same run and timestep")
+    progress("  last frames differ; looking for the latest common timestep")
+    atom_steps = set(_timesteps(iter_atom_frames(atom_files, radius=radius, skip_incomplete=skip_incomplete)))
+    pair_steps = set(_timesteps(iter_contact_frames(pair_files, keywords=keywords)))
+    common = sorted(atom_steps & pair_steps)
+    if not common:
+        raise ContactnetError(
+            f"the atom dumps (steps {min(atom_steps)}-{max(atom_steps)}) and pair dumps "
+            f"(steps {min(pair_steps)}-{max(pair_steps)}) share no timestep", where,
+            "give atom and pair dumps written at the same timesteps")
+    step = common[-1]
+    notes.append(f"last frames differ (atoms step {atoms.timestep}, pairs step {pairs.timestep}); "
+                 f"analysed the latest common step {step}")
+    progress("  " + notes[-1])
+    atoms = read_atoms(atom_files, frame=step, radius=radius, skip_incomplete=skip_incomplete)
+    pairs = read_contacts(pair_files, keywords=keywords, frame=step)
+    return atoms, pairs, notes
+
+
+# --------------------------------------------------------------------------- the analysis
+
+def _law_for(atoms: AtomFrame, material: Material | None, modulus_formula: str) -> ContactLaw:
+    radius = float(np.mean(atoms.radii))
+    m = material or DEFAULT_MATERIAL
+    # friction does not enter the elastic normal force k δ^1.5
+    return contact_law("pair", m, m, radius, 0.0, modulus_formula)
+
+
+def _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, notes, inputs,
+             bins_deg) -> dict[str, Any]:
+    packing_block = None
+    if packing is not None:
+        packing_block = {
+            "z_edges": packing.z_edges, "fraction": packing.fraction, "core_z": packing.core_z,
+            "core_half_widths": packing.core_half_widths, "container_shape": packing.container.shape,
+            "container_half_widths": packing.container.half_widths,
+            "container_from": packing.container.assumed,
+            "definition": "solid fraction more than 2 d from every wall and the floor, core top 2 d "
+                          "below the highest particle top; exact sphere-slab caps in z, centres laterally",
+        }
+    return {
+        "n_particles": atoms.n,
+        "n_contacts": contacts.n,
+        "coordination_number": coord.mean,
+        "coordination_number_without_rattlers": coord.mean_without_rattlers,
+        "n_rattlers": coord.n_rattlers,
+        "rattler_definition": "fewer than 2 particle-particle contacts, removed iteratively",
+        "packing_fraction_core": packing.core_fraction if packing is not None else None,
+        "packing_profile": packing_block,
+        "fabric_tensor": fab.tensor,
+        "fabric_eigenvalues": fab.eigenvalues,
+        "fabric_anisotropy": fab.anisotropy,
+        "fabric_deviator_norm": fab.deviator_norm,
+        "fabric_definition": "F = <n n>; a_ij = 15/2 (F - I/3)_ij; anisotropy = sqrt(3/2 a_ij a_ij)",
+        "equator_fraction": eq,
+        "equator_band_deg": [80.0, 100.0],
+        "theta_profile": {"theta_edges": profile.theta_edges, "P": profile.probability,
+                          "density": profile.density, "density_std": noise.theta_profile_std},
+        "noise": {"method": "bootstrap over contacts", "resamples": noise.resamples, "seed": noise.seed,
+                  "P_std_mean": noise.probability_std, "density_std_mean": noise.density_std,
+                  "P_mean": 1.0 / cmap.counts.size},
+        "bins_deg": bins_deg,
+        "timestep": atoms.timestep,
+        "source": contacts.source,
+        "force_source": contacts.force_source,
+        "contact_tolerance_m": contacts.tolerance,
+        "input_files": inputs,
+        "notes": notes,
+    }
+
+
+def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | Path | None, *,
+                   contacts_from: str = "auto", force_from: str = "auto", material: Material | None = None,
+                   modulus_formula: str = DEFAULT_MODULUS_FORMULA, law: ContactLaw | None = None,
+                   container: Container | None = None,
+                   relative_tolerance: float | str = DEFAULT_RELATIVE_TOLERANCE, bins_deg: float = 2.0,
+                   bootstrap: int = 200, seed: int = 1, figures: bool = True,
+                   inputs: dict[str, list[str]] | None = None, notes: list[str] | None = None,
+                   progress: Progress = _stderr) -> AnalysisResult:
+    """Contacts, maps, statistics, and (when out_dir is given) files and figures of one frame.
+
+    relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
+    'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
+    """
+    notes = list(notes or [])
+    if pairs is not None and pairs.timestep != atoms.timestep:
+        raise ContactnetError(f"atom frame is step {atoms.timestep} but pair frame is step {pairs.timestep}",
+                              f"{atoms.source}, {pairs.source}", "give frames of the same timestep")
+    if law is None:
+        if material is None:
+            notes.append(f"forces from overlaps (if used) assume {DEFAULT_MATERIAL.name}, "
+                         f"'{modulus_formula}' effective modulus")
+        law = _law_for(atoms, material, modulus_formula)
+    if relative_tolerance == "print":
+        # positions printed with %g's 6 significant digits (LIGGGHTS's default dump format)
+        relative_tolerance = print_precision_tolerance(atoms.positions, 2.0 * float(np.mean(atoms.radii)))
+        notes.append(f"contact tolerance for %g-printed positions: {relative_tolerance:.3g} d")
+    contacts = build_contacts(atoms, pairs, contacts_from=contacts_from, force_from=force_from, law=law,
+                              relative_tolerance=relative_tolerance)
+    progress(f"contacts: {contacts.n} from {contacts.source}, forces from {contacts.force_source}")
+    try:
+        grid = binning(bins_deg)
+    except ValueError as exc:
+        raise ContactnetError(str(exc), "--bins", "give a bin size that divides 180, e.g. 2, 3, 5, 10") from None
+    phi, theta = angles(contacts.normal)
+    grid_cells = cells(contacts.normal, grid, (phi, theta))
+    cmap = project(contacts.normal, contacts.normal_force, grid_cells=grid_cells)
+    coord = coordination(contacts, atoms.n)
+    if container is None:
+        container = Container.from_bounding_box(atoms)
+        notes.append(f"container geometry assumed: {container.assumed}")
+    try:
+        packing = packing_profile(atoms, container)
+    except ContactnetError as exc:
+        packing = None
+        notes.append(f"no packing fraction: {exc.what}")
+    fab = fabric(contacts.normal)
+    profile = theta_profile(cmap.probability, grid)
+    eq = equator_fraction(theta)
+    progress(f"bootstrap: {bootstrap} resamples")
+    noise = bootstrap_noise(grid_cells, bootstrap, seed)
+    summary = _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, notes,
+                       inputs or {}, bins_deg)
+    result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes)
+    if out_dir is not None:
+        result.files = write_outputs(result, Path(out_dir), phi, theta, figures)
+    return result
+
+
+def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.ndarray,
+                  figures: bool = True) -> dict[str, Path]:
+    """Every export and figure of one analysis into out_dir (created if needed)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    files = {
+        "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map),
+        "contacts": export.write_contacts_csv(out_dir / export.CONTACTS_FILE, result.contacts, phi, theta),
+    }
+    files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
+        out_dir, result.atoms, result.contacts, result.coordination.per_particle)
+    if figures:
+        step = result.atoms.timestep
+        title = (f"step {step}: {result.atoms.n} particles, {result.contacts.n} contacts "
+                 f"({result.contacts.source}), Z = {result.coordination.mean:.2f}")
+        net = plots.network_figure(result.map, result.atoms.positions, result.atoms.radii, title,
+                                   out_dir / f"network_{step}")
+        den = plots.density_figure(result.map, result.theta_profile.density, result.noise.theta_profile_std,
+                                   title, out_dir / f"density_{step}")
+        files.update({"network_png": net[0], "network_pdf": net[1], "density_png": den[0], "density_pdf": den[1]})
+    result.summary["output_files"] = {k: v.name for k, v in files.items()}
+    files["summary"] = export.write_summary(out_dir / export.SUMMARY_FILE, result.summary)
+    return files
+
+
+def analyze(paths: Sequence[str | Path], out_dir: str | Path | None, *, frame: str | int = "last",
+            contacts_from: str = "auto", pair_keywords: Sequence[str] | None = None,
+            radius: float | None = None, skip_incomplete: bool = False, force_from: str = "auto",
+            material: Material | None = None, bins_deg: float = 2.0, bootstrap: int = 200, seed: int = 1,
+            **kw: Any) -> AnalysisResult:
+    """Analyse dump files, patterns or a single run folder (see the module docstring).
+
+    Further keywords go to analyze_frames (law, container, relative_tolerance, figures, progress,
+    modulus_formula). A run folder among several paths is an error: analyse it alone.
+    """
+    paths = list(paths)
+    if len(paths) == 1 and is_run_folder(Path(paths[0])):
+        return analyze_run(paths[0], out_dir, frame=frame, contacts_from=contacts_from,
+                           pair_keywords=pair_keywords, radius=radius, skip_incomplete=skip_incomplete,
+                           force_from=force_from, material=material, bins_deg=bins_deg,
+                           bootstrap=bootstrap, seed=seed, **kw)
+    for p in paths:
+        if Path(p).is_dir():
+            raise ContactnetError(f"{p} is a folder without run.json", str(p),
+                                  "give the dump files (or a pattern such as 'post/*.dump'), "
+                                  "or a run folder alone")
+    progress = kw.get("progress", _stderr)
+    atom_files, pair_files = split_inputs(paths)
+    if contacts_from == "positions":
+        pair_files_used: list[Path] = []
+    else:
+        pair_files_used = pair_files
+    atoms, pairs, notes = read_frames(atom_files, pair_files_used, frame=frame, pair_keywords=pair_keywords,
+                                      radius=radius, skip_incomplete=skip_incomplete, progress=progress)
+    inputs = {"atoms": [str(p) for p in atom_files], "pairs": [str(p) for p in pair_files_used]}
+    kw["notes"] = list(kw.get("notes") or []) + notes
+    return analyze_frames(atoms, pairs, out_dir, contacts_from=contacts_from, force_from=force_from,
+                          material=material, bins_deg=bins_deg, bootstrap=bootstrap, seed=seed,
+                          inputs=inputs, **kw)
+
+
+def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: Any) -> AnalysisResult:
+    """Analyse a run folder: dump patterns, pair keywords, material, contact law and container
+    come from its run.json (and the case text it records); out_dir defaults to run_dir/analysis."""
+    from .case import parse_case
+    from .parameters import derive, geometry
+
+    run_dir = Path(run_dir)
+    record = read_record(run_dir)
+    notes: list[str] = []
+    paths = [str(run_dir / record.atoms_pattern)]
+    if record.pairs_pattern and any(run_dir.glob(record.pairs_pattern)):
+        paths.append(str(run_dir / record.pairs_pattern))
+    if not kw.get("pair_keywords"):
+        kw["pair_keywords"] = record.pair_keywords
+    try:
+        case = parse_case(record.case_text, record.case_file or str(run_dir / "run.json"))
+    except ContactnetError as exc:
+        case = None
+        notes.append(f"case text of the run could not be read ({exc.what}); material and container assumed")
+    if case is not None:
+        if kw.get("material") is None and kw.get("law") is None:
+            # the law the run itself used (its modulus formula, its radius)
+            kw["material"] = case.particles.material
+            kw["law"] = derive(case, check_timestep=False).pair
+        if kw.get("container") is None:
+            geo = (record.parameters or {}).get("geometry") or {}
+            shape = geo.get("shape") or geometry(case).shape
+            half = geo.get("half_width") or geometry(case).half_width
+            kw["container"] = Container.from_geometry(shape, float(half))
+    kw["notes"] = list(kw.get("notes") or []) + notes
+    kw.pop("out_dir", None)
+    out = Path(out_dir) if out_dir is not None else run_dir / "analysis"
+    return analyze(paths, out, **kw)

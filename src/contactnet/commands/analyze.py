@@ -1,0 +1,100 @@
+"""`contactnet analyze PATH... -o DIR`: contact-network maps, statistics, figures and exports.
+
+PATH is a run folder (its run.json says where the dumps are), or dump files and glob patterns
+(quote them): atom dumps (`ITEM: ATOMS`) and pair dumps (`ITEM: ENTRIES`) may be mixed, each
+file is recognised by its content. Without a pair dump, contacts are found from positions.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ..contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
+from ..errors import ContactnetError
+
+
+def _frame(text: str) -> str | int:
+    if text == "last":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--frame takes 'last' or a timestep, not {text!r}") from None
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("paths", nargs="+", metavar="PATH",
+                        help="a run folder, or atom and pair dump files / quoted glob patterns")
+    parser.add_argument("-o", "--output", metavar="DIR", default=None,
+                        help="output folder (default: RUN/analysis for a run folder; required for files)")
+    parser.add_argument("--frame", type=_frame, default="last", metavar="last|STEP",
+                        help="which timestep to analyse (default: the last one both dumps have)")
+    parser.add_argument("--contacts-from", choices=CONTACT_SOURCES, default="auto",
+                        help="pairs: the solver's pair dump; positions: |xj-xi| <= Ri+Rj+tol; "
+                             "auto: pairs when a pair dump is given")
+    parser.add_argument("--pair-keywords", default=None, metavar="pos,id,force,...",
+                        help="the pair/gran/local keywords of the pair dump "
+                             "(default: from run.json, else pos,id,force,force_normal,delta)")
+    parser.add_argument("--radius", type=float, default=None, help="particle radius [m] when the dump has none")
+    parser.add_argument("--skip-incomplete", action="store_true",
+                        help="skip a truncated last frame instead of failing")
+    parser.add_argument("--force-from", choices=FORCE_SOURCES, default="auto",
+                        help="dump: |force_normal| of the pair dump; overlap: elastic k·delta^1.5")
+    parser.add_argument("--tolerance", default=str(DEFAULT_RELATIVE_TOLERANCE), metavar="REL|print",
+                        help="contact tolerance for --contacts-from positions, relative to the diameter; "
+                             "'print' covers positions printed with %%g's 6 digits")
+    parser.add_argument("--bins", type=float, default=2.0, metavar="DEG", help="cell size in degrees (divides 180)")
+    parser.add_argument("--bootstrap", type=int, default=200, metavar="N", help="bootstrap resamples for the noise")
+    parser.add_argument("--seed", type=int, default=1, help="seed of the bootstrap")
+    parser.add_argument("--no-figures", action="store_true", help="skip the PNG/PDF figures")
+
+
+def _print_summary(result, out_dir) -> None:
+    s = result.summary
+    rows = [
+        ("timestep", s["timestep"]),
+        ("particles", s["n_particles"]),
+        ("contacts", f"{s['n_contacts']} ({s['source']}, forces: {s['force_source']})"),
+        ("coordination Z", f"{s['coordination_number']:.3f}"),
+        ("Z without rattlers", f"{s['coordination_number_without_rattlers']:.3f} ({s['n_rattlers']} rattlers)"),
+        ("packing fraction (core)", "n/a" if s["packing_fraction_core"] is None else f"{s['packing_fraction_core']:.4f}"),
+        ("fabric eigenvalues", " ".join(f"{v:.4f}" for v in s["fabric_eigenvalues"])),
+        ("fabric anisotropy a", f"{s['fabric_anisotropy']:.4f}"),
+        ("equator fraction 80-100°", f"{s['equator_fraction']:.4f} (isotropic 0.1736)"),
+        ("map noise: mean std of P", f"{s['noise']['P_std_mean']:.3g} (mean P {s['noise']['P_mean']:.3g})"),
+        ("output", str(out_dir)),
+    ]
+    width = max(len(k) for k, _ in rows)
+    for key, value in rows:
+        print(f"{key:<{width}}  {value}")
+    for note in result.notes:
+        print(f"note: {note}")
+
+
+def main(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from ..analysis import analyze
+    from ..runrecord import is_run_folder
+
+    run_folder = len(args.paths) == 1 and is_run_folder(Path(args.paths[0]))
+    if args.output is None and not run_folder:
+        raise ContactnetError("no output folder given", "-o", "add -o DIR (only a run folder has a default)")
+    out_dir = Path(args.output) if args.output else Path(args.paths[0]) / "analysis"
+    keywords = [k.strip() for k in args.pair_keywords.split(",") if k.strip()] if args.pair_keywords else None
+    kw = {}
+    if args.tolerance != "print":
+        try:
+            kw["relative_tolerance"] = float(args.tolerance)
+        except ValueError:
+            raise ContactnetError(f"--tolerance takes a number or 'print', not {args.tolerance!r}",
+                                  "--tolerance", "e.g. --tolerance 1e-6 or --tolerance print") from None
+    else:
+        kw["relative_tolerance"] = "print"
+    result = analyze(args.paths, out_dir, frame=args.frame, contacts_from=args.contacts_from,
+                     pair_keywords=keywords, radius=args.radius, skip_incomplete=args.skip_incomplete,
+                     force_from=args.force_from, bins_deg=args.bins, bootstrap=args.bootstrap, seed=args.seed,
+                     figures=not args.no_figures, **kw)
+    _print_summary(result, out_dir)
+    return 0
+

@@ -1,0 +1,117 @@
+"""Files an analysis leaves in its output folder, each written to a temporary name and renamed.
+
+    maps.npz          counts, P, density, force_map: each (n_theta, n_phi) indexed
+                      [θ-row, φ-column], θ = 0 in row 0; theta_edges, phi_edges [rad]
+    summary.json      the statistics (keys in analysis.SUMMARY_KEYS)
+    contacts.csv.gz   one row per contact: id_i, id_j, nx, ny, nz, phi, theta, overlap, normal_force
+    particles.vtu     ParaView: particles as points (vertex cells), point data radius, velocity,
+                      coordination
+    contacts.vtu      ParaView: one line cell per contact between the two centres, cell data
+                      force (normal force magnitude) and overlap
+"""
+
+from __future__ import annotations
+
+import contextlib
+import gzip
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterator
+
+import meshio
+import numpy as np
+import pandas as pd
+
+from .contacts import ContactSet
+from .io.frames import AtomFrame
+from .projection import ContactMap
+from .runrecord import write_json_atomic
+
+MAPS_FILE = "maps.npz"
+SUMMARY_FILE = "summary.json"
+CONTACTS_FILE = "contacts.csv.gz"
+PARTICLES_VTU = "particles.vtu"
+CONTACTS_VTU = "contacts.vtu"
+CONTACT_COLUMNS = ("id_i", "id_j", "nx", "ny", "nz", "phi", "theta", "overlap", "normal_force")
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """Yield a temporary sibling of `path`; rename it onto `path` only if the block succeeds."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_maps(path: Path, cmap: ContactMap) -> Path:
+    """maps.npz with counts, P, density, force_map and the cell edges (radians)."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, counts=cmap.counts, P=cmap.probability, density=cmap.density,
+                 force_map=cmap.force_map, theta_edges=cmap.binning.theta_edges,
+                 phi_edges=cmap.binning.phi_edges)
+    return Path(path)
+
+
+def json_ready(value: Any) -> Any:
+    """Numbers, arrays and paths as plain JSON; NaN and inf become null (strict JSON)."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, np.generic):
+        return json_ready(value.item())
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def write_summary(path: Path, summary: dict) -> Path:
+    write_json_atomic(Path(path), json_ready(summary))
+    return Path(path)
+
+
+def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta: np.ndarray) -> Path:
+    """contacts.csv.gz, one row per contact (φ, θ of n, the normal from i to j)."""
+    table = pd.DataFrame({
+        "id_i": contacts.id_i, "id_j": contacts.id_j,
+        "nx": contacts.normal[:, 0], "ny": contacts.normal[:, 1], "nz": contacts.normal[:, 2],
+        "phi": phi, "theta": theta, "overlap": contacts.overlap, "normal_force": contacts.normal_force,
+    }, columns=list(CONTACT_COLUMNS))
+    with atomic_path(path) as tmp, gzip.open(tmp, "wt", encoding="utf-8", newline="") as fh:
+        table.to_csv(fh, index=False, float_format="%.17g")
+    return Path(path)
+
+
+def write_paraview(out_dir: Path, atoms: AtomFrame, contacts: ContactSet,
+                   coordination: np.ndarray) -> tuple[Path, Path]:
+    """particles.vtu (points with radius, velocity, coordination) and contacts.vtu (lines)."""
+    out_dir = Path(out_dir)
+    n = atoms.n
+    velocity = atoms.velocities if atoms.velocities is not None else np.zeros((n, 3))
+    particles = meshio.Mesh(
+        np.asarray(atoms.positions, dtype=np.float64),
+        [("vertex", np.arange(n, dtype=np.int64)[:, None])],
+        point_data={"radius": np.asarray(atoms.radii, float), "velocity": np.asarray(velocity, float),
+                    "coordination": np.asarray(coordination, dtype=np.int64),
+                    "id": np.asarray(atoms.ids, dtype=np.int64)})
+    lines = np.stack([contacts.index_i, contacts.index_j], axis=1).astype(np.int64)
+    force = np.nan_to_num(contacts.normal_force, nan=0.0)
+    network = meshio.Mesh(np.asarray(atoms.positions, dtype=np.float64), [("line", lines)],
+                          cell_data={"force": [force], "overlap": [np.asarray(contacts.overlap, float)]})
+    written = []
+    for name, mesh in ((PARTICLES_VTU, particles), (CONTACTS_VTU, network)):
+        path = out_dir / name
+        with atomic_path(path) as tmp:
+            meshio.write(tmp, mesh, file_format="vtu")
+        written.append(path)
+    return written[0], written[1]

@@ -1,0 +1,161 @@
+"""Figures of one analysed frame (matplotlib, Agg backend), saved as PNG and PDF.
+
+Figure 1 ("network"), the paper's four panels (Figs 4-8):
+  (a) P on the (φ, θ) plane; (b) a 3D view of the deposit, spheres as scatter sized by radius
+  and coloured by height; (c) P as 3D bars, aggregated to BAR_CELL_DEG cells (a 2° grid has
+  16,200 bars, which hide one another; the bar height is the P summed over the coarse cell);
+  (d) the normalised force map.
+Figure 2 ("density"): the density per steradian on (φ, θ); equal-area (Lambert azimuthal)
+  views of the upper (θ < π/2) and lower (θ > π/2) hemispheres, as in Fisher et al. (1987);
+  the θ profile per steradian with its bootstrap band and the isotropic 1/4π line.
+Layout of the (φ, θ) maps: φ along x from 0 to 2π, θ along y increasing DOWNWARD (the north
+pole θ = 0 at the top, like a map of the globe), axes in radians with π ticks.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .export import atomic_path  # noqa: E402
+from .projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
+
+BAR_CELL_DEG = 10.0
+PHI_TICKS = ([0, math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi], ["0", "π/2", "π", "3π/2", "2π"])
+THETA_TICKS = ([0, math.pi / 4, math.pi / 2, 3 * math.pi / 4, math.pi], ["0", "π/4", "π/2", "3π/4", "π"])
+
+
+def _phi_theta_axes(ax, title: str) -> None:
+    ax.set_xticks(*PHI_TICKS)
+    ax.set_yticks(*THETA_TICKS)
+    ax.set_xlabel("φ [rad]")
+    ax.set_ylabel("θ [rad] (0 = up)")
+    ax.set_title(title, fontsize=10)
+
+
+def _map_panel(fig, ax, values: np.ndarray, title: str, label: str, cmap: str = "viridis") -> None:
+    """A (θ, φ) map drawn with θ increasing downward."""
+    image = ax.imshow(values, origin="upper", extent=(0, 2 * math.pi, math.pi, 0), aspect="auto",
+                      cmap=cmap, interpolation="nearest")
+    _phi_theta_axes(ax, title)
+    fig.colorbar(image, ax=ax, label=label, shrink=0.85)
+
+
+def _coarsen(values: np.ndarray, factor: int) -> np.ndarray:
+    t, p = values.shape
+    return values.reshape(t // factor, factor, p // factor, factor).sum(axis=(1, 3))
+
+
+def _bars_panel(ax, cmap: ContactMap) -> None:
+    grid = cmap.binning
+    factor = max(1, int(round(BAR_CELL_DEG / grid.bins_deg)))
+    if grid.n_theta % factor:
+        factor = 1
+    coarse = _coarsen(cmap.probability, factor)
+    step = math.radians(grid.bins_deg * factor)
+    t_idx, p_idx = np.meshgrid(np.arange(coarse.shape[0]), np.arange(coarse.shape[1]), indexing="ij")
+    x = p_idx.ravel() * step
+    y = t_idx.ravel() * step
+    h = coarse.ravel()
+    colours = plt.cm.viridis(h / h.max() if h.max() > 0 else h)
+    ax.bar3d(x, y, np.zeros_like(h), 0.9 * step, 0.9 * step, h, color=colours, shade=True, linewidth=0)
+    ax.set_xticks(*PHI_TICKS)
+    ax.set_yticks(*THETA_TICKS)
+    ax.set_xlabel("φ [rad]")
+    ax.set_ylabel("θ [rad]")
+    ax.set_zlabel(f"P per {grid.bins_deg * factor:g}° cell")
+    ax.set_title(f"(c) P as bars ({grid.bins_deg * factor:g}°×{grid.bins_deg * factor:g}° cells)", fontsize=10)
+    ax.view_init(elev=35, azim=-60)
+
+
+def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
+    # Marker area in points² from the radius relative to the bed's width: a rough true size.
+    span = float(np.ptp(positions[:, 0])) or 1.0
+    size = (radii / span * 150.0) ** 2 * math.pi
+    points = ax.scatter(positions[:, 0], positions[:, 1], positions[:, 2], s=size, c=positions[:, 2],
+                        cmap="plasma", depthshade=True, linewidths=0)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title("(b) deposit, coloured by height", fontsize=10)
+    try:
+        ax.set_box_aspect(np.ptp(positions, axis=0) + 1e-12)
+    except AttributeError:
+        pass
+    fig.colorbar(points, ax=ax, label="z [m]", shrink=0.6)
+
+
+def save_figure(fig, stem: Path) -> list[Path]:
+    """Save as stem.png and stem.pdf, each through a temporary name."""
+    out = []
+    for ext in ("png", "pdf"):
+        path = Path(f"{stem}.{ext}")
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, format=ext, dpi=130)
+        out.append(path)
+    plt.close(fig)
+    return out
+
+
+def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, title: str, stem: Path) -> list[Path]:
+    """The paper's four panels (a)-(d) for one frame; returns the PNG and PDF paths."""
+    fig = plt.figure(figsize=(14, 10))
+    fig.suptitle(title, fontsize=12)
+    _map_panel(fig, fig.add_subplot(2, 2, 1), cmap.probability,
+               f"(a) P(φ, θ), {cmap.binning.bins_deg:g}° cells", "P = count / total")
+    _deposit_panel(fig, fig.add_subplot(2, 2, 2, projection="3d"), positions, radii)
+    _bars_panel(fig.add_subplot(2, 2, 3, projection="3d"), cmap)
+    _map_panel(fig, fig.add_subplot(2, 2, 4), cmap.force_map, "(d) mean normal force, normalised",
+               "force / largest cell mean", cmap="inferno")
+    fig.tight_layout()
+    return save_figure(fig, stem)
+
+
+def _hemisphere_panel(fig, ax, cmap: ContactMap, upper: bool, vmax: float) -> None:
+    """Lambert azimuthal equal-area view: radius 2 sin(θ'/2), θ' from the pole of the hemisphere."""
+    grid = cmap.binning
+    half = grid.n_theta // 2
+    rows = slice(0, half) if upper else slice(half, grid.n_theta)
+    edges = grid.theta_edges[: half + 1] if upper else (math.pi - grid.theta_edges[half:])[::-1]
+    values = cmap.density[rows] if upper else cmap.density[rows][::-1]
+    radius = 2.0 * np.sin(edges / 2.0)
+    mesh = ax.pcolormesh(grid.phi_edges, radius, values, shading="flat", cmap="viridis", vmin=0, vmax=vmax)
+    ax.set_yticks(2.0 * np.sin(np.radians([30, 60, 90]) / 2.0), ["π/6", "π/3", "π/2"], fontsize=7)
+    ax.set_rlabel_position(100)
+    ax.set_xticks(PHI_TICKS[0][:-1], ["φ = 0", "π/2", "π", "3π/2"], fontsize=8)
+    ax.set_title(("upper hemisphere θ < π/2 (centre θ = 0)" if upper
+                  else "lower hemisphere θ > π/2 (centre θ = π)")
+                 + "\nLambert equal-area, rings: angle from the centre", fontsize=9)
+    fig.colorbar(mesh, ax=ax, label="density [1/sr]", shrink=0.7, pad=0.1)
+
+
+def density_figure(cmap: ContactMap, profile_density: np.ndarray, profile_std: np.ndarray,
+                   title: str, stem: Path) -> list[Path]:
+    """Density per steradian map, Lambert equal-area hemispheres and the θ profile with noise."""
+    fig = plt.figure(figsize=(14, 9))
+    fig.suptitle(title, fontsize=12)
+    _map_panel(fig, fig.add_subplot(2, 2, 1), cmap.density, "density per steradian P/ΔΩ",
+               "density [1/sr] (isotropic 1/4π ≈ 0.080)")
+    vmax = float(np.percentile(cmap.density, 99.5)) or 1.0
+    _hemisphere_panel(fig, fig.add_subplot(2, 2, 2, projection="polar"), cmap, True, vmax)
+    _hemisphere_panel(fig, fig.add_subplot(2, 2, 4, projection="polar"), cmap, False, vmax)
+    ax = fig.add_subplot(2, 2, 3)
+    centres = cmap.binning.theta_centres
+    ax.fill_between(centres, profile_density - profile_std, profile_density + profile_std,
+                    color="tab:blue", alpha=0.3, label="bootstrap ±1 std")
+    ax.plot(centres, profile_density, color="tab:blue", lw=1.2, label="θ profile")
+    ax.axhline(ISOTROPIC_DENSITY, color="k", ls="--", lw=1, label="isotropic 1/4π")
+    ax.set_xticks(*THETA_TICKS)
+    ax.set_xlim(0, math.pi)
+    ax.set_xlabel("θ [rad]")
+    ax.set_ylabel("density per steradian [1/sr]")
+    ax.set_title(f"θ profile ({cmap.binning.bins_deg:g}° rows)", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return save_figure(fig, stem)

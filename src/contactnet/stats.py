@@ -1,0 +1,247 @@
+"""Statistics of a packing and its contact network, beside the (φ, θ) maps.
+
+Definitions used (each said once, here):
+- Coordination number Z = 2M/N over all particles, and Z without rattlers. Rattlers are
+  particles with fewer than 2 particle-particle contacts, removed ITERATIVELY: removing one
+  lowers its neighbours' counts, which may make them rattlers too. Walls do not count.
+- Core region: more than 2 d (d = mean diameter) from every wall and the floor; the top of the
+  core is 2 d below the highest particle top (the free surface is not a wall, but the bed
+  thins out there). Packing fraction = solid volume inside / core volume, with exact
+  sphere-slab volumes in z (spherical caps) and, laterally, a sphere counted when its centre
+  lies inside the core cross-section (unbiased for a bed of uniform density; exact for a
+  lattice whose cells align with the core edge).
+- Fabric tensor (Satake) F = <n ⊗ n> over contacts; deviator D = F - I/3; the anisotropy
+  tensor a_ij = (15/2) D_ij, so that the normal density is (1 + a_ij n_i n_j)/4π to second
+  order; the scalar anisotropy is a = sqrt((3/2) a_ij a_ij).
+- θ profile: the fraction of normals per θ-row (P summed over φ) and per steradian
+  (divided by the row's solid angle 2π (cos θ1 - cos θ2)); isotropic = 1/4π.
+- Equator fraction: normals (n and -n) with θ in [80°, 100°] (isotropic: cos 80° = 0.1736).
+- Noise: bootstrap over contacts (resampled with replacement, seeded), per-cell std of P and
+  of the density averaged over cells, and the per-row std of the θ profile.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .contacts import ContactSet
+from .errors import ContactnetError
+from .io.frames import AtomFrame
+from .projection import Binning, Cells, counts_map
+
+RATTLER_MIN_CONTACTS = 2
+CORE_MARGIN_IN_DIAMETERS = 2.0
+EQUATOR_BAND_DEG = (80.0, 100.0)
+CONTAINER_SHAPES = ("cuboid", "cylinder")
+
+
+# --------------------------------------------------------------------------- coordination
+
+def contacts_per_particle(contacts: ContactSet, n_particles: int) -> np.ndarray:
+    """(N,) number of particle-particle contacts of each atom (indices into the atom frame)."""
+    if contacts.n and (contacts.index_i.min() < 0 or contacts.index_j.min() < 0):
+        raise ValueError("contacts are not indexed into an atom frame")
+    return np.bincount(contacts.index_i, minlength=n_particles) + \
+        np.bincount(contacts.index_j, minlength=n_particles)
+
+
+@dataclass(frozen=True)
+class Coordination:
+    mean: float                    # 2M/N over all particles
+    mean_without_rattlers: float   # 2M'/N' after iterative rattler removal
+    n_rattlers: int
+    per_particle: np.ndarray = field(repr=False)   # (N,)
+
+
+def coordination(contacts: ContactSet, n_particles: int) -> Coordination:
+    """Mean coordination with and without rattlers (iterative removal of < 2 contacts)."""
+    per_particle = contacts_per_particle(contacts, n_particles)
+    mean = 2.0 * contacts.n / n_particles if n_particles else 0.0
+    alive = np.ones(n_particles, dtype=bool)
+    keep = np.ones(contacts.n, dtype=bool)
+    while True:
+        z = np.bincount(contacts.index_i[keep], minlength=n_particles) + \
+            np.bincount(contacts.index_j[keep], minlength=n_particles)
+        rattler = alive & (z < RATTLER_MIN_CONTACTS)
+        if not rattler.any():
+            break
+        alive &= ~rattler
+        keep &= alive[contacts.index_i] & alive[contacts.index_j]
+    n_alive = int(alive.sum())
+    mean_nr = 2.0 * int(keep.sum()) / n_alive if n_alive else 0.0
+    return Coordination(mean, mean_nr, n_particles - n_alive, per_particle)
+
+
+# --------------------------------------------------------------------------- packing fraction
+
+@dataclass(frozen=True)
+class Container:
+    """Container for the core region: cuboid (half_widths x, y) or cylinder (radius), axis
+    through centre_xy, floor at floor_z. `assumed` says how it was obtained."""
+
+    shape: str
+    centre_xy: tuple[float, float]
+    half_widths: tuple[float, float]     # cuboid: (hx, hy); cylinder: (R, R)
+    floor_z: float
+    assumed: str = "given"
+
+    @classmethod
+    def from_geometry(cls, shape: str, half_width: float) -> "Container":
+        """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry)."""
+        if shape not in CONTAINER_SHAPES:
+            raise ContactnetError(f"unknown container shape {shape!r}", "container",
+                                  f"choose one of {', '.join(CONTAINER_SHAPES)}")
+        return cls(shape, (0.0, 0.0), (half_width, half_width), 0.0, "run parameters")
+
+    @classmethod
+    def from_bounding_box(cls, atoms: AtomFrame) -> "Container":
+        """Assumption when nothing is known: a cuboid whose walls touch the outermost spheres
+        and whose floor touches the lowest one."""
+        lo = atoms.positions - atoms.radii[:, None]
+        hi = atoms.positions + atoms.radii[:, None]
+        lo, hi = lo.min(axis=0), hi.max(axis=0)
+        return cls("cuboid", (float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2),
+                   (float(hi[0] - lo[0]) / 2, float(hi[1] - lo[1]) / 2), float(lo[2]),
+                   "bounding box of the particles (cuboid, walls and floor touching the outermost spheres)")
+
+
+@dataclass(frozen=True)
+class PackingProfile:
+    core_fraction: float
+    z_edges: np.ndarray          # (K+1,) slab edges [m]
+    fraction: np.ndarray         # (K,) solid fraction per slab
+    core_z: tuple[float, float]
+    core_half_widths: tuple[float, float]
+    container: Container
+
+
+def _volume_below(u: np.ndarray, radius: np.ndarray) -> np.ndarray:
+    """Volume of a sphere below a plane at height u above its centre (cap of height R + u)."""
+    u = np.clip(u, -radius, radius)
+    return math.pi * (radius + u) ** 2 * (2.0 * radius - u) / 3.0
+
+
+def packing_profile(atoms: AtomFrame, container: Container, slab_in_diameters: float = 1.0) -> PackingProfile:
+    """Solid fraction of the core region and its profile in horizontal slabs (see module doc)."""
+    d = 2.0 * float(np.mean(atoms.radii))
+    margin = CORE_MARGIN_IN_DIAMETERS * d
+    hx, hy = (w - margin for w in container.half_widths)
+    z_lo = container.floor_z + margin
+    z_hi = float(np.max(atoms.positions[:, 2] + atoms.radii)) - margin
+    if hx <= 0 or hy <= 0 or z_hi <= z_lo:
+        raise ContactnetError(
+            "the packing has no core region more than 2 diameters from every wall, floor and the top",
+            f"container {container.shape} half width {container.half_widths}, bed top {z_hi + margin:.4g} m",
+            "analyse a larger packing, or give the right container geometry")
+    dx = atoms.positions[:, 0] - container.centre_xy[0]
+    dy = atoms.positions[:, 1] - container.centre_xy[1]
+    if container.shape == "cylinder":
+        inside = dx ** 2 + dy ** 2 < hx ** 2
+        area = math.pi * hx ** 2
+    else:
+        inside = (np.abs(dx) < hx) & (np.abs(dy) < hy)
+        area = 4.0 * hx * hy
+    n_slabs = max(1, int(math.floor((z_hi - z_lo) / (slab_in_diameters * d))))
+    edges = np.linspace(z_lo, z_hi, n_slabs + 1)
+    zc, r = atoms.positions[inside, 2], atoms.radii[inside]
+    below = _volume_below(edges[None, :] - zc[:, None], r[:, None])     # (n, K+1)
+    per_slab = (below[:, 1:] - below[:, :-1]).sum(axis=0)
+    fraction = per_slab / (area * np.diff(edges))
+    core = float((below[:, -1] - below[:, 0]).sum() / (area * (z_hi - z_lo)))
+    return PackingProfile(core, edges, fraction, (z_lo, z_hi), (hx, hy), container)
+
+
+# --------------------------------------------------------------------------- fabric
+
+@dataclass(frozen=True)
+class Fabric:
+    tensor: np.ndarray           # (3, 3) <n n>
+    eigenvalues: np.ndarray      # (3,) descending
+    eigenvectors: np.ndarray     # (3, 3) columns
+    deviator_norm: float         # sqrt(D_ij D_ij)
+    anisotropy: float            # sqrt(3/2 a_ij a_ij), a = 15/2 D
+
+
+def fabric(normals: np.ndarray) -> Fabric:
+    """Satake fabric tensor of unit normals (M, 3) and its anisotropy (definitions in module doc)."""
+    n = np.asarray(normals, dtype=np.float64)
+    tensor = n.T @ n / n.shape[0] if n.shape[0] else np.full((3, 3), np.nan)
+    values, vectors = np.linalg.eigh(tensor)
+    order = np.argsort(values)[::-1]
+    dev = tensor - np.eye(3) * np.trace(tensor) / 3.0
+    a = 7.5 * dev
+    return Fabric(tensor, values[order], vectors[:, order], float(np.sqrt(np.sum(dev * dev))),
+                  float(np.sqrt(1.5 * np.sum(a * a))))
+
+
+# --------------------------------------------------------------------------- θ profile, equator
+
+@dataclass(frozen=True)
+class ThetaProfile:
+    theta_edges: np.ndarray      # (T+1,)
+    probability: np.ndarray      # (T,) fraction of normals per row
+    density: np.ndarray          # (T,) per steradian
+
+
+def row_solid_angle(grid: Binning) -> np.ndarray:
+    """(T,) solid angle of a whole θ-row: 2π (cos θ1 - cos θ2)."""
+    return grid.cell_solid_angle * grid.n_phi
+
+
+def theta_profile(probability: np.ndarray, grid: Binning) -> ThetaProfile:
+    """θ profile of a P map (T, P): row sums, and row sums per steradian."""
+    rows = probability.sum(axis=1)
+    return ThetaProfile(grid.theta_edges, rows, rows / row_solid_angle(grid))
+
+
+def equator_fraction(theta: np.ndarray, band_deg: tuple[float, float] = EQUATOR_BAND_DEG) -> float:
+    """Fraction of normals with θ in [band] (θ of n; -n has π - θ, in the band iff n is)."""
+    if theta.size == 0:
+        return float("nan")
+    deg = np.degrees(theta)
+    return float(np.mean((deg >= band_deg[0]) & (deg <= band_deg[1])))
+
+
+# --------------------------------------------------------------------------- bootstrap noise
+
+@dataclass(frozen=True)
+class MapNoise:
+    resamples: int
+    seed: int
+    probability_std: float       # mean over cells of the per-cell std of P
+    density_std: float           # mean over cells of the per-cell std of the density [1/sr]
+    theta_profile_std: np.ndarray = field(repr=False)   # (T,) std of the per-steradian θ profile
+    probability_std_map: np.ndarray = field(repr=False)  # (T, P)
+
+
+def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1) -> MapNoise:
+    """Noise of the P map by resampling contacts with replacement `resamples` times.
+
+    Each resample draws M contacts from the M (both partners of a drawn contact count), bins
+    them with the same cells, and the per-cell std over resamples measures the map's noise.
+    """
+    grid = grid_cells.binning
+    flat_n, flat_mirror = grid_cells.flat()
+    m = flat_n.shape[0]
+    if m == 0 or resamples < 2:
+        zeros = np.zeros(grid.shape)
+        return MapNoise(resamples, seed, 0.0, 0.0, np.zeros(grid.n_theta), zeros)
+    rng = np.random.default_rng(seed)
+    total = np.zeros(grid.shape)
+    total_sq = np.zeros(grid.shape)
+    rows = np.empty((resamples, grid.n_theta))
+    for b in range(resamples):
+        pick = rng.integers(0, m, m)
+        p = counts_map(flat_n[pick], flat_mirror[pick], grid) / (2.0 * m)
+        total += p
+        total_sq += p * p
+        rows[b] = p.sum(axis=1)
+    mean = total / resamples
+    var = np.maximum(total_sq / resamples - mean * mean, 0.0) * resamples / (resamples - 1)
+    std = np.sqrt(var)
+    density_std = std / grid.cell_solid_angle[:, None]
+    profile_std = rows.std(axis=0, ddof=1) / row_solid_angle(grid)
+    return MapNoise(resamples, seed, float(std.mean()), float(density_std.mean()), profile_std, std)
