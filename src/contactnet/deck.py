@@ -1,0 +1,324 @@
+"""From a Case and its derived parameters to a LIGGGHTS deck (the "LIGGGHTS deck (Jinja)" arrow).
+
+The numbers all come from `parameters.derive` (and through it from `physics`); this module
+only decides which template blocks a case needs and formats the values. The templates live in
+the top-level `liggghts_templates/` of the checkout (found relative to this file, which is how
+the editable install of the README works); the environment variable CONTACTNET_TEMPLATES
+points elsewhere when the package is installed without its checkout.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import jinja2
+import numpy as np
+
+from . import __version__ as _version
+from .case import Case
+from .errors import ContactnetError, locate
+from .meshes import write_insertion_face
+from .parameters import CaseParameters
+from .runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
+
+DECK_NAME = "in.deck"
+INITIAL_DATA_NAME = "initial.data"
+INSERTION_FACE_NAME = "insertion_face.stl"
+TEMPLATES_ENV = "CONTACTNET_TEMPLATES"
+# LIGGGHTS `model hertz` refuses these (global_properties.cpp, LIGGGHTS.md)
+HERTZ_MIN_YOUNGS_MODULUS = 5e6
+HERTZ_RESTITUTION_RANGE = (0.05, 1.0)
+# insert/stream refuses a smaller normal velocity (LIGGGHTS.md)
+STREAM_MIN_SPEED = 1e-3
+# Columns of compute pair/gran/local for PAIR_KEYWORDS, in the code's fixed order:
+# pos (6), id (3: id_i id_j periodic flag), force (3), force_normal (3), delta (1).
+PAIR_COLUMN_COUNTS = {"pos": 6, "id": 3, "force": 3, "force_normal": 3, "delta": 1}
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Particles given by the user instead of a filling: ids, positions, velocities, spins, radii."""
+
+    source: Path
+    ids: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    omegas: np.ndarray
+    radii: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.ids.shape[0])
+
+
+@dataclass(frozen=True)
+class RenderedDeck:
+    """The deck text, every file written for it (deck, meshes, data file) and the number of
+    particles the deck creates (the filling's count, or the initial state's)."""
+
+    text: str
+    path: Path
+    particles: int
+    files: list[Path] = field(default_factory=list)
+
+
+def templates_dir() -> Path:
+    """The directory of the Jinja templates: $CONTACTNET_TEMPLATES, else the checkout's
+    liggghts_templates/ (three levels above this file: src/contactnet/deck.py)."""
+    env = os.environ.get(TEMPLATES_ENV)
+    candidates = [Path(env)] if env else []
+    candidates.append(Path(__file__).resolve().parents[2] / "liggghts_templates")
+    for c in candidates:
+        if (c / "base.deck.j2").is_file():
+            return c
+    raise ContactnetError("the LIGGGHTS deck templates were not found",
+                          ", ".join(str(c) for c in candidates),
+                          f"install contactnet from its checkout (pip install -e .) or set {TEMPLATES_ENV} "
+                          "to the liggghts_templates directory")
+
+
+def _g(value: float) -> str:
+    """Numbers in decks: 12 significant digits, enough for forces equal to 1e-10 relative."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return str(int(value))
+    return f"{float(value):.12g}"
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir())),
+                             undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
+                             keep_trailing_newline=True)
+    env.filters["g"] = _g
+    return env
+
+
+def pair_columns() -> list[str]:
+    """The `c_pairs[k]` columns of the pair dump, one per value of the PAIR_KEYWORDS."""
+    n = sum(PAIR_COLUMN_COUNTS[k] for k in PAIR_KEYWORDS)
+    return [f"c_pairs[{k}]" for k in range(1, n + 1)]
+
+
+def _pair_format() -> str:
+    # every pair/gran/local value is a double: %d would print garbage, %.0f prints ids exactly
+    fmts = []
+    for k in PAIR_KEYWORDS:
+        if k == "id":
+            fmts += ["%.0f"] * PAIR_COLUMN_COUNTS[k]
+        else:
+            fmts += ["%.16g"] * PAIR_COLUMN_COUNTS[k]
+    return " ".join(fmts)
+
+
+def _atom_format() -> str:
+    return " ".join("%d" if c in ("id", "type") else "%.16g" for c in ATOM_COLUMNS)
+
+
+def _check_hertz_restitution(case: Case, params: CaseParameters) -> None:
+    where = locate(case.source or "<case>", key="contact.model")
+    for label, material in (("particles", case.particles.material), ("walls", case.walls.material)):
+        if not material.youngs_modulus > HERTZ_MIN_YOUNGS_MODULUS or not math.isfinite(material.youngs_modulus):
+            raise ContactnetError(
+                f"LIGGGHTS 'model hertz' needs a finite youngs_modulus > {HERTZ_MIN_YOUNGS_MODULUS:g} Pa in SI "
+                f"units; {label}.material has {material.youngs_modulus:g}", where,
+                "use contact.model = \"kuwabara_kono\" or a stiffer (finite) material")
+    e = params.hertz_restitution
+    lo, hi = HERTZ_RESTITUTION_RANGE
+    if e is None or not lo < e <= hi:
+        raise ContactnetError(
+            f"LIGGGHTS 'model hertz' needs a restitution in ({lo}, {hi}]; the Kuwabara-Kono value at "
+            f"contact.restitution_speed = {case.contact.restitution_speed:g} m/s is {e}", where,
+            "choose another contact.restitution_speed or contact.model = \"kuwabara_kono\"")
+
+
+def _header(case: Case, params: CaseParameters) -> list[str]:
+    lines = []
+    for law in (params.pair, params.wall):
+        lines.append(f"{law.kind:4s}: E* = {law.E_star:.6g} Pa, R* = {law.R_star:.6g} m, M* = {law.M_star:.6g} kg, "
+                     f"k = {law.k:.6g} N m^-3/2, c = {law.c:.6g} N s m^-3/2")
+        lines.append(f"      kn_ij = {law.kn_ij:.6g}, kt_ij = {law.kt_ij:.6g}, gamman_ij = {law.gamman_ij:.6g}, "
+                     f"gammat_ij = {law.gammat_ij:.6g}, friction = {law.friction:g}")
+    lines.append(f"effective modulus formula: {case.contact.effective_modulus}; "
+                 f"limitForce {'on' if case.contact.limit_force else 'off'}; effects: {', '.join(sorted(case.effects)) or 'none'}")
+    if params.hertz_restitution is not None:
+        lines.append(f"model hertz restitution e = {params.hertz_restitution:.6g}")
+    lim = params.timestep_limit
+    lines.append(f"t_R = {params.rayleigh_time:.6g} s, dt = {params.timestep:.6g} s = {params.timestep_rayleigh_fraction:.4f} t_R, "
+                 f"stability limit {lim.limit:.6g} s = {lim.limit / params.rayleigh_time:.4f} t_R")
+    lines.append(f"check every {params.check_every_steps} steps, at most {params.max_steps} steps, "
+                 f"insertion {params.insertion_steps} steps")
+    return lines
+
+
+def _submodels(case: Case) -> str:
+    """Tangential and rolling sub-models, shared by the pair style and the walls."""
+    parts = ["tangential history" if case.has("friction") else "tangential no_history"]
+    if case.has("rolling_resistance"):
+        parts.append("rolling_friction cdt")
+    return " ".join(parts)
+
+
+def _model_keywords(case: Case) -> str:
+    """Model keywords; on walls they must follow the wall arguments (LIGGGHTS.md)."""
+    return (f"limitForce {'on' if case.contact.limit_force else 'off'} "
+            f"tangential_damping {'on' if case.has('tangential_damping') else 'off'}")
+
+
+def _matrix(pair_value: float, wall_value: float) -> str:
+    # 11 particle-particle, 12 = 21 particle-wall; 22 (wall-wall) never occurs, wall value keeps it valid
+    return " ".join(_g(v) for v in (pair_value, wall_value, wall_value, wall_value))
+
+
+def _youngs(case: Case) -> tuple[float, float]:
+    """youngsModulus per type for check/timestep/gran. A rigid wall cannot be written as inf:
+    it gets the particle's modulus, which only affects that check (hertz/stiffness ignores it)."""
+    e_p = case.particles.material.youngs_modulus
+    e_w = case.walls.material.youngs_modulus
+    return e_p, e_w if math.isfinite(e_w) else e_p
+
+
+def _centric_schedule(case: Case, params: CaseParameters) -> dict:
+    """insert/rate/region inserts rate * insert_every * dt particles per event: make it one."""
+    every = max(1, round(1.0 / (case.filling.rate * params.timestep)))
+    return {"every": every, "rate": 1.0 / (every * params.timestep)}
+
+
+def _is_prime(n: int) -> bool:
+    if n < 2:
+        return False
+    return all(n % f for f in range(2, math.isqrt(n) + 1))
+
+
+def _seeds(seed: int) -> tuple[int, int, int]:
+    """Three distinct seeds for the particle template, distribution and insertion generators.
+
+    LIGGGHTS refuses a seed that is not a prime > 10000 ("Random number generation: It is
+    required that the random seed value is > 10000 and a prime number"), so the case seed is
+    mapped to the next primes at or above it (a shipped prime seed is used as it is)."""
+    out: list[int] = []
+    n = max(int(seed), 10001)
+    while len(out) < 3:
+        if _is_prime(n):
+            out.append(n)
+        n += 1
+    return out[0], out[1], out[2]
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _data_file(case: Case, params: CaseParameters, initial: InitialState) -> str:
+    """A read_data file (atom_style granular): Atoms `id type diameter density x y z`,
+    Velocities `id vx vy vz omegax omegay omegaz` (column orders checked against LIGGGHTS 3.8.0)."""
+    box = np.array(params.geometry.box, dtype=float)
+    r = initial.radii
+    margin = float(np.max(r)) if r.size else 0.0
+    lo = np.minimum(box[:, 0], (initial.positions - r[:, None]).min(axis=0) - margin)
+    hi = np.maximum(box[:, 1], (initial.positions + r[:, None]).max(axis=0) + margin)
+    rho = case.particles.material.density
+    out = [f"contactnet initial state of case '{case.name}' from {initial.source}", "",
+           f"{initial.count} atoms", "2 atom types", ""]
+    for axis, (a, b) in zip("xyz", zip(lo, hi)):
+        out.append(f"{_g(a)} {_g(b)} {axis}lo {axis}hi")
+    out += ["", "Atoms", ""]
+    for i in range(initial.count):
+        x, y, z = initial.positions[i]
+        out.append(f"{int(initial.ids[i])} 1 {2.0 * r[i]:.17g} {rho:.17g} {x:.17g} {y:.17g} {z:.17g}")
+    out += ["", "Velocities", ""]
+    for i in range(initial.count):
+        v, w = initial.velocities[i], initial.omegas[i]
+        out.append(f"{int(initial.ids[i])} " + " ".join(f"{q:.17g}" for q in (*v, *w)))
+    return "\n".join(out) + "\n"
+
+
+def read_initial_state(path: str | Path, case: Case) -> InitialState:
+    """Read the last frame of a LIGGGHTS `dump custom` file as the initial particle set.
+
+    Columns are found by name (id type x y z vx vy vz [omegax omegay omegaz] radius); a file
+    without radius takes the case's particle radius, one without omega starts without spin.
+    Only particle type 1 exists in a contactnet deck (type 2 is the walls).
+    """
+    from .io import read_atoms   # written by the io engineer; imported here to keep deck.py light
+
+    path = Path(path)
+    frame = read_atoms([path], frame="last", radius=case.particles.radius)
+    types = frame.columns.get("type")
+    if types is not None and np.any(np.asarray(types) != 1):
+        raise ContactnetError(f"the initial state has particle types {sorted(set(np.asarray(types).astype(int).tolist()))}; "
+                              "contactnet decks have particles of type 1 only", str(path),
+                              "set the type column to 1 (type 2 is reserved for walls)")
+    n = frame.n
+    velocities = frame.velocities if frame.velocities is not None else np.zeros((n, 3))
+    if all(k in frame.columns for k in ("omegax", "omegay", "omegaz")):
+        omegas = np.column_stack([frame.columns[k] for k in ("omegax", "omegay", "omegaz")]).astype(float)
+    else:
+        omegas = np.zeros((n, 3))
+    return InitialState(path, frame.ids, frame.positions, np.asarray(velocities, float), omegas,
+                        np.asarray(frame.radii, float))
+
+
+def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
+                initial: str | Path | InitialState | None = None) -> RenderedDeck:
+    """Write in.deck for a case into run_dir (with the insertion-face STL of a dispersed fill,
+    or the read_data file of an initial state) and return its text and the files written.
+
+    `initial` replaces the filling by the particles of a dump file: the deck creates exactly
+    those particles with their velocities and spins, then runs the same settling loop.
+    Every file is written to a temporary name and renamed.
+    """
+    run_dir = Path(run_dir)
+    (run_dir / POST_DIR).mkdir(parents=True, exist_ok=True)
+    if case.contact.model == "hertz_restitution":
+        _check_hertz_restitution(case, params)
+    if initial is not None and not isinstance(initial, InitialState):
+        initial = read_initial_state(initial, case)
+    files: list[Path] = []
+    geo = params.geometry
+    ctx: dict = {
+        "case": case, "params": params, "geometry": geo, "box": geo.box,
+        "source": case.source or "<in memory>", "version": _version,
+        "header": _header(case, params), "skin": case.numerics.skin_in_diameters * case.particles.diameter,
+        "youngs": _youngs(case),
+        "poisson": (case.particles.material.poisson_ratio, case.walls.material.poisson_ratio),
+        "pairmatrix": lambda attr: _matrix(getattr(params.pair, attr), getattr(params.wall, attr)),
+        "restitution_matrix": _matrix(params.hertz_restitution or 0.0, params.hertz_restitution or 0.0),
+        "rolling_matrix": _matrix(case.particles.rolling_friction, case.particles.rolling_friction),
+        "normal_model": "hertz/stiffness" if case.contact.model == "kuwabara_kono" else "hertz",
+        "submodels": _submodels(case), "model_keywords": _model_keywords(case),
+        "seeds": _seeds(case.seed),
+        "atom_columns": " ".join(ATOM_COLUMNS), "atom_format": _atom_format(),
+        "pair_columns": " ".join(pair_columns()), "pair_format": _pair_format(),
+        "output_every": (max(1, round(case.output.every / params.timestep)) if case.output.every else None),
+        "count": case.particles.count, "initial": None,
+    }
+    if initial is not None:
+        data_path = run_dir / INITIAL_DATA_NAME
+        _write_atomic(data_path, _data_file(case, params, initial))
+        files.append(data_path)
+        ctx["initial"] = {"source": initial.source, "data_file": INITIAL_DATA_NAME, "count": initial.count}
+        ctx["count"] = initial.count
+    elif case.filling.method == "centric":
+        ctx["centric"] = _centric_schedule(case, params)
+    elif case.filling.method == "dispersed":
+        speed = case.filling.initial_speed
+        if speed < STREAM_MIN_SPEED:
+            raise ContactnetError(f"a dispersed stream needs filling.initial_speed >= {STREAM_MIN_SPEED} m/s "
+                                  f"(LIGGGHTS insert/stream), got {speed:g}",
+                                  locate(case.source or "<case>", key="filling.initial_speed"),
+                                  f"set filling.initial_speed to at least {STREAM_MIN_SPEED}")
+        z_lo, z_hi = geo.insertion_z
+        face = run_dir / INSERTION_FACE_NAME
+        write_insertion_face(face, geo.insertion_shape, geo.insertion_half_width, z_lo)
+        files.append(face)
+        # the face sits at the bottom of the insertion volume; LIGGGHTS extrudes it against the velocity
+        ctx["dispersed"] = {"face_file": INSERTION_FACE_NAME, "speed": speed, "extrude_length": z_hi - z_lo}
+    text = _environment().get_template("base.deck.j2").render(**ctx)
+    deck = run_dir / DECK_NAME
+    _write_atomic(deck, text)
+    files.insert(0, deck)
+    return RenderedDeck(text=text, path=deck, particles=ctx["count"], files=files)
