@@ -1,0 +1,143 @@
+"""The built-in mini DEM: an engine independent of LIGGGHTS that shares only the equations.
+
+It reads the same Case, takes its numbers from contactnet.parameters/physics, and writes the
+same run folder as the LIGGGHTS engine (run.json, scene.json, a log, LIGGGHTS-format dumps),
+so the analysis cannot tell the two apart. Entry point: `run(case, params, out_dir)`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from ... import __version__
+from ...case import Case
+from ...io.frames import AtomFrame
+from ...parameters import CaseParameters
+from ...runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
+from .initial import OVERLAP_LIMIT_FRACTION, initial_state
+from .insertion import Inserter
+from .output import LOG_NAME, RunLog, write_frame
+from .scene import Scene, refuse_unsupported, scene_from_case
+from .simulation import Simulation
+from .state import State
+
+__all__ = ["run", "Scene", "Simulation", "State", "scene_from_case", "refuse_unsupported",
+           "OVERLAP_LIMIT_FRACTION", "SCENE_JSON"]
+
+SCENE_JSON = "scene.json"
+
+
+def _settled(state: State, case: Case, all_inserted: bool) -> tuple[bool, float]:
+    """The settling criterion of the decks: everything inserted, max speed below
+    settle_max_speed and, when given, translational KE per particle below settle_kinetic_energy."""
+    if state.n == 0:
+        return False, 0.0
+    ke = float(np.mean(0.5 * state.mass * np.einsum("ij,ij->i", state.v, state.v)))
+    num = case.numerics
+    ok = all_inserted and state.max_speed() < num.settle_max_speed
+    if num.settle_kinetic_energy is not None:
+        ok = ok and ke < num.settle_kinetic_energy
+    return ok, ke
+
+
+def run(case: Case, params: CaseParameters, out_dir: str | Path,
+        initial: str | Path | AtomFrame | None = None, progress: bool = True) -> RunRecord:
+    """Run a case to a settled packing (or max_time) and leave a run folder in `out_dir`.
+
+    Features the engine does not implement are refused before anything runs. With `initial`
+    (an atoms dump path or an AtomFrame) those particles replace the filling, after checks
+    for NaN, spheres outside the container and overlaps beyond OVERLAP_LIMIT_FRACTION.
+    Frames are written every output.every seconds of simulated time and always at the end.
+    """
+    scene = scene_from_case(case, params)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    state = State.empty()
+    inserter: Inserter | None = None
+    if initial is not None:
+        state = initial_state(initial, case.particles.material.density, params.geometry, case.has("walls"))
+    else:
+        inserter = Inserter(case, params)
+    dumps = case.output.dumps
+    record = RunRecord(
+        case_name=case.name, case_file=str(case.source) if case.source else None, case_text=case.text,
+        engine="minidem", engine_version=__version__,
+        command=["contactnet.engines.minidem.run", str(case.source or case.name)]
+        + (["--initial", str(initial)] if initial is not None and not isinstance(initial, AtomFrame) else []),
+        seed=case.seed, parameters=params.to_dict(),
+        pairs_pattern=PAIRS_PATTERN if "pairs" in dumps else None,
+        pair_keywords=list(PAIR_KEYWORDS), atom_columns=list(ATOM_COLUMNS),
+        particles_requested=state.n if inserter is None else case.particles.count,
+        extra={"log": LOG_NAME, "scene": SCENE_JSON, "initial": None if initial is None else str(initial)
+               if not isinstance(initial, AtomFrame) else "<AtomFrame>"},
+    )
+    write_json_atomic(out / SCENE_JSON, scene.describe())
+    write_record(out, record)
+    box = np.array(params.geometry.box, dtype=float)
+    log = RunLog(out / LOG_NAME)
+    log.header([f"# contactnet mini DEM {__version__}: case {case.name}, seed {case.seed}",
+                f"# dt = {scene.dt:.6g} s, terms: {', '.join(scene.term_names())}, "
+                f"tangential: {'history' if scene.friction else 'off'}",
+                f"# max_steps = {params.max_steps}, check every {params.check_every_steps} steps"])
+
+    sim = Simulation(scene, state)
+    every = max(1, round(case.output.every / scene.dt)) if case.output.every else None
+    check = params.check_every_steps
+    started = time.perf_counter()
+    status, ke = "time_limit", 0.0
+    last_written = -1
+    bar = tqdm(total=params.max_steps, unit="step", disable=not progress, desc=f"minidem {case.name}")
+    try:
+        if inserter is not None:
+            first = inserter.due(0, sim.state)
+            if first is not None:
+                sim.state.append(first)
+        sim.set_up()
+        while sim.state.step < params.max_steps:
+            new = inserter.due(sim.state.step, sim.state) if inserter is not None else None
+            sim.step(new)
+            s = sim.state
+            if every is not None and s.step % every == 0:
+                write_frame(out, s, sim.pair_term.last, box, dumps)
+                last_written = s.step
+            if s.step % check == 0:
+                all_in = inserter is None or inserter.done
+                settled, ke = _settled(s, case, all_in)
+                contacts = 0 if sim.pair_term.last is None else int(sim.pair_term.last.i.size)
+                log.row(s, contacts, ke, sim.neighbors.builds)
+                bar.update(check)
+                bar.set_postfix(inserted=s.n, vmax=f"{s.max_speed():.3g}")
+                if settled:
+                    status = "settled"
+                    break
+    except BaseException as exc:
+        record = replace(record, status="failed", message=f"{type(exc).__name__}: {exc}",
+                         wall_time=time.perf_counter() - started)
+        write_record(out, record)
+        raise
+    finally:
+        bar.close()
+    s = sim.state
+    if s.step != last_written:
+        write_frame(out, s, sim.pair_term.last, box, dumps)
+    _, ke = _settled(s, case, True)
+    engine_time = time.perf_counter() - started
+    log.line(f"# {status} at step {s.step} (t = {s.time:.6g} s), {s.n} particles, "
+             f"{engine_time:.3f} s, {s.n * s.step / max(engine_time, 1e-9):.4g} atom-steps/s")
+    log.close()
+    record = replace(
+        record, status=status, exit_code=0, wall_time=engine_time, engine_time=engine_time, steps=s.step,
+        simulated_time=s.time, particles_inserted=s.n, particles_final=s.n, max_speed=s.max_speed(),
+        kinetic_energy=ke,
+        message=(f"settled after {s.time:.4g} s" if status == "settled" else
+                 f"max_time {case.numerics.max_time} s reached before settling"),
+        extra={**record.extra, "neighbor_builds": sim.neighbors.builds,
+               "insertion_shortfall": 0 if inserter is None else inserter.requested - inserter.inserted},
+    )
+    write_record(out, record)
+    return record

@@ -1,0 +1,236 @@
+"""Force terms of the mini DEM, composed per case (jax-md style): each effect is one small term
+that adds its forces and torques, and a case gets exactly the terms of the effects it lists.
+
+The contact law is LIGGGHTS `hertz/stiffness` with `tangential history`, taken from the
+ContactLaw numbers of `contactnet.physics` (kn_ij, kt_ij, gamman_ij, gammat_ij, friction):
+    kn = kn_ij sqrt(R* d), gamman = gamman_ij M* sqrt(R* d), Fn = kn d - gamman vn
+    (vn < 0 while approaching; Fn >= 0 with limitForce)
+    shear += vtr dt, projected on the tangent plane; Ft = -kt shear, kt = kt_ij sqrt(R* d);
+    |Ft| > mu |Fn|: Ft scaled to mu |Fn| and shear = -Ft/kt; else Ft -= gammat vtr.
+Torques are -cr (n x Ft) with cr = R - d/2 (LIGGGHTS surface_model_default.h).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from ...physics import ContactLaw
+from .neighbors import NeighborList
+from .state import State
+from .walls import Wall
+
+
+@dataclass
+class Contacts:
+    """Touching contacts of one kind. i: (C,) particle index; j: (C,) partner index or None for
+    walls; n: (C, 3) unit normal from the partner to i; overlap, m_eff, r_eff, vn, cri: (C,);
+    crj: (C,) or None; vtr: (C, 3) relative tangential velocity at the contact point."""
+
+    i: np.ndarray
+    j: np.ndarray | None
+    n: np.ndarray
+    overlap: np.ndarray
+    m_eff: np.ndarray
+    r_eff: np.ndarray
+    vn: np.ndarray
+    vtr: np.ndarray
+    cri: np.ndarray
+    crj: np.ndarray | None
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # np.cross is several times slower than this on (C, 3) arrays
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+def _rowdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _tangential_kinematics(vr: np.ndarray, n: np.ndarray, spin_arm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Normal relative speed and relative tangential velocity of the contact points:
+    vn = vr.n, vtr = vr - vn n + n x (cri wi + crj wj) (spin_arm is the bracket)."""
+    vn = _rowdot(vr, n)
+    return vn, vr - vn[:, None] * n + _cross(n, spin_arm)
+
+
+def normal_force(law: ContactLaw, c: Contacts, limit_force: bool) -> np.ndarray:
+    """Kuwabara-Kono normal force of each contact as LIGGGHTS hertz/stiffness computes it."""
+    poly = np.sqrt(c.r_eff * c.overlap)
+    fn = law.kn_ij * poly * c.overlap - law.gamman_ij * c.m_eff * poly * c.vn
+    return np.maximum(fn, 0.0) if limit_force else fn
+
+
+class TangentialHistory:
+    """The spring-slider of LIGGGHTS `tangential history` with optional tangential damping."""
+
+    def __init__(self, law: ContactLaw, damping: bool):
+        self.law = law
+        self.damping = damping
+
+    def apply(self, c: Contacts, fn: np.ndarray, shear: np.ndarray, dt: float) -> np.ndarray:
+        """Update the shear history (C, 3) in place and return the tangential force on i (C, 3)."""
+        shear += c.vtr * dt
+        # rotate the history with the contact: remove what now points along the normal
+        shear -= _rowdot(shear, c.n)[:, None] * c.n
+        poly = np.sqrt(c.r_eff * c.overlap)
+        kt = self.law.kt_ij * poly
+        ft = -kt[:, None] * shear
+        ft_shear = kt * np.sqrt(_rowdot(shear, shear))
+        ft_friction = self.law.friction * np.abs(fn)
+        slide = ft_shear > ft_friction
+        if np.any(slide):
+            ratio = np.where(ft_shear[slide] > 0.0, ft_friction[slide] / np.where(ft_shear[slide] > 0.0, ft_shear[slide], 1.0), 0.0)
+            ft[slide] *= ratio[:, None]
+            shear[slide] = -ft[slide] / kt[slide][:, None]
+        if self.damping:
+            stick = ~slide
+            gammat = self.law.gammat_ij * c.m_eff[stick] * poly[stick]
+            ft[stick] -= gammat[:, None] * c.vtr[stick]
+        return ft
+
+
+class Term(Protocol):
+    name: str
+
+    def __call__(self, state: State, dt: float) -> None: ...
+
+
+class GravityTerm:
+    """Weight m g along -z."""
+
+    name = "gravity"
+
+    def __init__(self, g: float):
+        self.g = float(g)
+
+    def __call__(self, state: State, dt: float) -> None:
+        state.force[:, 2] -= state.mass * self.g
+
+
+def _scatter(n: int, idx: np.ndarray, values: np.ndarray, out: np.ndarray) -> None:
+    """out[idx] += values for repeated idx (bincount per component is faster than add.at)."""
+    for k in range(3):
+        out[:, k] += np.bincount(idx, weights=values[:, k], minlength=n)
+
+
+@dataclass
+class PairSnapshot:
+    """The last computed particle-particle contacts, for the pair dump."""
+
+    i: np.ndarray
+    j: np.ndarray
+    force: np.ndarray
+    force_normal: np.ndarray
+    overlap: np.ndarray
+
+
+class PairContactTerm:
+    """Particle-particle contacts from the neighbour list: normal force always, the tangential
+    spring-slider only if the case has friction (tangential=None skips it entirely)."""
+
+    name = "pair_contact"
+
+    def __init__(self, law: ContactLaw, limit_force: bool, neighbors: NeighborList,
+                 tangential: TangentialHistory | None):
+        self.law, self.limit_force, self.neighbors, self.tangential = law, limit_force, neighbors, tangential
+        self.last: PairSnapshot | None = None
+
+    def contacts(self, state: State) -> tuple[Contacts, np.ndarray]:
+        """Touching pairs of the neighbour list and their rows in it."""
+        p = self.neighbors.pairs
+        d = state.x[p.i] - state.x[p.j]
+        rsq = _rowdot(d, d)
+        radsum = state.radius[p.i] + state.radius[p.j]
+        rows = np.flatnonzero(rsq < radsum * radsum)
+        i, j = p.i[rows], p.j[rows]
+        r = np.sqrt(rsq[rows])
+        n = d[rows] / r[:, None]
+        overlap = radsum[rows] - r
+        ri, rj, mi, mj = state.radius[i], state.radius[j], state.mass[i], state.mass[j]
+        cri, crj = ri - 0.5 * overlap, rj - 0.5 * overlap
+        vn, vtr = _tangential_kinematics(state.v[i] - state.v[j], n,
+                                         cri[:, None] * state.omega[i] + crj[:, None] * state.omega[j])
+        return Contacts(i, j, n, overlap, mi * mj / (mi + mj), ri * rj / (ri + rj), vn, vtr, cri, crj), rows
+
+    def __call__(self, state: State, dt: float) -> None:
+        c, rows = self.contacts(state)
+        p = self.neighbors.pairs
+        fn = normal_force(self.law, c, self.limit_force)
+        f_normal = fn[:, None] * c.n
+        f = f_normal
+        if self.tangential is not None:
+            # contacts that ended lose their history (LIGGGHTS surfacesClose)
+            touching = np.zeros(p.n, bool)
+            touching[rows] = True
+            p.shear[~touching] = 0.0
+            shear = p.shear[rows]
+            ft = self.tangential.apply(c, fn, shear, dt)
+            p.shear[rows] = shear
+            f = f_normal + ft
+            t = _cross(c.n, ft)
+            _scatter(state.n, c.i, -c.cri[:, None] * t, state.torque)
+            _scatter(state.n, c.j, -c.crj[:, None] * t, state.torque)
+        _scatter(state.n, np.concatenate([c.i, c.j]), np.concatenate([f, -f]), state.force)
+        self.last = PairSnapshot(c.i, c.j, f, f_normal, c.overlap)
+
+
+class WallContactTerm:
+    """Particle-wall contacts with wall M* = m and R* = R, each wall with its own history."""
+
+    name = "wall_contact"
+
+    def __init__(self, law: ContactLaw, limit_force: bool, walls: list[Wall], tangential: TangentialHistory | None):
+        self.law, self.limit_force, self.walls, self.tangential = law, limit_force, walls, tangential
+        self.shear = np.zeros((0, len(walls), 3))
+
+    def __call__(self, state: State, dt: float) -> None:
+        if self.shear.shape[0] != state.n:     # particles were inserted
+            grown = np.zeros((state.n, len(self.walls), 3))
+            grown[: self.shear.shape[0]] = self.shear
+            self.shear = grown
+        for w, wall in enumerate(self.walls):
+            dist, normal = wall.gap(state.x)
+            touching = dist < state.radius
+            if self.tangential is not None:
+                self.shear[~touching, w] = 0.0
+            i = np.flatnonzero(touching)
+            if i.size == 0:
+                continue
+            n = np.ascontiguousarray(normal[i])
+            overlap = state.radius[i] - dist[i]
+            cri = state.radius[i] - 0.5 * overlap
+            vn, vtr = _tangential_kinematics(state.v[i], n, cri[:, None] * state.omega[i])
+            c = Contacts(i, None, n, overlap, state.mass[i], state.radius[i], vn, vtr, cri, None)
+            fn = normal_force(self.law, c, self.limit_force)
+            f = fn[:, None] * n
+            if self.tangential is not None:
+                shear = self.shear[i, w]
+                ft = self.tangential.apply(c, fn, shear, dt)
+                self.shear[i, w] = shear
+                f = f + ft
+                # each particle touches a given wall once: plain fancy-index assignment is safe
+                state.torque[i] -= cri[:, None] * _cross(n, ft)
+            state.force[i] += f
+
+
+class ForceField:
+    """The step's force computation: zero forces and torques, then every term in order."""
+
+    def __init__(self, terms: list[Term]):
+        self.terms = list(terms)
+
+    @property
+    def names(self) -> list[str]:
+        return [t.name for t in self.terms]
+
+    def __call__(self, state: State, dt: float) -> None:
+        state.force[:] = 0.0
+        state.torque[:] = 0.0
+        for term in self.terms:
+            term(state, dt)

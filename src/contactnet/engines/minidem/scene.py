@@ -1,0 +1,116 @@
+"""The mini DEM's scene: everything a run needs, resolved from a Case and its CaseParameters,
+and the refusal of whatever the engine does not implement (before anything runs)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from ...case import Case
+from ...errors import ContactnetError, locate
+from ...parameters import CaseParameters, Geometry
+from ...physics import ContactLaw
+from .forces import ForceField, GravityTerm, PairContactTerm, TangentialHistory, Term, WallContactTerm
+from .neighbors import NeighborList
+from .walls import Wall, container_walls
+
+# Effects this engine computes; anything else a case lists is refused by name.
+IMPLEMENTED_EFFECTS = frozenset({"gravity", "walls", "friction", "tangential_damping"})
+IMPLEMENTED_MODELS = ("kuwabara_kono",)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A resolved mini DEM scene. gravity is None without the gravity effect; walls is empty
+    without the walls effect; friction switches the tangential spring-slider on."""
+
+    dt: float
+    pair_law: ContactLaw
+    wall_law: ContactLaw
+    density: float
+    skin: float
+    limit_force: bool = True
+    gravity: float | None = None
+    walls: tuple[Wall, ...] = ()
+    friction: bool = False
+    tangential_damping: bool = False
+    geometry: Geometry | None = None
+    effects: frozenset[str] = field(default_factory=frozenset)
+
+    def describe(self) -> dict:
+        """The scene as plain data, written to scene.json beside the run."""
+        return {
+            "engine": "minidem",
+            "timestep": self.dt,
+            "effects": sorted(self.effects),
+            "terms": self.term_names(),
+            "gravity": self.gravity,
+            "limit_force": self.limit_force,
+            "skin": self.skin,
+            "density": self.density,
+            "walls": [w.describe() for w in self.walls],
+            "pair_law": self.pair_law.__dict__,
+            "wall_law": self.wall_law.__dict__,
+            "integrator": "velocity Verlet (nve/sphere), I = 2/5 m R^2",
+            "normal_model": "hertz/stiffness (Kuwabara-Kono)",
+            "tangential_model": "history" if self.friction else "off",
+            "neighbor_list": "cell list, rebuilt when a particle moved more than skin/2",
+        }
+
+    def term_names(self) -> list[str]:
+        names = ["pair_contact"]
+        if self.walls:
+            names.append("wall_contact")
+        if self.gravity is not None:
+            names.append("gravity")
+        return names
+
+
+def refuse_unsupported(case: Case) -> None:
+    """Raise ContactnetError naming the first feature of `case` this engine does not implement."""
+    where = case.source or "<case>"
+    missing = sorted(case.effects - IMPLEMENTED_EFFECTS)
+    if missing:
+        raise ContactnetError(
+            f"the mini DEM does not implement the effect(s) {', '.join(repr(m) for m in missing)}",
+            locate(where, key="effects.enabled"),
+            "remove them from effects.enabled, or run with the LIGGGHTS engine (--engine liggghts)")
+    if case.contact.model not in IMPLEMENTED_MODELS:
+        raise ContactnetError(
+            f"the mini DEM does not implement contact.model = {case.contact.model!r} "
+            f"(it implements {', '.join(IMPLEMENTED_MODELS)})",
+            locate(where, key="contact.model"),
+            "use contact.model = 'kuwabara_kono', or run with the LIGGGHTS engine (--engine liggghts)")
+    if case.output.vtk:
+        raise ContactnetError("the mini DEM does not write VTK dumps (output.vtk = true)",
+                              locate(where, key="output.vtk"),
+                              "set output.vtk = false (the text dumps are written), or run with LIGGGHTS")
+
+
+def scene_from_case(case: Case, params: CaseParameters) -> Scene:
+    """The scene of a case: its laws and time step from `params`, only the effects it lists."""
+    refuse_unsupported(case)
+    return Scene(
+        dt=params.timestep, pair_law=params.pair, wall_law=params.wall,
+        density=case.particles.material.density,
+        skin=case.numerics.skin_in_diameters * case.particles.diameter,
+        limit_force=case.contact.limit_force,
+        gravity=case.gravity if case.has("gravity") else None,
+        walls=tuple(container_walls(params.geometry)) if case.has("walls") else (),
+        friction=case.has("friction"),
+        tangential_damping=case.has("tangential_damping"),
+        geometry=params.geometry,
+        effects=case.effects,
+    )
+
+
+def build_force_field(scene: Scene, neighbors: NeighborList) -> ForceField:
+    """Compose the force loop from the scene's effects and no others."""
+    def tangential(law: ContactLaw) -> TangentialHistory | None:
+        return TangentialHistory(law, scene.tangential_damping) if scene.friction else None
+
+    terms: list[Term] = [PairContactTerm(scene.pair_law, scene.limit_force, neighbors, tangential(scene.pair_law))]
+    if scene.walls:
+        terms.append(WallContactTerm(scene.wall_law, scene.limit_force, list(scene.walls), tangential(scene.wall_law)))
+    if scene.gravity is not None:
+        terms.append(GravityTerm(scene.gravity))
+    return ForceField(terms)

@@ -1,0 +1,83 @@
+"""The particle state of the mini DEM: positions, velocities, spins and what is derived from radii.
+
+Arrays are (N,) or (N, 3), SI units. Particles are only ever appended (insertion), never
+removed, so an index keeps naming the same particle for the whole run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ...physics import sphere_mass
+
+# Solid sphere: I = 2/5 m R^2 (LIGGGHTS fix nve/sphere uses the same INERTIA = 0.4).
+SPHERE_INERTIA_FACTOR = 0.4
+
+
+@dataclass
+class State:
+    """Spheres with translation and rotation.
+
+    ids, types: (N,) int64. x, v, omega, force, torque: (N, 3) float64. radius, mass,
+    inertia: (N,) float64. time is the simulated time [s], step the number of steps taken.
+    """
+
+    ids: np.ndarray
+    types: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    radius: np.ndarray
+    mass: np.ndarray
+    inertia: np.ndarray
+    force: np.ndarray = field(default=None)   # type: ignore[assignment]
+    torque: np.ndarray = field(default=None)  # type: ignore[assignment]
+    step: int = 0
+    time: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.force is None:
+            self.force = np.zeros_like(self.x)
+        if self.torque is None:
+            self.torque = np.zeros_like(self.x)
+
+    @property
+    def n(self) -> int:
+        return int(self.ids.shape[0])
+
+    @classmethod
+    def empty(cls) -> "State":
+        z3 = np.zeros((0, 3))
+        z = np.zeros(0)
+        return cls(np.zeros(0, np.int64), np.zeros(0, np.int64), z3, z3.copy(), z3.copy(), z, z.copy(), z.copy())
+
+    @classmethod
+    def spheres(cls, x, radius, density: float, v=None, omega=None, ids=None, types=None) -> "State":
+        """Spheres of one material at positions x (N, 3) with radii (N,) or one radius."""
+        x = np.array(x, dtype=float).reshape(-1, 3)
+        n = x.shape[0]
+        radius = np.broadcast_to(np.asarray(radius, dtype=float), (n,)).copy()
+        mass = sphere_mass(radius, density)
+        return cls(
+            ids=np.arange(1, n + 1, dtype=np.int64) if ids is None else np.asarray(ids, np.int64).copy(),
+            types=np.ones(n, np.int64) if types is None else np.asarray(types, np.int64).copy(),
+            x=x,
+            v=np.zeros((n, 3)) if v is None else np.array(v, dtype=float).reshape(n, 3),
+            omega=np.zeros((n, 3)) if omega is None else np.array(omega, dtype=float).reshape(n, 3),
+            radius=radius, mass=mass, inertia=SPHERE_INERTIA_FACTOR * mass * radius ** 2,
+        )
+
+    def append(self, other: "State") -> None:
+        """Add the particles of `other` (already carrying their ids) at the end."""
+        for name in ("ids", "types", "x", "v", "omega", "radius", "mass", "inertia", "force", "torque"):
+            setattr(self, name, np.concatenate([getattr(self, name), getattr(other, name)]))
+
+    def kinetic_energy(self) -> np.ndarray:
+        """Translational plus rotational kinetic energy of each particle, (N,)."""
+        return 0.5 * self.mass * np.einsum("ij,ij->i", self.v, self.v) + \
+            0.5 * self.inertia * np.einsum("ij,ij->i", self.omega, self.omega)
+
+    def max_speed(self) -> float:
+        return float(np.sqrt(np.max(np.einsum("ij,ij->i", self.v, self.v)))) if self.n else 0.0
