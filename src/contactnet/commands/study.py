@@ -1,0 +1,49 @@
+"""`contactnet study CASE --vary NAME=v1,v2 [--vary ...] -o DIR`: what accuracy costs in time."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ..case import load_case
+from ..errors import ContactnetError
+from ..study import default_jobs, run_study
+from ..study_grid import PARAMETER_HELP, build_axes, expand_grid
+from ..study_report import write_outputs
+
+ENGINES = ("liggghts", "minidem")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("case", help="case file (TOML)")
+    parser.add_argument("--vary", action="append", default=[], metavar="NAME=V1,V2,...",
+                        help="a parameter and its values; several flags make a grid. "
+                        + "; ".join(f"{k}: {v}" for k, v in PARAMETER_HELP.items()))
+    parser.add_argument("-o", "--output", required=True, help="study folder (rerun to resume)")
+    parser.add_argument("--engine", choices=ENGINES, default="liggghts", help="engine for every point")
+    parser.add_argument("--jobs", type=int, default=None,
+                        help="points run in parallel (default: one per core)")
+    parser.add_argument("--dry-run", action="store_true", help="list the points and stop")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+def main(args: argparse.Namespace) -> int:
+    axes = build_axes(args.vary)
+    if args.jobs is not None and args.jobs < 1:
+        raise ContactnetError(f"--jobs {args.jobs} must be at least 1", "contactnet study --jobs",
+                              "give a positive number of parallel points")
+    case = load_case(args.case)
+    if args.dry_run:
+        for point in expand_grid(axes):
+            print(point)
+        return 0
+    out = Path(args.output)
+    results = run_study(case, axes, out, engine=args.engine, jobs=args.jobs or default_jobs(args.engine),
+                        progress=not args.quiet)
+    paths = write_outputs(results, axes, out)
+    if not args.quiet:
+        for name, path in paths.items():
+            print(f"{name}: {path}", file=sys.stderr)
+    print(paths["md"].read_text(encoding="utf-8"))
+    return 0
