@@ -1,0 +1,43 @@
+"""`contactnet paper`: reproduce the paper's six cases with several seeds and judge its claims."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..engines import ENGINES
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("-o", "--out", type=Path, default=Path("results/paper"),
+                        help="output folder: runs/, figures/, claims.json, report.html (default results/paper)")
+    parser.add_argument("--cases", type=Path, default=Path("cases/paper"),
+                        help="folder of case files (default cases/paper; cases/smoke for the small ones)")
+    parser.add_argument("--seeds", type=int, default=3, help="seeds per case: case.seed + k, k = 0..N-1 (default 3)")
+    parser.add_argument("--np", type=int, default=1, help="LIGGGHTS processes per run (mpirun -np; default 1)")
+    parser.add_argument("--engine", choices=ENGINES, default="auto", help="simulation engine (default auto)")
+    parser.add_argument("--rerun", action="store_true", help="rerun cases whose settled runs exist")
+    parser.add_argument("--only", default="", help="comma-separated case names to run (default: all)")
+    parser.add_argument("--modulus-case", default="cuboid_in_volume",
+                        help="case rerun with the 'standard' effective modulus for the modulus row "
+                             "(default cuboid_in_volume; 'none' to skip)")
+    parser.add_argument("--modulus-seeds", type=int, default=1, help="seeds of the modulus variant (default 1)")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
+
+
+def main(args: argparse.Namespace) -> int:
+    from ..paper import PaperOptions, reproduce
+
+    only = tuple(s.strip() for s in args.only.split(",") if s.strip())
+    modulus_case = None if args.modulus_case.lower() == "none" else args.modulus_case
+    options = PaperOptions(out_dir=args.out, cases_dir=args.cases, seeds=args.seeds, np=args.np,
+                           engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
+                           modulus_seeds=args.modulus_seeds, progress=not args.quiet)
+    result = reproduce(options)
+    table = result.table
+    width = max(len(c.key) for c in table.claims)
+    for claim in table.claims:
+        print(f"{claim.key:<{width}}  {claim.verdict}")
+    print(f"claims.json and report.html in {args.out} ({result.wall_time:.0f} s)")
+    failed = [s for r in result.cases for s in r.runs if s.error]
+    return 1 if failed else 0

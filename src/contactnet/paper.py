@@ -1,0 +1,346 @@
+"""Reproduce the paper: run its six cases with several seeds, analyse them, judge its claims.
+
+Layout of the output folder:
+    runs/<case>/seed<k>/            one run folder per case and seed (never committed)
+    runs/<case>/seed<k>/analysis/   the analysis of that run (maps.npz, summary.json, figures)
+    figures/<case>.png              the four-panel figure (paper Figs 4-8) of the first seed
+    figures/comparison.png          six P maps on one colour scale and their θ profiles
+    claims.json                     the claims table, machine-readable
+    report.html                     parameters, figures, statistics and the claims table
+
+A run whose run.json says "settled" is reused unless `rerun`; its analysis is reused when its
+maps.npz and summary.json exist. Seed k of a case is case.seed + k, so seed 0 is the case's
+own run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from . import claims as claims_mod
+from .case import Case, load_case
+from .errors import ContactnetError
+from .projection import ContactMap
+from .runrecord import is_run_folder, read_record, write_json_atomic
+
+PAPER_PARTICLES = 3000            # the paper's assembly size (PHYSICS.md)
+SETTLED = "settled"
+ANALYSIS_DIR = "analysis"
+MODULUS_VARIANT_SUFFIX = "_standard_modulus"
+# The paper's figure of each case (cuboid dispersed has none: it completes the grid).
+PAPER_FIGURE = {"cuboid_centric": "Fig. 4", "cuboid_in_volume": "Fig. 5", "cylinder_centric": "Fig. 6",
+                "cylinder_in_volume": "Fig. 7", "cylinder_dispersed": "Fig. 8",
+                "cuboid_dispersed": "(no figure in the paper)"}
+CASE_ORDER = ("cuboid_centric", "cuboid_in_volume", "cuboid_dispersed",
+              "cylinder_centric", "cylinder_in_volume", "cylinder_dispersed")
+
+
+@dataclass
+class PaperOptions:
+    """What to reproduce and how: the case folder, seeds, engine, processes, reuse."""
+
+    out_dir: Path
+    cases_dir: Path = Path("cases/paper")
+    seeds: int = 3
+    np: int = 1
+    engine: str = "auto"
+    rerun: bool = False
+    only: tuple[str, ...] = ()
+    modulus_case: str | None = "cuboid_in_volume"
+    modulus_seeds: int = 1
+    progress: bool = True
+
+
+@dataclass
+class SeedRun:
+    """One analysed run: where it lives, its record, statistics and claim measures."""
+
+    case_name: str
+    seed_index: int
+    seed: int
+    run_dir: Path
+    analysis_dir: Path
+    status: str
+    wall_time: float | None
+    reused: bool
+    summary: dict[str, Any]
+    measures: claims_mod.RunMeasures | None
+    figure: Path | None
+    error: str = ""
+
+
+@dataclass
+class CaseResult:
+    case: Case
+    runs: list[SeedRun] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.case.name
+
+    @property
+    def scale(self) -> str:
+        n = self.case.particles.count
+        return "full-size" if n >= PAPER_PARTICLES else f"smoke-scale ({n} of {PAPER_PARTICLES} spheres)"
+
+    def measures(self) -> list[claims_mod.RunMeasures]:
+        return [r.measures for r in self.runs if r.measures is not None]
+
+
+@dataclass
+class PaperResult:
+    options: PaperOptions
+    cases: list[CaseResult]
+    variant: CaseResult | None
+    table: claims_mod.ClaimsTable
+    wall_time: float
+    machine: dict[str, Any]
+    comparison_figure: Path | None
+    not_run: list[str]
+
+
+# --------------------------------------------------------------------------- machine
+
+def machine_info() -> dict[str, Any]:
+    """nproc, CPU model, memory and platform of this machine (for the report's timings)."""
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem_gb = None
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal"):
+                mem_gb = round(int(line.split()[1]) / 1024 ** 2, 1)
+                break
+    except OSError:
+        pass
+    return {"nproc": os.cpu_count(), "cpu_model": model or platform.processor(), "memory_gb": mem_gb,
+            "platform": platform.platform(), "python": sys.version.split()[0]}
+
+
+# --------------------------------------------------------------------------- cases
+
+def load_cases(cases_dir: Path, only: tuple[str, ...] = ()) -> list[Case]:
+    """The case files of a folder, in the paper's order (cuboid first), optionally a subset."""
+    cases_dir = Path(cases_dir)
+    files = sorted(cases_dir.glob("*.toml"))
+    if not files:
+        raise ContactnetError(f"no case files (*.toml) in {cases_dir}", str(cases_dir),
+                              "give --cases a folder such as cases/paper or cases/smoke")
+    cases = [load_case(f) for f in files]
+    if only:
+        unknown = set(only) - {c.name for c in cases}
+        if unknown:
+            raise ContactnetError(f"unknown case(s) {', '.join(sorted(unknown))}", str(cases_dir),
+                                  f"choose from {', '.join(c.name for c in cases)}")
+        cases = [c for c in cases if c.name in only]
+    rank = {name: i for i, name in enumerate(CASE_ORDER)}
+    return sorted(cases, key=lambda c: (rank.get(c.name, len(rank)), c.name))
+
+
+def seeded(case: Case, k: int) -> Case:
+    """Seed k of a case: case.seed + k (seed 0 is the case's own)."""
+    return replace(case, seed=case.seed + k)
+
+
+def with_standard_modulus(case: Case) -> Case:
+    """The same case with Hertz's effective modulus ('standard') instead of the printed one."""
+    return replace(case, name=case.name + MODULUS_VARIANT_SUFFIX,
+                   contact=replace(case.contact, effective_modulus="standard"))
+
+
+# --------------------------------------------------------------------------- one seed
+
+def _settled(run_dir: Path) -> bool:
+    if not is_run_folder(run_dir):
+        return False
+    try:
+        return read_record(run_dir).status == SETTLED
+    except ContactnetError:
+        return False
+
+
+def _log(options: PaperOptions, text: str) -> None:
+    if options.progress:
+        print(f"[paper] {text}", file=sys.stderr, flush=True)
+
+
+def _figure_of(analysis_dir: Path) -> Path | None:
+    """The analysis's four-panel figure (network*.png), or its first PNG."""
+    for pattern in ("network*.png", "*.png"):
+        found = sorted(analysis_dir.glob(pattern))
+        if found:
+            return found[0]
+    return None
+
+
+def load_map(analysis_dir: Path) -> ContactMap:
+    """The ContactMap of an analysis folder, from its maps.npz (export's file contract)."""
+    from .export import MAPS_FILE
+    path = Path(analysis_dir) / MAPS_FILE
+    try:
+        with np.load(path) as data:
+            return claims_mod.map_from_arrays(data["counts"], data["force_map"])
+    except (OSError, KeyError, ValueError) as exc:
+        raise ContactnetError(f"cannot read the maps of an analysis: {exc}", str(path),
+                              "rerun the case with --rerun") from None
+
+
+def _load_summary(analysis_dir: Path) -> dict[str, Any]:
+    from .export import SUMMARY_FILE
+    try:
+        return json.loads((Path(analysis_dir) / SUMMARY_FILE).read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return {}
+
+
+def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
+             run_case: Callable[..., Any], analyze_run: Callable[..., Any]) -> SeedRun:
+    """Run (or reuse) and analyse seed k of a case; a failure is recorded, not raised."""
+    from .export import MAPS_FILE, SUMMARY_FILE
+    seeded_case = seeded(case, k)
+    run_dir = case_dir / f"seed{k}"
+    analysis_dir = run_dir / ANALYSIS_DIR
+    reused = _settled(run_dir) and not options.rerun
+    try:
+        if not reused:
+            _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running")
+            run_case(seeded_case, run_dir, engine=options.engine, np=options.np, force=True,
+                     progress=options.progress)
+        record = read_record(run_dir)
+        if record.status != SETTLED:
+            raise ContactnetError(f"run ended '{record.status}', not settled: {record.message}", str(run_dir),
+                                  "raise numerics.max_time of the case, or look at log.liggghts")
+        fresh = (analysis_dir / MAPS_FILE).is_file() and (analysis_dir / SUMMARY_FILE).is_file()
+        if not (reused and fresh):
+            _log(options, f"{case.name} seed{k}: analysing")
+            analyze_run(run_dir, analysis_dir)
+        cmap = load_map(analysis_dir)
+        measures = claims_mod.measure_map(cmap, seed=seeded_case.seed)
+        return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,
+                       record.wall_time, reused, _load_summary(analysis_dir), measures,
+                       _figure_of(analysis_dir))
+    except ContactnetError as exc:
+        _log(options, f"{case.name} seed{k}: FAILED: {exc.what}")
+        status = read_record(run_dir).status if is_run_folder(run_dir) else "failed"
+        return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, status, None, reused,
+                       {}, None, None, error=exc.what)
+
+
+def run_case_seeds(case: Case, seeds: int, runs_dir: Path, options: PaperOptions,
+                   run_case: Callable[..., Any], analyze_run: Callable[..., Any]) -> CaseResult:
+    result = CaseResult(case)
+    for k in range(seeds):
+        result.runs.append(run_seed(case, k, runs_dir / case.name, options, run_case, analyze_run))
+    return result
+
+
+# --------------------------------------------------------------------------- the whole
+
+def _default_backends() -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """The runner and the analysis, imported late: they are separate modules of the package."""
+    try:
+        from .engines import run_case
+        from .analysis import analyze_run
+    except ImportError as exc:
+        raise ContactnetError(f"the runner or the analysis is not available: {exc}", "contactnet.engines",
+                              "update the checkout: contactnet paper needs engines.run_case and "
+                              "analysis.analyze_run") from None
+    return run_case, analyze_run
+
+
+def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = None,
+              analyze_run: Callable[..., Any] | None = None) -> PaperResult:
+    """Run, analyse and judge every case; write figures, claims.json and report.html.
+
+    `run_case` and `analyze_run` default to contactnet.engines.run_case and
+    contactnet.analysis.analyze_run (they are parameters so that a test can substitute them).
+    """
+    from . import report
+    if run_case is None or analyze_run is None:
+        default_run, default_analyze = _default_backends()
+        run_case = run_case or default_run
+        analyze_run = analyze_run or default_analyze
+    if options.seeds < 1:
+        raise ContactnetError(f"--seeds {options.seeds} must be at least 1", "--seeds", "give --seeds 1 or more")
+    start = time.perf_counter()
+    out = Path(options.out_dir)
+    runs_dir = out / "runs"
+    cases = load_cases(options.cases_dir, options.only)
+    results = [run_case_seeds(c, options.seeds, runs_dir, options, run_case, analyze_run) for c in cases]
+
+    variant = None
+    not_run: list[str] = []
+    base = next((c for c in cases if c.name == options.modulus_case), None)
+    if options.modulus_case and base is not None and options.modulus_seeds > 0:
+        variant = run_case_seeds(with_standard_modulus(base), options.modulus_seeds, runs_dir, options,
+                                 run_case, analyze_run)
+    elif options.modulus_case:
+        not_run.append(f"modulus variant of {options.modulus_case}: that case is not in this reproduction")
+
+    per_case = {r.name: r.measures() for r in results}
+    for r in results:
+        for s in r.runs:
+            if s.error:
+                not_run.append(f"{r.name} seed{s.seed_index}: {s.error}")
+    modulus = (base.name, variant.measures()) if variant is not None and base is not None else None
+    table = claims_mod.claims_table(per_case, modulus)
+
+    figures_dir = out / "figures"
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    for r in results:
+        first = next((s for s in r.runs if s.figure is not None), None)
+        target = figures_dir / f"{r.name}.png"
+        if first is not None:
+            report.shrink_png(first.figure, target)
+        elif target.exists():
+            target.unlink()     # a figure left by an earlier invocation would not be this run's
+    maps = {r.name: load_map(s.analysis_dir) for r in results
+            for s in r.runs[:1] if s.measures is not None}
+    comparison = report.comparison_figure(maps, figures_dir / "comparison.png") if maps else None
+
+    result = PaperResult(options, results, variant, table, time.perf_counter() - start,
+                         machine_info(), comparison, not_run)
+    write_json_atomic(out / "claims.json", claims_json(result))
+    report.write_report(result, out / "report.html")
+    _log(options, f"done in {result.wall_time:.0f} s: {out / 'report.html'}")
+    return result
+
+
+def claims_json(result: PaperResult) -> dict[str, Any]:
+    """claims.json: the claims table plus the runs, seeds, scales, machine and wall time."""
+    def case_entry(r: CaseResult) -> dict[str, Any]:
+        return {"name": r.name, "scale": r.scale, "particles": r.case.particles.count,
+                "source": str(r.case.source) if r.case.source else None,
+                "effective_modulus": r.case.contact.effective_modulus,
+                "runs": [{"seed_index": s.seed_index, "seed": s.seed, "status": s.status,
+                          "wall_time": s.wall_time, "reused": s.reused, "error": s.error,
+                          "run_dir": str(s.run_dir),
+                          "measures": s.measures.values if s.measures else None,
+                          "bootstrap_sigma": s.measures.sigmas if s.measures else None,
+                          "ring_p_value": s.measures.ring_p_value if s.measures else None,
+                          "n_contacts": s.measures.n_contacts if s.measures else None}
+                         for s in r.runs]}
+
+    o = result.options
+    return {"command": {"cases_dir": str(o.cases_dir), "seeds": o.seeds, "np": o.np, "engine": o.engine,
+                        "rerun": o.rerun, "only": list(o.only), "modulus_case": o.modulus_case,
+                        "modulus_seeds": o.modulus_seeds},
+            "wall_time_s": result.wall_time, "machine": result.machine,
+            "cases": [case_entry(r) for r in result.cases],
+            "modulus_variant": case_entry(result.variant) if result.variant else None,
+            "not_run": result.not_run, **result.table.to_dict()}

@@ -1,0 +1,195 @@
+"""The reproduction's report: the comparison sheet (figure) and report.html (Jinja template).
+
+The HTML refers to its images by paths relative to itself (figures/...), so the folder can be
+opened from file:// or moved as a whole. The template lives in report_templates/ next to this
+module (package data `report_templates/*.j2`).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Mapping
+
+import jinja2
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .export import atomic_path  # noqa: E402
+from .plots import PHI_TICKS, THETA_TICKS  # noqa: E402
+from .projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
+from .stats import theta_profile  # noqa: E402
+
+if TYPE_CHECKING:
+    from .paper import PaperResult
+
+TEMPLATE_DIR = Path(__file__).with_name("report_templates")
+TEMPLATE = "report.html.j2"
+# Colour scale of the comparison sheet: the 99.5th percentile of all six maps' P, so that a few
+# very full cells (lattice spots) do not wash out the rest, and all maps share it.
+SHARED_SCALE_PERCENTILE = 99.5
+FIGURE_MAX_WIDTH = 1100
+
+
+def comparison_figure(maps: Mapping[str, ContactMap], path: Path) -> Path:
+    """The cases' P maps side by side on ONE colour scale, and their θ profiles per steradian.
+
+    Maps in a 2 x 3 grid (θ downward, as the analysis draws them), then one panel with every
+    case's θ profile and the isotropic 1/4π. Saved as PNG through a temporary name.
+    """
+    names = list(maps)
+    vmax = float(np.percentile(np.concatenate([m.probability.ravel() for m in maps.values()]),
+                               SHARED_SCALE_PERCENTILE)) or None
+    ncols = 3
+    nrows = math.ceil(len(names) / ncols)
+    fig = plt.figure(figsize=(15, 3.6 * nrows + 4.2))
+    gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1.0] * nrows + [1.15])
+    image = None
+    for i, name in enumerate(names):
+        ax = fig.add_subplot(gs[i // ncols, i % ncols])
+        image = ax.imshow(maps[name].probability, origin="upper", extent=(0, 2 * math.pi, math.pi, 0),
+                          aspect="auto", cmap="viridis", vmin=0.0, vmax=vmax, interpolation="nearest")
+        ax.set_xticks(*PHI_TICKS)
+        ax.set_yticks(*THETA_TICKS)
+        ax.set_title(f"{name.replace('_', ' ')}  ({maps[name].total // 2} contacts)", fontsize=10)
+        ax.set_xlabel("φ [rad]")
+        ax.set_ylabel("θ [rad]")
+    if image is not None:
+        fig.colorbar(image, ax=fig.axes, label=f"P (one scale; clipped at the {SHARED_SCALE_PERCENTILE:g}th percentile)",
+                     shrink=0.6, location="right")
+    ax = fig.add_subplot(gs[nrows, :])
+    for name, m in maps.items():
+        profile = theta_profile(m.probability, m.binning)
+        ax.plot(np.degrees(m.binning.theta_centres), profile.density, label=name.replace("_", " "), lw=1.2)
+    ax.axhline(ISOTROPIC_DENSITY, color="k", ls="--", lw=0.8, label="isotropic 1/4π")
+    for lo, hi in ((30, 35), (145, 150)):
+        ax.axvspan(lo, hi, color="grey", alpha=0.15)
+    ax.set_yscale("log")
+    ax.set_xlim(0, 180)
+    ax.set_xlabel("θ [°] (grey: the paper's bands 30-35° and 145-150°)")
+    ax.set_ylabel("density per steradian")
+    ax.legend(ncol=4, fontsize=8)
+    with atomic_path(Path(path)) as tmp:
+        fig.savefig(tmp, format="png", dpi=80)
+    plt.close(fig)
+    return shrink_png(Path(path), Path(path))
+
+
+def shrink_png(source: Path, target: Path, max_width: int = FIGURE_MAX_WIDTH) -> Path:
+    """Copy a PNG scaled down to max_width pixels and quantised to 256 colours.
+
+    The analysis draws its four panels at 130 dpi (about 1800 px, ~0.5 MB); the report shows
+    them at most ~1200 px wide, and the committed results must stay under 2 MB.
+    """
+    from PIL import Image
+    with Image.open(source) as img:
+        img = img.convert("RGB")
+        if img.width > max_width:
+            img = img.resize((max_width, round(img.height * max_width / img.width)), Image.LANCZOS)
+        img = img.quantize(colors=256)
+        with atomic_path(Path(target)) as tmp:
+            img.save(tmp, format="PNG", optimize=True)
+    return Path(target)
+
+
+def _number(value: Any, digits: int = 4) -> str:
+    """A summary value for a table cell: numbers to `digits` significant digits."""
+    if isinstance(value, bool) or value is None:
+        return "—" if value is None else str(value)
+    if isinstance(value, (int, np.integer)):
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.{digits}g}" if math.isfinite(value) else "—"
+    if isinstance(value, str):
+        try:
+            return _number(float(value), digits)
+        except ValueError:
+            return value
+    if isinstance(value, Mapping):
+        for key in ("mean", "value", "anisotropy", "deviator_norm"):
+            if key in value:
+                return _number(value[key], digits)
+        return json.dumps(value)[:80]
+    if isinstance(value, (list, tuple)):
+        return json.dumps(np.round(np.asarray(value, dtype=float), 3).tolist())
+    return str(value)
+
+
+STAT_KEYS = ("n_particles", "n_contacts", "coordination_number", "packing_fraction_core",
+             "equator_fraction", "fabric_tensor", "timestep")
+
+
+def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
+    """Everything the template shows, as plain values (paths relative to the report)."""
+    from .paper import PAPER_FIGURE
+
+    def rel(path: Path | None) -> str | None:
+        return os.path.relpath(path, out_dir) if path is not None else None
+
+    cases = []
+    for r in result.cases:
+        c = r.case
+        first = next((s for s in r.runs if s.measures is not None), None)
+        stats = {k: _number(first.summary.get(k)) for k in STAT_KEYS} if first else {}
+        figure = out_dir / "figures" / f"{r.name}.png"
+        cases.append({
+            "name": r.name, "title": r.name.replace("_", " "), "scale": r.scale,
+            "full": r.case.particles.count >= 3000, "paper_figure": PAPER_FIGURE.get(r.name, ""),
+            "description": c.description, "particles": c.particles.count, "diameter_mm": c.particles.diameter * 1e3,
+            "container": c.container.shape, "width_d": c.container.width_in_diameters,
+            "height_d": c.container.height_in_diameters, "filling": c.filling.method,
+            "modulus": c.contact.effective_modulus, "E_MPa": c.particles.material.youngs_modulus / 1e6,
+            "nu": c.particles.material.poisson_ratio, "friction": c.particles.friction,
+            "rayleigh_fraction": c.numerics.timestep_rayleigh_fraction,
+            "runs": [{"k": s.seed_index, "seed": s.seed, "status": s.status, "reused": s.reused,
+                      "wall_time": _number(s.wall_time, 3), "error": s.error,
+                      "contacts": s.measures.n_contacts if s.measures else None} for s in r.runs],
+            "stats": stats,
+            "figure": rel(figure) if figure.is_file() else None,
+        })
+    table = result.table
+    variant = None
+    if result.variant is not None:
+        v = result.variant
+        variant = {"name": v.name, "runs": [{"k": s.seed_index, "seed": s.seed, "status": s.status,
+                                             "wall_time": _number(s.wall_time, 3), "error": s.error}
+                                            for s in v.runs]}
+    o = result.options
+    command = (f"contactnet paper -o {o.out_dir} --cases {o.cases_dir} --seeds {o.seeds} --np {o.np} "
+               f"--engine {o.engine}" + (" --rerun" if o.rerun else "") +
+               (f" --only {','.join(o.only)}" if o.only else ""))
+    siblings = []
+    for other in sorted(out_dir.glob("*/report.html")):
+        siblings.append(rel(other))
+    return {
+        "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "command": command, "wall_time": result.wall_time, "machine": result.machine,
+        "cases": cases, "case_names": table.cases, "claims": table.claims,
+        "decision_rule": table.decision_rule, "variant": variant,
+        "comparison": rel(result.comparison_figure), "not_run": result.not_run,
+        "seeds": o.seeds, "siblings": siblings,
+        "all_full": all(c["full"] for c in cases), "any_full": any(c["full"] for c in cases),
+    }
+
+
+def render_report(context: Mapping[str, Any]) -> str:
+    """report.html's text from the Jinja template and a context built by _context."""
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(TEMPLATE_DIR),
+                             autoescape=jinja2.select_autoescape(["html", "j2"]),
+                             undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    return env.get_template(TEMPLATE).render(**context)
+
+
+def write_report(result: "PaperResult", path: Path) -> Path:
+    """Render report.html next to its figures (through a temporary name)."""
+    path = Path(path)
+    html = render_report(_context(result, path.parent))
+    with atomic_path(path) as tmp:
+        tmp.write_text(html, encoding="utf-8")
+    return path

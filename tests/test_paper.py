@@ -1,0 +1,124 @@
+"""The reproduction's orchestration with substitute engine and analysis (no LIGGGHTS).
+
+The substitutes write what the real ones write (run.json, maps.npz, summary.json, a figure),
+from synthetic normals whose claims are known, so the wiring from runs to claims.json and
+report.html is tested in a second, independent of the solver.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from contactnet import claims
+from contactnet.export import MAPS_FILE, SUMMARY_FILE, write_maps, write_summary
+from contactnet.paper import PaperOptions, reproduce, seeded
+from contactnet.projection import project
+from contactnet.runrecord import RunRecord, read_record, write_record
+
+from test_claims import close_packed_normals, isotropic_normals
+
+SMOKE = Path(__file__).resolve().parents[1] / "cases" / "smoke"
+
+
+class FakeBackends:
+    """run_case / analyze_run stand-ins: centric fills are crystals, the others isotropic."""
+
+    def __init__(self):
+        self.runs: list[tuple[str, int, str]] = []
+
+    def run_case(self, case, out_dir, *, engine, np, force, progress):
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        self.runs.append((case.name, case.seed, case.contact.effective_modulus))
+        write_record(out_dir, RunRecord(case.name, str(case.source), case.text, "fake", "0", [], case.seed, {},
+                                        status="settled", wall_time=0.5))
+
+    def analyze_run(self, run_dir, out_dir):
+        record = read_record(run_dir)
+        seed = record.seed % 10_000
+        if "centric" in record.case_name:
+            normals = close_packed_normals("fcc", 3000, rotation_deg=seed % 60, jitter_deg=1.0, seed=seed)
+        else:
+            normals = isotropic_normals(3000, seed)
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        force = np.random.default_rng(seed).uniform(size=len(normals))
+        write_maps(out / MAPS_FILE, project(normals, normal_force=force))
+        write_summary(out / SUMMARY_FILE, {"n_particles": 300, "n_contacts": len(normals),
+                                           "coordination_number": 2 * len(normals) / 300})
+        import matplotlib.pyplot as plt
+        fig = plt.figure(figsize=(3, 2))
+        fig.savefig(out / "network_0.png")
+        plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def reproduction(tmp_path_factory):
+    out = tmp_path_factory.mktemp("paper")
+    fake = FakeBackends()
+    options = PaperOptions(out_dir=out, cases_dir=SMOKE, seeds=2, progress=False)
+    result = reproduce(options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    return out, fake, result, options
+
+
+def test_every_case_and_seed_is_run_with_its_own_seed(reproduction):
+    out, fake, result, _ = reproduction
+    names = {r.name for r in result.cases}
+    assert len(names) == 6
+    base = {r.name: r.case.seed for r in result.cases}
+    for name, seed0 in base.items():
+        assert (name, seed0, "paper") in fake.runs and (name, seed0 + 1, "paper") in fake.runs
+        for k in (0, 1):
+            assert (out / "runs" / name / f"seed{k}" / "run.json").is_file()
+    # The modulus row's variant: cuboid_in_volume with the standard formula, one seed.
+    assert [r for r in fake.runs if r[2] == "standard"] == [("cuboid_in_volume_standard_modulus",
+                                                             base["cuboid_in_volume"], "standard")]
+
+
+def test_claims_json_is_complete(reproduction):
+    out, _, result, _ = reproduction
+    data = json.loads((out / "claims.json").read_text())
+    keys = {c["key"] for c in data["claims"]}
+    assert keys == {"equator_excess", "bands", "azimuthal_order", "wall_lines", "ordering",
+                    "force_density", "effective_modulus"}
+    for claim in data["claims"]:
+        if claim["key"] != "effective_modulus":
+            assert set(claim["cells"]) == set(data["cases"])
+    assert data["machine"]["nproc"] >= 1 and data["wall_time_s"] > 0
+    # Synthetic crystals (centric) have a decided equator excess; each seed was measured.
+    eq = {c["key"]: c for c in data["claims"]}["equator_excess"]["cells"]
+    assert eq["cylinder_centric"]["verdict"] == claims.REPRODUCED
+    assert eq["cylinder_centric"]["n_seeds"] == 2
+    az = {c["key"]: c for c in data["claims"]}["azimuthal_order"]["cells"]
+    assert az["cylinder_centric"]["verdict"] == claims.REPRODUCED       # hexagonal m = 6
+
+
+def test_report_refers_to_figures_that_exist(reproduction):
+    out, _, _, _ = reproduction
+    html = (out / "report.html").read_text()
+    import re
+    sources = re.findall(r'<img src="([^"]+)"', html)
+    assert len(sources) == 7           # comparison sheet + six four-panel figures
+    for src in sources:
+        assert not src.startswith("/") and (out / src).is_file(), src
+    assert "smoke-scale" in html
+
+
+def test_settled_runs_are_reused(reproduction):
+    out, _, _, options = reproduction
+    again = FakeBackends()
+    reproduce(options, run_case=again.run_case, analyze_run=again.analyze_run)
+    assert again.runs == []            # every run.json said settled: nothing rerun
+
+
+def test_seed_k_replaces_the_case_seed():
+    from contactnet.case import load_case
+    case = load_case(SMOKE / "cylinder_centric.toml")
+    assert seeded(case, 2).seed == case.seed + 2
+    assert seeded(case, 2).particles == case.particles
