@@ -1,0 +1,62 @@
+"""`contactnet check CASE`: validate a case and print every derived number the run will use.
+
+Exits non-zero (through the ContactnetError of parameters.derive) when the time step is above
+the stability limit, after printing the numbers that show why.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from .. import physics
+from ..case import Case, load_case
+from ..parameters import CaseParameters, derive
+from ..progress import estimated_steps
+
+# The impact speeds at which the restitution is shown: the range of a pour (PHYSICS.md quotes 0.1, 1 m/s).
+RESTITUTION_SPEEDS = (0.1, 1.0)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
+
+
+def report(case: Case, params: CaseParameters) -> str:
+    """The derived parameters of a case as readable lines."""
+    d = case.particles.diameter
+    lines = [f"case {case.name} ({case.source})",
+             f"  {case.particles.count} spheres, d = {d:g} m, {case.container.shape} container, "
+             f"{case.filling.method} filling, effects: {', '.join(sorted(case.effects)) or 'none'}",
+             f"  contact model {case.contact.model}, effective modulus '{case.contact.effective_modulus}', "
+             f"limitForce {'on' if case.contact.limit_force else 'off'}"]
+    for law in (params.pair, params.wall):
+        lines.append(f"  {law.kind}: E* = {law.E_star:.5g} Pa  R* = {law.R_star:.4g} m  M* = {law.M_star:.5g} kg")
+        lines.append(f"        k = {law.k:.5g} N m^-3/2  c = {law.c:.5g} N s m^-3/2  "
+                     f"kn_ij = {law.kn_ij:.5g}  gamman_ij = {law.gamman_ij:.5g}  kt_ij = {law.kt_ij:.5g}  "
+                     f"friction = {law.friction:g}")
+        for v in RESTITUTION_SPEEDS:
+            col = physics.kuwabara_kono_collision(law, v, limit_force=case.contact.limit_force)
+            lines.append(f"        at {v:g} m/s: restitution e = {col.restitution:.4f}, contact time "
+                         f"{col.contact_time * 1e6:.1f} us, peak overlap {col.peak_overlap * 1e6:.2f} um")
+    if params.hertz_restitution is not None:
+        lines.append(f"  model hertz restitution e = {params.hertz_restitution:.4f} "
+                     f"(Kuwabara-Kono at {case.contact.restitution_speed:g} m/s)")
+    lim = params.timestep_limit
+    lines += [f"  Rayleigh time t_R = {params.rayleigh_time * 1e6:.2f} us",
+              f"  time step dt = {params.timestep:.4g} s = {params.timestep_rayleigh_fraction:.3f} t_R",
+              f"  stability limit {lim.limit:.4g} s = {lim.limit / params.rayleigh_time:.3f} t_R "
+              f"(largest impact speed {params.impact_speed:.3g} m/s)",
+              f"    reason: {lim.reason}",
+              f"  expected fill height {params.expected_fill_height / d:.1f} d "
+              f"(container height {case.container.height_in_diameters:g} d)",
+              f"  estimated steps {estimated_steps(case, params)} (insertion {params.insertion_steps}, "
+              f"at most {params.max_steps}, checked every {params.check_every_steps})"]
+    return "\n".join(lines)
+
+
+def main(args: argparse.Namespace) -> int:
+    case = load_case(args.case)
+    print(report(case, derive(case, check_timestep=False)))
+    derive(case)    # raises the located error when the time step is above the limit
+    print("  ok: the time step is within the stability limit")
+    return 0

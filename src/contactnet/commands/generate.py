@@ -1,0 +1,29 @@
+"""`contactnet generate CASE -o DIR [--force]`: write the LIGGGHTS deck and meshes, run nothing."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..case import load_case
+from ..deck import render_deck
+from ..engines import prepare_run_dir
+from ..parameters import derive
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
+    parser.add_argument("-o", "--output", metavar="DIR", required=True, help="folder for in.deck and meshes")
+    parser.add_argument("--initial", metavar="FILE", default=None,
+                        help="a LIGGGHTS dump custom file whose particles replace the filling")
+    parser.add_argument("--force", action="store_true", help="overwrite the outputs of a previous run in DIR")
+
+
+def main(args: argparse.Namespace) -> int:
+    case = load_case(args.case)
+    params = derive(case)
+    out = prepare_run_dir(args.output, args.force)
+    rendered = render_deck(case, params, out, initial=args.initial)
+    for path in rendered.files:
+        print(path)
+    print(f"run it with: cd {out} && liggghts -in {rendered.path.name}")
+    return 0

@@ -1,0 +1,53 @@
+"""`contactnet run CASE -o DIR`: run a case to a settled packing, then analyse it.
+
+Exit status 0 when settled (and analysed), 1 when the time limit came first, 2 on an error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..case import load_case
+from ..engines import ENGINES, run_case
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
+    parser.add_argument("-o", "--output", metavar="DIR", required=True, help="the run folder")
+    parser.add_argument("--np", type=int, default=1, metavar="N", help="MPI processes for LIGGGHTS (default 1)")
+    parser.add_argument("--engine", choices=ENGINES, default="auto",
+                        help="liggghts, minidem, or auto: LIGGGHTS when installed (default)")
+    parser.add_argument("--initial", metavar="FILE", default=None,
+                        help="a LIGGGHTS dump custom file whose particles replace the filling")
+    parser.add_argument("--force", action="store_true", help="overwrite the outputs of a previous run in DIR")
+    parser.add_argument("--no-analyze", action="store_true", help="stop after the run, skip the analysis")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def main(args: argparse.Namespace) -> int:
+    case = load_case(args.case)
+    if args.np < 1:
+        print("contactnet run: error: --np must be at least 1", file=sys.stderr)
+        return 2
+    record = run_case(case, args.output, engine=args.engine, np=args.np, initial=args.initial,
+                      force=args.force, progress=not args.no_progress)
+    print(f"{record.engine} {record.engine_version}: {record.status} after {record.steps} steps "
+          f"({record.simulated_time:.4g} s simulated, {record.wall_time:.1f} s wall), "
+          f"{record.particles_final} particles, max speed {record.max_speed:.3g} m/s -> {args.output}")
+    if record.status == "time_limit":
+        print(f"contactnet run: warning: {record.message}\n  fix:   raise numerics.max_time in {case.source} "
+              "(or relax numerics.settle_max_speed); the unsettled state is in the run folder", file=sys.stderr)
+        return 1
+    if args.no_analyze:
+        return 0
+    try:
+        from ..analysis import analyze_run
+    except ImportError:
+        print("contactnet run: the analysis module is not available; analyse later with "
+              f"`contactnet analyze {args.output}`", file=sys.stderr)
+        return 0
+    result = analyze_run(args.output)
+    for name, path in result.files.items():
+        print(f"  {name}: {path}")
+    return 0
