@@ -144,7 +144,9 @@ def packing_profile(atoms: AtomFrame, container: Container, slab_in_diameters: f
     else:
         inside = (np.abs(dx) < hx) & (np.abs(dy) < hy)
         area = 4.0 * hx * hy
-    n_slabs = max(1, int(math.floor((z_hi - z_lo) / (slab_in_diameters * d))))
+    # whole slabs of about the asked thickness, stretched to end at the core top (the 1e-9
+    # keeps a core of exactly k slabs from losing one to rounding)
+    n_slabs = max(1, int(math.floor((z_hi - z_lo) / (slab_in_diameters * d) + 1e-9)))
     edges = np.linspace(z_lo, z_hi, n_slabs + 1)
     zc, r = atoms.positions[inside, 2], atoms.radii[inside]
     below = _volume_below(edges[None, :] - zc[:, None], r[:, None])     # (n, K+1)
