@@ -1,0 +1,179 @@
+"""Deck generation without running LIGGGHTS: only the effects a case lists appear, the numbers
+are the derived ones, the insertion face is the stream's footprint, and the CLI prints them."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+from contactnet import cli
+from contactnet.case import load_case
+from contactnet.deck import TEMPLATES_ENV, render_deck, templates_dir
+from contactnet.errors import ContactnetError
+from contactnet.materials import Material
+from contactnet.parameters import derive
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "cases/smoke"
+
+
+def _case(name="cylinder_in_volume"):
+    return load_case(SMOKE / f"{name}.toml")
+
+
+def _with_effects(case, *effects):
+    return dataclasses.replace(case, effects=frozenset(effects))
+
+
+def _deck(case, tmp_path) -> str:
+    return render_deck(case, derive(case), tmp_path).text
+
+
+def _values(text: str, fix_id: str) -> list[float]:
+    """The numbers after 'peratomtypepair 2' (or 'peratomtype') of `fix <fix_id> ...`."""
+    m = re.search(rf"^fix\s+{re.escape(fix_id)} all property/global \S+ peratomtype(?:pair 2)? (.+)$", text, re.M)
+    assert m, fix_id
+    return [float(v) for v in m.group(1).split()]
+
+
+def test_frictionless_gravity_free_deck_has_only_its_effects(tmp_path):
+    text = _deck(_with_effects(_case(), "walls"), tmp_path)
+    assert "fix             gravity" not in text and "gravity" not in re.sub(r"#.*", "", text)
+    assert "tangential history" not in text and "tangential no_history" in text
+    assert _values(text, "m_mu") == [0, 0, 0, 0]
+    assert "rolling_friction" not in text and "coefficientRollingFriction" not in text
+    assert "tangential_damping off" in text
+    assert "zcylinder" in text and "zplane 0.0" in text
+
+
+def test_no_walls_means_no_wall_fixes(tmp_path):
+    text = _deck(_with_effects(_case(), "gravity", "friction"), tmp_path)
+    assert "wall/gran" not in text
+    assert "fix             gravity all gravity 9.81 vector 0.0 0.0 -1.0" in text
+    assert "tangential history" in text and _values(text, "m_mu") == [0.3] * 4
+
+
+def test_rolling_resistance_and_tangential_damping(tmp_path):
+    base = _case()
+    case = dataclasses.replace(_with_effects(base, "gravity", "walls", "friction", "rolling_resistance",
+                                             "tangential_damping"),
+                               particles=dataclasses.replace(base.particles, rolling_friction=0.05))
+    params = derive(case)
+    text = render_deck(case, params, tmp_path).text
+    assert "rolling_friction cdt" in text and _values(text, "m_rf") == [0.05] * 4
+    assert "tangential_damping on" in text
+    # gammat = gamman per contact kind when damping is on (physics.contact_law)
+    assert _values(text, "m_gt") == pytest.approx([params.pair.gamman_ij] + [params.wall.gamman_ij] * 3, rel=1e-11)
+
+
+def test_kuwabara_kono_numbers_are_the_derived_ones(tmp_path):
+    case = _case()
+    params = derive(case)
+    text = render_deck(case, params, tmp_path).text
+    # 12 significant digits are written (deck._g): 1e-11 relative
+    for fix_id, attr in (("m_kn", "kn_ij"), ("m_kt", "kt_ij"), ("m_gn", "gamman_ij"), ("m_gt", "gammat_ij")):
+        expected = [getattr(params.pair, attr)] + [getattr(params.wall, attr)] * 3
+        assert _values(text, fix_id) == pytest.approx(expected, rel=1e-11)
+    # pair and wall damping differ: M* is m/2 against m
+    assert _values(text, "m_gn")[0] == pytest.approx(2 * _values(text, "m_gn")[1], rel=1e-11)
+    assert f"timestep        {params.timestep:.12g}" in text
+    assert "pair_style      gran model hertz/stiffness tangential history limitForce on tangential_damping off" in text
+    # the header names the case, its file and the derived parameters
+    assert "case 'cylinder_in_volume'" in text and "cylinder_in_volume.toml" in text
+    assert f"gamman_ij = {params.pair.gamman_ij:.6g}" in text and "t_R = " in text and "stability limit" in text
+    # the contact compute precedes the first run (LIGGGHTS refuses it afterwards)
+    assert text.index("pair/gran/local") < text.index("\nrun ")
+
+
+def test_limit_force_off_reaches_every_wall(tmp_path):
+    case = _case("cuboid_centric")
+    case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, limit_force=False))
+    text = _deck(case, tmp_path)
+    walls = [line for line in text.splitlines() if "wall/gran" in line]
+    assert len(walls) == 5                          # floor and four side planes of a cuboid
+    assert all(line.endswith("limitForce off tangential_damping off") for line in walls)
+    assert "insert/rate/region" in text and "cylinder z 0.0 0.0" in text
+
+
+def test_hertz_restitution_model(tmp_path):
+    case = _case()
+    case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution"))
+    params = derive(case)
+    text = render_deck(case, params, tmp_path).text
+    assert "pair_style      gran model hertz tangential history" in text and "hertz/stiffness" not in text
+    assert _values(text, "m_e") == pytest.approx([params.hertz_restitution] * 4, rel=1e-11)
+    assert "property/global kn " not in text
+
+
+def test_hertz_restitution_refuses_soft_material(tmp_path):
+    case = _case()
+    soft = Material("soft", 4e6, 0.3, 100.0, 0.2, 1000.0)    # LIGGGHTS 'model hertz' needs E > 5e6 Pa
+    case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution"),
+                               particles=dataclasses.replace(case.particles, material=soft),
+                               walls=dataclasses.replace(case.walls, material=soft))
+    with pytest.raises(ContactnetError) as info:
+        render_deck(case, derive(case, check_timestep=False), tmp_path)
+    assert "youngs_modulus > 5e+06" in info.value.what and "contact.model" in info.value.where
+
+
+# meshio's STL reader probes for a binary file with an int32 product that overflows on ASCII input
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
+def test_dispersed_face_covers_the_stream_fraction(tmp_path):
+    case = _case("cylinder_dispersed")
+    params = derive(case)
+    rendered = render_deck(case, params, tmp_path)
+    face = meshio.read(tmp_path / "insertion_face.stl")
+    pts, tri = face.points, face.cells_dict["triangle"]
+    area = 0.5 * np.abs(np.cross(pts[tri[:, 1]] - pts[tri[:, 0]], pts[tri[:, 2]] - pts[tri[:, 0]])[:, 2]).sum()
+    radius = params.geometry.insertion_half_width
+    # a 48-gon has (48 / 2 pi) sin(2 pi / 48) = 0.99715 of the circle's area (meshes.DISC_SEGMENTS)
+    assert area == pytest.approx(math.pi * radius ** 2 * 48 / (2 * math.pi) * math.sin(2 * math.pi / 48), rel=1e-6)
+    assert np.allclose(pts[:, 2], params.geometry.insertion_z[0])
+    assert "insertion_face inlet extrude_length" in rendered.text and "insertion_face.stl" in rendered.text
+    # the face is the stream fraction of the cross-section (unless capped one radius from the wall)
+    assert radius ** 2 <= case.filling.stream_fraction * params.geometry.half_width ** 2 * (1 + 1e-12)
+
+
+def test_templates_found_from_env(tmp_path, monkeypatch):
+    monkeypatch.setenv(TEMPLATES_ENV, str(tmp_path))           # no templates there: fall back to the checkout
+    assert templates_dir() == ROOT / "liggghts_templates"
+    monkeypatch.setenv(TEMPLATES_ENV, str(ROOT / "liggghts_templates"))
+    assert templates_dir() == ROOT / "liggghts_templates"
+
+
+def test_cli_check_prints_derived_numbers(capsys):
+    assert cli.main(["check", str(SMOKE / "cuboid_centric.toml")]) == 0
+    out = capsys.readouterr().out
+    # paper E* = E / (2 (1 - nu)) = 5.241e6 Pa; t_R = 58.38 us (test_physics checks the formulas)
+    assert "E* = 5.241e+06 Pa" in out and "t_R = 58.38 us" in out
+    assert "0.150 t_R" in out and "stability limit" in out and "reason:" in out
+    assert re.search(r"at 1 m/s: restitution e = 0\.15\d\d", out)     # pair, PHYSICS.md 0.16
+    assert re.search(r"at 1 m/s: restitution e = 0\.18\d\d", out)     # wall, PHYSICS.md 0.18
+    assert "expected fill height" in out and "estimated steps" in out
+
+
+def test_cli_check_fails_above_limit(tmp_path, capsys):
+    text = (SMOKE / "cuboid_centric.toml").read_text().replace("timestep_rayleigh_fraction = 0.15",
+                                                                "timestep_rayleigh_fraction = 0.9")
+    path = tmp_path / "unstable.toml"
+    path.write_text(text)
+    assert cli.main(["check", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert "0.900 t_R" in captured.out and "above the stability limit" in captured.err
+
+
+def test_cli_generate_writes_deck_and_mesh(tmp_path, capsys):
+    out = tmp_path / "gen"
+    assert cli.main(["generate", str(SMOKE / "cuboid_dispersed.toml"), "-o", str(out)]) == 0
+    assert (out / "in.deck").is_file() and (out / "insertion_face.stl").is_file()
+    text = (out / "in.deck").read_text()
+    assert text.count("xplane") == 2 and text.count("yplane") == 2 and "insert/stream" in text
+    assert cli.main(["generate", str(SMOKE / "cuboid_dispersed.toml"), "-o", str(out)]) == 2   # needs --force
+    assert "--force" in capsys.readouterr().err
+    assert cli.main(["generate", str(SMOKE / "cuboid_dispersed.toml"), "-o", str(out), "--force"]) == 0
