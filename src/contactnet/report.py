@@ -121,8 +121,9 @@ def _number(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
-STAT_KEYS = ("n_particles", "n_contacts", "coordination_number", "packing_fraction_core",
-             "equator_fraction", "fabric_tensor", "timestep")
+STAT_KEYS = ("n_particles", "n_contacts", "coordination_number", "coordination_number_without_rattlers",
+             "packing_fraction_core", "equator_fraction", "fabric_anisotropy", "fabric_eigenvalues",
+             "timestep")
 
 
 def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
@@ -173,7 +174,8 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
         "cases": cases, "case_names": table.cases, "claims": table.claims,
         "decision_rule": table.decision_rule, "variant": variant,
         "comparison": rel(result.comparison_figure), "not_run": result.not_run,
-        "seeds": o.seeds, "siblings": siblings,
+        "seeds": o.seeds, "siblings": siblings, "stat_keys": STAT_KEYS,
+        "parent": "../report.html" if (out_dir.parent / "report.html").is_file() else None,
         "all_full": all(c["full"] for c in cases), "any_full": any(c["full"] for c in cases),
     }
 
