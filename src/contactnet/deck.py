@@ -20,6 +20,7 @@ import numpy as np
 from . import __version__ as _version
 from .case import Case
 from .errors import ContactnetError, locate
+from .io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from .meshes import write_insertion_face
 from .parameters import CaseParameters
 from .runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
@@ -33,9 +34,6 @@ HERTZ_MIN_YOUNGS_MODULUS = 5e6
 HERTZ_RESTITUTION_RANGE = (0.05, 1.0)
 # insert/stream refuses a smaller normal velocity (LIGGGHTS.md)
 STREAM_MIN_SPEED = 1e-3
-# Columns of compute pair/gran/local for PAIR_KEYWORDS, in the code's fixed order:
-# pos (6), id (3: id_i id_j periodic flag), force (3), force_normal (3), delta (1).
-PAIR_COLUMN_COUNTS = {"pos": 6, "id": 3, "force": 3, "force_normal": 3, "delta": 1}
 
 
 @dataclass(frozen=True)
@@ -95,21 +93,18 @@ def _environment() -> jinja2.Environment:
     return env
 
 
-def pair_columns() -> list[str]:
-    """The `c_pairs[k]` columns of the pair dump, one per value of the PAIR_KEYWORDS."""
-    n = sum(PAIR_COLUMN_COUNTS[k] for k in PAIR_KEYWORDS)
-    return [f"c_pairs[{k}]" for k in range(1, n + 1)]
+def _pair_dump_layout() -> tuple[str, str]:
+    """The `c_pairs[k]` columns of the pair dump and their whole-line format.
 
-
-def _pair_format() -> str:
-    # every pair/gran/local value is a double: %d would print garbage, %.0f prints ids exactly
-    fmts = []
-    for k in PAIR_KEYWORDS:
-        if k == "id":
-            fmts += ["%.0f"] * PAIR_COLUMN_COUNTS[k]
-        else:
-            fmts += ["%.16g"] * PAIR_COLUMN_COUNTS[k]
-    return " ".join(fmts)
+    Every pair/gran/local value is a double, so `%d` prints garbage (checked with this
+    LIGGGHTS); `%.0f` prints ids exactly at any size, `%.16g` keeps the other values whole.
+    """
+    columns, formats = [], []
+    for keyword in normalize_keywords(PAIR_KEYWORDS):     # LIGGGHTS's fixed column order
+        for _ in PAIR_KEYWORD_COLUMNS[keyword]:
+            columns.append(f"c_pairs[{len(columns) + 1}]")
+            formats.append("%.0f" if keyword in INTEGER_KEYWORDS else "%.16g")
+    return " ".join(columns), " ".join(formats)
 
 
 def _atom_format() -> str:
@@ -279,6 +274,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         initial = read_initial_state(initial, case)
     files: list[Path] = []
     geo = params.geometry
+    pair_columns, pair_format = _pair_dump_layout()
     ctx: dict = {
         "case": case, "params": params, "geometry": geo, "box": geo.box,
         "source": case.source or "<in memory>", "version": _version,
@@ -292,7 +288,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         "submodels": _submodels(case), "model_keywords": _model_keywords(case),
         "seeds": _seeds(case.seed),
         "atom_columns": " ".join(ATOM_COLUMNS), "atom_format": _atom_format(),
-        "pair_columns": " ".join(pair_columns()), "pair_format": _pair_format(),
+        "pair_keywords": " ".join(PAIR_KEYWORDS), "pair_columns": pair_columns, "pair_format": pair_format,
         "output_every": (max(1, round(case.output.every / params.timestep)) if case.output.every else None),
         "count": case.particles.count, "initial": None,
     }
