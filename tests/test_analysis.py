@@ -110,7 +110,7 @@ def test_no_temporary_files_are_left(lattice_analysis):
 def test_frames_of_different_timesteps_are_refused(tmp_path):
     atoms = simple_cubic(3)
     pairs = ContactFrame(100, np.array([1]), np.array([2]))
-    with pytest.raises(ContactnetError, match="step 0 but pair frame is step 100"):
+    with pytest.raises(ContactnetError, match="timestep 0, the contacts from timestep 100"):
         analyze_frames(atoms, pairs, tmp_path, progress=_quiet)
 
 

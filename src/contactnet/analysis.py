@@ -64,25 +64,45 @@ class AnalysisResult:
 
 # --------------------------------------------------------------------------- input files
 
+def _header(path: Path) -> str | None:
+    """The first `ITEM: ATOMS ...` or `ITEM: ENTRIES ...` line of a text dump (plain or .gz)."""
+    opener = gzip.open if path.name.lower().endswith(".gz") else open
+    try:
+        with opener(path, "rt", encoding="utf-8", errors="replace") as fh:
+            for _, line in zip(range(SNIFF_LINES), fh):
+                if line.startswith(("ITEM: ATOMS", "ITEM: ENTRIES")):
+                    return line.strip()
+    except OSError as exc:
+        raise ContactnetError(f"cannot read {path}: {exc}", str(path), "check the path and permissions") from None
+    return None
+
+
+def _is_vtk(path: Path) -> bool:
+    return path.name.lower().endswith((".vtk", ".vtu", ".vtp"))
+
+
 def dump_kind(path: Path) -> str:
     """'atoms' (dump custom) or 'pairs' (dump local) from the first ITEM header of a text dump;
     VTK files by name (a name with 'pair' or 'local' holds contacts)."""
     path = Path(path)
-    name = path.name.lower()
-    if name.endswith((".vtk", ".vtu", ".vtp")):
+    if _is_vtk(path):
+        name = path.name.lower()
         return "pairs" if ("pair" in name or "local" in name) else "atoms"
-    opener = gzip.open if name.endswith(".gz") else open
-    try:
-        with opener(path, "rt", encoding="utf-8", errors="replace") as fh:
-            for _, line in zip(range(SNIFF_LINES), fh):
-                if line.startswith("ITEM: ATOMS"):
-                    return "atoms"
-                if line.startswith("ITEM: ENTRIES"):
-                    return "pairs"
-    except OSError as exc:
-        raise ContactnetError(f"cannot read {path}: {exc}", str(path), "check the path and permissions") from None
-    raise ContactnetError(f"{path} is neither an atom dump (ITEM: ATOMS) nor a pair dump (ITEM: ENTRIES)",
-                          str(path), "give LIGGGHTS dump custom or dump local files")
+    header = _header(path)
+    if header is None:
+        raise ContactnetError(f"{path} is neither an atom dump (ITEM: ATOMS) nor a pair dump (ITEM: ENTRIES)",
+                              str(path), "give LIGGGHTS dump custom or dump local files")
+    return "atoms" if header.startswith("ITEM: ATOMS") else "pairs"
+
+
+def default_pair_keywords(pair_files: list[Path]) -> list[str] | None:
+    """Keywords for pair dumps when none are given: LIGGGHTS's c_ID[k] columns need them (the
+    runner's PAIR_KEYWORDS are assumed); dumps that name their columns, and VTK, need none."""
+    first = pair_files[0]
+    if _is_vtk(first):
+        return None
+    header = _header(first) or ""
+    return list(PAIR_KEYWORDS) if "c_" in header else None
 
 
 def split_inputs(paths: Sequence[str | Path]) -> tuple[list[Path], list[Path]]:
@@ -95,8 +115,12 @@ def split_inputs(paths: Sequence[str | Path]) -> tuple[list[Path], list[Path]]:
     return atom_files, pair_files
 
 
-def _timesteps(frames) -> list[int]:
-    return [frame.timestep for frame in frames]
+def _timesteps(frames, label: str, show: bool) -> list[int]:
+    """Timesteps of every frame, with a frames-read counter on stderr."""
+    from tqdm import tqdm
+
+    return [frame.timestep for frame in tqdm(frames, desc=label, unit="frame", file=sys.stderr,
+                                             disable=not show, leave=False)]
 
 
 def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | int = "last",
@@ -109,30 +133,34 @@ def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | 
     both have is taken and a note says so (no common one is an error). An integer frame is a
     timestep both must have.
     """
-    from .io import iter_atom_frames, iter_contact_frames, read_atoms, read_contacts
+    from .io import check_consistent, iter_atom_frames, iter_contact_frames, read_atoms, read_contacts
 
     if not atom_files:
         raise ContactnetError("no atom dump among the inputs", ", ".join(map(str, pair_files)) or "<none>",
                               "give a dump custom file (id x y z radius ...) as well")
-    keywords = list(pair_keywords) if pair_keywords else list(PAIR_KEYWORDS)
     notes: list[str] = []
     progress(f"reading atoms from {len(atom_files)} file(s), frame {frame}")
     atoms = read_atoms(atom_files, frame=frame, radius=radius, skip_incomplete=skip_incomplete)
     progress(f"  atoms: step {atoms.timestep}, {atoms.n} particles")
     if not pair_files:
         return atoms, None, notes
+    keywords = list(pair_keywords) if pair_keywords else default_pair_keywords(pair_files)
     progress(f"reading contacts from {len(pair_files)} file(s), frame {frame}")
-    pairs = read_contacts(pair_files, keywords=keywords, frame=frame)
+    pairs = read_contacts(pair_files, keywords=keywords, frame=frame, skip_incomplete=skip_incomplete)
     progress(f"  contacts: step {pairs.timestep}, {pairs.n} pairs")
     if pairs.timestep == atoms.timestep:
+        check_consistent(atoms, pairs)
         return atoms, pairs, notes
     where = f"atoms {atom_files[0]}…, pairs {pair_files[0]}…"
     if frame != "last":
         raise ContactnetError(f"atom frame is step {atoms.timestep} but pair frame is step {pairs.timestep}",
                               where, "give dumps of the same run and timestep")
     progress("  last frames differ; looking for the latest common timestep")
-    atom_steps = set(_timesteps(iter_atom_frames(atom_files, radius=radius, skip_incomplete=skip_incomplete)))
-    pair_steps = set(_timesteps(iter_contact_frames(pair_files, keywords=keywords)))
+    show = progress is _stderr
+    atom_steps = set(_timesteps(iter_atom_frames(atom_files, radius=radius, skip_incomplete=skip_incomplete),
+                                "atom frames read", show))
+    pair_steps = set(_timesteps(iter_contact_frames(pair_files, keywords=keywords, skip_incomplete=skip_incomplete),
+                                "pair frames read", show))
     common = sorted(atom_steps & pair_steps)
     if not common:
         raise ContactnetError(
@@ -144,7 +172,8 @@ def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | 
                  f"analysed the latest common step {step}")
     progress("  " + notes[-1])
     atoms = read_atoms(atom_files, frame=step, radius=radius, skip_incomplete=skip_incomplete)
-    pairs = read_contacts(pair_files, keywords=keywords, frame=step)
+    pairs = read_contacts(pair_files, keywords=keywords, frame=step, skip_incomplete=skip_incomplete)
+    check_consistent(atoms, pairs)
     return atoms, pairs, notes
 
 
@@ -213,10 +242,11 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
     """
+    from .io import check_consistent
+
     notes = list(notes or [])
-    if pairs is not None and pairs.timestep != atoms.timestep:
-        raise ContactnetError(f"atom frame is step {atoms.timestep} but pair frame is step {pairs.timestep}",
-                              f"{atoms.source}, {pairs.source}", "give frames of the same timestep")
+    if pairs is not None:
+        check_consistent(atoms, pairs)
     if law is None:
         if material is None:
             notes.append(f"forces from overlaps (if used) assume {DEFAULT_MATERIAL.name}, "

@@ -1,0 +1,130 @@
+"""End to end through the dump writers and readers: `contactnet analyze` on files, patterns,
+.gz dumps and a run folder, frame matching and user errors."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+import shutil
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from contactnet.analysis import analyze, analyze_run
+from contactnet.case import load_case
+from contactnet.cli import main
+from contactnet.contacts import detect_contacts
+from contactnet.io import write_atom_dump, write_contact_dump
+from contactnet.io.frames import ContactFrame
+from contactnet.parameters import derive
+from contactnet.runrecord import RunRecord, write_record
+
+from test_analysis_lattices import D, simple_cubic
+
+ATOM_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz", "radius")
+SMOKE_CASE = Path(__file__).resolve().parents[1] / "cases" / "smoke" / "cuboid_centric.toml"
+
+
+def _quiet(_message: str) -> None:
+    pass
+
+
+def _pair_frame(atoms, step: int) -> ContactFrame:
+    c = detect_contacts(atoms)
+    normal_force = c.normal * 1e-3
+    return ContactFrame(step, c.id_i, c.id_j, atoms.positions[c.index_i], atoms.positions[c.index_j],
+                        force=normal_force, force_normal=normal_force, delta=c.overlap)
+
+
+@pytest.fixture()
+def dumps(tmp_path):
+    """Atoms at steps 100 and 200 in one file, pairs at step 100 only: the last frames differ."""
+    a100 = simple_cubic(8, spacing=D * (1 - 1e-4), timestep=100)
+    a200 = simple_cubic(8, spacing=D * (1 - 2e-4), timestep=200)
+    atoms_file, pairs_file = tmp_path / "atoms.dump", tmp_path / "pairs.dump"
+    write_atom_dump(atoms_file, a100, columns=ATOM_COLUMNS)
+    write_atom_dump(atoms_file, a200, columns=ATOM_COLUMNS, append=True)
+    write_contact_dump(pairs_file, _pair_frame(a100, 100))
+    return atoms_file, pairs_file, a100
+
+
+def test_cli_analyses_files_and_picks_the_latest_common_timestep(dumps, tmp_path, capsys):
+    atoms_file, pairs_file, a100 = dumps
+    out = tmp_path / "out"
+    rc = main(["analyze", str(pairs_file), str(atoms_file), "-o", str(out), "--bootstrap", "10", "--no-figures"])
+    assert rc == 0
+    printed = capsys.readouterr().out
+    assert "latest common step 100" in printed and "coordination Z" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["timestep"] == 100 and summary["source"] == "pairs" and summary["force_source"] == "dump"
+    assert summary["n_contacts"] == 3 * 64 * 7                       # SC neighbours of 8³ sites
+    assert summary["input_files"]["atoms"] == [str(atoms_file)]
+    # forces of 1e-3 N each in the dump: the force map is 1 wherever there are normals
+    with np.load(out / "maps.npz") as data:
+        assert set(np.unique(data["force_map"])) == {0.0, 1.0}
+
+
+def test_pairs_and_positions_give_the_same_contacts_from_dumps(dumps, tmp_path):
+    atoms_file, pairs_file, _ = dumps
+    from_pairs = analyze([atoms_file, pairs_file], None, frame=100, bootstrap=2, figures=False, progress=_quiet)
+    from_positions = analyze([atoms_file, pairs_file], None, frame=100, contacts_from="positions",
+                             bootstrap=2, figures=False, progress=_quiet)
+    assert from_positions.contacts.source == "positions"
+    assert from_pairs.contacts.pair_set() == from_positions.contacts.pair_set()
+    np.testing.assert_array_equal(from_pairs.map.counts, from_positions.map.counts)
+
+
+def test_gzipped_dumps_and_patterns_are_read(dumps, tmp_path):
+    atoms_file, pairs_file, _ = dumps
+    for f in (atoms_file, pairs_file):
+        with open(f, "rb") as src, gzip.open(f.with_name(f.name + ".gz"), "wb") as dst:
+            shutil.copyfileobj(src, dst)
+        f.unlink()
+    result = analyze([str(tmp_path / "*.dump.gz")], None, bootstrap=2, figures=False, progress=_quiet)
+    assert result.contacts.source == "pairs" and result.atoms.timestep == 100
+
+
+def test_frame_that_the_pair_dump_lacks_is_a_user_error(dumps, tmp_path, capsys):
+    atoms_file, pairs_file, _ = dumps
+    rc = main(["analyze", str(atoms_file), str(pairs_file), "-o", str(tmp_path / "o"), "--frame", "200",
+               "--no-figures"])
+    assert rc == 2
+    assert "no frame with timestep 200" in capsys.readouterr().err
+
+
+def test_files_without_an_output_folder_are_refused(dumps, capsys):
+    atoms_file, _, _ = dumps
+    assert main(["analyze", str(atoms_file)]) == 2
+    assert "-o DIR" in capsys.readouterr().err
+
+
+def test_run_folder_gives_material_container_and_default_output(tmp_path):
+    case = load_case(SMOKE_CASE)
+    params = derive(case, check_timestep=False)
+    run_dir = tmp_path / "run"
+    (run_dir / "post").mkdir(parents=True)
+    # an 8-wide lattice inside the smoke case's 8.5 d cuboid: the container comes from
+    # run.json, not from the atoms' bounding box
+    atoms = simple_cubic(8, spacing=D * (1 - 1e-4), timestep=500)
+    write_atom_dump(run_dir / "post" / "atoms_500.dump", atoms, columns=ATOM_COLUMNS)
+    frame = _pair_frame(atoms, 500)
+    write_contact_dump(run_dir / "post" / "pairs_500.dump", replace(frame, force_normal=None, force=None),
+                       keywords=("pos", "id", "delta"))
+    record = RunRecord(case_name=case.name, case_file=str(SMOKE_CASE), case_text=SMOKE_CASE.read_text(),
+                       engine="liggghts", engine_version="test", command=[], seed=case.seed,
+                       parameters=params.to_dict(), pair_keywords=["pos", "id", "delta"], status="settled")
+    write_record(run_dir, record)
+    result = analyze_run(run_dir, bootstrap=5, figures=False, progress=_quiet)
+    assert (run_dir / "analysis" / "summary.json").is_file()
+    # no force_normal in the dump: forces are the run's own elastic law k δ^1.5
+    assert result.contacts.force_source == "overlap"
+    np.testing.assert_allclose(result.contacts.normal_force, params.pair.k * result.contacts.overlap ** 1.5)
+    assert result.packing.container.assumed == "run parameters"
+    assert result.packing.container.half_widths == pytest.approx((8.5 * D / 2,) * 2)
+    # the 8-wide lattice sits inside the 8.5 d box: its core (|x| < 2.25 d) holds 4 × 4 columns
+    # of the 0.9999 d lattice over (4.5 d)²: π/6 · 16/20.25 / 0.9999 (z ends as test_analysis)
+    expected = math.pi / 6 * 16 / 20.25 / 0.9999
+    assert result.summary["packing_fraction_core"] == pytest.approx(expected, rel=1e-4)
