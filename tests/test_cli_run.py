@@ -1,0 +1,120 @@
+"""`contactnet run` end to end in LIGGGHTS: settled, time limit, LIGGGHTS errors, short
+insertion, mpirun, and the hand-over to the analysis."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from contactnet import cli
+from contactnet.engines import select_engine
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "cases/smoke"
+TEMPLATES = ROOT / "liggghts_templates"
+needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None,
+                                    reason="LIGGGHTS is not installed (apt-get install -y liggghts)")
+
+
+def _case_file(tmp_path: Path, name: str, old: str, new: str) -> Path:
+    text = (SMOKE / f"{name}.toml").read_text()
+    assert old in text
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text.replace(old, new, 1))
+    return path
+
+
+def _status(run: Path) -> dict:
+    return json.loads((run / "run.json").read_text())
+
+
+def test_auto_engine_falls_back_to_minidem(monkeypatch, tmp_path):
+    monkeypatch.delenv("CONTACTNET_LIGGGHTS", raising=False)
+    monkeypatch.setenv("PATH", str(tmp_path))
+    assert select_engine("auto") == "minidem"
+    assert select_engine("liggghts") == "liggghts"
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
+    import contactnet.analysis
+
+    calls = []
+
+    class Result:
+        files = {"map": tmp_path / "map.png"}
+
+    monkeypatch.setattr(contactnet.analysis, "analyze_run", lambda run_dir: calls.append(Path(run_dir)) or Result())
+    out = tmp_path / "run"
+    code = cli.main(["run", str(SMOKE / "cylinder_in_volume.toml"), "-o", str(out), "--no-progress"])
+    assert code == 0
+    assert calls == [out]                                   # the analysis got the run folder, once
+    rec = _status(out)
+    assert rec["status"] == "settled" and rec["particles_final"] == 300
+    assert "settled after" in capsys.readouterr().out
+    # a second run into the same folder needs --force
+    assert cli.main(["run", str(SMOKE / "cylinder_in_volume.toml"), "-o", str(out), "--no-analyze"]) == 2
+    assert "--force" in capsys.readouterr().err
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_time_limit_exits_nonzero_and_says_how_to_fix(tmp_path, capsys):
+    case = _case_file(tmp_path, "cylinder_in_volume", "max_time = 3", "max_time = 0.03")
+    out = tmp_path / "run"
+    assert cli.main(["run", str(case), "-o", str(out), "--no-analyze", "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "not settled after 0.03 s" in err and "raise numerics.max_time" in err
+    rec = _status(out)
+    assert rec["status"] == "time_limit" and rec["max_speed"] > 0.01
+    # the unsettled final state is still written
+    assert (out / f"post/atoms_{rec['steps']}.dump").is_file()
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_short_insertion_is_an_error(tmp_path, capsys):
+    # centric at 250 spheres/s for 0.05 s inserts about 12 of 300
+    case = _case_file(tmp_path, "cylinder_centric", "max_time = 5", "max_time = 0.05")
+    out = tmp_path / "run"
+    assert cli.main(["run", str(case), "-o", str(out), "--no-analyze", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "inserted only" in err and "of the 300 particles requested" in err
+    rec = _status(out)
+    assert rec["status"] == "failed" and 0 < rec["particles_inserted"] < 300
+    assert (out / "log.liggghts").is_file() and (out / "in.deck").is_file()      # nothing deleted
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsys):
+    broken = tmp_path / "templates"
+    shutil.copytree(TEMPLATES, broken)
+    bad = "fix             broken all no/such/style 1.0"
+    model = broken / "model_kuwabara_kono.j2"
+    model.write_text(model.read_text() + bad + "\n")
+    monkeypatch.setenv("CONTACTNET_TEMPLATES", str(broken))
+    out = tmp_path / "run"
+    assert cli.main(["run", str(SMOKE / "cylinder_in_volume.toml"), "-o", str(out), "--no-analyze",
+                     "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    deck = (out / "in.deck").read_text().splitlines()
+    line = deck.index(bad) + 1
+    assert "LIGGGHTS stopped with an error: Invalid fix style" in err
+    assert f"in.deck, line {line}" in err and bad in err and "log.liggghts" in err
+    assert _status(out)["status"] == "failed"
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_mpirun_two_processes(tmp_path):
+    out = tmp_path / "run"
+    assert cli.main(["run", str(SMOKE / "cuboid_in_volume.toml"), "-o", str(out), "--np", "2",
+                     "--no-analyze", "--no-progress"]) == 0
+    rec = _status(out)
+    assert Path(rec["command"][0]).name == "mpirun" and rec["command"][1:3] == ["-np", "2"]
+    assert rec["status"] == "settled" and rec["particles_final"] == 300 and rec["engine_version"] != "unknown"
