@@ -295,10 +295,11 @@ def read_vtu(path: Path) -> VtkData:
         raise ContactnetError("gzipped .vtu is not supported", str(path), fix="gunzip the file first")
     try:
         mesh = meshio.vtu.read(str(path))
-    except ET.ParseError as exc:
-        raise _xml_error(exc, path) from exc
     except Exception as exc:  # meshio raises many types (ReadError, KeyError, ValueError) on bad input
-        raise ContactnetError(f"meshio cannot read the file: {exc}", str(path), fix=_FIX_VTK) from exc
+        if not _ends_like_vtk_xml(path):  # meshio hides the XML error, so look at the end ourselves
+            raise TruncatedFrame("the XML ends early (no closing </VTKFile>)", str(path), at_end=True) from exc
+        raise ContactnetError(f"meshio cannot read the file: {exc or type(exc).__name__}", str(path),
+                              fix=_FIX_VTK) from exc
     data = VtkData(path, points=np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3),
                    point_data={k: np.asarray(v) for k, v in mesh.point_data.items()})
     blocks = [i for i, block in enumerate(mesh.cells) if block.type == "line"]
@@ -307,6 +308,12 @@ def read_vtu(path: Path) -> VtkData:
         data.cell_data = {k: np.concatenate([np.asarray(v[i]) for i in blocks]) for k, v in mesh.cell_data.items()}
     _check_finite(data)
     return data
+
+
+def _ends_like_vtk_xml(path: Path) -> bool:
+    with open(path, "rb") as stream:
+        stream.seek(max(0, path.stat().st_size - 256))
+        return stream.read().rstrip().endswith(b"</VTKFile>")
 
 
 def _as_rows(values: np.ndarray) -> np.ndarray:
@@ -373,6 +380,11 @@ def _xml_array(element: ET.Element | None, path: Path, name: str, n: int) -> np.
         ncomp = 0
     values = parse_numbers([(element.text or "").encode("latin-1", "replace")], None,
                            f"{path}, DataArray '{name}'")
+    if element.get("type") == "Float32":  # as meshio does: the declared precision is the data's
+        with np.errstate(over="ignore"):
+            values = values.astype(np.float32).astype(np.float64)
+        if not np.isfinite(values).all():
+            raise ContactnetError(f"DataArray '{name}' overflows Float32", str(path), fix=_FIX_VTK)
     if ncomp < 1 or len(values) != ncomp * n:
         raise ContactnetError(f"DataArray '{name}' has {len(values)} values, not {ncomp}x{n}", str(path),
                               fix=_FIX_VTK)
