@@ -125,6 +125,13 @@ def collision_measures(traj: np.ndarray, kind: str, dt: float, v: float):
     return v_out / v, np.count_nonzero(overlap > 0) * dt, float(overlap.max())
 
 
+def start_gap(speed: float, dt: float, steps: int = 10) -> float:
+    """A gap closed after steps - 1/2 steps of flight: the overlap is never exactly 0.0 at a
+    step, where LIGGGHTS's primitive wall already counts a contact (it accumulates shear with
+    kt = 0, doubling the first tangential force) and the mini DEM does not."""
+    return (steps - 0.5) * speed * dt
+
+
 def head_on_state(kind: str, v: float, gap: float) -> State:
     if kind == "pair":
         return State.spheres([[-R - gap / 2, 0, 0], [R + gap / 2, 0, 0]], R, RHO,
@@ -141,20 +148,17 @@ def test_head_on_collisions_agree_between_liggghts_minidem_and_reference(tmp_pat
     lead = 10                             # start 10 steps of flight away from contact
     steps = lead + int(1.1 * ref.contact_time / dt)
     walls = ("zplane 0.0",) if kind == "wall" else ()
-    lig = collision_measures(liggghts_trajectory(tmp_path, head_on_state(kind, v, lead * v * dt), dt, steps,
+    lig = collision_measures(liggghts_trajectory(tmp_path, head_on_state(kind, v, start_gap(v, dt, lead)), dt, steps,
                                                  walls=walls), kind, dt, v)
-    mini = collision_measures(minidem_trajectory(head_on_state(kind, v, lead * v * dt), dt, steps,
+    mini = collision_measures(minidem_trajectory(head_on_state(kind, v, start_gap(v, dt, lead)), dt, steps,
                                                  walls=(floor(),) if walls else ()), kind, dt, v)
     expected = (ref.restitution, ref.contact_time, ref.peak_overlap)
     for got in (lig, mini):
         # 0.5 %: the issue's tolerance; t_c is resolved to one step (0.1 %)
         assert got == pytest.approx(expected, rel=5e-3)
-    # the two engines integrate the same equations with the same scheme: e and the peak agree to
-    # 1e-6 (15 printed digits, round-off); the step count in contact may differ by the one step
-    # whose overlap is ~0 to round-off
-    assert mini[0] == pytest.approx(lig[0], rel=1e-6)
-    assert mini[2] == pytest.approx(lig[2], rel=1e-6)
-    assert abs(mini[1] - lig[1]) <= 1.01 * dt
+    # the two engines integrate the same equations with the same scheme: they agree to round-off
+    # (measured ~1e-14; 1e-9 leaves room for the 15 printed digits of LIGGGHTS's output)
+    assert mini == pytest.approx(lig, rel=1e-9)
 
 
 @needs_liggghts
@@ -166,17 +170,22 @@ def test_oblique_wall_collisions_agree_in_rebound_tangential_velocity_and_spin(t
     a = math.radians(angle)     # incidence angle from the wall normal
     lead = 10
     vn = v * math.cos(a)
-    st = lambda: State.spheres([[0, 0, R + lead * vn * dt]], R, RHO, v=[[v * math.sin(a), 0, -vn]])  # noqa: E731
+    st = lambda: State.spheres([[0, 0, R + start_gap(vn, dt, lead)]], R, RHO, v=[[v * math.sin(a), 0, -vn]])  # noqa: E731
     steps = lead + int(1.3 * ref.contact_time / dt)
     lig = liggghts_trajectory(tmp_path, st(), dt, steps, every=steps, walls=("zplane 0.0",))[-1, 0]
     mini = minidem_trajectory(st(), dt, steps, every=steps, walls=(floor(),))[-1, 0]
     assert mini[2] > R and lig[2] > R          # the contact is over in both
     vt_in = v * math.sin(a)
-    # sticking (small angles: the spring reverses the slip) or sliding (Coulomb: vt drops by
-    # mu (1+e) vn, spin 5/2 of that over R): either way the two engines agree within 1 %
-    assert mini[3] == pytest.approx(lig[3], rel=1e-2, abs=1e-6 * vt_in)
-    assert mini[7] == pytest.approx(lig[7], rel=1e-2, abs=1e-6 * vt_in / R)
-    assert abs(mini[7]) > 0.01 * vt_in / R     # the test does exercise friction
+    # sticking (small angles: the spring reverses the slip, w R > vx after the contact) or gross
+    # sliding (large angles, w R < vx): the issue asks for 1 %; the engines agree to round-off
+    # (measured <= 3e-15 relative from 10 to 80 degrees), so 1e-9 is asserted, far inside 1 %
+    assert mini[3] == pytest.approx(lig[3], rel=1e-9)
+    assert mini[7] == pytest.approx(lig[7], rel=1e-9)
+    # the regime, from the rebound: gross sliding leaves the contact point still slipping forward
+    # (w R < vx, Coulomb impulse < 2/7 of the tangential momentum); below ~45 degrees the
+    # spring has stuck and reversed the slip (w R > vx). Both regimes are in the parametrisation.
+    sliding = mini[7] * R < mini[3]
+    assert sliding == (angle >= 50) and (lig[7] * R < lig[3]) == sliding
 
 
 def column(n: int) -> State:
