@@ -8,6 +8,7 @@ Figure 1 ("network"), the paper's four panels (Figs 4-8):
 Figure 2 ("density"): the density per steradian on (φ, θ); equal-area (Lambert azimuthal)
   views of the upper (θ < π/2) and lower (θ > π/2) hemispheres, as in Fisher et al. (1987);
   the θ profile per steradian with its bootstrap band and the isotropic 1/4π line.
+Dense artists (the polar meshes, bars and spheres) are rasterised inside the PDFs.
 Layout of the (φ, θ) maps: φ along x from 0 to 2π, θ along y increasing DOWNWARD (the north
 pole θ = 0 at the top, like a map of the globe), axes in radians with π ticks.
 """
@@ -22,11 +23,13 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from .export import atomic_path  # noqa: E402
 from .projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
 
 BAR_CELL_DEG = 10.0
+COLOUR_PERCENTILE = 99.0
 PHI_TICKS = ([0, math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi], ["0", "π/2", "π", "3π/2", "2π"])
 THETA_TICKS = ([0, math.pi / 4, math.pi / 2, 3 * math.pi / 4, math.pi], ["0", "π/4", "π/2", "3π/4", "π"])
 
@@ -39,12 +42,22 @@ def _phi_theta_axes(ax, title: str) -> None:
     ax.set_title(title, fontsize=10)
 
 
+def colour_limit(values: np.ndarray, percentile: float = COLOUR_PERCENTILE) -> float:
+    """Top of the colour scale: a high percentile of the non-empty cells, so that a few hot
+    cells (the tiny polar cells of a density map above all) do not leave the rest black."""
+    filled = values[values > 0]
+    if filled.size == 0:
+        return 1.0
+    return float(np.percentile(filled, percentile)) or float(filled.max())
+
+
 def _map_panel(fig, ax, values: np.ndarray, title: str, label: str, cmap: str = "viridis") -> None:
-    """A (θ, φ) map drawn with θ increasing downward."""
+    """A (θ, φ) map drawn with θ increasing downward; cells above the colour limit saturate."""
+    vmax = colour_limit(values)
     image = ax.imshow(values, origin="upper", extent=(0, 2 * math.pi, math.pi, 0), aspect="auto",
-                      cmap=cmap, interpolation="nearest")
+                      cmap=cmap, interpolation="nearest", vmin=0.0, vmax=vmax)
     _phi_theta_axes(ax, title)
-    fig.colorbar(image, ax=ax, label=label, shrink=0.85)
+    fig.colorbar(image, ax=ax, label=label, shrink=0.85, extend="max" if values.max() > vmax else "neither")
 
 
 def _coarsen(values: np.ndarray, factor: int) -> np.ndarray:
@@ -64,7 +77,8 @@ def _bars_panel(ax, cmap: ContactMap) -> None:
     y = t_idx.ravel() * step
     h = coarse.ravel()
     colours = plt.cm.viridis(h / h.max() if h.max() > 0 else h)
-    ax.bar3d(x, y, np.zeros_like(h), 0.9 * step, 0.9 * step, h, color=colours, shade=True, linewidth=0)
+    bars = ax.bar3d(x, y, np.zeros_like(h), 0.9 * step, 0.9 * step, h, color=colours, shade=True, linewidth=0)
+    bars.set_rasterized(True)     # thousands of polygons: a PDF stays small and quick to write
     ax.set_xticks(*PHI_TICKS)
     ax.set_yticks(*THETA_TICKS)
     ax.set_xlabel("φ [rad]")
@@ -79,7 +93,9 @@ def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
     span = float(np.ptp(positions[:, 0])) or 1.0
     size = (radii / span * 150.0) ** 2 * math.pi
     points = ax.scatter(positions[:, 0], positions[:, 1], positions[:, 2], s=size, c=positions[:, 2],
-                        cmap="plasma", depthshade=True, linewidths=0)
+                        cmap="plasma", depthshade=True, linewidths=0, rasterized=True)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(4))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -88,7 +104,7 @@ def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
         ax.set_box_aspect(np.ptp(positions, axis=0) + 1e-12)
     except AttributeError:
         pass
-    fig.colorbar(points, ax=ax, label="z [m]", shrink=0.6)
+    fig.colorbar(points, ax=ax, label="height z [m]", shrink=0.6, pad=0.12)
 
 
 def save_figure(fig, stem: Path) -> list[Path]:
@@ -125,14 +141,16 @@ def _hemisphere_panel(fig, ax, cmap: ContactMap, upper: bool, vmax: float) -> No
     edges = grid.theta_edges[: half + 1] if upper else (math.pi - grid.theta_edges[half:])[::-1]
     values = cmap.density[rows] if upper else cmap.density[rows][::-1]
     radius = 2.0 * np.sin(edges / 2.0)
-    mesh = ax.pcolormesh(grid.phi_edges, radius, values, shading="flat", cmap="viridis", vmin=0, vmax=vmax)
-    ax.set_yticks(2.0 * np.sin(np.radians([30, 60, 90]) / 2.0), ["π/6", "π/3", "π/2"], fontsize=7)
-    ax.set_rlabel_position(100)
+    mesh = ax.pcolormesh(grid.phi_edges, radius, values, shading="flat", cmap="viridis", vmin=0, vmax=vmax,
+                         rasterized=True)
+    ax.set_yticks(2.0 * np.sin(np.radians([30, 60, 90]) / 2.0), ["π/6", "π/3", "π/2"], fontsize=7, color="white")
+    ax.set_rlabel_position(67.5)
     ax.set_xticks(PHI_TICKS[0][:-1], ["φ = 0", "π/2", "π", "3π/2"], fontsize=8)
     ax.set_title(("upper hemisphere θ < π/2 (centre θ = 0)" if upper
                   else "lower hemisphere θ > π/2 (centre θ = π)")
                  + "\nLambert equal-area, rings: angle from the centre", fontsize=9)
-    fig.colorbar(mesh, ax=ax, label="density [1/sr]", shrink=0.7, pad=0.1)
+    fig.colorbar(mesh, ax=ax, label="density [1/sr]", shrink=0.7, pad=0.1,
+                 extend="max" if values.max() > vmax else "neither")
 
 
 def density_figure(cmap: ContactMap, profile_density: np.ndarray, profile_std: np.ndarray,
@@ -142,7 +160,7 @@ def density_figure(cmap: ContactMap, profile_density: np.ndarray, profile_std: n
     fig.suptitle(title, fontsize=12)
     _map_panel(fig, fig.add_subplot(2, 2, 1), cmap.density, "density per steradian P/ΔΩ",
                "density [1/sr] (isotropic 1/4π ≈ 0.080)")
-    vmax = float(np.percentile(cmap.density, 99.5)) or 1.0
+    vmax = colour_limit(cmap.density)
     _hemisphere_panel(fig, fig.add_subplot(2, 2, 2, projection="polar"), cmap, True, vmax)
     _hemisphere_panel(fig, fig.add_subplot(2, 2, 4, projection="polar"), cmap, False, vmax)
     ax = fig.add_subplot(2, 2, 3)
