@@ -9,6 +9,7 @@ points elsewhere when the package is installed without its checkout.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import dataclass, field
@@ -86,7 +87,14 @@ def _g(value: float) -> str:
 
 
 def _environment() -> jinja2.Environment:
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(templates_dir())),
+    return _environment_for(templates_dir())
+
+
+@functools.lru_cache(maxsize=4)
+def _environment_for(directory: Path) -> jinja2.Environment:
+    # one environment per template folder: its compiled templates serve every later deck of
+    # the process (studies render many); auto_reload still picks up edited templates
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(directory)),
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
                              keep_trailing_newline=True)
     env.filters["g"] = _g

@@ -1,0 +1,97 @@
+"""Driver overhead of `run_case` over a bare `liggghts -in in.deck` on the same deck.
+
+For each case the script runs run_case (deck rendering, streaming the output to log.liggghts,
+parsing progress, run.json; analysis off), then the bare binary on a copy of the deck it wrote,
+with the same launcher (mpirun for --np > 1) and its output redirected to a file by the shell,
+and prints overhead = (wall(run_case) - wall(bare)) / wall(run_case). Goal: < 2 %. The runs
+alternate `--repeat` times and the fastest of each are compared (the least disturbed by other
+work on the shared cores; medians are printed too). It also prints the driver's own time,
+run_case minus the wall time of the LIGGGHTS process it launched (run.json wall_time): deck
+rendering, run.json and the checks, which load on the machine barely blurs.
+
+    .venv/bin/python benchmarks/bench_driver_overhead.py [--repeat 3] [--paper-np 2] [--skip-paper]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+from contactnet.case import load_case
+from contactnet.engines import run_case
+from contactnet.engines.liggghts import liggghts_command, require_liggghts
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _driver(case, out: Path, np: int) -> tuple[float, float, float, Path]:
+    """Wall time of run_case, of the LIGGGHTS process inside it, and LIGGGHTS's loop time."""
+    start = time.perf_counter()
+    record = run_case(case, out, engine="liggghts", np=np, force=True, progress=False)
+    wall = time.perf_counter() - start
+    if record.status != "settled":
+        raise SystemExit(f"{case.name}: run ended {record.status}: {record.message}")
+    return wall, record.wall_time or 0.0, record.engine_time or 0.0, out
+
+
+def _bare(run_dir: Path, scratch: Path, np: int) -> float:
+    """The same deck (and its data/mesh files), launched without the driver."""
+    if scratch.exists():
+        shutil.rmtree(scratch)
+    scratch.mkdir(parents=True)
+    (scratch / "post").mkdir()
+    for name in ("in.deck", "initial.data", "insertion_face.stl"):
+        if (run_dir / name).is_file():
+            shutil.copy(run_dir / name, scratch / name)
+    cmd = liggghts_command(require_liggghts(), np)
+    with open(scratch / "log.bare", "w") as log:
+        start = time.perf_counter()
+        subprocess.run(cmd, cwd=scratch, stdout=log, stderr=subprocess.STDOUT, check=True)
+        return time.perf_counter() - start
+
+
+def measure(case_path: Path, np: int, repeat: int, work: Path) -> None:
+    case = load_case(case_path)
+    drivers, bares, own = [], [], []
+    out = work / f"{case.name}_driver"
+    for i in range(repeat):
+        # alternate which goes first, so a drift in the machine's load favours neither
+        if i % 2:
+            bares.append(_bare(out, work / f"{case.name}_bare", np))
+        wall, process, loop, out = _driver(case, out, np)
+        drivers.append(wall)
+        own.append(wall - process)
+        if not i % 2:
+            bares.append(_bare(out, work / f"{case.name}_bare", np))
+        print(f"  {case.name} np={np} run {i + 1}: run_case {wall:.3f} s (LIGGGHTS process {process:.3f} s, "
+              f"loop time {loop:.3f} s), bare liggghts {bares[-1]:.3f} s", flush=True)
+    name = case_path.relative_to(ROOT)
+    for label, pick in (("fastest", min), ("median", statistics.median)):
+        d, b = pick(drivers), pick(bares)
+        print(f"{name} np={np} {label} of {repeat}: run_case {d:.3f} s, bare {b:.3f} s -> driver overhead "
+              f"(run_case - bare) / run_case = {(d - b) / d * 100:+.2f} %  (goal < 2 %)", flush=True)
+    print(f"{name} np={np}: driver's own work (run_case - its LIGGGHTS process) = {min(own) * 1000:.0f} ms "
+          f"= {min(own) / min(drivers) * 100:.2f} % of run_case", flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=3, help="alternating runs per case (medians compared)")
+    parser.add_argument("--paper-repeat", type=int, default=1, help="runs of the paper case")
+    parser.add_argument("--paper-np", type=int, default=2, help="MPI processes for the paper case")
+    parser.add_argument("--skip-paper", action="store_true", help="only the smoke case")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory(prefix="bench_driver_") as tmp:
+        work = Path(tmp)
+        measure(ROOT / "cases/smoke/cylinder_in_volume.toml", 1, args.repeat, work)
+        if not args.skip_paper:
+            measure(ROOT / "cases/paper/cylinder_in_volume.toml", args.paper_np, args.paper_repeat, work)
+
+
+if __name__ == "__main__":
+    main()
