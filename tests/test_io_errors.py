@@ -197,3 +197,13 @@ def test_corrupt_gzip(tmp_path):
 def test_binary_garbage(tmp_path):
     data = np.random.default_rng(0).integers(0, 256, 5000, dtype=np.uint8).tobytes()
     assert "bin.txt" in _error(lambda: read_atoms(write(tmp_path / "bin.txt", data)))
+
+
+@pytest.mark.parametrize("extra", ["9", "nan"])
+def test_extra_value_where_the_trailing_space_would_be(tmp_path, extra):
+    # The fast parser gives the empty field after LIGGGHTS's trailing space a spare column; a
+    # value there (even one that reads as NaN) must still count as a sixth value.
+    text = frame_text(4, ["id", "x", "y", "z", "radius"], [[1, 0.0, 0.0, 0.0, 0.1], [2, 0.0, 0.0, 0.0, 0.1]])
+    text = text.replace("1 0 0 0 0.1 \n", f"1 0 0 0 0.1 {extra}\n")
+    message = _error(lambda: read_atoms(write(tmp_path / "x.txt", text)))
+    assert "the row has 6 values" in message and "x.txt, line 10, timestep 4" in message
