@@ -98,6 +98,9 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
             if first is not None:
                 sim.state.append(first)
         sim.set_up()
+        if every is not None:      # like LIGGGHTS, whose dump writes the set-up state at step 0
+            write_frame(out, sim.state, sim.pair_term.last, box, dumps)
+            last_written = 0
         while sim.state.step < params.max_steps:
             new = inserter.due(sim.state.step, sim.state) if inserter is not None else None
             sim.step(new)

@@ -22,6 +22,10 @@ from .state import State
 
 # LIGGGHTS's default number of attempts to place one particle (fix insert: maxattempt 50)
 MAX_ATTEMPTS = 50
+# In-volume filling places everything at once near the random-sequential-addition limit (the
+# case file allows up to a volume fraction of 0.3): there 50 attempts leave ~1 % unplaced in the
+# smoke cases, so the one-off in-volume placement may try much longer.
+MAX_ATTEMPTS_IN_VOLUME = 2000
 
 
 @dataclass(frozen=True)
@@ -45,9 +49,10 @@ class Region:
 
 
 def place_without_overlap(rng: np.random.Generator, region: Region, count: int,
-                          existing: np.ndarray, existing_radius: np.ndarray) -> np.ndarray:
+                          existing: np.ndarray, existing_radius: np.ndarray,
+                          attempts: int = MAX_ATTEMPTS) -> np.ndarray:
     """Up to `count` centres in `region` overlapping neither each other nor the existing spheres,
-    each tried MAX_ATTEMPTS times (random sequential addition). Returns (k, 3), k <= count."""
+    each tried `attempts` times (random sequential addition). Returns (k, 3), k <= count."""
     r = region.radius
     nearby = existing[np.abs(existing[:, 2] - 0.5 * sum(region.z)) < 0.5 * (region.z[1] - region.z[0]) + 4 * r] \
         if existing.size else existing.reshape(0, 3)
@@ -57,7 +62,7 @@ def place_without_overlap(rng: np.random.Generator, region: Region, count: int,
     cell = 2.0 * r
     grid: dict[tuple[int, int, int], list[int]] = {}
     for _ in range(count):
-        for p in region.sample(rng, MAX_ATTEMPTS):
+        for p in region.sample(rng, attempts):
             if fixed is not None and fixed.query_ball_point(p, reach_fixed, return_length=True) > 0:
                 continue
             key = tuple(np.floor(p / cell).astype(int))
@@ -119,7 +124,8 @@ class Inserter:
         want = min(int(self._owed + 1e-9), self.count - self.inserted)
         if want <= 0:
             return None
-        x = place_without_overlap(self.rng, self.region, want, state.x, state.radius)
+        x = place_without_overlap(self.rng, self.region, want, state.x, state.radius,
+                                  MAX_ATTEMPTS_IN_VOLUME if self.method == "in_volume" else MAX_ATTEMPTS)
         if len(x) < want:
             self.failed_events += 1
         self._owed -= len(x)
