@@ -73,7 +73,7 @@ def test_every_case_and_seed_is_run_with_its_own_seed(reproduction):
     assert len(names) == 6
     base = {r.name: r.case.seed for r in result.cases}
     for name, seed0 in base.items():
-        assert (name, seed0, "paper") in fake.runs and (name, seed0 + 1, "paper") in fake.runs
+        assert (name, seed0, "paper") in fake.runs and (name, seed0 + 1000, "paper") in fake.runs
         for k in (0, 1):
             assert (out / "runs" / name / f"seed{k}" / "run.json").is_file()
     # The modulus row's variant: cuboid_in_volume with the standard formula, one seed.
@@ -117,8 +117,30 @@ def test_settled_runs_are_reused(reproduction):
     assert again.runs == []            # every run.json said settled: nothing rerun
 
 
-def test_seed_k_replaces_the_case_seed():
+def test_seeds_give_distinct_liggghts_generators():
+    # The deck turns a seed into the next three primes; seeds k must not share any of them,
+    # or two "seeds" are the same run (found in the first smoke reproduction: seed+1 and
+    # seed+2 mapped to identical primes).
     from contactnet.case import load_case
-    case = load_case(SMOKE / "cylinder_centric.toml")
-    assert seeded(case, 2).seed == case.seed + 2
-    assert seeded(case, 2).particles == case.particles
+    from contactnet.deck import _seeds
+    for path in sorted(SMOKE.glob("*.toml")):
+        case = load_case(path)
+        primes = [set(_seeds(seeded(case, k).seed)) for k in range(5)]
+        for a in range(5):
+            for b in range(a + 1, 5):
+                assert not primes[a] & primes[b], (path.name, a, b)
+        assert seeded(case, 0).seed == case.seed and seeded(case, 3).particles == case.particles
+
+
+def test_a_run_with_another_seed_is_not_reused(tmp_path):
+    options = PaperOptions(out_dir=tmp_path, cases_dir=SMOKE, seeds=1, only=("cylinder_dispersed",),
+                           modulus_case=None, progress=False)
+    first = FakeBackends()
+    reproduce(options, run_case=first.run_case, analyze_run=first.analyze_run)
+    run_dir = tmp_path / "runs" / "cylinder_dispersed" / "seed0"
+    record = read_record(run_dir)
+    record.seed += 1      # a folder left by a run with another seed
+    write_record(run_dir, record)
+    second = FakeBackends()
+    reproduce(options, run_case=second.run_case, analyze_run=second.analyze_run)
+    assert [r[0] for r in second.runs] == ["cylinder_dispersed"]

@@ -380,17 +380,28 @@ def method_of(case: str) -> str:
     return ""
 
 
+def _fill_signed(claim: Claim, per_case: Mapping[str, Sequence[RunMeasures]], key: str,
+                 expect: Callable[[str], bool | None]) -> Claim:
+    """Fill a claim whose measure is judged by its sign; expect(case) is True (a positive
+    effect is claimed) or None (absence is claimed)."""
+    for case, runs in per_case.items():
+        mean, std, sigma = _summarise(runs, key)
+        claim.cells[case] = Cell(mean, std, sigma, len(runs), _signed_verdict(mean, 0.0, sigma, expect(case)),
+                                 _fmt(mean, std, sigma))
+    claim.verdict = _combine(c.verdict for c in claim.cells.values())
+    return claim
+
+
+def _cuboid_only(case: str) -> bool | None:
+    return True if container_of(case) == "cuboid" else None
+
+
 def _claim_equator(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
     claim = Claim("equator_excess",
                   "All methods: a concentration of normals at the equator θ = π/2 (flat floor).",
                   "density per steradian within 88°-92° / (1/4π) - 1; isotropic 0",
                   "excess > 2σ ⇒ reproduced")
-    for case, runs in per_case.items():
-        mean, std, sigma = _summarise(runs, "equator_excess")
-        claim.cells[case] = Cell(mean, std, sigma, len(runs), _signed_verdict(mean, 0.0, sigma, True),
-                                 _fmt(mean, std, sigma))
-    claim.verdict = _combine(c.verdict for c in claim.cells.values())
-    return claim
+    return _fill_signed(claim, per_case, "equator_excess", lambda case: True)
 
 
 def _claim_bands(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
@@ -463,13 +474,7 @@ def _claim_wall_lines(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
                   "relative excess of counts in the φ-columns within 2° of kπ/2, θ in 10°-84° and "
                   "96°-170°, against the same θ-rows; isotropic 0",
                   "cuboid: excess > 2σ ⇒ reproduced; cylinder (claimed absent): |excess| <= 2σ ⇒ reproduced")
-    for case, runs in per_case.items():
-        mean, std, sigma = _summarise(runs, "wall_line_excess")
-        expect = True if container_of(case) == "cuboid" else None
-        claim.cells[case] = Cell(mean, std, sigma, len(runs), _signed_verdict(mean, 0.0, sigma, expect),
-                                 _fmt(mean, std, sigma))
-    claim.verdict = _combine(c.verdict for c in claim.cells.values())
-    return claim
+    return _fill_signed(claim, per_case, "wall_line_excess", _cuboid_only)
 
 
 def _ranking_verdict(cells: Mapping[str, Cell], container: str) -> tuple[str, str]:
@@ -515,13 +520,7 @@ def _claim_force(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
                   "Pearson correlation of the force map (mean normal force per cell) with P over "
                   "occupied cells; σ of one run 1/sqrt(K-3)",
                   "cuboid: r > 2σ ⇒ reproduced; cylinder (claimed absent): |r| <= 2σ ⇒ reproduced")
-    for case, runs in per_case.items():
-        mean, std, sigma = _summarise(runs, "force_density_correlation")
-        expect = True if container_of(case) == "cuboid" else None
-        claim.cells[case] = Cell(mean, std, sigma, len(runs), _signed_verdict(mean, 0.0, sigma, expect),
-                                 _fmt(mean, std, sigma))
-    claim.verdict = _combine(c.verdict for c in claim.cells.values())
-    return claim
+    return _fill_signed(claim, per_case, "force_density_correlation", _cuboid_only)
 
 
 MODULUS_KEYS = ("equator_excess", "upper_band_contrast", "wall_line_excess", "order_divergence",

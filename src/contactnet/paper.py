@@ -9,8 +9,8 @@ Layout of the output folder:
     report.html                     parameters, figures, statistics and the claims table
 
 A run whose run.json says "settled" is reused unless `rerun`; its analysis is reused when its
-maps.npz and summary.json exist. Seed k of a case is case.seed + k, so seed 0 is the case's
-own run.
+maps.npz and summary.json exist. Seed k of a case is case.seed + 1000 k, so seed 0 is the
+case's own run.
 """
 
 from __future__ import annotations
@@ -152,9 +152,15 @@ def load_cases(cases_dir: Path, only: tuple[str, ...] = ()) -> list[Case]:
     return sorted(cases, key=lambda c: (rank.get(c.name, len(rank)), c.name))
 
 
+# Seed k is case.seed + k·SEED_STRIDE, not case.seed + k: the deck maps a seed to the next three
+# primes at or above it (LIGGGHTS wants prime seeds), so neighbouring integers share primes and
+# give identical runs. Prime gaps near 1e7 are below 300, so 1000 apart never share one.
+SEED_STRIDE = 1000
+
+
 def seeded(case: Case, k: int) -> Case:
-    """Seed k of a case: case.seed + k (seed 0 is the case's own)."""
-    return replace(case, seed=case.seed + k)
+    """Seed k of a case: case.seed + 1000 k (seed 0 is the case's own)."""
+    return replace(case, seed=case.seed + SEED_STRIDE * k)
 
 
 def with_standard_modulus(case: Case) -> Case:
@@ -165,13 +171,15 @@ def with_standard_modulus(case: Case) -> Case:
 
 # --------------------------------------------------------------------------- one seed
 
-def _settled(run_dir: Path) -> bool:
+def _settled(run_dir: Path, case: Case) -> bool:
+    """A run folder that can be reused: settled, and run with this very case and seed."""
     if not is_run_folder(run_dir):
         return False
     try:
-        return read_record(run_dir).status == SETTLED
+        record = read_record(run_dir)
     except ContactnetError:
         return False
+    return record.status == SETTLED and record.seed == case.seed and record.case_name == case.name
 
 
 def _log(options: PaperOptions, text: str) -> None:
@@ -215,7 +223,7 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
     seeded_case = seeded(case, k)
     run_dir = case_dir / f"seed{k}"
     analysis_dir = run_dir / ANALYSIS_DIR
-    reused = _settled(run_dir) and not options.rerun
+    reused = _settled(run_dir, seeded_case) and not options.rerun
     try:
         if not reused:
             _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running")
@@ -322,7 +330,11 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
 
 
 def claims_json(result: PaperResult) -> dict[str, Any]:
-    """claims.json: the claims table plus the runs, seeds, scales, machine and wall time."""
+    """claims.json: the claims table plus the runs, seeds, scales, machine and wall time.
+
+    "cases" is the list of case names (the table's columns); "runs" holds per case its scale,
+    particles and, per seed, status, wall time and the measured values.
+    """
     def case_entry(r: CaseResult) -> dict[str, Any]:
         return {"name": r.name, "scale": r.scale, "particles": r.case.particles.count,
                 "source": str(r.case.source) if r.case.source else None,
@@ -341,6 +353,6 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
                         "rerun": o.rerun, "only": list(o.only), "modulus_case": o.modulus_case,
                         "modulus_seeds": o.modulus_seeds},
             "wall_time_s": result.wall_time, "machine": result.machine,
-            "cases": [case_entry(r) for r in result.cases],
+            "runs": [case_entry(r) for r in result.cases],
             "modulus_variant": case_entry(result.variant) if result.variant else None,
             "not_run": result.not_run, **result.table.to_dict()}
