@@ -91,7 +91,8 @@ def test_short_insertion_is_an_error(tmp_path, capsys):
 
 @pytest.mark.liggghts
 @needs_liggghts
-def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("np", ["1", "2"])       # under mpirun the error arrives as "ERROR on proc 0: ..."
+def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsys, np):
     broken = tmp_path / "templates"
     shutil.copytree(TEMPLATES, broken)
     bad = "fix             broken all no/such/style 1.0"
@@ -100,7 +101,7 @@ def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsy
     monkeypatch.setenv("CONTACTNET_TEMPLATES", str(broken))
     out = tmp_path / "run"
     assert cli.main(["run", str(SMOKE / "cylinder_in_volume.toml"), "-o", str(out), "--no-analyze",
-                     "--no-progress"]) == 2
+                     "--no-progress", "--np", np]) == 2
     err = capsys.readouterr().err
     deck = (out / "in.deck").read_text().splitlines()
     line = deck.index(bad) + 1
@@ -112,9 +113,14 @@ def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsy
 @pytest.mark.liggghts
 @needs_liggghts
 def test_mpirun_two_processes(tmp_path):
+    # a short run (0.05 s simulated ends at the time limit) keeps two ranks on shared cores cheap;
+    # what is tested is the launch and the parsing of mpirun's output, not the settling
+    case = _case_file(tmp_path, "cuboid_in_volume", "max_time = 3", "max_time = 0.05")
     out = tmp_path / "run"
-    assert cli.main(["run", str(SMOKE / "cuboid_in_volume.toml"), "-o", str(out), "--np", "2",
-                     "--no-analyze", "--no-progress"]) == 0
+    assert cli.main(["run", str(case), "-o", str(out), "--np", "2", "--no-analyze", "--no-progress"]) == 1
     rec = _status(out)
     assert Path(rec["command"][0]).name == "mpirun" and rec["command"][1:3] == ["-np", "2"]
-    assert rec["status"] == "settled" and rec["particles_final"] == 300 and rec["engine_version"] != "unknown"
+    assert rec["status"] == "time_limit" and rec["particles_final"] == rec["particles_inserted"] == 300
+    assert rec["engine_version"].startswith("LIGGGHTS-PUBLIC 3.8") and rec["engine_time"] > 0
+    assert rec["steps"] >= 0.05 / rec["parameters"]["timestep"]
+    assert (out / f"post/atoms_{rec['steps']}.dump").is_file() and (out / f"post/pairs_{rec['steps']}.dump").is_file()
