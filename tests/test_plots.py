@@ -36,7 +36,8 @@ def test_each_figure_is_a_png_and_a_pdf(figures):
             # 14 × 10 in and 14 × 9 in at 130 dpi: legible at full size
             assert image.shape[1] == 14 * 130 and image.shape[0] >= 9 * 130
             # not blank: many distinct colours
-            assert len(np.unique(image.reshape(-1, image.shape[2]), axis=0)) > 100
+            rgba = (image[..., :4] * 255).astype(np.uint8)
+            assert np.unique(rgba.reshape(-1, 4).view(np.uint32)).size > 100
 
 
 def test_coarse_bar_cells_sum_the_fine_ones():

@@ -78,57 +78,120 @@ def binning(bins_deg: float = 2.0) -> Binning:
                    np.radians(np.arange(2 * nt + 1) * (180.0 / nt)))
 
 
+def _components(normals: np.ndarray) -> np.ndarray:
+    """(3, M) contiguous copy of the normals: every later pass runs over contiguous memory."""
+    return np.ascontiguousarray(np.asarray(normals, dtype=np.float64).reshape(-1, 3).T)
+
+
+def _pole_mask(nx: np.ndarray, ny: np.ndarray, nz: np.ndarray) -> np.ndarray:
+    """Normals on the z axis (hypot(nx, ny) <= POLE_TOLERANCE). hypot is slow, so it runs only
+    on the few candidates with |nz| within 1e-15 of 1 (a unit normal on the pole has that)."""
+    pole = np.zeros(nz.shape, dtype=bool)
+    candidates = np.flatnonzero(np.abs(nz) >= 1.0 - 1e-15)
+    if candidates.size:
+        pole[candidates] = np.hypot(nx[candidates], ny[candidates]) <= POLE_TOLERANCE
+    return pole
+
+
+def _angles(c: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    nx, ny, nz = c
+    phi = np.arctan2(ny, nx)
+    np.add(phi, 2.0 * math.pi, out=phi, where=phi < 0.0)
+    phi[phi >= 2.0 * math.pi] = 0.0          # -1e-20 + 2π rounds to 2π
+    theta = np.arccos(np.clip(nz, -1.0, 1.0))
+    pole = _pole_mask(nx, ny, nz)
+    phi[pole] = 0.0                          # eq 8: φ is undefined on the pole; use 0 (also -0.0 inputs)
+    return phi, theta, pole
+
+
 def angles(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """φ in [0, 2π) and θ in [0, π] of unit normals (M, 3), with the pole convention φ = 0.
 
-    No NaN escapes: nz is clipped into [-1, 1], -0.0 and sub-POLE_TOLERANCE horizontal parts
-    give φ = 0, and a φ that rounds up to 2π after adding 2π is folded back to 0.
+    No NaN escapes for finite normals: nz is clipped into [-1, 1], -0.0 and sub-POLE_TOLERANCE
+    horizontal parts give φ = 0, and a φ that rounds up to 2π after adding 2π is folded to 0.
     """
-    n = np.asarray(normals, dtype=np.float64)
-    nx, ny, nz = n[:, 0], n[:, 1], n[:, 2]
-    theta = np.arccos(np.clip(nz, -1.0, 1.0))
-    phi = np.arctan2(ny, nx)
-    phi = np.where(phi < 0.0, phi + 2.0 * math.pi, phi)
-    pole = np.hypot(nx, ny) <= POLE_TOLERANCE
-    phi = np.where(pole | (phi >= 2.0 * math.pi) | ~np.isfinite(phi), 0.0, phi)
+    phi, theta, _ = _angles(_components(normals))
     return phi, theta
 
 
-def _edge_index(value_deg: np.ndarray, width_deg: float, n: int) -> np.ndarray:
-    """floor(value / width) with values within EDGE_SNAP of an edge put on it, clipped to [0, n)."""
-    q = value_deg / width_deg
-    nearest = np.rint(q)
-    q = np.where(np.abs(q - nearest) < EDGE_SNAP, nearest, q)
-    return np.clip(np.floor(q).astype(np.int64), 0, n - 1)
+def _edge_index(value: np.ndarray, cells_per_radian: float, n: int) -> np.ndarray:
+    """floor(value · cells_per_radian) with values within EDGE_SNAP below an edge put on it
+    (adding EDGE_SNAP before truncation does exactly that), clipped to [0, n)."""
+    index = (value * cells_per_radian + EDGE_SNAP).astype(np.intp)   # value >= 0: truncation = floor
+    np.minimum(index, n - 1, out=index)
+    return index
 
 
 @dataclass(frozen=True)
 class Cells:
-    """Cell indices of each contact's n (row, col) and of its -n (mirror_row, mirror_col)."""
+    """The cell (row, col) of each contact's n, and whether n is on the pole.
+
+    -n's cell is the mirror (n_theta-1-row, col+n_phi/2), or column 0 on the pole; it is never
+    binned from -n's own angles. `index` is the flat cell of n, with pole normals sent to two
+    extra slots (n_theta·n_phi for n up, +1 for n down) so that counting can treat them apart.
+    """
 
     row: np.ndarray
     col: np.ndarray
-    mirror_row: np.ndarray
-    mirror_col: np.ndarray
+    pole: np.ndarray
     binning: Binning
 
-    def flat(self) -> tuple[np.ndarray, np.ndarray]:
-        """Flattened cell index (row * n_phi + col) of n and of -n."""
-        p = self.binning.n_phi
-        return self.row * p + self.col, self.mirror_row * p + self.mirror_col
+    @property
+    def mirror_row(self) -> np.ndarray:
+        return self.binning.n_theta - 1 - self.row
+
+    @property
+    def mirror_col(self) -> np.ndarray:
+        return np.where(self.pole, 0, (self.col + self.binning.n_phi // 2) % self.binning.n_phi)
+
+    @property
+    def index(self) -> np.ndarray:
+        size = self.binning.n_theta * self.binning.n_phi
+        flat = self.row * self.binning.n_phi + self.col
+        if self.pole.any():
+            flat[self.pole] = size + (self.row[self.pole] != 0)
+        return flat
 
 
 def cells(normals: np.ndarray, grid: Binning, phi_theta: tuple[np.ndarray, np.ndarray] | None = None) -> Cells:
-    """Cells of n and of -n for unit normals (M, 3); pass precomputed (φ, θ) to skip angles()."""
-    phi, theta = angles(normals) if phi_theta is None else phi_theta
-    row = _edge_index(np.degrees(theta), grid.bins_deg, grid.n_theta)
-    col = _edge_index(np.degrees(phi), grid.bins_deg, grid.n_phi)
-    mirror_row = grid.n_theta - 1 - row
-    n = np.asarray(normals, dtype=np.float64)
-    pole = np.hypot(n[:, 0], n[:, 1]) <= POLE_TOLERANCE
-    # -n's φ is φ+π, except on the pole where eq 8's φ = 0 holds for both partners.
-    mirror_col = np.where(pole, 0, (col + grid.n_phi // 2) % grid.n_phi)
-    return Cells(row, col, mirror_row, mirror_col, grid)
+    """Cells of the unit normals (M, 3); pass precomputed (φ, θ) to skip computing the angles."""
+    c = _components(normals)
+    if phi_theta is None:
+        phi, theta, pole = _angles(c)
+    else:
+        (phi, theta), pole = phi_theta, _pole_mask(*c)
+    per_radian = 180.0 / (math.pi * grid.bins_deg)
+    row = _edge_index(theta, per_radian, grid.n_theta)
+    col = _edge_index(phi, per_radian, grid.n_phi + 1)
+    col[col == grid.n_phi] = 0               # a φ snapped onto 2π is φ = 0
+    return Cells(row, col, pole, grid)
+
+
+def mirror_map(values: np.ndarray) -> np.ndarray:
+    """A (θ, φ) map seen from the other particle: value at (π - θ, φ + π)."""
+    return np.roll(values[::-1, :], values.shape[1] // 2, axis=1)
+
+
+def counts_map(index: np.ndarray, grid: Binning, weights: np.ndarray | None = None) -> np.ndarray:
+    """Per-cell sum over both partners of each contact, from the flat cells of n (Cells.index).
+
+    One np.bincount over n's cells gives C; -n contributes mirror_map(C), so the result is
+    centrally symmetric by construction. Pole normals (the two extra slots) count at φ = 0 in
+    both polar rows, for n and for -n.
+    """
+    size = grid.n_theta * grid.n_phi
+    raw = np.bincount(index, weights=weights, minlength=size + 2)
+    half = raw[:size].reshape(grid.shape)
+    full = half + mirror_map(half)
+    on_pole = raw[size] + raw[size + 1]
+    full[0, 0] += on_pole
+    full[-1, 0] += on_pole
+    return full
+
+
+def density_from_probability(probability: np.ndarray, grid: Binning) -> np.ndarray:
+    """P per steradian: divide each row by its cells' solid angle."""
+    return probability / grid.cell_solid_angle[:, None]
 
 
 @dataclass(frozen=True)
@@ -148,20 +211,6 @@ class ContactMap:
     total: int
 
 
-def counts_map(flat_n: np.ndarray, flat_mirror: np.ndarray, grid: Binning,
-               weights: np.ndarray | None = None) -> np.ndarray:
-    """Sum over both partners of each contact, per cell, by np.bincount on flat indices."""
-    size = grid.n_theta * grid.n_phi
-    total = np.bincount(flat_n, weights=weights, minlength=size) + \
-        np.bincount(flat_mirror, weights=weights, minlength=size)
-    return total.reshape(grid.shape)
-
-
-def density_from_probability(probability: np.ndarray, grid: Binning) -> np.ndarray:
-    """P per steradian: divide each row by its cells' solid angle."""
-    return probability / grid.cell_solid_angle[:, None]
-
-
 def project(normals: np.ndarray, normal_force: np.ndarray | None = None, bins_deg: float = 2.0,
             grid_cells: Cells | None = None) -> ContactMap:
     """Project unit contact normals (M, 3) and their normal forces (M,) on the (φ, θ) grid.
@@ -171,13 +220,13 @@ def project(normals: np.ndarray, normal_force: np.ndarray | None = None, bins_de
     """
     grid = binning(bins_deg) if grid_cells is None else grid_cells.binning
     c = cells(normals, grid) if grid_cells is None else grid_cells
-    flat_n, flat_mirror = c.flat()
-    counts = counts_map(flat_n, flat_mirror, grid).astype(np.int64)
-    total = int(2 * flat_n.shape[0])
+    index = c.index
+    counts = counts_map(index, grid).astype(np.int64)
+    total = int(2 * index.shape[0])
     probability = counts / total if total else np.zeros(grid.shape)
     force_map = np.zeros(grid.shape)
     if normal_force is not None and total:
-        sums = counts_map(flat_n, flat_mirror, grid, weights=np.asarray(normal_force, dtype=np.float64))
+        sums = counts_map(index, grid, weights=np.asarray(normal_force, dtype=np.float64))
         mean = np.divide(sums, counts, out=np.zeros(grid.shape), where=counts > 0)
         peak = mean.max()
         if peak > 0:

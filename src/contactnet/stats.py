@@ -226,8 +226,8 @@ def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1) -> M
     them with the same cells, and the per-cell std over resamples measures the map's noise.
     """
     grid = grid_cells.binning
-    flat_n, flat_mirror = grid_cells.flat()
-    m = flat_n.shape[0]
+    index = grid_cells.index
+    m = index.shape[0]
     if m == 0 or resamples < 2:
         zeros = np.zeros(grid.shape)
         return MapNoise(resamples, seed, 0.0, 0.0, np.zeros(grid.n_theta), zeros)
@@ -237,7 +237,7 @@ def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1) -> M
     rows = np.empty((resamples, grid.n_theta))
     for b in range(resamples):
         pick = rng.integers(0, m, m)
-        p = counts_map(flat_n[pick], flat_mirror[pick], grid) / (2.0 * m)
+        p = counts_map(index[pick], grid) / (2.0 * m)
         total += p
         total_sq += p * p
         rows[b] = p.sum(axis=1)
