@@ -144,3 +144,21 @@ def test_a_run_with_another_seed_is_not_reused(tmp_path):
     second = FakeBackends()
     reproduce(options, run_case=second.run_case, analyze_run=second.analyze_run)
     assert [r[0] for r in second.runs] == ["cylinder_dispersed"]
+
+
+def test_a_failing_seed_is_reported_and_the_others_finish(tmp_path):
+    fake = FakeBackends()
+
+    def analyze(run_dir, out_dir):
+        if "cuboid_centric" in str(run_dir):
+            raise RuntimeError("broken analysis")
+        fake.analyze_run(run_dir, out_dir)
+
+    options = PaperOptions(out_dir=tmp_path, cases_dir=SMOKE, seeds=1, modulus_case=None, progress=False,
+                           only=("cuboid_centric", "cylinder_centric"))
+    result = reproduce(options, run_case=fake.run_case, analyze_run=analyze)
+    data = json.loads((tmp_path / "claims.json").read_text())
+    assert any("cuboid_centric seed0: internal error RuntimeError: broken analysis" in s for s in data["not_run"])
+    assert data["cases"] == ["cylinder_centric"]           # only measured cases are columns
+    assert "left out by --only" in " ".join(data["not_run"])
+    assert not (tmp_path / "figures" / "cuboid_centric.png").exists()

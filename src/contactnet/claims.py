@@ -413,7 +413,7 @@ def _claim_bands(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
                   "both contrasts > 2σ and both peaks within the band ± 1° (half a cell) ⇒ reproduced; "
                   "a contrast < -2σ or a decided peak outside ⇒ not reproduced")
     for case, runs in per_case.items():
-        verdicts, parts = [], []
+        verdicts, peaks = [], []
         for side, band in (("upper", UPPER_BAND_DEG), ("lower", LOWER_BAND_DEG)):
             mean, std, sigma = _summarise(runs, f"{side}_band_contrast")
             peak, peak_std, _ = _summarise(runs, f"{side}_band_peak_deg")
@@ -422,11 +422,13 @@ def _claim_bands(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
             if contrast_verdict == REPRODUCED and not in_band:
                 contrast_verdict = NOT_REPRODUCED
             verdicts.append(contrast_verdict)
-            parts.append(f"{side}: contrast {_fmt(mean, std, sigma)}, peak {peak:.0f}° ± {peak_std:.1f}°")
-        v = _combine(verdicts)
-        # The cell's number is the upper band's contrast; the text gives both bands.
+            peaks.append(f"{peak:.0f}°")
+        # The map holds n and -n, so the θ profile is symmetric about 90° and the lower band's
+        # contrast equals the upper one's: one number is shown, both peaks.
         m, s, sig = _summarise(runs, "upper_band_contrast")
-        claim.cells[case] = Cell(m, s, sig, len(runs), v, "; ".join(parts))
+        _, peak_std, _ = _summarise(runs, "upper_band_peak_deg")
+        text = f"contrast {_fmt(m, s, sig)}; peaks {' and '.join(peaks)} (seed std {peak_std:.1f}°)"
+        claim.cells[case] = Cell(m, s, sig, len(runs), _combine(verdicts), text)
     claim.verdict = _combine(c.verdict for c in claim.cells.values())
     return claim
 

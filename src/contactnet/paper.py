@@ -58,6 +58,7 @@ class PaperOptions:
     modulus_case: str | None = "cuboid_in_volume"
     modulus_seeds: int = 1
     progress: bool = True
+    notes: tuple[str, ...] = ()     # free text for the report, e.g. why a case was not run
 
 
 @dataclass
@@ -242,11 +243,17 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
         return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,
                        record.wall_time, reused, _load_summary(analysis_dir), measures,
                        _figure_of(analysis_dir))
-    except ContactnetError as exc:
-        _log(options, f"{case.name} seed{k}: FAILED: {exc.what}")
-        status = read_record(run_dir).status if is_run_folder(run_dir) else "failed"
+    except Exception as exc:    # noqa: BLE001 - one failed seed must not lose an hour of others
+        # A ContactnetError is the user's to fix; anything else is a bug, recorded with its type
+        # so the report and the exit status (1) show it rather than hiding it.
+        what = exc.what if isinstance(exc, ContactnetError) else f"internal error {type(exc).__name__}: {exc}"
+        _log(options, f"{case.name} seed{k}: FAILED: {what}")
+        try:
+            status = read_record(run_dir).status if is_run_folder(run_dir) else "failed"
+        except ContactnetError:
+            status = "failed"
         return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, status, None, reused,
-                       {}, None, None, error=exc.what)
+                       {}, None, None, error=what)
 
 
 def run_case_seeds(case: Case, seeds: int, runs_dir: Path, options: PaperOptions,
@@ -289,10 +296,11 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
     out = Path(options.out_dir)
     runs_dir = out / "runs"
     cases = load_cases(options.cases_dir, options.only)
+    left_out = [c.name for c in load_cases(options.cases_dir) if c.name not in {k.name for k in cases}]
     results = [run_case_seeds(c, options.seeds, runs_dir, options, run_case, analyze_run) for c in cases]
 
     variant = None
-    not_run: list[str] = []
+    not_run: list[str] = [f"{name}: left out by --only" for name in left_out]
     base = next((c for c in cases if c.name == options.modulus_case), None)
     if options.modulus_case and base is not None and options.modulus_seeds > 0:
         variant = run_case_seeds(with_standard_modulus(base), options.modulus_seeds, runs_dir, options,
@@ -355,4 +363,4 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
             "wall_time_s": result.wall_time, "machine": result.machine,
             "runs": [case_entry(r) for r in result.cases],
             "modulus_variant": case_entry(result.variant) if result.variant else None,
-            "not_run": result.not_run, **result.table.to_dict()}
+            "not_run": result.not_run, "notes": list(o.notes), **result.table.to_dict()}

@@ -173,7 +173,7 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
         "command": command, "wall_time": result.wall_time, "machine": result.machine,
         "cases": cases, "case_names": table.cases, "claims": table.claims,
         "decision_rule": table.decision_rule, "variant": variant,
-        "comparison": rel(result.comparison_figure), "not_run": result.not_run,
+        "comparison": rel(result.comparison_figure), "not_run": result.not_run, "notes": list(o.notes),
         "seeds": o.seeds, "siblings": siblings, "stat_keys": STAT_KEYS,
         "parent": "../report.html" if (out_dir.parent / "report.html").is_file() else None,
         "all_full": all(c["full"] for c in cases), "any_full": any(c["full"] for c in cases),

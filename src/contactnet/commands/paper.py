@@ -22,6 +22,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="case rerun with the 'standard' effective modulus for the modulus row "
                              "(default cuboid_in_volume; 'none' to skip)")
     parser.add_argument("--modulus-seeds", type=int, default=1, help="seeds of the modulus variant (default 1)")
+    parser.add_argument("--note", action="append", default=[],
+                        help="a note for the report (repeatable), e.g. why a case was not run")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -32,7 +34,8 @@ def main(args: argparse.Namespace) -> int:
     modulus_case = None if args.modulus_case.lower() == "none" else args.modulus_case
     options = PaperOptions(out_dir=args.out, cases_dir=args.cases, seeds=args.seeds, np=args.np,
                            engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
-                           modulus_seeds=args.modulus_seeds, progress=not args.quiet)
+                           modulus_seeds=args.modulus_seeds, progress=not args.quiet,
+                           notes=tuple(args.note))
     result = reproduce(options)
     table = result.table
     width = max(len(c.key) for c in table.claims)
