@@ -77,6 +77,19 @@ def test_pairs_and_positions_give_the_same_contacts_from_dumps(dumps, tmp_path):
     np.testing.assert_array_equal(from_pairs.map.counts, from_positions.map.counts)
 
 
+def test_print_tolerance_option_reports_its_value(dumps, tmp_path, capsys):
+    atoms_file, pairs_file, _ = dumps
+    rc = main(["analyze", str(atoms_file), "-o", str(tmp_path / "o"), "--frame", "100",
+               "--tolerance", "print", "--bootstrap", "2", "--no-figures"])
+    assert rc == 0
+    printed = capsys.readouterr().out
+    # the bed reaches z = 0.016 m: 6 digits of a number in [0.01, 0.1) round at 0.5e-7 m, so
+    # the bound is 2 sqrt(3) · 0.5e-7 m / 2 mm = 8.66e-5 d
+    assert "tolerance for %g-printed positions: 8.66e-05 d" in printed
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["source"] == "positions" and summary["n_contacts"] == 3 * 64 * 7
+
+
 def test_gzipped_dumps_and_patterns_are_read(dumps, tmp_path):
     atoms_file, pairs_file, _ = dumps
     for f in (atoms_file, pairs_file):

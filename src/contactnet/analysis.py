@@ -265,7 +265,9 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
         raise ContactnetError(str(exc), "--bins", "give a bin size that divides 180, e.g. 2, 3, 5, 10") from None
     phi, theta = angles(contacts.normal)
     grid_cells = cells(contacts.normal, grid, (phi, theta))
-    cmap = project(contacts.normal, contacts.normal_force, grid_cells=grid_cells)
+    # no force at all (geometric contacts without a law): the force map stays all zero
+    forces = contacts.normal_force if contacts.force_source != "none" else None
+    cmap = project(contacts.normal, forces, grid_cells=grid_cells)
     coord = coordination(contacts, atoms.n)
     if container is None:
         container = Container.from_bounding_box(atoms)

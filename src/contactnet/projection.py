@@ -13,9 +13,12 @@ Conventions
 - Cells: θ-rows of width Δθ and φ-columns of width Δφ (both `bins_deg`, a divisor of 180),
   indexed [θ-row, φ-column] with θ = 0 in row 0. A cell holds [edge_k, edge_k+1): the lower
   edge is included, the upper one belongs to the next cell, except θ = π which is in the last
-  row. An angle within EDGE_SNAP cell widths of an edge counts as on the edge, so that an
-  axis-aligned normal (θ = 90° computed as 89.99999999999999°) is binned by the convention,
+  row. An angle less than EDGE_SNAP cell widths below an edge counts as on the edge, so that
+  an axis-aligned normal (θ = 90° computed as 89.99999999999999°) is binned by the convention,
   not by rounding noise. For n at θ = π/2 exactly that is row T/2, and -n is then in T/2 - 1.
+- Counting: one np.bincount over the cells of n gives C; the -n half is mirror_map(C)
+  (rows flipped, columns rolled by P/2), so the sum is symmetric by construction and costs
+  one pass over the data (about 5x faster than numpy.histogram2d, benchmarks/bench_projection.py).
 - Maps: counts; P = count / total (the paper's quantity, total = 2 × contacts); density per
   steradian P / ΔΩ with ΔΩ = Δφ (cos θ1 - cos θ2) (isotropic = 1/4π); force map = mean normal
   force per cell divided by the largest cell mean, empty cells 0 (never NaN; all zero when
