@@ -17,6 +17,7 @@ from contactnet.io.frames import AtomFrame
 from contactnet.materials import RAPESEED
 from contactnet.parameters import derive
 from contactnet.engines.minidem import forces as forces_module
+from contactnet.engines.minidem import kernels
 from contactnet.engines.minidem.initial import OVERLAP_LIMIT_FRACTION, initial_state
 from contactnet.engines.minidem.neighbors import NeighborList, brute_force_pairs, cell_list_pairs
 from contactnet.engines.minidem.scene import Scene, refuse_unsupported, scene_from_case
@@ -217,7 +218,8 @@ def test_frictionless_case_never_calls_the_tangential_code(monkeypatch):
         return real(self, *a, **k)
     monkeypatch.setattr(forces_module.TangentialHistory, "apply", counting)
     case = parse_case(small_case(effects='enabled = ["gravity", "walls"]'))
-    sc = scene_from_case(case, derive(case))
+    # the numpy terms: the tangential model is an object whose method the probe counts
+    sc = dataclasses.replace(scene_from_case(case, derive(case)), backend="numpy")
     st = cluster(27, seed=1)
     st.x[:, 2] += R
     sim = Simulation(sc, st)
@@ -226,9 +228,42 @@ def test_frictionless_case_never_calls_the_tangential_code(monkeypatch):
     assert sim.forces.names == ["pair_contact", "wall_contact", "gravity"]
     # and with friction the same counter moves: the probe does see the tangential code
     case_f = parse_case(small_case())
-    sim_f = Simulation(scene_from_case(case_f, derive(case_f)), cluster(27, seed=1))
+    sim_f = Simulation(dataclasses.replace(scene_from_case(case_f, derive(case_f)), backend="numpy"), cluster(27, seed=1))
     sim_f.run(5)
     assert calls["tangential"] > 0
+
+
+@pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
+def test_compiled_loops_skip_the_tangential_branch_without_friction(monkeypatch):
+    flags = []
+    real = kernels.pair_forces
+
+    def recording(*args):
+        flags.append(args[16])        # the `tangential` switch of the compiled pair loop
+        return real(*args)
+    monkeypatch.setattr(kernels, "pair_forces", recording)
+    for effects, expected in (('enabled = ["gravity", "walls"]', False), ('enabled = ["gravity", "walls", "friction"]', True)):
+        case = parse_case(small_case(effects=effects))
+        sim = Simulation(scene_from_case(case, derive(case)), cluster(27, seed=1))
+        sim.run(20)
+        # a spinning cluster without friction keeps its spins exactly: no torque was computed
+        assert set(flags) == {expected} and (np.all(sim.state.torque == 0.0) != expected)
+        flags.clear()
+
+
+@pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
+def test_compiled_and_numpy_terms_give_the_same_motion():
+    def run(backend: str) -> np.ndarray:
+        st = cluster(27, seed=4)
+        st.x[:, 2] += 0.999 * R        # the bottom layer presses into the floor
+        sc = scene(2e-6, friction=True, tangential_damping=True, gravity=9.81, walls=(floor(),), backend=backend)
+        sim = Simulation(sc, st)
+        sim.run(300)
+        return np.concatenate([st.x, st.v, st.omega])
+    a, b = run("numpy"), run("compiled")
+    scale = np.abs(a).max(axis=0)
+    # same expressions, different summation order of the contact forces: round-off only
+    assert np.all(np.abs(a - b) <= 1e-9 * scale)
 
 
 def test_case_without_gravity_adds_nothing_for_it():

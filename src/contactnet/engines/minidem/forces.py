@@ -18,6 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from ...physics import ContactLaw
+from . import kernels
 from .neighbors import NeighborList
 from .state import State
 from .walls import Wall
@@ -137,9 +138,32 @@ class PairContactTerm:
     name = "pair_contact"
 
     def __init__(self, law: ContactLaw, limit_force: bool, neighbors: NeighborList,
-                 tangential: TangentialHistory | None):
+                 tangential: TangentialHistory | None, compiled: bool = False):
         self.law, self.limit_force, self.neighbors, self.tangential = law, limit_force, neighbors, tangential
-        self.last: PairSnapshot | None = None
+        self.compiled = compiled and kernels.AVAILABLE
+        self._last: PairSnapshot | None = None
+        self._raw: tuple | None = None
+
+    @property
+    def last(self) -> PairSnapshot | None:
+        """The contacts of the last force computation (built on demand from the compiled loop's
+        per-pair record, so that steps without output pay nothing for it)."""
+        if self._raw is not None:
+            i, j, touch, f, fn, overlap = self._raw
+            self._last = PairSnapshot(i[touch], j[touch], f[touch], fn[touch], overlap[touch])
+            self._raw = None
+        return self._last
+
+    def _compiled_call(self, state: State, dt: float) -> None:
+        p, law = self.neighbors.pairs, self.law
+        touch = np.zeros(p.n, np.bool_)
+        f, fn, overlap = np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n)
+        tangential = self.tangential is not None
+        kernels.pair_forces(state.x, state.v, state.omega, state.radius, state.mass, p.i, p.j, p.shear,
+                            state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij, law.gammat_ij,
+                            law.friction, self.limit_force, tangential,
+                            tangential and self.tangential.damping, dt, touch, f, fn, overlap)
+        self._raw = (p.i, p.j, touch, f, fn, overlap)
 
     def contacts(self, state: State) -> tuple[Contacts, np.ndarray]:
         """Touching pairs of the neighbour list and their rows in it."""
@@ -159,6 +183,8 @@ class PairContactTerm:
         return Contacts(i, j, n, overlap, mi * mj / (mi + mj), ri * rj / (ri + rj), vn, vtr, cri, crj), rows
 
     def __call__(self, state: State, dt: float) -> None:
+        if self.compiled:
+            return self._compiled_call(state, dt)
         c, rows = self.contacts(state)
         p = self.neighbors.pairs
         fn = normal_force(self.law, c, self.limit_force)
@@ -177,7 +203,7 @@ class PairContactTerm:
             _scatter(state.n, c.i, -c.cri[:, None] * t, state.torque)
             _scatter(state.n, c.j, -c.crj[:, None] * t, state.torque)
         _scatter(state.n, np.concatenate([c.i, c.j]), np.concatenate([f, -f]), state.force)
-        self.last = PairSnapshot(c.i, c.j, f, f_normal, c.overlap)
+        self._last, self._raw = PairSnapshot(c.i, c.j, f, f_normal, c.overlap), None
 
 
 class WallContactTerm:
@@ -185,15 +211,25 @@ class WallContactTerm:
 
     name = "wall_contact"
 
-    def __init__(self, law: ContactLaw, limit_force: bool, walls: list[Wall], tangential: TangentialHistory | None):
+    def __init__(self, law: ContactLaw, limit_force: bool, walls: list[Wall], tangential: TangentialHistory | None,
+                 compiled: bool = False):
         self.law, self.limit_force, self.walls, self.tangential = law, limit_force, walls, tangential
         self.shear = np.zeros((0, len(walls), 3))
+        self.compiled = compiled and kernels.AVAILABLE
+        self._wall_arrays = kernels.wall_arrays(walls)
 
     def __call__(self, state: State, dt: float) -> None:
         if self.shear.shape[0] != state.n:     # particles were inserted
             grown = np.zeros((state.n, len(self.walls), 3))
             grown[: self.shear.shape[0]] = self.shear
             self.shear = grown
+        if self.compiled:
+            law, tangential = self.law, self.tangential is not None
+            kernels.wall_forces(state.x, state.v, state.omega, state.radius, state.mass, *self._wall_arrays,
+                                self.shear, state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij,
+                                law.gammat_ij, law.friction, self.limit_force, tangential,
+                                tangential and self.tangential.damping, dt)
+            return
         for w, wall in enumerate(self.walls):
             dist, normal = wall.gap(state.x)
             touching = dist < state.radius

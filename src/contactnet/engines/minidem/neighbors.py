@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import kernels
+
 # the 27 cells around and including a cell, as (dx, dy, dz) offsets
 _OFFSETS = np.array([(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in (-1, 0, 1)])
 
@@ -86,8 +88,12 @@ class NeighborList:
     def needs_rebuild(self, x: np.ndarray) -> bool:
         if self._x_at_build is None or self._x_at_build.shape != x.shape:
             return True
-        moved = x - self._x_at_build
-        return bool(np.max(np.einsum("ij,ij->i", moved, moved)) > (0.5 * self.skin) ** 2)
+        if kernels.AVAILABLE:
+            most = kernels.max_displacement_sq(x, self._x_at_build) if x.shape[0] else 0.0
+        else:
+            moved = x - self._x_at_build
+            most = float(np.max(np.einsum("ij,ij->i", moved, moved), initial=0.0))
+        return bool(most > (0.5 * self.skin) ** 2)
 
     def update(self, x: np.ndarray, radius: np.ndarray, ids: np.ndarray, force: bool = False) -> bool:
         """Rebuild if needed (or if forced); returns whether it rebuilt. History survives."""

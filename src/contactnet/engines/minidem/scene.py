@@ -10,6 +10,7 @@ from ...errors import ContactnetError, locate
 from ...parameters import CaseParameters, Geometry
 from ...physics import ContactLaw
 from .forces import ForceField, GravityTerm, PairContactTerm, TangentialHistory, Term, WallContactTerm
+from . import kernels
 from .neighbors import NeighborList
 from .walls import Wall, container_walls
 
@@ -35,6 +36,8 @@ class Scene:
     tangential_damping: bool = False
     geometry: Geometry | None = None
     effects: frozenset[str] = field(default_factory=frozenset)
+    # "compiled": the numba loops of kernels.py where numba is installed; "numpy": vectorised numpy
+    backend: str = "compiled"
 
     def describe(self) -> dict:
         """The scene as plain data, written to scene.json beside the run."""
@@ -54,6 +57,7 @@ class Scene:
             "normal_model": "hertz/stiffness (Kuwabara-Kono)",
             "tangential_model": "history" if self.friction else "off",
             "neighbor_list": "cell list, rebuilt when a particle moved more than skin/2",
+            "backend": "compiled (numba)" if self.backend == "compiled" and kernels.AVAILABLE else "numpy",
         }
 
     def term_names(self) -> list[str]:
@@ -108,9 +112,12 @@ def build_force_field(scene: Scene, neighbors: NeighborList) -> ForceField:
     def tangential(law: ContactLaw) -> TangentialHistory | None:
         return TangentialHistory(law, scene.tangential_damping) if scene.friction else None
 
-    terms: list[Term] = [PairContactTerm(scene.pair_law, scene.limit_force, neighbors, tangential(scene.pair_law))]
+    compiled = scene.backend == "compiled"
+    terms: list[Term] = [PairContactTerm(scene.pair_law, scene.limit_force, neighbors, tangential(scene.pair_law),
+                                         compiled)]
     if scene.walls:
-        terms.append(WallContactTerm(scene.wall_law, scene.limit_force, list(scene.walls), tangential(scene.wall_law)))
+        terms.append(WallContactTerm(scene.wall_law, scene.limit_force, list(scene.walls), tangential(scene.wall_law),
+                                     compiled))
     if scene.gravity is not None:
         terms.append(GravityTerm(scene.gravity))
     return ForceField(terms)
