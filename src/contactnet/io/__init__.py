@@ -74,18 +74,17 @@ def _order_key(path: Path) -> tuple[bool, int, str]:
 
 # ---------------------------------------------------------------- frame sources
 
+def _scanner(text_scan: Callable, vtk_scan: Callable, option) -> _Scanner:
+    """path -> pending frames, by the VTK or the text module according to the extension."""
+    return lambda path: (vtk_scan if vtk.is_vtk(path) else text_scan)(path, option)
+
+
 def _atom_scanner(radius: float | None) -> _Scanner:
-    def scan(path: Path) -> Iterator[PendingFrame]:
-        module = vtk if vtk.is_vtk(path) else dump_text
-        return module.scan_atom_frames(path, radius)
-    return scan
+    return _scanner(dump_text.scan_atom_frames, vtk.scan_atom_frames, _check_radius(radius))
 
 
 def _contact_scanner(keywords: Sequence[str] | str | None) -> _Scanner:
-    def scan(path: Path) -> Iterator[PendingFrame]:
-        module = vtk if vtk.is_vtk(path) else dump_text
-        return module.scan_contact_frames(path, keywords)
-    return scan
+    return _scanner(dump_text.scan_contact_frames, vtk.scan_contact_frames, keywords)
 
 
 def _skippable(exc: TruncatedFrame, may_skip: bool) -> bool:
@@ -203,7 +202,7 @@ def iter_atom_frames(paths: PathsLike, *, radius: float | None = None,
     frame is an error.
     """
     files = expand_paths(paths)
-    return _iterate(files, _atom_scanner(_check_radius(radius)), skip_incomplete)
+    return _iterate(files, _atom_scanner(radius), skip_incomplete)
 
 
 def read_atoms(paths: PathsLike, *, frame: int | str = "last", radius: float | None = None,
@@ -213,7 +212,7 @@ def read_atoms(paths: PathsLike, *, frame: int | str = "last", radius: float | N
     'last' reads the files from the end and parses only the frame it returns, so memory
     holds one frame whatever the size of the dump.
     """
-    return _select(expand_paths(paths), _atom_scanner(_check_radius(radius)), frame, skip_incomplete)
+    return _select(expand_paths(paths), _atom_scanner(radius), frame, skip_incomplete)
 
 
 def iter_contact_frames(paths: PathsLike, *, keywords: Sequence[str] | str | None,
