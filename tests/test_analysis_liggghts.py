@@ -56,6 +56,26 @@ def test_pair_dump_and_geometric_detection_find_the_same_pairs(run_dir):
     assert np.all(c.overlap > 0)
 
 
+def test_g_printed_positions_with_the_print_tolerance_miss_no_solver_contact(run_dir):
+    from contactnet.contacts import detect_contacts, print_precision_tolerance
+    from contactnet.io.frames import AtomFrame
+
+    files = sorted(str(p) for p in (run_dir / "post").glob("*.dump"))
+    exact = analyze(files, None, contacts_from="pairs", bootstrap=2, figures=False, progress=_quiet)
+    atoms = exact.atoms
+    # what LIGGGHTS's default dump format (%g, 6 significant digits) would have printed
+    printed = np.vectorize(lambda v: float(f"{v:g}"))(atoms.positions)
+    rounded = AtomFrame(atoms.timestep, atoms.ids, printed, atoms.radii)
+    tol = print_precision_tolerance(printed, 2 * float(atoms.radii.mean()))
+    found = detect_contacts(rounded, relative_tolerance=tol).pair_set()
+    solver = exact.contacts.pair_set()
+    # the tolerance bounds the rounding error of every distance, so no touching pair is lost;
+    # pairs closer than the tolerance but not touching may be added (reported, not asserted)
+    assert solver <= found
+    print(f"{run_dir.parent.name}: %g tolerance {tol:.3g} d, solver {len(solver)} pairs, "
+          f"{len(found - solver)} extra")
+
+
 def test_run_folder_analysis_is_a_plausible_poured_bed(run_dir):
     result = analyze_run(run_dir, bootstrap=20, figures=False, progress=_quiet)
     s = result.summary
