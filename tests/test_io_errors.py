@@ -207,3 +207,10 @@ def test_extra_value_where_the_trailing_space_would_be(tmp_path, extra):
     text = text.replace("1 0 0 0 0.1 \n", f"1 0 0 0 0.1 {extra}\n")
     message = _error(lambda: read_atoms(write(tmp_path / "x.txt", text)))
     assert "the row has 6 values" in message and "x.txt, line 10, timestep 4" in message
+
+
+def test_damaged_count_does_not_swallow_the_file(tmp_path):
+    first, second = _frames(100, 200)
+    path = write(tmp_path / "count.txt", first.replace("\n5\n", "\n1000000000000\n", 1) + second)
+    message = _error(lambda: list(iter_atom_frames(path)))
+    assert "only 5 of the 1000000000000 rows" in message and "count.txt, line 1, timestep 100" in message

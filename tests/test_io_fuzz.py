@@ -46,7 +46,9 @@ def _bases() -> dict[str, bytes]:
             "atoms_5.vtk": legacy_vtk_atoms(points, ids, radius, v).encode(),
             "pairs_5.vtk": legacy_vtk_contacts(pos_i, pos_j, arrays).encode(),
             "pairs_5.vtp": vtp_contacts(pos_i, pos_j, arrays).encode(),
-            "atoms_5.vtu": vtu_atoms(points, ids, radius, v).encode()}
+            "atoms_5.vtu": vtu_atoms(points, ids, radius, v).encode(),
+            "pairs_5.vtk.gz": gzip.compress(legacy_vtk_contacts(pos_i, pos_j, arrays).encode()),
+            "pairs_5.vtp.gz": gzip.compress(vtp_contacts(pos_i, pos_j, arrays).encode())}
 
 
 BASES = _bases()
@@ -143,7 +145,8 @@ def test_mangled_text_before_compression():
     run()
 
 
-@pytest.mark.parametrize("name", ["atoms_5.vtk", "pairs_5.vtk", "pairs_5.vtp", "atoms_5.vtu"])
+@pytest.mark.parametrize("name", ["atoms_5.vtk", "pairs_5.vtk", "pairs_5.vtp", "atoms_5.vtu", "pairs_5.vtk.gz",
+                                  "pairs_5.vtp.gz"])
 @SLOWER
 @given(data=st.data())
 def test_mangled_vtk(name, data):

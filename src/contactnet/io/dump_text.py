@@ -36,6 +36,7 @@ _CHUNK = 1 << 22
 # No dump line comes near this; a longer one means the file is not a text dump, and
 # buffering it further would only grow memory.
 _MAX_LINE = 1 << 24
+_ROW_BATCH = 1 << 16
 # float64 holds every integer exactly up to 2**53; beyond that an id could be off by one.
 _MAX_EXACT_INT = 2.0**53
 # LIGGGHTS prints with %g (6 significant digits): integers from 1e6 on come out rounded in
@@ -262,10 +263,25 @@ def _read_frame(lines: LineReader, path: Path, section: str, previous: RawFrame 
     timestep = _int_value(_next_header_line(lines, path, None), "timestep", path, lines.lines_read, None)
     count, box, names = _read_items(lines, path, section, timestep)
     data_line = lines.lines_read + 1
-    data, got = lines.take(count)
+    data, got = _take_rows(lines, count)
     frame = RawFrame(path, timestep, count, box, names, data, header_line, data_line)
     _check_complete(frame, got)
     return frame
+
+
+def _take_rows(lines: LineReader, count: int) -> tuple[bytes, int]:
+    """The frame's rows, read in batches that stop at a next frame's header, so a damaged
+    count (say 10**12) cannot pull the rest of a big file into memory."""
+    pieces: list[bytes] = []
+    got = 0
+    while got < count:
+        wanted = min(count - got, _ROW_BATCH)
+        data, taken = lines.take(wanted)
+        pieces.append(data)
+        got += taken
+        if taken < wanted or b"ITEM:" in data:
+            break
+    return b"".join(pieces), got
 
 
 def _decode(line: bytes) -> str:

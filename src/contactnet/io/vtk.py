@@ -17,6 +17,7 @@ match pos_i/pos_j to atoms), force, force_normal, delta, ...
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+import zlib
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import partial
@@ -157,7 +158,7 @@ def read_legacy(path: Path) -> VtkData:
     with open_binary(path) as stream:
         try:
             content = stream.read()
-        except (OSError, EOFError) as exc:
+        except (OSError, EOFError, zlib.error) as exc:
             raise ContactnetError(f"cannot read the file: {exc}", str(path), fix=_FIX_VTK) from exc
     if not content.strip():
         raise TruncatedFrame("empty file: no frame in it", str(path), at_end=True)
@@ -338,7 +339,7 @@ def read_vtp(path: Path) -> VtkData:
             root = ET.parse(stream).getroot()
         except ET.ParseError as exc:
             raise _xml_error(exc, path) from exc
-        except (OSError, EOFError) as exc:
+        except (OSError, EOFError, zlib.error) as exc:
             raise ContactnetError(f"cannot read the file: {exc}", str(path), fix=_FIX_VTK) from exc
     piece = root.find("PolyData/Piece")
     if root.tag != "VTKFile" or root.get("type") != "PolyData" or piece is None:
