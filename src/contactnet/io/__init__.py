@@ -2,8 +2,18 @@
 
 Files are given as paths or glob patterns; frames come one at a time in timestep order,
 parsed only when needed. The format follows the extension: .vtk, .vtu, .vtp are VTK,
-anything else is a text dump (gzipped or not). Every problem is a ContactnetError naming
-the file, the timestep and the line.
+anything else is a text dump (gzipped or not, recognised by its first bytes). Every problem
+is a ContactnetError naming the file, the timestep and the line.
+
+What the frames hold:
+- AtomFrame.columns: every per-atom column not used for id, positions, radii, velocities,
+  by its dump name (type, mol, ix iy iz and proc as int64); repeated names become name#2.
+  VTK arrays of three components are split as LIGGGHTS's text dump names them (f -> fx fy fz).
+  For a triclinic box, AtomFrame.box holds the bounds as printed (the bounding box).
+- ContactFrame.columns: each keyword read, by keyword ('force_tangential' (M, 3), 'delta'
+  (M,), 'id' (M, 3) int64 with the periodic flag last). Without the `id` keyword, or in a
+  local/gran/vtk file without ids, id_i and id_j are -1: match pos_i/pos_j to atoms instead.
+- VTK points are float32 in LIGGGHTS's output: about 7 significant digits.
 """
 
 from __future__ import annotations
