@@ -65,6 +65,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default=str(ROOT / "cases" / "paper" / "cylinder_in_volume.toml"))
     ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--dense-after", type=float, default=0.12,
+                    help="also time a window starting this many seconds into the fall, when the bed "
+                         "has formed and contacts dominate (0: skip)")
     args = ap.parse_args(argv)
     if shutil.which("liggghts") is None:
         print("LIGGGHTS is not installed: nothing to compare with", file=sys.stderr)
@@ -75,23 +78,44 @@ def main(argv: list[str] | None = None) -> int:
         params = derive(base)
         state = State.empty()
         state.append(Inserter(base, params).due(0, state))
-        initial = work / "initial.dump"
-        write_atom_dump(initial, atom_frame(state, np.array(params.geometry.box)), columns=INITIAL_COLUMNS)
+        box = np.array(params.geometry.box)
         warm_up(base)
-        print(f"case {base.name}: {state.n} spheres, {args.steps} steps from the in-volume insertion, one core")
-        rates = {}
-        for label, effects in (("with friction", base.effects), ("friction off", base.effects - {"friction"})):
-            case = limited(base.with_changes(effects=frozenset(effects)), args.steps)
-            for engine in ("liggghts", "minidem"):
-                rate, steps, seconds = atom_steps_per_second(case, engine, initial, work)
-                rates[(label, engine)] = rate
-                print(f"  {label:14s} {engine:9s} {steps} steps in {seconds:8.3f} s: {rate:12.4g} atom-steps/s")
-        for label in ("with friction", "friction off"):
-            print(f"minidem / LIGGGHTS ({label}): {rates[(label, 'minidem')] / rates[(label, 'liggghts')]:.3f}")
-        for engine in ("liggghts", "minidem"):
-            print(f"{engine}: friction off / with friction = "
-                  f"{rates[('friction off', engine)] / rates[('with friction', engine)]:.3f} (speed-up from skipping it)")
+        windows = [("after insertion", state)]
+        if args.dense_after > 0:
+            windows.append((f"from t = {args.dense_after:g} s", fallen(base, state, args.dense_after)))
+        for title, start in windows:
+            initial = work / f"initial_{len(title)}.dump"
+            write_atom_dump(initial, atom_frame(start, box), columns=INITIAL_COLUMNS)
+            compare(base, title, start.n, args.steps, initial, work)
     return 0
+
+
+def fallen(case, state: State, seconds: float) -> State:
+    """The in-volume set after `seconds` of falling and piling up (mini DEM), as a start state."""
+    from contactnet.engines.minidem.scene import scene_from_case
+    from contactnet.engines.minidem.simulation import Simulation
+    params = derive(case)
+    sim = Simulation(scene_from_case(case, params), state)
+    sim.run(round(seconds / params.timestep))
+    sim.state.step = 0
+    return sim.state
+
+
+def compare(base, title: str, n: int, steps: int, initial: Path, work: Path) -> None:
+    """Time both engines with and without friction on one start state and print the ratios."""
+    print(f"case {base.name}: {n} spheres, {steps} steps {title}, one core")
+    rates = {}
+    for label, effects in (("with friction", base.effects), ("friction off", base.effects - {"friction"})):
+        case = limited(base.with_changes(effects=frozenset(effects)), steps)
+        for engine in ("liggghts", "minidem"):
+            rate, done, seconds = atom_steps_per_second(case, engine, initial, work)
+            rates[(label, engine)] = rate
+            print(f"  {label:14s} {engine:9s} {done} steps in {seconds:8.3f} s: {rate:12.4g} atom-steps/s")
+    for label in ("with friction", "friction off"):
+        print(f"  minidem / LIGGGHTS ({label}): {rates[(label, 'minidem')] / rates[(label, 'liggghts')]:.3f}")
+    for engine in ("liggghts", "minidem"):
+        print(f"  {engine}: friction off / with friction = "
+              f"{rates[('friction off', engine)] / rates[('with friction', engine)]:.3f} (speed-up from skipping it)")
 
 
 if __name__ == "__main__":
