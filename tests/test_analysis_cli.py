@@ -90,6 +90,20 @@ def test_print_tolerance_option_reports_its_value(dumps, tmp_path, capsys):
     assert summary["source"] == "positions" and summary["n_contacts"] == 3 * 64 * 7
 
 
+def test_container_option_sets_the_core(dumps, tmp_path, capsys):
+    atoms_file, _, _ = dumps
+    out = tmp_path / "o"
+    rc = main(["analyze", str(atoms_file), "-o", str(out), "--frame", "100", "--container", f"cuboid:{4 * D}",
+               "--bootstrap", "2", "--no-figures"])
+    assert rc == 0
+    profile = json.loads((out / "summary.json").read_text())["packing_profile"]
+    assert profile["container_from"] == "given (--container)"
+    assert profile["core_half_widths"] == pytest.approx([2 * D, 2 * D])    # 2 d in from the walls
+    with pytest.raises(SystemExit) as bad:                                  # argparse refuses it
+        main(["analyze", str(atoms_file), "-o", str(out), "--container", "sphere:1"])
+    assert bad.value.code == 2 and "--container takes cuboid" in capsys.readouterr().err
+
+
 def test_gzipped_dumps_and_patterns_are_read(dumps, tmp_path):
     atoms_file, pairs_file, _ = dumps
     for f in (atoms_file, pairs_file):

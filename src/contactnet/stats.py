@@ -89,12 +89,12 @@ class Container:
     assumed: str = "given"
 
     @classmethod
-    def from_geometry(cls, shape: str, half_width: float) -> "Container":
+    def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters") -> "Container":
         """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry)."""
         if shape not in CONTAINER_SHAPES:
             raise ContactnetError(f"unknown container shape {shape!r}", "container",
                                   f"choose one of {', '.join(CONTAINER_SHAPES)}")
-        return cls(shape, (0.0, 0.0), (half_width, half_width), 0.0, "run parameters")
+        return cls(shape, (0.0, 0.0), (half_width, half_width), 0.0, assumed)
 
     @classmethod
     def from_bounding_box(cls, atoms: AtomFrame) -> "Container":

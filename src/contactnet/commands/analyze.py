@@ -3,6 +3,8 @@
 PATH is a run folder (its run.json says where the dumps are), or dump files and glob patterns
 (quote them): atom dumps (`ITEM: ATOMS`) and pair dumps (`ITEM: ENTRIES`) may be mixed, each
 file is recognised by its content. Without a pair dump, contacts are found from positions.
+Only particle-particle contacts are mapped (as in the paper): contacts with walls and the
+floor are not in pair/gran/local and are not counted in coordination numbers either.
 """
 
 from __future__ import annotations
@@ -20,6 +22,20 @@ def _frame(text: str) -> str | int:
         return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"--frame takes 'last' or a timestep, not {text!r}") from None
+
+
+def _container(text: str):
+    from ..stats import CONTAINER_SHAPES, Container
+
+    shape, _, size = text.partition(":")
+    try:
+        half_width = float(size)
+    except ValueError:
+        half_width = -1.0
+    if shape not in CONTAINER_SHAPES or not half_width > 0:
+        raise argparse.ArgumentTypeError(f"--container takes cuboid:HALF_SIDE or cylinder:RADIUS in metres, "
+                                         f"not {text!r}")
+    return Container.from_geometry(shape, half_width, assumed="given (--container)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,6 +62,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bins", type=float, default=2.0, metavar="DEG", help="cell size in degrees (divides 180)")
     parser.add_argument("--bootstrap", type=int, default=200, metavar="N", help="bootstrap resamples for the noise")
     parser.add_argument("--seed", type=int, default=1, help="seed of the bootstrap")
+    parser.add_argument("--container", type=_container, default=None, metavar="cuboid:H|cylinder:R",
+                        help="container for the core packing fraction, floor z = 0 and axis x = y = 0: "
+                             "cuboid half side H or cylinder radius R in metres (default: from run.json, "
+                             "else the particles' bounding box)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG/PDF figures")
 
 
@@ -83,6 +103,8 @@ def main(args: argparse.Namespace) -> int:
     out_dir = Path(args.output) if args.output else Path(args.paths[0]) / "analysis"
     keywords = [k.strip() for k in args.pair_keywords.split(",") if k.strip()] if args.pair_keywords else None
     kw = {}
+    if args.container is not None:
+        kw["container"] = args.container
     if args.tolerance != "print":
         try:
             kw["relative_tolerance"] = float(args.tolerance)
