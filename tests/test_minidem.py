@@ -314,3 +314,59 @@ def test_initial_file_refusals_name_the_particles():
         initial_state(initial_frame([[0, 0, R], [geo.half_width, 0, R]]), RHO, geo, walls=True)
     with pytest.raises(ContactnetError, match=r"NaN.*id\(s\) 30"):
         initial_state(initial_frame(ok + [[0, 5 * R, R]], v=[[0, 0, 0], [0, 0, 0], [np.nan, 0, 0]]), RHO, geo, walls=True)
+
+
+# --------------------------------------------------------------------------- run folder, insertion
+
+def test_run_writes_a_run_folder_the_readers_take(tmp_path):
+    from contactnet.engines.minidem import run
+    from contactnet.io import read_atoms, read_contacts
+    from contactnet.runrecord import PAIR_KEYWORDS, read_record
+
+    text = small_case().replace("vtk = false", "vtk = false\nevery = 0.05")
+    case = parse_case(text)
+    params = derive(case)
+    rec = run(case, params, tmp_path, progress=False)
+    assert rec.engine == "minidem" and rec.status == "settled" and rec.particles_final == 40
+    assert read_record(tmp_path).steps == rec.steps
+    assert (tmp_path / "scene.json").is_file() and (tmp_path / rec.extra["log"]).is_file()
+    atoms_files = sorted((tmp_path / "post").glob("atoms_*.dump"))
+    every = round(0.05 / params.timestep)
+    steps = sorted(int(p.stem.split("_")[1]) for p in atoms_files)
+    # step 0, every output.every, and the final frame
+    assert steps[0] == 0 and steps[-1] == rec.steps and all(s % every == 0 for s in steps[:-1])
+    final = read_atoms(atoms_files, frame="last")
+    pairs = read_contacts(sorted((tmp_path / "post").glob("pairs_*.dump")), keywords=list(PAIR_KEYWORDS), frame="last")
+    assert final.n == 40 and final.timestep == rec.steps
+    # settled: everything rests on the floor inside the container, below the settling speed
+    assert np.all(final.positions[:, 2] > 0.99 * R) and rec.max_speed < case.numerics.settle_max_speed
+    # the pair dump holds only touching pairs, with their overlaps, each once
+    assert pairs.n > 20 and np.all(pairs.delta > 0) and np.all(pairs.id_i != pairs.id_j)
+    weight = 40 * final.radii[0] ** 3 * 4 / 3 * math.pi * RHO * case.gravity
+    # at rest the net force on each sphere vanishes: the floor carries the weight (sum fz ~ 0)
+    assert abs(final.columns["fz"].sum()) < 0.05 * weight
+
+
+@pytest.mark.parametrize("method", ["centric", "dispersed"])
+def test_rate_insertion_follows_the_filling(method):
+    from contactnet.engines.minidem.insertion import Inserter
+    text = small_case().replace('method = "in_volume"\nfill_height_in_diameters = 7.5',
+                                f'method = "{method}"\nrate = 500\ninitial_speed = 0.5')
+    case = parse_case(text)
+    params = derive(case)
+    ins = Inserter(case, params)
+    st = State.empty()
+    steps = int(0.04 / params.timestep)
+    for step in range(steps):
+        new = ins.due(step, st)
+        if new is not None:
+            st.append(new)
+            st.x[-new.n:, 2] -= 0.02      # move them away, as falling would
+    # the rate: 500 per second for 0.04 s, to within one insertion event
+    assert abs(st.n - 500 * 0.04) <= max(1, ins.per_event)
+    assert np.all(st.v[:, 2] == -0.5) and len(set(st.ids)) == st.n
+    geo = params.geometry
+    rho = np.hypot(st.x[:, 0], st.x[:, 1])
+    assert np.all(rho <= geo.insertion_half_width - R + 1e-12)
+    if method == "centric":
+        assert ins.per_event == 1.0 and np.all(rho <= 0.1 * 2 * R + 1e-12)   # on the axis (0.6 d inlet, all_in)
