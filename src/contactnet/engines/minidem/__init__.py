@@ -102,7 +102,8 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
             write_frame(out, sim.state, sim.pair_term.last, box, dumps)
             last_written = 0
         while sim.state.step < params.max_steps:
-            new = inserter.due(sim.state.step, sim.state) if inserter is not None else None
+            # step 0's insertion event was placed before the set-up above
+            new = inserter.due(sim.state.step, sim.state) if inserter is not None and sim.state.step else None
             sim.step(new)
             s = sim.state
             if every is not None and s.step % every == 0:

@@ -84,9 +84,9 @@ class TangentialHistory:
         ft = -kt[:, None] * shear
         ft_shear = kt * np.sqrt(_rowdot(shear, shear))
         ft_friction = self.law.friction * np.abs(fn)
-        slide = ft_shear > ft_friction
+        slide = ft_shear > ft_friction       # implies ft_shear > 0: the ratio below is finite
         if np.any(slide):
-            ratio = np.where(ft_shear[slide] > 0.0, ft_friction[slide] / np.where(ft_shear[slide] > 0.0, ft_shear[slide], 1.0), 0.0)
+            ratio = ft_friction[slide] / ft_shear[slide]
             ft[slide] *= ratio[:, None]
             shear[slide] = -ft[slide] / kt[slide][:, None]
         if self.damping:
