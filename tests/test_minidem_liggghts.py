@@ -23,7 +23,7 @@ from contactnet.physics import ContactLaw
 from contactnet.engines.minidem.scene import Scene
 from contactnet.engines.minidem.simulation import Simulation
 from contactnet.engines.minidem.state import State
-from contactnet.engines.minidem.walls import floor
+from contactnet.engines.minidem.walls import CylinderWall, PlaneWall, floor
 
 pytestmark = pytest.mark.liggghts
 needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed")
@@ -186,6 +186,34 @@ def test_oblique_wall_collisions_agree_in_rebound_tangential_velocity_and_spin(t
     # spring has stuck and reversed the slip (w R > vx). Both regimes are in the parametrisation.
     sliding = mini[7] * R < mini[3]
     assert sliding == (angle >= 50) and (lig[7] * R < lig[3]) == sliding
+
+
+WALL_HALF_WIDTH = 0.005      # side walls 5 mm from the axis
+
+
+@needs_liggghts
+@pytest.mark.parametrize("kind", ["xplane", "zcylinder"])
+def test_side_walls_agree_with_liggghts_for_a_spinning_oblique_impact(tmp_path, kind):
+    """The cuboid's side plane and the cylinder (pushing inward) against LIGGGHTS's primitives:
+    a spinning sphere hits the wall at 45 degrees with gravity on; the rebound agrees."""
+    v = 0.5
+    ref = physics.kuwabara_kono_collision(WALL, v)
+    dt = ref.contact_time / 500.0
+    h = WALL_HALF_WIDTH
+    lead = 10
+    vn = v * math.sqrt(0.5)
+    x0 = h - R - start_gap(vn, dt, lead)
+    st = lambda: State.spheres([[x0, 0.0, 0.01]], R, RHO, v=[[vn, vn, 0.0]], omega=[[30.0, -20.0, 50.0]])  # noqa: E731
+    steps = lead + int(1.5 * ref.contact_time / dt)
+    if kind == "xplane":
+        deck_wall, wall = f"xplane {h}", PlaneWall("x_hi", (h, 0.0, 0.0), (-1.0, 0.0, 0.0))
+    else:
+        deck_wall, wall = f"zcylinder {h} 0.0 0.0", CylinderWall("side", h)
+    lig = liggghts_trajectory(tmp_path, st(), dt, steps, every=steps, walls=(deck_wall,), gravity=G)[-1, 0]
+    mini = minidem_trajectory(st(), dt, steps, every=steps, walls=(wall,), gravity=G)[-1, 0]
+    assert mini[3] < 0 and lig[3] < 0                    # it bounced off the wall
+    # same equations and scheme: round-off agreement (1e-9 leaves room for 15 printed digits)
+    assert mini[3:] == pytest.approx(lig[3:], rel=1e-9, abs=1e-9 * v / R * 1e-3)
 
 
 def column(n: int) -> State:
