@@ -7,6 +7,7 @@ import json
 import shutil
 from pathlib import Path
 
+import meshio
 import pytest
 
 from contactnet import cli
@@ -19,11 +20,13 @@ needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None,
                                     reason="LIGGGHTS is not installed (apt-get install -y liggghts)")
 
 
-def _case_file(tmp_path: Path, name: str, old: str, new: str) -> Path:
+def _case_file(tmp_path: Path, name: str, old: str, new: str, *more: tuple[str, str]) -> Path:
     text = (SMOKE / f"{name}.toml").read_text()
-    assert old in text
+    for a, b in ((old, new), *more):
+        assert a in text
+        text = text.replace(a, b, 1)
     path = tmp_path / f"{name}.toml"
-    path.write_text(text.replace(old, new, 1))
+    path.write_text(text)
     return path
 
 
@@ -64,15 +67,23 @@ def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
 @pytest.mark.liggghts
 @needs_liggghts
 def test_time_limit_exits_nonzero_and_says_how_to_fix(tmp_path, capsys):
-    case = _case_file(tmp_path, "cylinder_in_volume", "max_time = 3", "max_time = 0.03")
+    # with intermediate frames every 0.01 s and VTK output, to check those on the way
+    case = _case_file(tmp_path, "cylinder_in_volume", "max_time = 3", "max_time = 0.03",
+                      ('dumps = ["atoms", "pairs"]', 'dumps = ["atoms", "pairs"]\nevery = 0.01\nvtk = true'))
     out = tmp_path / "run"
     assert cli.main(["run", str(case), "-o", str(out), "--no-analyze", "--no-progress"]) == 1
     err = capsys.readouterr().err
     assert "not settled after 0.03 s" in err and "raise numerics.max_time" in err
     rec = _status(out)
     assert rec["status"] == "time_limit" and rec["max_speed"] > 0.01
-    # the unsettled final state is still written
+    # the unsettled final state is still written, after the intermediate frames
     assert (out / f"post/atoms_{rec['steps']}.dump").is_file()
+    every = round(0.01 / rec["parameters"]["timestep"])
+    steps = sorted(int(p.stem.split("_")[1]) for p in out.glob("post/atoms_*.dump"))
+    assert steps[:3] == [0, every, 2 * every] and steps[-1] == rec["steps"]
+    assert sorted(p.name for p in out.glob("post/pairs_*.dump")) == sorted(f"pairs_{s}.dump" for s in steps)
+    final_vtk = meshio.read(out / f"post/atoms_{rec['steps']}.vtu")
+    assert final_vtk.points.shape == (300, 3)
 
 
 @pytest.mark.liggghts
