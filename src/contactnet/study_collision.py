@@ -3,8 +3,9 @@ step and material, against the exact Kuwabara-Kono collision of physics.
 
 Two spheres close at the case's typical impact speed in zero gravity with no walls; every
 step is dumped, so the peak overlap is the largest the engine produced and the restitution is
-the relative speed after separation over the speed before. An undamped copy (B = 0, c = 0)
-measures the energy error |e^2 - 1| of the integrator alone.
+the relative speed after separation over the speed before. An undamped copy (c ~ 0)
+measures the energy error |e^2 - 1| of the integrator alone (B x 1e-9: the
+formulas divide by B, and 1 - e ~ 1e-10 from so little damping).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ START_GAP_IN_RADII = 0.05
 # Run for this many exact contact times after touching: a damped KK contact lasts longer than
 # the exact one only through the time step's error, and the spheres must be apart at the end.
 CONTACT_TIMES_AFTER_TOUCH = 2.5
+ELASTIC_DAMPING_FACTOR = 1e-9
 
 
 @dataclass(frozen=True)
@@ -103,7 +105,10 @@ def measure_collision(case: Case, out_dir: Path, engine: str, impact_speed: floa
     duration = START_GAP_IN_RADII * case.particles.radius / v + CONTACT_TIMES_AFTER_TOUCH * exact.contact_time
     damped = engine_collision(case, Path(out_dir) / "damped", engine, v, duration)
     p = case.particles
-    elastic_case = case.with_changes(particles=replace(p, material=replace(p.material, bulk_viscosity=0.0)))
+    # B = 0 divides by zero in the effective-viscosity formula: a factor 1e-9 leaves
+    # 1 - e ~ 1e-10 (Ramirez series), far below any integrator error measured here
+    elastic_material = replace(p.material, bulk_viscosity=p.material.bulk_viscosity * ELASTIC_DAMPING_FACTOR)
+    elastic_case = case.with_changes(particles=replace(p, material=elastic_material))
     undamped_time = physics.hertz_contact_time(params.pair, v)
     elastic = engine_collision(elastic_case, Path(out_dir) / "elastic", engine, v,
                                START_GAP_IN_RADII * p.radius / v + CONTACT_TIMES_AFTER_TOUCH * undamped_time)
