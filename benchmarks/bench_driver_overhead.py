@@ -9,12 +9,17 @@ work on the shared cores; medians are printed too). It also prints the driver's 
 run_case minus the wall time of the LIGGGHTS process it launched (run.json wall_time): deck
 rendering, run.json and the checks, which load on the machine barely blurs.
 
-    .venv/bin/python benchmarks/bench_driver_overhead.py [--repeat 3] [--paper-np 2] [--skip-paper]
+    .venv/bin/python benchmarks/bench_driver_overhead.py [--repeat 3] [--paper-np 2] [--paper-max-time 0.15]
+
+The paper case (cases/paper/cylinder_in_volume.toml, 3000 spheres) is run with numerics.max_time
+shortened to --paper-max-time seconds of simulated time (0 = the case's own, to settling): the
+full run takes minutes on shared cores, and the overhead does not depend on how long it runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import shutil
 import statistics
 import subprocess
@@ -29,12 +34,12 @@ from contactnet.engines.liggghts import liggghts_command, require_liggghts
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _driver(case, out: Path, np: int) -> tuple[float, float, float, Path]:
+def _driver(case, out: Path, np: int, shortened: bool) -> tuple[float, float, float, Path]:
     """Wall time of run_case, of the LIGGGHTS process inside it, and LIGGGHTS's loop time."""
     start = time.perf_counter()
     record = run_case(case, out, engine="liggghts", np=np, force=True, progress=False)
     wall = time.perf_counter() - start
-    if record.status != "settled":
+    if record.status != "settled" and not (shortened and record.status == "time_limit"):
         raise SystemExit(f"{case.name}: run ended {record.status}: {record.message}")
     return wall, record.wall_time or 0.0, record.engine_time or 0.0, out
 
@@ -55,15 +60,18 @@ def _bare(run_dir: Path, scratch: Path, np: int) -> float:
         return time.perf_counter() - start
 
 
-def measure(case_path: Path, np: int, repeat: int, work: Path) -> None:
+def measure(case_path: Path, np: int, repeat: int, work: Path, max_time: float = 0.0) -> None:
     case = load_case(case_path)
+    if max_time > 0:
+        case = dataclasses.replace(case, numerics=dataclasses.replace(case.numerics, max_time=max_time))
+        print(f"{case_path.name}: numerics.max_time shortened to {max_time:g} s", flush=True)
     drivers, bares, own = [], [], []
     out = work / f"{case.name}_driver"
     for i in range(repeat):
         # alternate which goes first, so a drift in the machine's load favours neither
         if i % 2:
             bares.append(_bare(out, work / f"{case.name}_bare", np))
-        wall, process, loop, out = _driver(case, out, np)
+        wall, process, loop, out = _driver(case, out, np, max_time > 0)
         drivers.append(wall)
         own.append(wall - process)
         if not i % 2:
@@ -84,13 +92,16 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, help="alternating runs per case (medians compared)")
     parser.add_argument("--paper-repeat", type=int, default=1, help="runs of the paper case")
     parser.add_argument("--paper-np", type=int, default=2, help="MPI processes for the paper case")
+    parser.add_argument("--paper-max-time", type=float, default=0.15,
+                        help="simulated seconds of the paper case (0: run it to settling)")
     parser.add_argument("--skip-paper", action="store_true", help="only the smoke case")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench_driver_") as tmp:
         work = Path(tmp)
         measure(ROOT / "cases/smoke/cylinder_in_volume.toml", 1, args.repeat, work)
         if not args.skip_paper:
-            measure(ROOT / "cases/paper/cylinder_in_volume.toml", args.paper_np, args.paper_repeat, work)
+            measure(ROOT / "cases/paper/cylinder_in_volume.toml", args.paper_np, args.paper_repeat, work,
+                    args.paper_max_time)
 
 
 if __name__ == "__main__":

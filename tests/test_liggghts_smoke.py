@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 
@@ -65,3 +66,35 @@ def test_smoke_case_settles_in_its_container(tmp_path, path):
     assert contacts.n > case.particles.count
     bed_weight = case.particles.count * case.particles.mass * case.gravity
     assert np.all(contacts.delta < physics.static_overlap(params.pair, bed_weight))
+
+
+
+def _variant(name: str, variant: str):
+    """A smoke case run for a few chunks (syntax, not settling) with one deck variant."""
+    case = load_case(ROOT / f"cases/smoke/{name}.toml")
+    case = dataclasses.replace(case, numerics=dataclasses.replace(case.numerics, max_time=0.03))
+    if variant == "frictionless_no_gravity":
+        return dataclasses.replace(case, effects=frozenset({"walls"}))
+    if variant == "rolling_and_tangential_damping":
+        return dataclasses.replace(
+            case, effects=case.effects | {"rolling_resistance", "tangential_damping"},
+            particles=dataclasses.replace(case.particles, rolling_friction=0.05))
+    if variant == "hertz_restitution":
+        return dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution"))
+    assert variant == "limit_force_off"
+    return dataclasses.replace(case, contact=dataclasses.replace(case.contact, limit_force=False))
+
+
+VARIANTS = ["frictionless_no_gravity", "rolling_and_tangential_damping", "hertz_restitution", "limit_force_off"]
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+@pytest.mark.parametrize("name", ["cuboid_in_volume", "cylinder_in_volume"])
+def test_deck_variants_run_in_liggghts(tmp_path, name, variant):
+    """Every block the templates can emit is accepted by this LIGGGHTS and runs its chunks
+    (in-volume fills insert everything at once, so a short run is a complete one)."""
+    case = _variant(name, variant)
+    record = run_case(case, tmp_path / "run", engine="liggghts", progress=False)
+    assert record.status in ("time_limit", "settled") and record.exit_code == 0
+    assert record.particles_final == case.particles.count
+    assert record.status == "settled" or record.steps >= 0.03 / derive(case).timestep
