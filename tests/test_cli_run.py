@@ -135,3 +135,27 @@ def test_mpirun_two_processes(tmp_path):
     assert rec["engine_version"].startswith("LIGGGHTS-PUBLIC 3.8") and rec["engine_time"] > 0
     assert rec["steps"] >= 0.05 / rec["parameters"]["timestep"]
     assert (out / f"post/atoms_{rec['steps']}.dump").is_file() and (out / f"post/pairs_{rec['steps']}.dump").is_file()
+
+
+@pytest.mark.liggghts
+@needs_liggghts
+def test_lost_particles_are_an_error(tmp_path, capsys):
+    """A particle that leaves the box is lost; the run fails instead of passing for a packing."""
+    import numpy as np
+
+    from contactnet.io import AtomFrame, write_atom_dump
+
+    # no gravity, no walls: the second particle flies up out of the box at 5 m/s
+    case = _case_file(tmp_path, "cylinder_in_volume", 'enabled = ["gravity", "walls", "friction"]', "enabled = []",
+                      ("max_time = 3", "max_time = 0.05"))
+    frame = AtomFrame(timestep=0, ids=np.array([1, 2]), positions=np.array([[0.0, 0.0, 0.005], [0.0, 0.0, 0.02]]),
+                      radii=np.full(2, 0.001), velocities=np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 5.0]]),
+                      columns={"type": np.ones(2, dtype=int)})
+    start = tmp_path / "start.dump"
+    write_atom_dump(start, frame, columns=("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius"))
+    out = tmp_path / "run"
+    assert cli.main(["run", str(case), "-o", str(out), "--initial", str(start), "--no-analyze", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "1 of 2 particles left the simulation box and were lost" in err
+    rec = _status(out)
+    assert rec["status"] == "failed" and rec["particles_final"] == 1 and rec["particles_inserted"] == 2
