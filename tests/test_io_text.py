@@ -6,11 +6,15 @@ the reader must return what the text says, so no tolerance is needed.
 
 from __future__ import annotations
 
+import io
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from contactnet.errors import ContactnetError
 from contactnet.io import expand_paths, iter_atom_frames, read_atoms
+from contactnet.io.dump_text import LineReader
 from test_io_support import ATOM_COLUMNS, atom_frame_text, atom_table, frame_text, g_round, write
 
 
@@ -208,3 +212,15 @@ def test_missing_file_and_unmatched_pattern_are_errors(tmp_path):
         read_atoms(str(tmp_path / "atoms_*.txt"))
     with pytest.raises(ContactnetError, match="folder"):
         read_atoms(tmp_path)
+
+
+@pytest.mark.parametrize("chunk", [1, 2, 7, 64, 1 << 22])
+def test_line_reader_is_exact_across_chunk_boundaries(chunk):
+    lines = [b"ITEM: TIMESTEP\n", b"5\n", b"\n", b"a b c \n" * 3, b"x" * 100 + b"\n", b"tail without newline"]
+    data = b"".join(lines)
+    reader = LineReader(io.BytesIO(data), Path("mem"), chunk_size=chunk)
+    assert reader.readline() == b"ITEM: TIMESTEP\n" and reader.take(2) == (b"5\n\n", 2)
+    assert reader.take(3) == (b"a b c \n" * 3, 3)
+    assert reader.take(5) == (b"x" * 100 + b"\ntail without newline", 2)
+    assert reader.take(1) == (b"", 0) and reader.readline() is None
+    assert reader.lines_read == 8

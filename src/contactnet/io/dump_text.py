@@ -163,18 +163,21 @@ def timestep_from_name(path: Path) -> int | None:
 class LineReader:
     """Reads whole lines, one or n at a time, from a binary stream in big chunks.
 
-    Newline positions of each chunk are found once with numpy, so taking n lines is a slice,
-    not n calls. Counts the lines consumed for error messages.
+    The chunks go into one reused buffer (readinto: no fresh multi-megabyte allocation, and so
+    no page faults, per chunk), whose newline offsets numpy finds once; taking n lines is then
+    one slice. Counts the lines consumed, for error messages.
     """
 
     def __init__(self, stream: BinaryIO, path: Path, chunk_size: int = _CHUNK):
         self._stream = stream
         self._path = path
         self._chunk = chunk_size
-        self._buf = b""
+        self._buf = bytearray(chunk_size)
+        self._size = 0  # valid bytes in _buf
         self._pos = 0
-        self._newlines = np.empty(0, dtype=np.int64)
-        self._k = 0
+        self._is_newline = np.empty(chunk_size, dtype=bool)  # reused, like _buf
+        self._newlines = np.empty(0, dtype=np.int64)  # offsets of b"\n" in _buf[:_size]
+        self._k = 0  # index in _newlines of the first newline at or after _pos
         self.lines_read = 0
 
     def readline(self) -> bytes | None:
@@ -197,35 +200,42 @@ class LineReader:
                 pieces.append(self._consume(int(self._newlines[-1]) + 1))
                 got += available
             if not self._fill():
-                if self._pos < len(self._buf):
-                    pieces.append(self._consume(len(self._buf)))
+                if self._pos < self._size:
+                    pieces.append(self._consume(self._size))
                     got += 1
                 break
         self.lines_read += got
         return b"".join(pieces), got
 
     def _consume(self, end: int) -> bytes:
-        piece = self._buf[self._pos:end]
+        piece = bytes(memoryview(self._buf)[self._pos:end])
         self._pos = end
         return piece
 
     def _fill(self) -> bool:
-        if len(self._buf) - self._pos > _MAX_LINE:
+        """Keep the unfinished line, read the next chunk after it, index its newlines."""
+        rest = self._size - self._pos
+        if rest > _MAX_LINE:
             raise ContactnetError(f"line longer than {_MAX_LINE >> 20} MiB: not a text dump",
                                   locate(self._path, line=self.lines_read + 1), fix=_FIX_CORRUPT)
-        data = self._read_chunk()
-        if not data:
+        if rest:
+            self._buf[:rest] = self._buf[self._pos:self._size]
+        if len(self._buf) < rest + self._chunk:
+            self._buf.extend(bytes(rest + self._chunk - len(self._buf)))
+        read = self._read_chunk(memoryview(self._buf)[rest:rest + self._chunk])
+        self._size, self._pos = rest + read, 0
+        if not read:
+            self._newlines, self._k = self._newlines[:0], 0
             return False
-        self._buf = self._buf[self._pos:] + data
-        self._pos = 0
-        self._newlines = np.flatnonzero(np.frombuffer(self._buf, dtype=np.uint8) == 10)
-        self._k = 0
+        chunk = np.frombuffer(self._buf, dtype=np.uint8, count=read, offset=rest)
+        is_newline = np.equal(chunk, 10, out=self._is_newline[:read])
+        self._newlines, self._k = np.flatnonzero(is_newline) + rest, 0
         return True
 
-    def _read_chunk(self) -> bytes:
+    def _read_chunk(self, into: memoryview) -> int:
         where = locate(self._path, line=self.lines_read + 1)
         try:
-            return self._stream.read(self._chunk)
+            return self._stream.readinto(into) or 0
         except EOFError as exc:  # gzip stream cut short: the frames before the cut are whole
             raise TruncatedFrame(f"the compressed file ends early ({exc})", where, at_end=True) from exc
         except (OSError, zlib.error) as exc:
@@ -279,9 +289,16 @@ def _take_rows(lines: LineReader, count: int) -> tuple[bytes, int]:
         data, taken = lines.take(wanted)
         pieces.append(data)
         got += taken
-        if taken < wanted or b"ITEM:" in data:
+        if taken < wanted or (got < count and _find_item(data) >= 0):  # _check_complete searches the end
             break
     return b"".join(pieces), got
+
+
+def _find_item(data: bytes) -> int:
+    """Offset of the first 'ITEM:' in rows, or -1. Rows hold no capital I, and a one-byte
+    search is a memchr, several times faster than a search for the whole word."""
+    first = data.find(b"I")
+    return -1 if first < 0 else data.find(b"ITEM:", first)
 
 
 def _decode(line: bytes) -> str:
@@ -386,7 +403,7 @@ def _read_box(item: str, lines: LineReader, path: Path, timestep: int) -> Box:
 
 
 def _check_complete(frame: RawFrame, got: int) -> None:
-    marker = frame.data.find(b"ITEM:")
+    marker = _find_item(frame.data)
     if marker >= 0:  # the next frame begins before this one has all its rows
         rows = frame.data.count(b"\n", 0, marker)
         raise TruncatedFrame(
