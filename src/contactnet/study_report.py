@@ -61,7 +61,7 @@ def point_table(results: list[dict], axes: list[Axis], study_dir: Path) -> pd.Da
         row: dict[str, Any] = {"key": r["key"], "label": r["label"], "setting": point_label(setting_of(r["point"]))}
         for a in axes:
             row[a.name] = r["point"][a.name]
-        row.update(above_limit=r["above_limit"], status=r.get("status"),
+        row.update(above_limit=r["above_limit"], status=r.get("status"), message=r.get("message", ""),
                    timestep_tR=r["timestep_rayleigh_fraction"], timestep_limit_tR=r["timestep_limit_fraction"],
                    timestep_s=r["timestep"], damping_factor=r["damping_factor"],
                    wall_time_s=r.get("wall_time"), steps=r.get("steps"), n_particles=r.get("n_particles"),
@@ -123,15 +123,17 @@ def setting_table(points: pd.DataFrame, noise: dict[str, float | None], axes: li
     ref = means.get(ref_label)
     ref_wall = _mean(ref["wall_time_s"]) if ref is not None else None
     rows = []
+    ref_steps = _mean(ref["steps"]) if ref is not None else None
     for setting, g in points.groupby("setting", sort=False):
+        good = g[g["status"] != "failed"]
         row: dict[str, Any] = {"setting": setting, "seeds": len(g), "above_limit": bool(g["above_limit"].any()),
                                "failed": int((g["status"] == "failed").sum()),
-                               "timestep_tR": g["timestep_tR"].iloc[0], "wall_time_s": _mean(g["wall_time_s"]),
-                               "atom_steps_per_s": _mean(g["atom_steps_per_s"])}
+                               "timestep_tR": g["timestep_tR"].iloc[0], "wall_time_s": _mean(good["wall_time_s"]),
+                               "steps": _mean(good["steps"]), "atom_steps_per_s": _mean(good["atom_steps_per_s"])}
         row["speedup_vs_ref"] = (ref_wall / row["wall_time_s"]) if ref_wall and row["wall_time_s"] else None
+        row["steps_ratio_vs_ref"] = (ref_steps / row["steps"]) if ref_steps and row["steps"] else None
         for name in ("restitution", "restitution_error", "peak_overlap_error", "peak_overlap_vs_ref", "energy_error"):
             row[name] = _mean(g[name])
-        good = g[g["status"] != "failed"]
         verdicts: list[Verdict] = []
         for column, _, _ in PACKING_SCALARS:
             m, mr = _mean(good[column]), (_mean(ref[column]) if ref is not None else None)
@@ -143,7 +145,8 @@ def setting_table(points: pd.DataFrame, noise: dict[str, float | None], axes: li
             row[f"{v.measure}_diff"] = v.difference
             row[f"{v.measure}_in_noise"] = (abs(v.difference) / v.noise) if v.free is not None and v.noise else None
         if row["failed"] == len(g):
-            row["verdict"] = "failed"
+            message = str(g["message"].iloc[0]) if "message" in g else ""
+            row["verdict"] = f"failed: {message}" if message else "failed"
         elif setting == ref_label:
             row["verdict"] = "reference"
         elif all(v.free is None for v in verdicts):
@@ -163,15 +166,22 @@ def _fmt(x: Any, spec: str = ".3g") -> str:
     return format(x, spec) if isinstance(x, (int, float, np.floating, np.integer)) else str(x)
 
 
+def _known(x: Any) -> bool:
+    return x is not None and not (isinstance(x, float) and math.isnan(x))
+
+
 def markdown_table(settings: pd.DataFrame, noise: dict[str, float | None], picture: str | None = None) -> str:
     """The study.md text: the table of settings, the noise levels and the rule."""
-    head = ("| setting | dt/t_R | above limit | wall time [s] | speed-up | e error | overlap vs ref | "
-            "energy error | Δφ_core /noise | Δz /noise | ΔF /noise | P(θ) RMS /noise | map L1 /noise | verdict |")
+    head = ("| setting | dt/t_R | above limit | steps | wall time [s] | speed-up (wall, steps) | e error | "
+            "overlap vs ref | energy error | Δφ_core /noise | ΔZ /noise | ΔF /noise | P(θ) RMS /noise | "
+            "map L1 /noise | verdict |")
     lines = [head, "|" + "|".join(["---"] * (head.count("|") - 1)) + "|"]
     for _, s in settings.iterrows():
         lines.append("| " + " | ".join([
             str(s["setting"]), _fmt(s["timestep_tR"]), "above limit" if s["above_limit"] else "",
-            _fmt(s["wall_time_s"], ".1f"), _fmt(s["speedup_vs_ref"], ".2f") + "×" if s["speedup_vs_ref"] else "–",
+            _fmt(s["steps"], ".0f"), _fmt(s["wall_time_s"], ".1f"),
+            (f"{s['speedup_vs_ref']:.2f}×, {s['steps_ratio_vs_ref']:.2f}×"
+             if _known(s["speedup_vs_ref"]) and _known(s["steps_ratio_vs_ref"]) else "–"),
             _fmt(s["restitution_error"], ".1%"), _fmt(s["peak_overlap_vs_ref"], ".1%"), _fmt(s["energy_error"], ".1e"),
             _fmt(s.get("packing_fraction_core_in_noise"), ".2f"), _fmt(s.get("coordination_number_in_noise"), ".2f"),
             _fmt(s.get("mean_force_in_noise"), ".2f"), _fmt(s.get("theta_profile_rms_in_noise"), ".2f"),
@@ -183,7 +193,9 @@ def markdown_table(settings: pd.DataFrame, noise: dict[str, float | None], pictu
     out.append("\n".join(lines))
     out.append(f"\nRule: a setting is **free** when every packing measure differs from the reference setting "
                f"by less than {FREE_NOISE_FACTOR:g}× the seed-to-seed noise (columns '/noise'; free means < "
-               f"{FREE_NOISE_FACTOR:g}); otherwise it **changes the answer** in the measures named. Seed-to-seed "
+               f"{FREE_NOISE_FACTOR:g}); otherwise it **changes the answer** in the measures named (φ_core: packing fraction of the "
+               f"core; Z: mean coordination number; F: mean normal contact force; P(θ) RMS and map L1: distance "
+               f"of a run's θ profile and P map from the reference setting's run of the same seed). Seed-to-seed "
                f"noise (pooled standard deviation over seeds; for the map distances, the mean distance between two "
                f"seeds of one setting): {noise_text}. e error and energy error (|e²−1| with c = 0) are the engine's "
                "single collision against the exact Kuwabara-Kono integration at the point's own material; "
@@ -203,12 +215,15 @@ def pareto_front(cost: list[float], error: list[float]) -> list[int]:
     return front
 
 
-def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Path) -> None:
+def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Path,
+                  reference_label: str | None = None) -> None:
     """Error against wall time, one marker per point, labelled by setting; the Pareto front of
-    each panel drawn as a line and 2x the seed-to-seed noise as a band where it is known."""
+    each panel (setting means) drawn as a line and 2x the seed-to-seed noise as a dotted line
+    where it is known. The reference setting is left out of the panels of distances to it."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
 
     panels = [("restitution_error", "restitution error vs exact KK", None),
               ("theta_profile_rms", "P(θ) profile RMS vs reference", "theta_profile_rms"),
@@ -219,6 +234,8 @@ def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Pa
     for ax, (column, title, noise_key) in zip(axs, panels):
         xs, ys = [], []
         for k, s in enumerate(settings):
+            if noise_key and s == reference_label:
+                continue    # its distance to itself is 0: nothing to draw on a log axis
             g = points[(points["setting"] == s) & points[column].notna() & points["wall_time_s"].notna()]
             if g.empty:
                 continue
@@ -238,10 +255,13 @@ def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Pa
                        label=f"{FREE_NOISE_FACTOR:g}× seed noise")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel("wall time per run [s]")
         ax.set_title(title, fontsize=9)
     axs[0].legend(fontsize=6, loc="best")
-    fig.suptitle("What accuracy costs: x = above the time-step limit", fontsize=9)
+    fig.suptitle("What accuracy costs (one marker per run; x = above the time-step limit; dashed: Pareto front)",
+                 fontsize=9)
     fig.tight_layout()
     tmp = path.with_name(path.stem + ".tmp.png")
     fig.savefig(tmp, dpi=90)
@@ -261,7 +281,7 @@ def write_outputs(results: list[dict], axes: list[Axis], study_dir: Path) -> dic
         tmp = paths[key].with_name(paths[key].name + ".tmp")
         frame.to_csv(tmp, index=False)
         tmp.replace(paths[key])
-    pareto_figure(points, noise, paths["figure"])
+    pareto_figure(points, noise, paths["figure"], point_label(reference_setting(axes)))
     tmp = paths["md"].with_name("study.md.tmp")
     tmp.write_text(markdown_table(settings, noise, paths["figure"].name), encoding="utf-8")
     tmp.replace(paths["md"])
