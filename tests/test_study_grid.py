@@ -11,7 +11,7 @@ from contactnet.case import load_case
 from contactnet.errors import ContactnetError
 from contactnet.parameters import derive
 from contactnet.study_grid import (apply_point, build_axes, damping_for_restitution, expand_grid, parse_vary,
-                                   point_key, reference_setting, scale_stiffness, setting_of)
+                                   point_key, point_label, reference_setting, scale_stiffness, setting_of)
 
 SMOKE = Path(__file__).resolve().parents[1] / "cases" / "smoke" / "cylinder_in_volume.toml"
 
@@ -112,7 +112,21 @@ def test_step_above_limit_is_flagged_and_allowed(case):
     derive(above.case)   # the flag lets the runner accept it: no error
 
 
+def test_point_labels():
+    assert point_label({"timestep": 0.05, "stiffness": 0.1, "model": "hertz_restitution", "seed": 3}) == \
+        "dt=0.05 tR, E x0.1, hertz_restitution, seed 3"
+    assert point_label({}) == "case as given"
+
+
 def test_seed_and_model_are_applied(case):
     pc = apply_point(case, {"seed": 7, "model": "hertz_restitution"})
     assert pc.case.seed == 7 and pc.case.contact.model == "hertz_restitution"
     assert not pc.above_limit
+
+
+def test_cli_prints_a_bad_vary_without_traceback(tmp_path, capsys):
+    from contactnet.cli import main
+    assert main(["study", str(SMOKE), "--vary", "timestep=abc", "-o", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert "not numeric" in err and "fix:" in err and "Traceback" not in err
+    assert not (tmp_path / "s").exists()      # refused before anything was written

@@ -133,8 +133,14 @@ def point_label(point: Point) -> str:
         if name not in point:
             continue
         v = point[name]
-        parts.append({"timestep": f"dt={v:g} tR", "stiffness": f"E x{v:g}", "model": str(v),
-                      "seed": f"seed {v}"}[name])
+        if name == "timestep":
+            parts.append(f"dt={v:g} tR")
+        elif name == "stiffness":
+            parts.append(f"E x{v:g}")
+        elif name == "model":
+            parts.append(str(v))
+        else:
+            parts.append(f"seed {v}")
     return ", ".join(parts) or "case as given"
 
 
