@@ -462,7 +462,12 @@ def _claim_ring(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
             verdict = UNDECIDABLE
         else:
             verdict = REPRODUCED if dominant == target else NOT_REPRODUCED
-        target_text = f"; paper m = {target} (power {power[target] / len(runs):.1f}/seed)" if target else ""
+        target_text = ""
+        if target:
+            # The paper's harmonic tested alone (pre-specified: no search over m, one Gamma tail).
+            p_target = float(scipy_stats.gamma.sf(power[target], len(runs)))
+            target_text = (f"; paper's m = {target}: power {power[target] / len(runs):.1f}/seed "
+                           f"(null 1), p = {p_target:.2g} alone")
         text = (f"m = {dominant} (period {360.0 / dominant:.1f}°), p = {p:.2g}; per seed m = "
                 f"{seeds_m}{target_text}")
         claim.cells[case] = Cell(float(dominant), 0.0, 0.0, len(runs), verdict, text)

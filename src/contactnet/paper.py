@@ -343,6 +343,7 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
     "cases" is the list of case names (the table's columns); "runs" holds per case its scale,
     particles and, per seed, status, wall time and the measured values.
     """
+    from . import report
     def case_entry(r: CaseResult) -> dict[str, Any]:
         return {"name": r.name, "scale": r.scale, "particles": r.case.particles.count,
                 "source": str(r.case.source) if r.case.source else None,
@@ -360,7 +361,8 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
     return {"command": {"cases_dir": str(o.cases_dir), "seeds": o.seeds, "np": o.np, "engine": o.engine,
                         "rerun": o.rerun, "only": list(o.only), "modulus_case": o.modulus_case,
                         "modulus_seeds": o.modulus_seeds},
-            "wall_time_s": result.wall_time, "machine": result.machine,
+            "wall_time_s": result.wall_time, "run_wall_time_s": report.run_wall_time(result),
+            "machine": result.machine,
             "runs": [case_entry(r) for r in result.cases],
             "modulus_variant": case_entry(result.variant) if result.variant else None,
             "not_run": result.not_run, "notes": list(o.notes), **result.table.to_dict()}

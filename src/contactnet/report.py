@@ -49,7 +49,8 @@ def comparison_figure(maps: Mapping[str, ContactMap], path: Path) -> Path:
     ncols = 3
     nrows = math.ceil(len(names) / ncols)
     fig = plt.figure(figsize=(15, 3.6 * nrows + 4.2))
-    gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1.0] * nrows + [1.15])
+    # hspace leaves room for each map's title below the φ label of the map above it
+    gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1.0] * nrows + [1.15], hspace=0.45)
     image = None
     for i, name in enumerate(names):
         ax = fig.add_subplot(gs[i // ncols, i % ncols])
@@ -171,6 +172,7 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
     return {
         "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "command": command, "wall_time": result.wall_time, "machine": result.machine,
+        "run_time": run_wall_time(result),
         "cases": cases, "case_names": table.cases, "claims": table.claims,
         "decision_rule": table.decision_rule, "variant": variant,
         "comparison": rel(result.comparison_figure), "not_run": result.not_run, "notes": list(o.notes),
@@ -178,6 +180,12 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
         "parent": "../report.html" if (out_dir.parent / "report.html").is_file() else None,
         "all_full": all(c["full"] for c in cases), "any_full": any(c["full"] for c in cases),
     }
+
+
+def run_wall_time(result: "PaperResult") -> float:
+    """Sum of the engine wall times recorded by every run (variant included), reused or not."""
+    groups = list(result.cases) + ([result.variant] if result.variant is not None else [])
+    return float(sum(s.wall_time or 0.0 for g in groups for s in g.runs))
 
 
 def render_report(context: Mapping[str, Any]) -> str:
