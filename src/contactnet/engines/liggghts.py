@@ -140,10 +140,9 @@ class LogScan:
 def _failure(scan: LogScan, deck: Path, log: Path, exit_code: int | None) -> ContactnetError:
     if scan.error is not None:
         where = locate(deck, scan.error_command[0]) if scan.error_command else str(deck)
-        details = f"  deck:  {scan.error_command[1]}\n" if scan.error_command else ""
+        details = f"  deck:  {scan.error_command[1]}" if scan.error_command else None
         return ContactnetError(f"LIGGGHTS stopped with an error: {scan.error}", f"{where}; log: {log}",
-                               "correct the case (or the deck command shown) and run again",
-                               details + f"  log:   {log}")
+                               "correct the case (or the deck command shown) and run again", details)
     return ContactnetError(f"LIGGGHTS ended (exit status {exit_code}) before the settled state was written",
                            f"log: {log}", "read the end of the log; the run may have been killed or run out of memory")
 
