@@ -353,8 +353,11 @@ def _signed_verdict(mean: float, null: float, sigma: float, expect_positive: boo
     return REPRODUCED if (mean > null) == expect_positive else NOT_REPRODUCED
 
 
-def _fmt(mean: float, std: float, sigma: float, digits: int = 3) -> str:
-    return f"{mean:.{digits}g} ± {std:.2g} (σ {sigma:.2g})"
+def _fmt(mean: float, std: float, sigma: float, n_seeds: int, digits: int = 3) -> str:
+    """'mean ± seed std (σ used)'; with one seed there is no spread: 'value ± bootstrap σ'."""
+    if n_seeds == 1:
+        return f"{mean:.{digits}g} ± {sigma:.2g} (bootstrap σ, one seed)"
+    return f"{mean:.{digits}g} ± {std:.2g} over {n_seeds} seeds (σ {sigma:.2g})"
 
 
 def _combine(verdicts: Iterable[str]) -> str:
@@ -387,7 +390,7 @@ def _fill_signed(claim: Claim, per_case: Mapping[str, Sequence[RunMeasures]], ke
     for case, runs in per_case.items():
         mean, std, sigma = _summarise(runs, key)
         claim.cells[case] = Cell(mean, std, sigma, len(runs), _signed_verdict(mean, 0.0, sigma, expect(case)),
-                                 _fmt(mean, std, sigma))
+                                 _fmt(mean, std, sigma, len(runs)))
     claim.verdict = _combine(c.verdict for c in claim.cells.values())
     return claim
 
@@ -427,7 +430,8 @@ def _claim_bands(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
         # contrast equals the upper one's: one number is shown, both peaks.
         m, s, sig = _summarise(runs, "upper_band_contrast")
         _, peak_std, _ = _summarise(runs, "upper_band_peak_deg")
-        text = f"contrast {_fmt(m, s, sig)}; peaks {' and '.join(peaks)} (seed std {peak_std:.1f}°)"
+        spread = f" (seed std {peak_std:.1f}°)" if len(runs) > 1 else ""
+        text = f"contrast {_fmt(m, s, sig, len(runs))}; peaks {' and '.join(peaks)}{spread}"
         claim.cells[case] = Cell(m, s, sig, len(runs), _combine(verdicts), text)
     claim.verdict = _combine(c.verdict for c in claim.cells.values())
     return claim
@@ -509,7 +513,7 @@ def _claim_ordering(per_case: Mapping[str, Sequence[RunMeasures]]) -> Claim:
                   "quadrature sum) ⇒ reproduced; a step reversed beyond 2σ ⇒ not reproduced")
     for case, runs in per_case.items():
         mean, std, sigma = _summarise(runs, "order_divergence")
-        claim.cells[case] = Cell(mean, std, sigma, len(runs), NOT_APPLICABLE, _fmt(mean, std, sigma))
+        claim.cells[case] = Cell(mean, std, sigma, len(runs), NOT_APPLICABLE, _fmt(mean, std, sigma, len(runs)))
     verdicts, texts = [], []
     for container in ("cuboid", "cylinder"):
         v, t = _ranking_verdict(claim.cells, container)
