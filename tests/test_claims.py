@@ -201,3 +201,16 @@ def test_two_seeds_use_their_spread(fcc):
     assert cell.mean == pytest.approx(np.mean(vals))
     assert cell.std == pytest.approx(np.std(vals, ddof=1))
     assert cell.sigma >= cell.std
+
+
+def test_order_divergence_sigma_matches_isotropic_realisations():
+    # 40 isotropic maps: the spread of the divergence must match the Poisson formula. The std
+    # of a std from 40 samples is ~11 % (1/sqrt(2·39)); 35 % is 3 of those, and multinomial
+    # (fixed N) counts are slightly less variable than Poisson.
+    values, sigma = [], None
+    for seed in range(40):
+        cmap = project(isotropic_normals(N_CONTACTS, seed=100 + seed))
+        values.append(claims.order_divergence(cmap))
+        sigma = claims.order_divergence_sigma(cmap)
+    assert np.std(values, ddof=1) == pytest.approx(sigma, rel=0.35)
+    assert abs(np.mean(values)) < 3 * sigma / math.sqrt(len(values))    # unbiased: mean 0

@@ -7,7 +7,7 @@ run, with a bootstrap noise per measure; `claims_table` combines runs (seeds) pe
 mean ± spread and a verdict per case and per claim.
 
 Decision rule (used everywhere): σ is the larger of the seed-to-seed standard deviation and
-the median bootstrap standard deviation of a single run (with one seed, the bootstrap alone).
+the median noise of a single run (with one seed, that noise alone; see DECISION_RULE).
 An effect |value - null| > 2σ is decided: "reproduced" when its sign (or position) is the
 paper's, "not reproduced" otherwise; |value - null| <= 2σ is "undecidable at this noise level"
 (for a claim of absence, a non-decided effect is "reproduced": no effect is seen, within 2σ).
@@ -202,6 +202,22 @@ def order_divergence(cmap: ContactMap) -> float:
     return (chi2 - (counts.size - 1)) / n
 
 
+def order_divergence_sigma(cmap: ContactMap) -> float:
+    """Standard deviation of order_divergence for an isotropic map with this many contacts.
+
+    Exact for Poisson counts: Var[(c - λ)²/λ] = 1/λ + 2 per cell, so σ = sqrt(Σ(1/λ + 2)) / N.
+    Used instead of the bootstrap, which resamples from the spiky empirical map (cells of 0, 1,
+    2 counts where λ ~ 0.1) and so roughly doubles the noise of a chi-square on a sparse map.
+    """
+    rows = _rows(cmap, *ORDER_THETA_DEG)
+    n = float(cmap.counts[rows].sum())
+    if n == 0:
+        return 0.0
+    solid = np.broadcast_to(cmap.binning.cell_solid_angle[rows][:, None], cmap.counts[rows].shape)
+    expected = n * solid / solid.sum()
+    return float(math.sqrt(float((1.0 / expected + 2.0).sum())) / n)
+
+
 def force_density_correlation(cmap: ContactMap) -> float:
     """Pearson correlation between the force map and P over the cells that hold contacts."""
     occupied = cmap.counts > 0
@@ -241,6 +257,7 @@ def resample(cmap: ContactMap, rng: np.random.Generator) -> ContactMap:
 
 MeasureFn = Callable[[ContactMap], float]
 
+# Measures whose σ is the bootstrap's (the others have their own noise models, below).
 MEASURES: dict[str, MeasureFn] = {
     "equator_excess": equator_excess,
     "upper_band_contrast": lambda m: band_contrast(m, UPPER_BAND_DEG, UPPER_FLANKS_DEG),
@@ -248,7 +265,6 @@ MEASURES: dict[str, MeasureFn] = {
     "upper_band_peak_deg": lambda m: band_peak_deg(m, UPPER_SEARCH_DEG),
     "lower_band_peak_deg": lambda m: band_peak_deg(m, LOWER_SEARCH_DEG),
     "wall_line_excess": wall_line_excess,
-    "order_divergence": order_divergence,
 }
 
 
@@ -271,13 +287,16 @@ def measure_map(cmap: ContactMap, *, seed: int = 0, samples: int = BOOTSTRAP_SAM
     """Every claim measure of one contact map, with its bootstrap standard deviation.
 
     The correlation's σ is the Fisher 1/sqrt(K-3) (the bootstrap keeps the force map fixed);
-    the ring's significance comes from its periodogram test, not from a σ.
+    the order divergence's is its exact isotropic (Poisson) σ; the ring's significance comes
+    from its periodogram test, not from a σ.
     """
     rng = np.random.default_rng(seed)
     values = {name: float(fn(cmap)) for name, fn in MEASURES.items()}
     copies = [resample(cmap, rng) for _ in range(samples)]
     sigmas = {name: float(np.std([fn(c) for c in copies], ddof=1)) if samples > 1 else 0.0
               for name, fn in MEASURES.items()}
+    values["order_divergence"] = order_divergence(cmap)
+    sigmas["order_divergence"] = order_divergence_sigma(cmap)
     values["force_density_correlation"] = force_density_correlation(cmap)
     sigmas["force_density_correlation"] = correlation_sigma(cmap)
     spectrum = ring_spectrum(cmap)
@@ -326,12 +345,13 @@ class ClaimsTable:
 
 
 DECISION_RULE = (
-    "Per case, mean ± std over seeds; σ = max(seed std, median bootstrap std of one run) "
-    f"(bootstrap: {BOOTSTRAP_SAMPLES} resamples of the contacts). An effect is decided when "
-    f"|value - null| > {DECISION_SIGMAS:g}σ: 'reproduced' if it has the paper's sign/position, "
-    "'not reproduced' otherwise; not decided: 'undecidable' (for a claimed absence: "
-    "'reproduced'). Ring order: Schuster periodogram of the equator ring, seed powers summed, "
-    f"significant at p < {PERIODOGRAM_ALPHA:g} for the largest of the even harmonics.")
+    "Per case, mean ± std over seeds; σ = max(seed std, median noise of one run), the noise of one "
+    f"run being the std over {BOOTSTRAP_SAMPLES} bootstrap resamples of its contacts (equator, bands, "
+    "wall lines), the exact isotropic Poisson σ (order divergence) or Fisher's 1/sqrt(K-3) "
+    f"(correlation). An effect is decided when |value - null| > {DECISION_SIGMAS:g}σ: 'reproduced' if it "
+    "has the paper's sign/position, 'not reproduced' otherwise; not decided: 'undecidable' (for a "
+    "claimed absence: 'reproduced'). Ring order: Schuster periodogram of the equator ring, seed "
+    f"powers summed, significant at p < {PERIODOGRAM_ALPHA:g} for the largest of the even harmonics.")
 
 
 def _summarise(runs: Sequence[RunMeasures], key: str) -> tuple[float, float, float]:
@@ -356,7 +376,7 @@ def _signed_verdict(mean: float, null: float, sigma: float, expect_positive: boo
 def _fmt(mean: float, std: float, sigma: float, n_seeds: int, digits: int = 3) -> str:
     """'mean ± seed std (σ used)'; with one seed there is no spread: 'value ± bootstrap σ'."""
     if n_seeds == 1:
-        return f"{mean:.{digits}g} ± {sigma:.2g} (bootstrap σ, one seed)"
+        return f"{mean:.{digits}g} ± {sigma:.2g} (one seed: noise of one run)"
     return f"{mean:.{digits}g} ± {std:.2g} over {n_seeds} seeds (σ {sigma:.2g})"
 
 
