@@ -64,6 +64,10 @@ def test_rolling_resistance_and_tangential_damping(tmp_path):
     case = dataclasses.replace(_with_effects(base, "gravity", "walls", "friction", "rolling_resistance",
                                              "tangential_damping"),
                                particles=dataclasses.replace(base.particles, rolling_friction=0.05))
+    # tangential damping acts on the reduced mass 2M*/7 of the rolling mode, 3.5x the normal
+    # damping rate: the stability limit falls to about 0.12 t_R, so this case steps at 0.1 t_R
+    case = dataclasses.replace(case, numerics=dataclasses.replace(
+        case.numerics, timestep=None, timestep_rayleigh_fraction=0.1))
     params = derive(case)
     text = render_deck(case, params, tmp_path).text
     assert "rolling_friction cdt" in text and _values(text, "m_rf") == [0.05] * 4
@@ -103,12 +107,28 @@ def test_limit_force_off_reaches_every_wall(tmp_path):
 
 def test_hertz_restitution_model(tmp_path):
     case = _case()
-    case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution"))
+    # without limitForce model hertz rebounds with exactly its input e, so KK's e can be matched
+    case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution",
+                                                                 limit_force=False))
     params = derive(case)
     text = render_deck(case, params, tmp_path).text
     assert "pair_style      gran model hertz tangential history" in text and "hertz/stiffness" not in text
-    assert _values(text, "m_e") == pytest.approx([params.hertz_restitution] * 4, rel=1e-11)
+    assert _values(text, "m_e") == pytest.approx([params.hertz_restitution] + [params.hertz_restitution_wall] * 3,
+                                                 rel=1e-11)
+    # PHYSICS.md: KK rapeseed (paper formulas) rebounds with 0.16 (pair), 0.18 (wall) at 1 m/s
+    assert params.hertz_restitution == pytest.approx(0.16, abs=0.006)
+    assert params.hertz_restitution_wall == pytest.approx(0.18, abs=0.006)
     assert "property/global kn " not in text
+
+
+def test_hertz_restitution_with_limit_force_cannot_reach_kuwabara_kono():
+    # limitForce cuts the damping short: model hertz then rebounds with at least 0.21 (input
+    # 0.05), above KK's 0.16, and the case is refused naming the key to change
+    case = _case()
+    case = dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution"))
+    with pytest.raises(ContactnetError) as info:
+        derive(case)
+    assert "contact.limit_force" in info.value.where and "limit_force = false" in info.value.fix
 
 
 def test_hertz_restitution_refuses_soft_material(tmp_path):

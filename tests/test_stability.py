@@ -270,8 +270,6 @@ def test_overdamped_contact_separates_without_attraction(engine, tmp_path):
     assert -pair_gap(last) < 0.01 * peak
 
 
-@pytest.mark.xfail(strict=True, reason="physics.timestep_limit bounds the elastic modes only; a step "
-                   "above the damping limit 2/gamma_max passes the checker and then blows up in the engine")
 def test_damping_limit_of_the_step_is_refused_by_the_checker():
     """B x 100 at 0.15 t_R: gamma dt ~ 7 at the peak overlap, so the explicit damping update is
     unstable (LIGGGHTS loses both particles and stops with 'Atom types must start from 1 for
@@ -419,16 +417,9 @@ def test_narrow_container_zero_gravity(engine, count, tmp_path):
 
 # --------------------------------------------------------------------------- very soft, very stiff
 
-SOFT_IN_LIGGGHTS = pytest.mark.xfail(
-    strict=True, reason="the deck writes youngsModulus for check/timestep/gran without 'soft_particles yes', "
-    "and LIGGGHTS refuses E < 5e6 Pa in SI units ('youngsModulus >= 5e6 required')")
-
-
 @pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("stiffness", [0.01, 100.0])
 def test_very_soft_and_very_stiff_at_their_own_safe_steps(engine, stiffness, tmp_path, request):
-    if engine == "liggghts" and stiffness < 1.0:
-        request.applymarker(SOFT_IN_LIGGGHTS)
     base = base_case(effects="", dt_fraction=0.15)
     v = 0.67
     case = scale_stiffness(base, stiffness, damping_for_restitution(base, stiffness, v))

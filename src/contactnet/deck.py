@@ -127,13 +127,13 @@ def _check_hertz_restitution(case: Case, params: CaseParameters) -> None:
                 f"LIGGGHTS 'model hertz' needs a finite youngs_modulus > {HERTZ_MIN_YOUNGS_MODULUS:g} Pa in SI "
                 f"units; {label}.material has {material.youngs_modulus:g}", where,
                 "use contact.model = \"kuwabara_kono\" or a stiffer (finite) material")
-    e = params.hertz_restitution
     lo, hi = HERTZ_RESTITUTION_RANGE
-    if e is None or not lo < e <= hi:
-        raise ContactnetError(
-            f"LIGGGHTS 'model hertz' needs a restitution in ({lo}, {hi}]; the Kuwabara-Kono value at "
-            f"contact.restitution_speed = {case.contact.restitution_speed:g} m/s is {e}", where,
-            "choose another contact.restitution_speed or contact.model = \"kuwabara_kono\"")
+    for e in (params.hertz_restitution, params.hertz_restitution_wall):
+        if e is None or not lo < e <= hi:
+            raise ContactnetError(
+                f"LIGGGHTS 'model hertz' needs a restitution in ({lo}, {hi}]; matching Kuwabara-Kono at "
+                f"contact.restitution_speed = {case.contact.restitution_speed:g} m/s needs {e}", where,
+                "choose another contact.restitution_speed or contact.model = \"kuwabara_kono\"")
 
 
 def _header(case: Case, params: CaseParameters) -> list[str]:
@@ -146,7 +146,10 @@ def _header(case: Case, params: CaseParameters) -> list[str]:
     lines.append(f"effective modulus formula: {case.contact.effective_modulus}; "
                  f"limitForce {'on' if case.contact.limit_force else 'off'}; effects: {', '.join(sorted(case.effects)) or 'none'}")
     if params.hertz_restitution is not None:
-        lines.append(f"model hertz restitution e = {params.hertz_restitution:.6g}")
+        pair_t, wall_t = params.hertz_restitution_target
+        lines.append(f"model hertz coefficientRestitution pair {params.hertz_restitution:.6g}, wall "
+                     f"{params.hertz_restitution_wall:.6g}: rebounds like Kuwabara-Kono ({pair_t:.4g}, {wall_t:.4g}) "
+                     f"at {case.contact.restitution_speed:g} m/s")
     lim = params.timestep_limit
     lines.append(f"t_R = {params.rayleigh_time:.6g} s, dt = {params.timestep:.6g} s = {params.timestep_rayleigh_fraction:.4f} t_R, "
                  f"stability limit {lim.limit:.6g} s = {lim.limit / params.rayleigh_time:.4f} t_R")
@@ -198,10 +201,13 @@ def _seeds(seed: int) -> tuple[int, int, int]:
     """Three distinct seeds for the particle template, distribution and insertion generators.
 
     LIGGGHTS refuses a seed that is not a prime > 10000 ("Random number generation: It is
-    required that the random seed value is > 10000 and a prime number"), so the case seed is
-    mapped to the next primes at or above it (a shipped prime seed is used as it is)."""
+    required that the random seed value is > 10000 and a prime number"). A prime seed above
+    10000 is used as it is; any other seed s starts the search at 10000 + 2000 s, so distinct
+    small seeds give distinct generators (prime gaps below 1e12 are under 600, far below 2000).
+    """
     out: list[int] = []
-    n = max(int(seed), 10001)
+    seed = int(seed)
+    n = seed if seed > 10000 and _is_prime(seed) else 10000 + 2000 * seed
     while len(out) < 3:
         if _is_prime(n):
             out.append(n)
@@ -290,7 +296,8 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         "youngs": _youngs(case),
         "poisson": (case.particles.material.poisson_ratio, case.walls.material.poisson_ratio),
         "pairmatrix": lambda attr: _matrix(getattr(params.pair, attr), getattr(params.wall, attr)),
-        "restitution_matrix": _matrix(params.hertz_restitution or 0.0, params.hertz_restitution or 0.0),
+        "restitution_matrix": _matrix(params.hertz_restitution or 0.0, params.hertz_restitution_wall or 0.0),
+        "soft_particles": min(_youngs(case)) < HERTZ_MIN_YOUNGS_MODULUS,
         "rolling_matrix": _matrix(case.particles.rolling_friction, case.particles.rolling_friction),
         "normal_model": "hertz/stiffness" if case.contact.model == "kuwabara_kono" else "hertz",
         "submodels": _submodels(case), "model_keywords": _model_keywords(case),

@@ -45,7 +45,11 @@ class CaseParameters:
     max_steps: int
     insertion_steps: int
     geometry: Geometry
-    hertz_restitution: float | None   # the constant e for model hertz, when that model is chosen
+    # model hertz only: the coefficientRestitution inputs (pair, wall) that rebound like
+    # Kuwabara-Kono at contact.restitution_speed, and those KK targets
+    hertz_restitution: float | None
+    hertz_restitution_wall: float | None = None
+    hertz_restitution_target: tuple[float, float] | None = None
 
     @property
     def timestep_rayleigh_fraction(self) -> float:
@@ -121,9 +125,9 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
         insertion_time = 0.0
     else:
         insertion_time = p.count / case.filling.rate
-    e_hertz = None
+    e_hertz = e_hertz_wall = targets = None
     if case.contact.model == "hertz_restitution":
-        e_hertz = physics.equivalent_restitution(pair, case.contact.restitution_speed)
+        e_hertz, e_hertz_wall, targets = _hertz_inputs(case, pair, wall)
     return CaseParameters(
         pair=pair, wall=wall, rayleigh_time=t_r, timestep=dt, timestep_limit=limit, impact_speed=v,
         expected_fill_height=expected_fill_height(case),
@@ -131,5 +135,29 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
         max_steps=int(math.ceil(case.numerics.max_time / dt)),
         insertion_steps=int(math.ceil(insertion_time / dt)),
         geometry=geometry(case),
-        hertz_restitution=e_hertz,
+        hertz_restitution=e_hertz, hertz_restitution_wall=e_hertz_wall, hertz_restitution_target=targets,
     )
+
+
+def _hertz_inputs(case: Case, pair: ContactLaw, wall: ContactLaw) -> tuple[float, float, tuple[float, float]]:
+    """Inputs of LIGGGHTS model hertz that rebound like Kuwabara-Kono at restitution_speed.
+
+    LIGGGHTS computes its own Y* with the Hertz (squared) formula from youngsModulus and
+    poissonsRatio, so that is the modulus the calibration integrates with.
+    """
+    v = case.contact.restitution_speed
+    p = case.particles.material
+    inputs, targets = [], []
+    for law, other in ((pair, p), (wall, case.walls.material)):
+        target = physics.equivalent_restitution(law, v)
+        youngs_star = physics.effective_modulus(p, other, "standard")
+        try:
+            inputs.append(physics.hertz_input_restitution(law, youngs_star, target, v, case.contact.limit_force))
+        except ValueError as exc:
+            raise ContactnetError(
+                f"contact.model 'hertz_restitution' cannot match Kuwabara-Kono for {law.kind} contacts: {exc}",
+                locate(case.source or "<case>", key="contact.limit_force"),
+                "set contact.limit_force = false (model hertz then rebounds with exactly its input e), "
+                "or use contact.model = 'kuwabara_kono'") from None
+        targets.append(target)
+    return inputs[0], inputs[1], (targets[0], targets[1])

@@ -183,39 +183,59 @@ class TimestepLimit:
     reason: str
 
 
-# Safety factor on the linear Verlet bound 2/omega: a particle in a packing carries several
-# contacts at once, which raises its effective stiffness above that of the single contact.
+# Safety factor on the linear Verlet bound: a particle in a packing carries several contacts at
+# once, which raises its effective stiffness above that of the single contact.
 VERLET_SAFETY = 0.5
+
+
+def damped_verlet_bound(omega: float, gamma: float) -> float:
+    """Largest stable step of velocity Verlet for x'' = -omega^2 x - gamma x'.
+
+    The central-difference bound (2/omega)(sqrt(1 + zeta^2) - zeta), zeta = gamma/(2 omega):
+    2/omega without damping, and 2/gamma when damping dominates (an explicit velocity update
+    overshoots once gamma dt > 2).
+    """
+    if omega <= 0.0:
+        return math.inf if gamma <= 0.0 else 2.0 / gamma
+    zeta = gamma / (2.0 * omega)
+    return 2.0 / omega * (math.sqrt(1.0 + zeta * zeta) - zeta)
 
 
 def timestep_limit(laws: list[ContactLaw], material: Material, radius: float,
                    impact_speed: float) -> TimestepLimit:
     """Stability limit of the time step for the given contact laws at the largest impact speed.
 
-    Velocity Verlet integrates an oscillator of angular frequency w stably only for dt < 2/w.
-    The stiffest mode of a Hertz contact is its tangential-rotational one at peak overlap:
-    normal tangent stiffness 1.5 k sqrt(x_max), tangential kt sqrt(x_max) acting on the reduced
-    mass 2 M*/7 of a rolling-free sphere (1/m_t = 1/M* + R^2/I with I = 2/5 m R^2). The limit
-    is VERLET_SAFETY * 2 / w_max; it is compared with the Rayleigh time for information.
+    Each contact is linearised at the peak overlap x_p of a Kuwabara-Kono collision at the
+    impact speed (the stiffest and most damped state it reaches): normal mode with stiffness
+    1.5 k sqrt(x_p) and damping c sqrt(x_p) on M*, tangential-rotational mode with kt sqrt(x_p)
+    (and the tangential damping, if any) on the reduced mass 2 M*/7 of a sphere that rolls
+    (1/m_t = 1/M* + R^2/I with I = 2/5 m R^2). Velocity Verlet is stable for each mode below
+    damped_verlet_bound; the limit is VERLET_SAFETY times the smallest of them.
     """
     t_r = rayleigh_time(radius, material)
-    best: tuple[float, str, str] | None = None
+    best: tuple[float, str, str, float, float] | None = None
     for law in laws:
-        x_max = hertz_peak_overlap(law, impact_speed)
-        w_normal = math.sqrt(1.5 * law.k * math.sqrt(x_max) / law.M_star)
-        w_tangential = math.sqrt(law.kt * math.sqrt(x_max) / (2.0 * law.M_star / 7.0))
-        w = max(w_normal, w_tangential)
-        mode = "tangential" if w_tangential >= w_normal else "normal"
-        if best is None or w > best[0]:
-            best = (w, law.kind, mode)
+        x_p = kuwabara_kono_collision(law, impact_speed).peak_overlap
+        root = math.sqrt(x_p)
+        m_t = 2.0 * law.M_star / 7.0
+        modes = {
+            "normal": (math.sqrt(1.5 * law.k * root / law.M_star), law.c * root / law.M_star),
+            "tangential": (math.sqrt(law.kt * root / m_t),
+                           law.gammat_ij * law.M_star * math.sqrt(law.R_star) * root / m_t),
+        }
+        for mode, (omega, gamma) in modes.items():
+            bound = damped_verlet_bound(omega, gamma)
+            if best is None or bound < best[0]:
+                best = (bound, law.kind, mode, omega, gamma)
     assert best is not None
-    w, kind, mode = best
-    limit = VERLET_SAFETY * 2.0 / w
-    reason = (f"velocity Verlet needs dt < 2/w; the stiffest mode is the {mode} one of a {kind} "
-              f"contact at {impact_speed:.3g} m/s (w = {w:.4g} rad/s), and a safety factor "
-              f"{VERLET_SAFETY} covers several simultaneous contacts: dt_max = {limit:.4g} s "
+    bound, kind, mode, omega, gamma = best
+    limit = VERLET_SAFETY * bound
+    reason = (f"velocity Verlet is stable only below (2/w)(sqrt(1+z^2)-z), z = g/(2w); the tightest "
+              f"mode is the {mode} one of a {kind} contact at its peak overlap at {impact_speed:.3g} m/s "
+              f"(w = {omega:.4g} rad/s, damping g = {gamma:.4g} 1/s, bound {bound:.4g} s), and a safety "
+              f"factor {VERLET_SAFETY} covers several simultaneous contacts: dt_max = {limit:.4g} s "
               f"= {limit / t_r:.3f} t_R")
-    return TimestepLimit(limit, t_r, impact_speed, w, kind, reason)
+    return TimestepLimit(limit, t_r, impact_speed, omega, kind, reason)
 
 
 # --------------------------------------------------------------------------- single collision
@@ -292,9 +312,55 @@ def restitution_curve(law: ContactLaw, speeds, limit_force: bool = True) -> list
 
 
 def equivalent_restitution(law: ContactLaw, impact_speed: float) -> float:
-    """The constant restitution that LIGGGHTS `model hertz` should use to match Kuwabara-Kono
-    at `impact_speed` (the velocity dependence of KK is lost away from that speed)."""
+    """The restitution of Kuwabara-Kono at `impact_speed`: the target of `model hertz`."""
     return kuwabara_kono_collision(law, impact_speed, limit_force=True).restitution
+
+
+# LIGGGHTS `model hertz` accepts 0.05 < e <= 1 (normal_model_hertz.h).
+HERTZ_MODEL_MIN_RESTITUTION = 0.05
+
+
+def liggghts_hertz_force(youngs_star: float, R_star: float, M_star: float,
+                         restitution: float) -> Callable[[float, float], float]:
+    """Signed normal force of LIGGGHTS `model hertz` (normal_model_hertz.h) for an input e:
+    kn = 4/3 Y* sqrt(R* x), Sn = 2 Y* sqrt(R* x), gamman = -2 sqrt(5/6) beta sqrt(Sn M*),
+    beta = ln e / sqrt(ln^2 e + pi^2); F = kn x + gamman x'. Y* is always the Hertz one."""
+    log_e = math.log(restitution)
+    beta = log_e / math.sqrt(log_e ** 2 + math.pi ** 2)
+
+    def force(x: float, v: float) -> float:
+        root = math.sqrt(R_star * x)
+        return 4.0 / 3.0 * youngs_star * root * x - 2.0 * math.sqrt(5.0 / 6.0) * beta * math.sqrt(
+            2.0 * youngs_star * root * M_star) * v
+    return force
+
+
+def hertz_model_collision(law: ContactLaw, youngs_star: float, restitution: float, impact_speed: float,
+                          limit_force: bool = True) -> CollisionResult:
+    """Head-on collision under LIGGGHTS `model hertz` with input restitution `restitution`."""
+    force = liggghts_hertz_force(youngs_star, law.R_star, law.M_star, restitution)
+    elastic = 4.0 / 3.0 * youngs_star * math.sqrt(law.R_star)
+    scale = HERTZ_TIME_PREFACTOR * (law.M_star / elastic) ** 0.4 * impact_speed ** -0.2
+    return integrate_collision(law.M_star, force, impact_speed, scale, limit_force)
+
+
+def hertz_input_restitution(law: ContactLaw, youngs_star: float, target: float, impact_speed: float,
+                            limit_force: bool = True) -> float:
+    """The coefficientRestitution to give LIGGGHTS `model hertz` so that a collision at
+    impact_speed rebounds with `target`. The Tsuji-type damping yields e only approximately for
+    a Hertz spring (strongly damped: measured 0.29 for an input of 0.16), so the input is found
+    by a root search on the integrated collision. Raises ValueError if no input in
+    (0.05, 1] reaches the target."""
+    from scipy.optimize import brentq
+
+    def miss(e_in: float) -> float:
+        return hertz_model_collision(law, youngs_star, e_in, impact_speed, limit_force).restitution - target
+    lo, hi = HERTZ_MODEL_MIN_RESTITUTION * 1.0001, 1.0 - 1e-9
+    if miss(lo) > 0.0:
+        raise ValueError(f"model hertz cannot rebound as slowly as e = {target:.4g}: its smallest input "
+                         f"e = {HERTZ_MODEL_MIN_RESTITUTION} already gives "
+                         f"{miss(lo) + target:.4g}")
+    return brentq(miss, lo, hi, xtol=1e-10, rtol=1e-10)
 
 
 def free_fall_speed(height: float, initial_speed: float = 0.0, gravity: float = STANDARD_GRAVITY) -> float:
