@@ -221,6 +221,11 @@ def apply_point(case: Case, point: Point) -> PointCase:
         out = out.with_changes(seed=int(point["seed"]))
     if "model" in point:
         out = out.with_changes(contact=replace(out.contact, model=point["model"]))
+        if point["model"] == "hertz_restitution" and out.contact.limit_force:
+            # limitForce keeps model hertz from rebounding as slowly as Kuwabara-Kono
+            # (physics.hertz_input_restitution); without it the model matches e exactly
+            out = out.with_changes(contact=replace(out.contact, limit_force=False))
+            notes.append("model hertz runs without limitForce, the only way it matches KK's e")
     if "stiffness" in point:
         s = float(point["stiffness"])
         v = derive(case, check_timestep=False).impact_speed
