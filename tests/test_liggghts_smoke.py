@@ -72,7 +72,9 @@ def test_smoke_case_settles_in_its_container(tmp_path, path):
 def _variant(name: str, variant: str):
     """A smoke case run for a few chunks (syntax, not settling) with one deck variant."""
     case = load_case(ROOT / f"cases/smoke/{name}.toml")
-    case = dataclasses.replace(case, numerics=dataclasses.replace(case.numerics, max_time=0.03))
+    # 0.1 t_R keeps every variant under its stability limit (tangential damping lowers it to 0.125 t_R)
+    case = dataclasses.replace(case, numerics=dataclasses.replace(case.numerics, max_time=0.03,
+                                                                  timestep_rayleigh_fraction=0.1))
     if variant == "frictionless_no_gravity":
         return dataclasses.replace(case, effects=frozenset({"walls"}))
     if variant == "rolling_and_tangential_damping":
@@ -80,7 +82,9 @@ def _variant(name: str, variant: str):
             case, effects=case.effects | {"rolling_resistance", "tangential_damping"},
             particles=dataclasses.replace(case.particles, rolling_friction=0.05))
     if variant == "hertz_restitution":
-        return dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution"))
+        # with limitForce model hertz cannot rebound as slowly as rapeseed's KK (parameters.derive refuses it)
+        return dataclasses.replace(case, contact=dataclasses.replace(case.contact, model="hertz_restitution",
+                                                                     limit_force=False))
     assert variant == "limit_force_off"
     return dataclasses.replace(case, contact=dataclasses.replace(case.contact, limit_force=False))
 
