@@ -276,20 +276,24 @@ def integrate_collision(mass: float, force: Callable[[float, float], float], imp
         return force(max(y[0], 0.0), y[1]) if y[1] < 0 else 1.0
     force_released.terminal, force_released.direction = True, -1
 
-    events = (overlap_gone, force_released) if limit_force else (overlap_gone,)
+    def turning_point(_t, y):
+        return y[1]
+    turning_point.terminal, turning_point.direction = False, -1
+
+    # the peak overlap is where the approach speed changes sign: an event gives it exactly
+    events = (overlap_gone, turning_point) + ((force_released,) if limit_force else ())
     # Start a hair inside the contact so that x = 0 at t = 0 is not taken for the end.
     t0 = time_scale * 1e-9
     sol = solve_ivp(rhs, (t0, 50.0 * time_scale), (impact_speed * t0, impact_speed),
                     method="DOP853", rtol=rtol,
                     atol=(impact_speed * time_scale * 1e-14, impact_speed * 1e-14),
-                    events=events, dense_output=True)
+                    events=events)
     if sol.status != 1:
         raise RuntimeError("single-contact integration did not end within 50 contact-time estimates")
-    ts = np.linspace(sol.t[0], sol.t[-1], 20001)
-    peak = max(float(np.max(sol.y[0])), float(np.max(sol.sol(ts)[0])))
-    if limit_force and sol.t_events[1].size:
-        x_rel, v_rel = sol.y_events[1][0]
-        contact_time = float(sol.t_events[1][0]) + x_rel / -v_rel
+    peak = float(sol.y_events[1][0][0]) if sol.t_events[1].size else float(np.max(sol.y[0]))
+    if limit_force and sol.t_events[2].size:
+        x_rel, v_rel = sol.y_events[2][0]
+        contact_time = float(sol.t_events[2][0]) + x_rel / -v_rel
         v_out = -v_rel
     else:
         contact_time = float(sol.t_events[0][0])
