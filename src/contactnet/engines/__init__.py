@@ -6,6 +6,7 @@ Both engines take the same Case and CaseParameters and leave the same kind of ru
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ..case import Case
@@ -27,7 +28,11 @@ def select_engine(engine: str) -> str:
     if engine not in ENGINES:
         raise ContactnetError(f"unknown engine {engine!r}", "--engine", f"use one of {', '.join(ENGINES)}")
     if engine == "auto":
-        return "liggghts" if find_liggghts() else "minidem"
+        if find_liggghts():
+            return "liggghts"
+        print("contactnet: LIGGGHTS is not installed; running the built-in mini DEM instead "
+              f"({INSTALL_HINT})", file=sys.stderr)
+        return "minidem"
     return engine
 
 
@@ -81,5 +86,7 @@ def run_case(case: Case, out_dir: str | Path, *, engine: str = "auto", np: int =
         out = prepare_run_dir(out_dir, force)
         return liggghts.run(case, params, out, np=np, initial=initial, progress=progress)
     minidem_run = _minidem_run(engine)
+    from .minidem.scene import refuse_unsupported
+    refuse_unsupported(case)      # before the folder is touched, so a refusal leaves nothing behind
     out = prepare_run_dir(out_dir, force)
     return minidem_run(case, params, out, initial=initial, progress=progress)
