@@ -2,9 +2,10 @@
 
 One frame scanner serves both kinds: it reads a frame's header and the bytes of its rows
 without parsing them (so picking the last frame of a big file costs a scan, not a parse),
-and flags truncated frames. Rows are parsed in one shot by pandas' C tokenizer; only when
-that fast path meets something irregular does a per-line pass run, to either normalise
-the whitespace or name the exact line and token that is wrong.
+and flags truncated frames. Rows are parsed in one compiled pass (fastparse: numba, values
+bit-identical to float(); pandas' C tokenizer where numba is missing); only when that fast
+path meets something irregular does a per-line pass run, to either normalise the
+whitespace or name the exact line and token that is wrong.
 
 The helpers that turn named columns into AtomFrame/ContactFrame are shared with the VTK
 readers (vtk.py), so both formats apply the same checks.
@@ -13,7 +14,9 @@ readers (vtk.py), so both formats apply the same checks.
 from __future__ import annotations
 
 import csv
+import functools
 import gzip
+import importlib.util
 import io
 import math
 import re
@@ -42,6 +45,11 @@ _MAX_EXACT_INT = 2.0**53
 # LIGGGHTS prints with %g (6 significant digits): integers from 1e6 on come out rounded in
 # exponent form, e.g. 1234567 -> 1.23457e+06.
 _G_ROUNDING_START = 1e6
+
+# The compiled row parser (fastparse); False (no numba) falls back to pandas, as tests do to
+# cover it. fastparse is imported at the first parse, so importing the package does not
+# import numba (~0.7 s).
+_USE_FASTPARSE = importlib.util.find_spec("numba") is not None
 
 _FLOAT_TOKEN = re.compile(rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _NONFINITE_TOKEN = re.compile(rb"[+-]?(?:nan|inf|infinity)(?:\(.*\))?", re.IGNORECASE)
@@ -455,9 +463,15 @@ def _read_csv(data: bytes, ncol: int, **kwargs) -> pd.DataFrame:
 
 
 def _fast_table(data: bytes, count: int, ncol: int) -> np.ndarray | None:
-    """The table if the rows are single-space separated finite numbers, else None."""
+    """The table if the rows are count rows of ncol finite numbers, else None.
+
+    fastparse takes any runs of spaces, tabs or carriage returns between numbers; pandas
+    only single spaces (the careful path then normalises the rest).
+    """
     if count == 0:
         return np.empty((0, ncol), dtype=np.float64)
+    if _USE_FASTPARSE and (fastparse := _fastparse()) is not None:
+        return fastparse.parse_rows(data, count, ncol).table
     try:
         full = _read_csv(data, ncol, dtype=np.float64).to_numpy()
     except Exception:  # any tokenizer complaint only means: take the careful path
@@ -468,6 +482,13 @@ def _fast_table(data: bytes, count: int, ncol: int) -> np.ndarray | None:
     if not np.isfinite(table).all() or not np.isnan(full[:, ncol]).all():
         return None
     return table
+
+
+@functools.cache
+def _fastparse():
+    """The fastparse module, or None if numba turns out not to be importable."""
+    from . import fastparse
+    return fastparse if fastparse.AVAILABLE else None
 
 
 def _canonical_rows(frame: RawFrame) -> bytes:
@@ -517,13 +538,27 @@ def _refuse_g_rounded_ids(frame: RawFrame, table: np.ndarray, canonical: bytes,
         big = np.flatnonzero(np.abs(table[:, k]) >= _G_ROUNDING_START)
         if big.size == 0:
             continue
-        text = _read_csv(canonical, len(names), usecols=[k], dtype=str).iloc[:, 0].to_numpy()[big]
-        exponent = np.flatnonzero(pd.Series(text).str.contains("[eE]", regex=True).to_numpy())
-        if exponent.size:
-            row = int(big[exponent[0]])
-            raise ContactnetError(f"ambiguous id {text[exponent[0]]!r} in column '{name}': printed "
+        found = _first_exponent_token(canonical, len(table), len(names), k, big)
+        if found is not None:
+            row, text = found
+            raise ContactnetError(f"ambiguous id {text!r} in column '{name}': printed "
                                   "with %g, it is rounded to 6 digits and names no atom for sure",
                                   frame.rows.where(row), fix=_FIX_IDS)
+
+
+def _first_exponent_token(canonical: bytes, count: int, ncol: int, k: int,
+                          rows: np.ndarray) -> tuple[int, str] | None:
+    """Of the given rows, the first whose column k is printed with an exponent, and its text."""
+    if _USE_FASTPARSE and (fastparse := _fastparse()) is not None:  # rows it accepted: any whitespace
+        starts, ends, has_exponent = fastparse.column_tokens(canonical, count, ncol, k)
+        hits = rows[has_exponent[rows]]
+        if hits.size == 0:
+            return None
+        row = int(hits[0])
+        return row, canonical[starts[row]:ends[row]].decode("latin-1")
+    text = _read_csv(canonical, ncol, usecols=[k], dtype=str).iloc[:, 0].to_numpy()[rows]
+    exponent = np.flatnonzero(pd.Series(text).str.contains("[eE]", regex=True).to_numpy())
+    return (int(rows[exponent[0]]), text[exponent[0]]) if exponent.size else None
 
 
 # ---------------------------------------------------------------- shared frame building
@@ -588,12 +623,22 @@ def _raise_missing(named: Mapping[str, np.ndarray], coords, radius_name, radius,
 
 
 def _refuse_duplicate_ids(ids: np.ndarray, rows: RowLocator) -> None:
+    if ids.size and _ids_dense_and_unique(ids):  # the usual case, in O(n) instead of a sort
+        return
     order = np.argsort(ids, kind="stable")
     repeated = np.flatnonzero(ids[order][1:] == ids[order][:-1])
     if repeated.size:
         first, second = int(order[repeated[0]]), int(order[repeated[0] + 1])
         raise ContactnetError(f"duplicate atom id {ids[first]} (first at {rows.label(first)})",
                               rows.where(second), fix="atom ids must be unique in a frame; " + _FIX_CORRUPT)
+
+
+def _ids_dense_and_unique(ids: np.ndarray) -> bool:
+    """True if the ids span a range at most a few times their number and none repeats."""
+    low, high = int(ids.min()), int(ids.max())
+    if high - low > 4 * ids.size + 1024:
+        return False
+    return int(np.bincount(ids - low).max()) <= 1
 
 
 def _positions(named: Mapping[str, np.ndarray], coords: tuple[str, str, str], box: Box | None,
