@@ -215,7 +215,8 @@ def timestep_limit(laws: list[ContactLaw], material: Material, radius: float,
     t_r = rayleigh_time(radius, material)
     best: tuple[float, str, str, float, float] | None = None
     for law in laws:
-        x_p = kuwabara_kono_collision(law, impact_speed).peak_overlap
+        # three digits of the peak overlap fix the bound; rtol 1e-8 halves the cost of derive()
+        x_p = kuwabara_kono_collision(law, impact_speed, rtol=1e-8).peak_overlap
         root = math.sqrt(x_p)
         m_t = 2.0 * law.M_star / 7.0
         modes = {
