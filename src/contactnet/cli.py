@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable, Sequence
+from typing import Sequence
 
 from .errors import ContactnetError
 
-# Subcommands register themselves here: name -> (add_arguments, run). Each module that owns a
-# command provides `add_arguments(parser)` and `main(args) -> int`.
+# The subcommands: name -> (module, help). Each module provides `add_arguments(parser)` and
+# `main(args) -> int`; build_parser imports it only to offer the command.
 _COMMANDS: dict[str, tuple[str, str]] = {
     "check": ("contactnet.commands.check", "validate a case and print its derived parameters"),
     "generate": ("contactnet.commands.generate", "write the LIGGGHTS deck and meshes of a case"),
