@@ -111,15 +111,8 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
     dt = case.numerics.timestep if case.numerics.timestep is not None else case.numerics.timestep_rayleigh_fraction * t_r
     v = largest_impact_speed(case)
     limit = physics.timestep_limit([pair, wall] if case.has("walls") else [pair], p.material, p.radius, v)
-    if check_timestep and dt > limit.limit and not case.numerics.allow_unstable_timestep:
-        key = "numerics.timestep" if case.numerics.timestep is not None else "numerics.timestep_rayleigh_fraction"
-        raise ContactnetError(
-            f"time step {dt:.4g} s ({dt / t_r:.3f} t_R) is above the stability limit "
-            f"{limit.limit:.4g} s ({limit.limit / t_r:.3f} t_R): {limit.reason}",
-            locate(case.source or "<case>", key=key),
-            f"lower the time step to at most {limit.limit:.4g} s "
-            f"(timestep_rayleigh_fraction <= {limit.limit / t_r:.3f}), or set "
-            "numerics.allow_unstable_timestep = true to run anyway")
+    if check_timestep:
+        _check_timestep(case, dt, limit)
     check_every = max(1, round(case.numerics.check_interval / dt))
     if case.filling.method == "in_volume":
         insertion_time = 0.0
@@ -137,6 +130,26 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
         geometry=geometry(case),
         hertz_restitution=e_hertz, hertz_restitution_wall=e_hertz_wall, hertz_restitution_target=targets,
     )
+
+
+def check_timestep(case: Case, params: CaseParameters) -> None:
+    """Raise the located ContactnetError of derive() when the time step of `params` is above
+    its stability limit and the case does not allow it (for callers that derived without the check)."""
+    _check_timestep(case, params.timestep, params.timestep_limit)
+
+
+def _check_timestep(case: Case, dt: float, limit: TimestepLimit) -> None:
+    if dt <= limit.limit or case.numerics.allow_unstable_timestep:
+        return
+    t_r = limit.rayleigh_time
+    key = "numerics.timestep" if case.numerics.timestep is not None else "numerics.timestep_rayleigh_fraction"
+    raise ContactnetError(
+        f"time step {dt:.4g} s ({dt / t_r:.3f} t_R) is above the stability limit "
+        f"{limit.limit:.4g} s ({limit.limit / t_r:.3f} t_R): {limit.reason}",
+        locate(case.source or "<case>", key=key),
+        f"lower the time step to at most {limit.limit:.4g} s "
+        f"(timestep_rayleigh_fraction <= {limit.limit / t_r:.3f}), or set "
+        "numerics.allow_unstable_timestep = true to run anyway")
 
 
 def _hertz_inputs(case: Case, pair: ContactLaw, wall: ContactLaw) -> tuple[float, float, tuple[float, float]]:

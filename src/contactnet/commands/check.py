@@ -10,7 +10,7 @@ import argparse
 
 from .. import physics
 from ..case import Case, load_case
-from ..parameters import CaseParameters, derive
+from ..parameters import CaseParameters, check_timestep, derive
 from ..progress import estimated_steps
 
 # The impact speeds at which the restitution is shown: the range of a pour (PHYSICS.md quotes 0.1, 1 m/s).
@@ -56,7 +56,8 @@ def report(case: Case, params: CaseParameters) -> str:
 
 def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
-    print(report(case, derive(case, check_timestep=False)))
-    derive(case)    # raises the located error when the time step is above the limit
+    params = derive(case, check_timestep=False)
+    print(report(case, params))
+    check_timestep(case, params)    # the located error when the time step is above the limit
     print("  ok: the time step is within the stability limit")
     return 0
