@@ -26,7 +26,6 @@ import numpy as np
 
 from .case import Case
 from .errors import ContactnetError
-from .parameters import derive
 from .runrecord import write_json_atomic
 from .study_grid import (Axis, Point, apply_point, expand_grid, point_key, point_label, reference_setting,
                          setting_of)
@@ -79,7 +78,7 @@ def load_result(task: Task) -> dict | None:
 
 def _base_result(task: Task, case: Case) -> dict:
     pc = apply_point(case, task.point)
-    params = derive(pc.case, check_timestep=False)
+    params = pc.params
     return {"version": RESULT_VERSION, "key": task.key, "kind": task.kind, "point": task.point,
             "label": point_label(task.point), "above_limit": pc.above_limit, "notes": list(pc.notes),
             "damping_factor": pc.damping_factor, "timestep": params.timestep,
@@ -110,7 +109,7 @@ def _run_packing(task: Task, case: Case, engine: str) -> dict:
                   atom_steps_per_s=n * steps / wall if wall > 0 else None)
     # The run records the case file's text, not this point's scaled material: hand the
     # analysis the law the point ran with. Figures and a large bootstrap are not needed here.
-    analysis = analyze_run(run_dir, out_dir=analysis_dir, law=derive(pc.case, check_timestep=False).pair,
+    analysis = analyze_run(run_dir, out_dir=analysis_dir, law=pc.params.pair,
                            material=pc.case.particles.material, figures=False, bootstrap=ANALYSIS_BOOTSTRAP,
                            progress=lambda _msg: None)
     summary = analysis.summary

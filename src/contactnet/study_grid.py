@@ -21,7 +21,7 @@ from . import physics
 from .case import CONTACT_MODELS, Case
 from .errors import ContactnetError
 from .materials import Material
-from .parameters import derive
+from .parameters import CaseParameters, derive, largest_impact_speed
 
 # The parameters a study can vary, in the order they appear in labels and tables.
 PARAMETERS: tuple[str, ...] = ("timestep", "stiffness", "model", "seed")
@@ -162,6 +162,7 @@ class PointCase:
     above_limit: bool          # the time step exceeds physics.timestep_limit (run anyway)
     damping_factor: float      # factor applied to B (1 unless the stiffness was scaled)
     notes: tuple[str, ...]
+    params: CaseParameters     # the derived numbers of `case` (its time step unchecked)
 
 
 def _scaled_material(m: Material, stiffness: float, damping: float) -> Material:
@@ -191,9 +192,9 @@ def damping_for_restitution(case: Case, stiffness: float, impact_speed: float) -
     until it holds the target. (Dimensional analysis says the answer is stiffness^0.6, since
     e depends on c/k (k/m*)^(2/5) v^(1/5) alone; the tests check the root find against it.)
     """
-    target = physics.kuwabara_kono_collision(_pair_law(case), impact_speed).restitution
     if stiffness == 1.0:
         return 1.0
+    target = physics.kuwabara_kono_collision(_pair_law(case), impact_speed).restitution
 
     def excess(log_b: float) -> float:
         law = _pair_law(scale_stiffness(case, stiffness, 10.0 ** log_b))
@@ -228,7 +229,7 @@ def apply_point(case: Case, point: Point) -> PointCase:
             notes.append("model hertz runs without limitForce, the only way it matches KK's e")
     if "stiffness" in point:
         s = float(point["stiffness"])
-        v = derive(case, check_timestep=False).impact_speed
+        v = largest_impact_speed(case)
         damping = damping_for_restitution(case, s, v)
         out = scale_stiffness(out, s, damping)
         if s != 1.0:
@@ -243,4 +244,4 @@ def apply_point(case: Case, point: Point) -> PointCase:
         out = out.with_changes(numerics=replace(out.numerics, allow_unstable_timestep=True))
         notes.append(f"above limit: dt = {params.timestep_rayleigh_fraction:.3g} t_R > "
                      f"{params.timestep_limit.limit / params.rayleigh_time:.3g} t_R")
-    return PointCase(out, above, damping, tuple(notes))
+    return PointCase(out, above, damping, tuple(notes), params)
