@@ -61,13 +61,17 @@ class CaseParameters:
         return out
 
 
+def release_height(case: Case) -> float:
+    """Height [m] particles start from: the fill height of an in-volume fill, else the drop height."""
+    f = case.filling
+    return (f.fill_height_in_diameters if f.method == "in_volume" else f.drop_height_in_diameters) \
+        * case.particles.diameter
+
+
 def largest_impact_speed(case: Case) -> float:
     """Fastest expected contact: free fall from the drop (or fill) height plus the inlet speed."""
-    d = case.particles.diameter
-    f = case.filling
-    height = (f.fill_height_in_diameters if f.method == "in_volume" else f.drop_height_in_diameters) * d
     g = case.gravity if case.has("gravity") else 0.0
-    return max(physics.free_fall_speed(height, f.initial_speed, g), 0.1)
+    return max(physics.free_fall_speed(release_height(case), case.filling.initial_speed, g), 0.1)
 
 
 def geometry(case: Case) -> Geometry:

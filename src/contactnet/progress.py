@@ -12,7 +12,7 @@ import sys
 from tqdm import tqdm
 
 from .case import Case
-from .parameters import CaseParameters
+from .parameters import CaseParameters, release_height
 
 
 class RunProgress:
@@ -53,9 +53,7 @@ SETTLE_ALLOWANCE = 0.15
 def estimated_steps(case: Case, params: CaseParameters) -> int:
     """Steps a run is expected to take: the insertion, a fall from the release height (twice
     the free-fall time, for the bounces) and SETTLE_ALLOWANCE; never more than max_steps."""
-    d = case.particles.diameter
-    f = case.filling
-    height = (f.fill_height_in_diameters if f.method == "in_volume" else f.drop_height_in_diameters) * d
+    height = release_height(case)
     g = case.gravity if case.has("gravity") else 0.0
     fall = 2.0 * math.sqrt(2.0 * height / g) if g > 0 else 0.0
     settle = int((fall + SETTLE_ALLOWANCE) / params.timestep)
