@@ -21,7 +21,7 @@ from ..deck import render_deck
 from ..errors import ContactnetError, locate
 from ..parameters import CaseParameters
 from ..progress import RunProgress, estimated_steps
-from ..runrecord import RunRecord, write_record
+from ..runrecord import POST_DIR, RunRecord, write_record
 
 BINARY_ENV = "CONTACTNET_LIGGGHTS"
 LOG_NAME = "log.liggghts"
@@ -238,8 +238,8 @@ def _check_outcome(case: Case, scan: LogScan, exit_code: int | None, requested: 
             f"(final count {scan.atoms})", f"log: {log}",
             "particles escape when the time step is too large (lower numerics.timestep_rayleigh_fraction) "
             "or bounce over the open top (raise container.height_in_diameters)")
-    for kind, pattern in (("atoms", "atoms"), ("pairs", "pairs")):
-        if kind in case.output.dumps and not (out_dir / "post" / f"{pattern}_{scan.step}.dump").is_file():
-            return ContactnetError(f"the final {kind} dump post/{pattern}_{scan.step}.dump was not written",
+    for kind in ("atoms", "pairs"):
+        if kind in case.output.dumps and not (out_dir / POST_DIR / f"{kind}_{scan.step}.dump").is_file():
+            return ContactnetError(f"the final {kind} dump {POST_DIR}/{kind}_{scan.step}.dump was not written",
                                    f"log: {log}", "check the disk space and the permissions of the run folder")
     return None
