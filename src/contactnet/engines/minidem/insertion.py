@@ -10,6 +10,7 @@ particle takes to leave the slab, so batches do not overlap. All draws come from
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -66,25 +67,26 @@ def place_without_overlap(rng: np.random.Generator, region: Region, count: int,
             if fixed is not None and fixed.query_ball_point(p, reach_fixed, return_length=True) > 0:
                 continue
             key = tuple(np.floor(p / cell).astype(int))
-            clash = False
-            for dx in (-1, 0, 1):
-                for dy in (-1, 0, 1):
-                    for dz in (-1, 0, 1):
-                        for k in grid.get((key[0] + dx, key[1] + dy, key[2] + dz), ()):
-                            if np.sum((placed[k] - p) ** 2) < (2.0 * r) ** 2:
-                                clash = True
-                                break
-                        if clash:
-                            break
-                    if clash:
-                        break
-                if clash:
-                    break
-            if not clash:
+            if not _clashes(p, key, grid, placed, (2.0 * r) ** 2):
                 grid.setdefault(key, []).append(len(placed))
                 placed.append(p)
                 break
     return np.array(placed).reshape(-1, 3)
+
+
+# the 27 grid cells around and including a cell
+_CELL_OFFSETS = tuple(itertools.product((-1, 0, 1), repeat=3))
+
+
+def _clashes(p: np.ndarray, key: tuple[int, ...], grid: dict[tuple[int, int, int], list[int]],
+             placed: list[np.ndarray], min_distance_sq: float) -> bool:
+    """Whether a sphere already placed in the cells around `key` lies closer to p than the
+    squared centre distance min_distance_sq."""
+    for dx, dy, dz in _CELL_OFFSETS:
+        for k in grid.get((key[0] + dx, key[1] + dy, key[2] + dz), ()):
+            if np.sum((placed[k] - p) ** 2) < min_distance_sq:
+                return True
+    return False
 
 
 class Inserter:
