@@ -175,7 +175,6 @@ def test_oblique_wall_collisions_agree_in_rebound_tangential_velocity_and_spin(t
     lig = liggghts_trajectory(tmp_path, st(), dt, steps, every=steps, walls=("zplane 0.0",))[-1, 0]
     mini = minidem_trajectory(st(), dt, steps, every=steps, walls=(floor(),))[-1, 0]
     assert mini[2] > R and lig[2] > R          # the contact is over in both
-    vt_in = v * math.sin(a)
     # sticking (small angles: the spring reverses the slip, w R > vx after the contact) or gross
     # sliding (large angles, w R < vx): the issue asks for 1 %; the engines agree to round-off
     # (measured <= 3e-15 relative from 10 to 80 degrees), so 1e-9 is asserted, far inside 1 %

@@ -8,8 +8,6 @@ report.html is tested in a second, independent of the solver.
 from __future__ import annotations
 
 import json
-import math
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -156,7 +154,7 @@ def test_a_failing_seed_is_reported_and_the_others_finish(tmp_path):
 
     options = PaperOptions(out_dir=tmp_path, cases_dir=SMOKE, seeds=1, modulus_case=None, progress=False,
                            only=("cuboid_centric", "cylinder_centric"))
-    result = reproduce(options, run_case=fake.run_case, analyze_run=analyze)
+    reproduce(options, run_case=fake.run_case, analyze_run=analyze)
     data = json.loads((tmp_path / "claims.json").read_text())
     assert any("cuboid_centric seed0: internal error RuntimeError: broken analysis" in s for s in data["not_run"])
     assert data["cases"] == ["cylinder_centric"]           # only measured cases are columns
