@@ -23,7 +23,7 @@ from .case import Case
 from .errors import ContactnetError, locate
 from .io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from .meshes import write_insertion_face
-from .parameters import CaseParameters
+from .parameters import CaseParameters, centric_insert_every_steps, output_every_steps
 from .runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
 
 DECK_NAME = "in.deck"
@@ -187,7 +187,7 @@ def _youngs(case: Case) -> tuple[float, float]:
 
 def _centric_schedule(case: Case, params: CaseParameters) -> dict:
     """insert/rate/region inserts rate * insert_every * dt particles per event: make it one."""
-    every = max(1, round(1.0 / (case.filling.rate * params.timestep)))
+    every = centric_insert_every_steps(case, params)
     return {"every": every, "rate": 1.0 / (every * params.timestep)}
 
 
@@ -304,7 +304,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         "seeds": _seeds(case.seed),
         "atom_columns": " ".join(ATOM_COLUMNS), "atom_format": _atom_format(),
         "pair_keywords": " ".join(PAIR_KEYWORDS), "pair_columns": pair_columns, "pair_format": pair_format,
-        "output_every": (max(1, round(case.output.every / params.timestep)) if case.output.every else None),
+        "output_every": output_every_steps(case, params),
         "count": case.particles.count, "initial": None,
     }
     if initial is not None:

@@ -101,6 +101,16 @@ def geometry(case: Case) -> Geometry:
                     width, (top - 2.0 * d, top))
 
 
+def output_every_steps(case: Case, params: CaseParameters) -> int | None:
+    """Steps between dump frames (output.every in simulated seconds), None for the final frame only."""
+    return max(1, round(case.output.every / params.timestep)) if case.output.every else None
+
+
+def centric_insert_every_steps(case: Case, params: CaseParameters) -> int:
+    """Steps between the one-sphere insertion events of a centric fill at filling.rate."""
+    return max(1, round(1.0 / (case.filling.rate * params.timestep)))
+
+
 def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
     """Every derived number of a case. Refuses a time step above the stability limit unless
     the case allows it (numerics.allow_unstable_timestep) or check_timestep is False."""

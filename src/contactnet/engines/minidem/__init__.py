@@ -17,7 +17,7 @@ from tqdm import tqdm
 from ... import __version__
 from ...case import Case
 from ...io.frames import AtomFrame
-from ...parameters import CaseParameters
+from ...parameters import CaseParameters, output_every_steps
 from ...runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
 from .initial import OVERLAP_LIMIT_FRACTION, initial_state
 from .insertion import Inserter
@@ -86,7 +86,7 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
                 f"# max_steps = {params.max_steps}, check every {params.check_every_steps} steps"])
 
     sim = Simulation(scene, state)
-    every = max(1, round(case.output.every / scene.dt)) if case.output.every else None
+    every = output_every_steps(case, params)
     check = params.check_every_steps
     started = time.perf_counter()
     status, ke = "time_limit", 0.0

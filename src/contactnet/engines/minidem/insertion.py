@@ -18,7 +18,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ...case import Case
-from ...parameters import CaseParameters, Geometry
+from ...parameters import CaseParameters, Geometry, centric_insert_every_steps
 from .state import State
 
 # LIGGGHTS's default number of attempts to place one particle (fix insert: maxattempt 50)
@@ -107,7 +107,7 @@ class Inserter:
         if self.method == "in_volume":
             self.interval, self.per_event = 1, float(self.count)
         elif self.method == "centric":
-            self.interval, self.per_event = max(1, round(1.0 / (case.filling.rate * dt))), 1.0
+            self.interval, self.per_event = centric_insert_every_steps(case, params), 1.0
         else:
             g = case.gravity if case.has("gravity") else 0.0
             clear = _time_to_fall(self.region.z[1] - self.region.z[0], self.speed, g)
