@@ -23,6 +23,7 @@ from .case import Case
 from .errors import ContactnetError, locate
 from .io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from .meshes import write_insertion_face
+from .physics import HERTZ_MODEL_MIN_RESTITUTION
 from .parameters import CaseParameters, centric_insert_every_steps, output_every_steps
 from .runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
 
@@ -32,7 +33,7 @@ INSERTION_FACE_NAME = "insertion_face.stl"
 TEMPLATES_ENV = "CONTACTNET_TEMPLATES"
 # LIGGGHTS `model hertz` refuses these (global_properties.cpp, LIGGGHTS.md)
 HERTZ_MIN_YOUNGS_MODULUS = 5e6
-HERTZ_RESTITUTION_RANGE = (0.05, 1.0)
+HERTZ_RESTITUTION_RANGE = (HERTZ_MODEL_MIN_RESTITUTION, 1.0)
 # insert/stream refuses a smaller normal velocity (LIGGGHTS.md)
 STREAM_MIN_SPEED = 1e-3
 
@@ -289,15 +290,16 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
     files: list[Path] = []
     geo = params.geometry
     pair_columns, pair_format = _pair_dump_layout()
+    youngs = _youngs(case)
     ctx: dict = {
         "case": case, "params": params, "geometry": geo, "box": geo.box,
         "source": case.source or "<in memory>", "version": _version,
         "header": _header(case, params), "skin": case.numerics.skin_in_diameters * case.particles.diameter,
-        "youngs": _youngs(case),
+        "youngs": youngs,
         "poisson": (case.particles.material.poisson_ratio, case.walls.material.poisson_ratio),
         "pairmatrix": lambda attr: _matrix(getattr(params.pair, attr), getattr(params.wall, attr)),
         "restitution_matrix": _matrix(params.hertz_restitution or 0.0, params.hertz_restitution_wall or 0.0),
-        "soft_particles": min(_youngs(case)) < HERTZ_MIN_YOUNGS_MODULUS,
+        "soft_particles": min(youngs) < HERTZ_MIN_YOUNGS_MODULUS,
         "rolling_matrix": _matrix(case.particles.rolling_friction, case.particles.rolling_friction),
         "normal_model": "hertz/stiffness" if case.contact.model == "kuwabara_kono" else "hertz",
         "submodels": _submodels(case), "model_keywords": _model_keywords(case),
