@@ -190,11 +190,6 @@ def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "lig
     return [results[t.key] for t in tasks]
 
 
-def study_reference(axes: list[Axis]) -> Point:
-    """Re-exported for the report: the reference setting of a study."""
-    return reference_setting(axes)
-
-
 def results_of_kind(results: list[dict], kind: str) -> list[dict]:
     return [r for r in results if r.get("kind") == kind]
 
