@@ -276,3 +276,20 @@ def test_struct_sanity_of_the_power_table():
     assert (int(fastparse._POW_HI[i]), int(fastparse._POW_LO[i])) == (1 << 63, 0)
     assert (int(fastparse._POW_HI[i - 1]), int(fastparse._POW_LO[i - 1])) == (0xCCCCCCCCCCCCCCCC,) * 2
     assert struct.pack("<d", 1.0) == np.float64(1.0).tobytes()
+
+
+def test_long_digit_runs_with_leading_zeros_are_bit_identical():
+    # Up to 19 digits are accumulated without overflow checks; longer runs are counted again
+    # without their leading zeros, and only runs of more than 19 significant digits take the
+    # checked loops. Both sides of that line, with zeros before and after the point.
+    tokens = ["0.0036642048138292413", "-0.000000000000000000000123456789", "0000000000000000000001.5",
+              "0.00000000000000000000", "000000000000000000000", "1234567890123456789", "12345678901234567890",
+              "0.1234567890123456789", "0.12345678901234567890", "00000.00000000012345678901234567890123e5",
+              "9999999999999999999.9", "18446744073709551615", "18446744073709551616", "-.00000000000000000000001"]
+    _check_tokens(tokens, ncol=3)
+
+
+def test_table_columns_are_contiguous():
+    parsed = parse_rows(b"1 2 3\n4 5 6\n", 2, 3)
+    assert parsed.table.tolist() == [[1, 2, 3], [4, 5, 6]]
+    assert all(parsed.table[:, k].flags["C_CONTIGUOUS"] for k in range(3))

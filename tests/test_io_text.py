@@ -224,3 +224,36 @@ def test_line_reader_is_exact_across_chunk_boundaries(chunk):
     assert reader.take(5) == (b"x" * 100 + b"\ntail without newline", 2)
     assert reader.take(1) == (b"", 0) and reader.readline() is None
     assert reader.lines_read == 8
+
+
+@pytest.mark.parametrize("use_fastparse", [True, False])
+@pytest.mark.parametrize("chunk", [1, 5, 64, 1000, 1 << 22])
+def test_line_reader_counts_many_lines_with_and_without_numba(monkeypatch, use_fastparse, chunk):
+    # take(n) counts newlines in blocks (compiled) or in doubling windows (numpy): both must
+    # stop exactly at the n-th line, inside a block, across chunks and at the end of the file.
+    from contactnet.io import dump_text
+    monkeypatch.setattr(dump_text, "_USE_FASTPARSE", use_fastparse)
+    lines = [b"%d %s\n" % (i, b"x" * (i % 37)) for i in range(3000)]
+    data = b"".join(lines) + b"tail"
+    reader = LineReader(io.BytesIO(data), Path("mem"), chunk_size=chunk)
+    at = 0
+    for n in (1, 2, 127, 128, 129, 1000, 1, 1500):
+        assert reader.take(n) == (b"".join(lines[at:at + n]), n)
+        at += n
+    assert reader.take(200) == (b"".join(lines[at:]) + b"tail", 3000 - at + 1)
+    assert reader.take(3) == (b"", 0) and reader.lines_read == 3001
+
+
+@pytest.mark.parametrize("value", ["9007199254740992", "9223372036854775808", "-9223372036854775808", "-2.5"])
+def test_huge_or_fractional_ids_are_refused(tmp_path, value):
+    text = (f"ITEM: TIMESTEP\n2\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
+            f"ITEM: ATOMS id x y z radius\n1 0 0 0 0.1\n{value} 1 0 0 0.1\n")
+    with pytest.raises(ContactnetError, match=r"'id' value .* is not an integer[\s\S]*line 11, timestep 2"):
+        read_atoms(write(tmp_path / "big.txt", text))
+
+
+def test_ids_just_below_two_to_the_53_are_exact(tmp_path):
+    text = (f"ITEM: TIMESTEP\n2\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
+            f"ITEM: ATOMS id x y z radius\n-9007199254740991 0 0 0 0.1\n9007199254740991 1 0 0 0.1\n")
+    frame = read_atoms(write(tmp_path / "edge.txt", text))
+    assert frame.ids.tolist() == [-(2**53 - 1), 2**53 - 1]

@@ -172,8 +172,10 @@ class LineReader:
     """Reads whole lines, one or n at a time, from a binary stream in big chunks.
 
     The chunks go into one reused buffer (readinto: no fresh multi-megabyte allocation, and so
-    no page faults, per chunk), whose newline offsets numpy finds once; taking n lines is then
-    one slice. Counts the lines consumed, for error messages.
+    no page faults, per chunk). Newlines are searched only as far as the lines asked for: one
+    line is a memchr, n lines one compiled count (fastparse.newline_end; numpy without numba),
+    so the rows of a frame cost one pass over their bytes, not a list of every newline's offset.
+    Counts the lines consumed, for error messages.
     """
 
     def __init__(self, stream: BinaryIO, path: Path, chunk_size: int = _CHUNK):
@@ -181,11 +183,11 @@ class LineReader:
         self._path = path
         self._chunk = chunk_size
         self._buf = bytearray(chunk_size)
+        self._view = np.frombuffer(self._buf, dtype=np.uint8)  # the same bytes, for the counters
         self._size = 0  # valid bytes in _buf
         self._pos = 0
-        self._is_newline = np.empty(chunk_size, dtype=bool)  # reused, like _buf
-        self._newlines = np.empty(0, dtype=np.int64)  # offsets of b"\n" in _buf[:_size]
-        self._k = 0  # index in _newlines of the first newline at or after _pos
+        fastparse = _fastparse() if _USE_FASTPARSE else None
+        self._newline_end = None if fastparse is None else fastparse.newline_end
         self.lines_read = 0
 
     def readline(self) -> bytes | None:
@@ -197,16 +199,12 @@ class LineReader:
         pieces: list[bytes] = []
         got = 0
         while got < n:
-            available = len(self._newlines) - self._k
-            if available >= n - got:
-                self._k += n - got
-                pieces.append(self._consume(int(self._newlines[self._k - 1]) + 1))
-                got = n
-                break
-            if available:
-                self._k = len(self._newlines)
-                pieces.append(self._consume(int(self._newlines[-1]) + 1))
-                got += available
+            end, found = self._newlines(n - got)
+            if found:
+                pieces.append(self._consume(end))
+                got += found
+                if got == n:
+                    break
             if not self._fill():
                 if self._pos < self._size:
                     pieces.append(self._consume(self._size))
@@ -215,30 +213,48 @@ class LineReader:
         self.lines_read += got
         return b"".join(pieces), got
 
+    def _newlines(self, n: int) -> tuple[int, int]:
+        """Up to n newlines in the buffer from _pos: how many, and the offset just past the last."""
+        pos, size = self._pos, self._size
+        if n == 1:
+            end = self._buf.find(b"\n", pos, size)
+            return (end + 1, 1) if end >= 0 else (pos, 0)
+        if self._newline_end is not None:
+            end, found = self._newline_end(self._view, pos, size, n)
+            if found < n:
+                end = self._buf.rfind(b"\n", pos, size) + 1 if found else pos
+            return int(end), int(found)
+        end, found, window = pos, 0, max(1 << 12, n << 7)
+        while pos < size:  # windows that double: a take costs the bytes of its lines
+            stop = min(size, pos + window)
+            offsets = np.flatnonzero(self._view[pos:stop] == 10)
+            if found + len(offsets) >= n:
+                return pos + int(offsets[n - found - 1]) + 1, n
+            if len(offsets):
+                end = pos + int(offsets[-1]) + 1
+            found, pos, window = found + len(offsets), stop, 2 * window
+        return end, found
+
     def _consume(self, end: int) -> bytes:
-        piece = bytes(memoryview(self._buf)[self._pos:end])
+        piece = self._view[self._pos:end].tobytes()
         self._pos = end
         return piece
 
     def _fill(self) -> bool:
-        """Keep the unfinished line, read the next chunk after it, index its newlines."""
+        """Keep the unfinished line, read the next chunk after it."""
         rest = self._size - self._pos
         if rest > _MAX_LINE:
             raise ContactnetError(f"line longer than {_MAX_LINE >> 20} MiB: not a text dump",
                                   locate(self._path, line=self.lines_read + 1), fix=_FIX_CORRUPT)
         if rest:
-            self._buf[:rest] = self._buf[self._pos:self._size]
+            self._view[:rest] = self._view[self._pos:self._size]
         if len(self._buf) < rest + self._chunk:
+            self._view = None  # a bytearray with an exported buffer cannot grow
             self._buf.extend(bytes(rest + self._chunk - len(self._buf)))
+            self._view = np.frombuffer(self._buf, dtype=np.uint8)
         read = self._read_chunk(memoryview(self._buf)[rest:rest + self._chunk])
         self._size, self._pos = rest + read, 0
-        if not read:
-            self._newlines, self._k = self._newlines[:0], 0
-            return False
-        chunk = np.frombuffer(self._buf, dtype=np.uint8, count=read, offset=rest)
-        is_newline = np.equal(chunk, 10, out=self._is_newline[:read])
-        self._newlines, self._k = np.flatnonzero(is_newline) + rest, 0
-        return True
+        return read > 0
 
     def _read_chunk(self, into: memoryview) -> int:
         where = locate(self._path, line=self.lines_read + 1)
@@ -565,13 +581,16 @@ def _first_exponent_token(canonical: bytes, count: int, ncol: int, k: int,
 
 def as_integers(values: np.ndarray, name: str, rows: RowLocator) -> np.ndarray:
     """Values as int64, refusing any that are not whole numbers (ids are never rounded)."""
-    with np.errstate(invalid="ignore"):
-        bad = ~np.isfinite(values) | (values != np.floor(values)) | (np.abs(values) >= _MAX_EXACT_INT)
-    if bad.any():
+    with np.errstate(invalid="ignore"):  # NaN, inf and values beyond int64 cast to garbage...
+        ints = values.astype(np.int64)
+        bad = ints != values  # ...which differs from them, as a fraction does
+    if bad.any() or (ints.size and max(int(ints.max()), -int(ints.min())) >= _MAX_EXACT_INT):
+        with np.errstate(invalid="ignore"):
+            bad |= np.abs(values) >= _MAX_EXACT_INT
         row = int(np.flatnonzero(bad)[0])
         raise ContactnetError(f"'{name}' value {values[row]:.17g} is not an integer: ids and flags "
                               "must be whole numbers and are never rounded", rows.where(row), fix=_FIX_IDS)
-    return values.astype(np.int64)
+    return ints
 
 
 _COORDINATE_SETS = (("x", "y", "z"), ("xu", "yu", "zu"), ("xs", "ys", "zs"), ("xsu", "ysu", "zsu"))

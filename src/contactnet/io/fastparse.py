@@ -87,7 +87,8 @@ _EXPONENT_CAP = 100_000  # saturate absurd exponents; the Python fallback then d
 @dataclass(frozen=True)
 class Parsed:
     """Outcome of parse_rows: status (OK, ROW_LENGTH, BAD_TOKEN, ROW_COUNT), where it arose
-    (row, col; 0-based), and the (count, ncol) table when status is OK, else None."""
+    (row, col; 0-based), and the (count, ncol) table when status is OK, else None. The table
+    is column-major (Fortran order): each column is a contiguous array."""
 
     status: int
     row: int
@@ -144,9 +145,23 @@ if AVAILABLE:
             return False, _U0
         return True, (np.uint64(exp2) << _U52) | (bits & _MASK52)
 
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _leading_zeros_of(buf, pos):
+        """Digits '0' (and a point among them) before a token's first significant digit, which
+        add nothing to its mantissa."""
+        zeros = 0
+        while True:
+            c = buf[np.uint64(pos)]
+            if c == 48:
+                zeros += 1
+            elif c != 46:
+                return zeros
+            pos += 1
+
     @numba.njit(cache=True, nogil=True)
     def _parse_kernel(buf, count, ncol, out, out_bits, slow):
-        """Fill out (flat, count*ncol; out_bits is its uint64 view) from buf in one pass.
+        """Fill out (flat, count*ncol, column after column; out_bits is its uint64 view) from
+        buf in one pass.
 
         buf must end with b'\n' (when not empty): that last newline stops every inner loop,
         which then need no bounds checks. Returns (status, row, col, n_slow): slow[:n_slow]
@@ -160,11 +175,11 @@ if AVAILABLE:
         n = buf.shape[0]
         n_slow = 0
         pos = 0
-        k = 0
         for row in range(count):
             if pos >= n:
                 return ROW_COUNT, row, 0, 0
             col = 0
+            k = row  # index in out of (row, col): column-major
             while True:
                 while True:  # separators: the whitespace of bytes.split(), but newline
                     c = buf[np.uint64(pos)]
@@ -182,32 +197,54 @@ if AVAILABLE:
                 pos += np.int64(negative | (c == 43))
                 mantissa = _U0
                 exponent = 0
-                digits = 0
                 inexact = False
+                digits_start = pos
+                # Up to 19 digits cannot overflow the mantissa: the loops accumulate without
+                # checking, and the rare longer ones are read again below with the checks.
                 while True:
-                    c = buf[np.uint64(pos)]
-                    if c < 48 or c > 57:
+                    d = buf[np.uint64(pos)] - np.uint8(48)  # wraps for bytes below '0'
+                    if d > 9:
                         break
-                    if mantissa <= _DIGIT_LIMIT:
-                        mantissa = mantissa * _U10 + (np.uint64(c) - _U48)
-                    else:  # beyond ~19 digits: scale, and remember whether a digit was lost
-                        exponent += 1
-                        inexact |= c != 48
-                    digits += 1
+                    mantissa = mantissa * _U10 + np.uint64(d)
                     pos += 1
+                digits = pos - digits_start
                 if buf[np.uint64(pos)] == 46:
                     pos += 1
+                    fraction_start = pos
+                    while True:
+                        d = buf[np.uint64(pos)] - np.uint8(48)
+                        if d > 9:
+                            break
+                        mantissa = mantissa * _U10 + np.uint64(d)
+                        pos += 1
+                    exponent = fraction_start - pos
+                    digits -= exponent
+                if digits > 19 and digits - _leading_zeros_of(buf, digits_start) > 19:
+                    pos = digits_start
+                    mantissa = _U0
+                    exponent = 0
                     while True:
                         c = buf[np.uint64(pos)]
                         if c < 48 or c > 57:
                             break
                         if mantissa <= _DIGIT_LIMIT:
                             mantissa = mantissa * _U10 + (np.uint64(c) - _U48)
-                            exponent -= 1
-                        else:
+                        else:  # beyond ~19 digits: scale, and remember whether a digit was lost
+                            exponent += 1
                             inexact |= c != 48
-                        digits += 1
                         pos += 1
+                    if buf[np.uint64(pos)] == 46:
+                        pos += 1
+                        while True:
+                            c = buf[np.uint64(pos)]
+                            if c < 48 or c > 57:
+                                break
+                            if mantissa <= _DIGIT_LIMIT:
+                                mantissa = mantissa * _U10 + (np.uint64(c) - _U48)
+                                exponent -= 1
+                            else:
+                                inexact |= c != 48
+                            pos += 1
                 if digits == 0:
                     return BAD_TOKEN, row, col, 0
                 if (buf[np.uint64(pos)] | 32) == 101:
@@ -257,7 +294,7 @@ if AVAILABLE:
                     slow[n_slow, 2] = k
                     n_slow += 1
                 col += 1
-                k += 1
+                k += count
             if col != ncol:
                 return ROW_LENGTH, row, col, 0
             pos += 1  # past the newline (or past the end, after a last row without one)
@@ -297,6 +334,30 @@ if AVAILABLE:
         return starts, ends, has_exponent
 
 
+    @numba.njit(cache=True, nogil=True)
+    def newline_end(buf, start, stop, n):
+        """(offset just past the n-th newline in buf[start:stop], n), or (-1, how many there are)
+        if fewer. Counts in blocks of 128 bytes, which compile to vector compares, and looks at
+        single bytes only in the block that holds the n-th."""
+        found = 0
+        pos = start
+        while pos + 128 <= stop:
+            block = 0
+            for i in range(128):
+                block += buf[np.uint64(pos + i)] == 10
+            if found + block >= n:
+                break
+            found += block
+            pos += 128
+        while pos < stop:
+            if buf[np.uint64(pos)] == 10:
+                found += 1
+                if found == n:
+                    return pos + 1, found
+            pos += 1
+        return -1, found
+
+
 def parse_rows(data: bytes, count: int, ncol: int) -> Parsed:
     """Parse count rows of ncol whitespace-separated decimal numbers, values as float().
 
@@ -318,9 +379,11 @@ def parse_rows(data: bytes, count: int, ncol: int) -> Parsed:
     for start, end, k in slow[:n_slow].tolist():  # rare: long mantissas, extreme exponents
         value = float(data[start:end])
         if not math.isfinite(value):  # 1e999 and the like
-            return Parsed(BAD_TOKEN, k // ncol, k % ncol, None)
+            return Parsed(BAD_TOKEN, k % count, k // count, None)
         flat[k] = value
-    return Parsed(OK, 0, 0, flat.reshape(count, ncol))
+    # Column-major: every column is contiguous, which the per-column checks and the stacking
+    # of x y z and the like read several times faster than columns strided by the row.
+    return Parsed(OK, 0, 0, flat.reshape(ncol, count).T)
 
 
 def column_tokens(data: bytes, count: int, ncol: int, col: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
