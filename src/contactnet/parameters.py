@@ -111,9 +111,9 @@ def centric_insert_every_steps(case: Case, params: CaseParameters) -> int:
     return max(1, round(1.0 / (case.filling.rate * params.timestep)))
 
 
-def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
-    """Every derived number of a case. Refuses a time step above the stability limit unless
-    the case allows it (numerics.allow_unstable_timestep) or check_timestep is False."""
+def contact_laws(case: Case) -> tuple[ContactLaw, ContactLaw]:
+    """The particle-particle and particle-wall laws of a case (derive's pair and wall), without
+    the time-step limit and the model hertz calibration that derive also integrates."""
     p = case.particles
     formula = case.contact.effective_modulus
     tangential_damping = case.has("tangential_damping")
@@ -121,6 +121,14 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
                                p.friction if case.has("friction") else 0.0, formula, tangential_damping)
     wall = physics.contact_law("wall", p.material, case.walls.material, p.radius,
                                case.walls.friction if case.has("friction") else 0.0, formula, tangential_damping)
+    return pair, wall
+
+
+def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
+    """Every derived number of a case. Refuses a time step above the stability limit unless
+    the case allows it (numerics.allow_unstable_timestep) or check_timestep is False."""
+    p = case.particles
+    pair, wall = contact_laws(case)
     t_r = physics.rayleigh_time(p.radius, p.material)
     dt = case.numerics.timestep if case.numerics.timestep is not None else case.numerics.timestep_rayleigh_fraction * t_r
     v = largest_impact_speed(case)

@@ -21,7 +21,7 @@ from . import physics
 from .case import CONTACT_MODELS, Case
 from .errors import ContactnetError
 from .materials import Material
-from .parameters import CaseParameters, derive, largest_impact_speed
+from .parameters import CaseParameters, contact_laws, derive, largest_impact_speed
 
 # The parameters a study can vary, in the order they appear in labels and tables.
 PARAMETERS: tuple[str, ...] = ("timestep", "stiffness", "model", "seed")
@@ -181,7 +181,9 @@ def scale_stiffness(case: Case, stiffness: float, damping: float) -> Case:
 
 
 def _pair_law(case: Case):
-    return derive(case, check_timestep=False).pair
+    # the law alone: a full derive would also integrate the time-step limit's collisions at
+    # every step of the root find below
+    return contact_laws(case)[0]
 
 
 def damping_for_restitution(case: Case, stiffness: float, impact_speed: float) -> float:
