@@ -179,3 +179,10 @@ def test_existing_output_folder_needs_force(tmp_path):
     prepare_run_dir(out, force=True)
     # --force replaces the previous run's outputs and deletes nothing else
     assert (out / "notes.txt").read_text() == "mine" and not (out / "run.json").exists()
+
+
+@pytest.mark.parametrize("seed", [0, 2_147_483_647])
+def test_seed_outside_liggghts_range(tmp_path, seed):
+    # LIGGGHTS refuses seeds above INT_MAX; the case reader must say so before a run starts.
+    err = _error(tmp_path, _replace("seed = 15485863", f"seed = {seed}"))
+    assert f"'seed' = {seed} must be an integer from 1 to" in err.what and "seed" in err.where

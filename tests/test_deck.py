@@ -197,3 +197,25 @@ def test_cli_generate_writes_deck_and_mesh(tmp_path, capsys):
     assert cli.main(["generate", str(SMOKE / "cuboid_dispersed.toml"), "-o", str(out)]) == 2   # needs --force
     assert "--force" in capsys.readouterr().err
     assert cli.main(["generate", str(SMOKE / "cuboid_dispersed.toml"), "-o", str(out), "--force"]) == 0
+
+
+def test_liggghts_seeds_are_distinct_primes_below_int_max():
+    """The deck's seeds are what LIGGGHTS accepts: primes in (10000, INT_MAX].
+
+    The paper's seeds (case.seed + 1000 k) of both shipped case sets once mapped to
+    10000 + 2000 s > INT_MAX and LIGGGHTS refused them; here every seed the paper command
+    forms, the smallest and the largest case seed must give three distinct accepted primes,
+    and different seeds must not share a generator.
+    """
+    from contactnet.case import MAX_SEED
+    from contactnet.deck import _is_prime, _seeds
+    from contactnet.paper import SEED_STRIDE
+    int_max = 2**31 - 1
+    seeds = [1, 2, 9999, 10000, 10001, MAX_SEED]
+    seeds += [base + SEED_STRIDE * k for base in (15485863, 32452843) for k in range(10)]
+    triples = {s: _seeds(s) for s in seeds}
+    for s, triple in triples.items():
+        assert len(set(triple)) == 3, s
+        assert all(10000 < p <= int_max and _is_prime(p) for p in triple), (s, triple)
+    used = [p for triple in triples.values() for p in triple]
+    assert len(used) == len(set(used))

@@ -25,6 +25,9 @@ DUMP_KINDS = ("atoms", "pairs")
 RANDOM_CLOSE_PACKING = 0.64
 # Fill-height estimate for a poured bed (random loose packing, PHYSICS.md 0.55-0.60).
 POURED_PACKING = 0.58
+# The largest case seed: LIGGGHTS refuses seeds above INT_MAX (2147483647); the margin leaves
+# room for the deck's three primes and for `contactnet paper`'s seed + 1000 k of hundreds of seeds.
+MAX_SEED = 2_147_000_000
 
 
 @dataclass(frozen=True)
@@ -436,9 +439,10 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
         gravity=float(r.positive("effects", "gravity", 9.81)),
         output=output, source=path, text=text,
     )
-    if case.seed < 1:
-        raise r.fail("", "seed", f"'seed' = {case.seed} must be a positive integer",
-                     "LIGGGHTS needs a positive seed (a large prime such as 32452843 is customary)")
+    if not 1 <= case.seed <= MAX_SEED:
+        raise r.fail("", "seed", f"'seed' = {case.seed} must be an integer from 1 to {MAX_SEED}",
+                     "LIGGGHTS needs a positive seed below INT_MAX (a large prime such as "
+                     "32452843 is customary)")
     _check_capacity(case, r)
     return case
 

@@ -192,6 +192,10 @@ def _centric_schedule(case: Case, params: CaseParameters) -> dict:
     return {"every": every, "rate": 1.0 / (every * params.timestep)}
 
 
+# LIGGGHTS's smallest accepted seed; seeds up to it are spread apart before the prime search.
+SMALL_SEED_LIMIT = 10000
+
+
 def _is_prime(n: int) -> bool:
     if n < 2:
         return False
@@ -202,13 +206,15 @@ def _seeds(seed: int) -> tuple[int, int, int]:
     """Three distinct seeds for the particle template, distribution and insertion generators.
 
     LIGGGHTS refuses a seed that is not a prime > 10000 ("Random number generation: It is
-    required that the random seed value is > 10000 and a prime number"). A prime seed above
-    10000 is used as it is; any other seed s starts the search at 10000 + 2000 s, so distinct
-    small seeds give distinct generators (prime gaps below 1e12 are under 600, far below 2000).
+    required that the random seed value is > 10000 and a prime number") and one above INT_MAX.
+    A seed above 10000 starts the search for primes at itself, so seeds more than a prime gap
+    apart (under 300 below 2e9; paper.SEED_STRIDE is 1000) give distinct generators. A small
+    seed s starts at 10000 + 2000 s, so distinct small seeds do too (gaps near 2e7 are < 300).
+    case.MAX_SEED keeps all three below INT_MAX.
     """
     out: list[int] = []
     seed = int(seed)
-    n = seed if seed > 10000 and _is_prime(seed) else 10000 + 2000 * seed
+    n = seed if seed > SMALL_SEED_LIMIT else SMALL_SEED_LIMIT + 2000 * seed
     while len(out) < 3:
         if _is_prime(n):
             out.append(n)
