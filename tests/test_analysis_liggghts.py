@@ -7,7 +7,6 @@ Runs the in-volume smoke cases (300 spheres, a few seconds each) with the projec
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -15,8 +14,7 @@ import pytest
 
 from contactnet.analysis import analyze, analyze_run
 
-pytestmark = [pytest.mark.liggghts, pytest.mark.slow,
-              pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed")]
+pytestmark = [pytest.mark.liggghts, pytest.mark.slow]
 
 CASES = Path(__file__).resolve().parents[1] / "cases" / "smoke"
 

@@ -16,8 +16,6 @@ from contactnet.engines import select_engine
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "cases/smoke"
 TEMPLATES = ROOT / "liggghts_templates"
-needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None,
-                                    reason="LIGGGHTS is not installed (apt-get install -y liggghts)")
 
 
 def _case_file(tmp_path: Path, name: str, old: str, new: str, *more: tuple[str, str]) -> Path:
@@ -42,7 +40,7 @@ def test_auto_engine_falls_back_to_minidem(monkeypatch, tmp_path):
 
 
 @pytest.mark.liggghts
-@needs_liggghts
+@pytest.mark.liggghts
 def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
     import contactnet.analysis
 
@@ -65,7 +63,7 @@ def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
 
 
 @pytest.mark.liggghts
-@needs_liggghts
+@pytest.mark.liggghts
 def test_time_limit_exits_nonzero_and_says_how_to_fix(tmp_path, capsys):
     # with intermediate frames every 0.01 s and VTK output, to check those on the way
     case = _case_file(tmp_path, "cylinder_in_volume", "max_time = 3", "max_time = 0.03",
@@ -87,7 +85,7 @@ def test_time_limit_exits_nonzero_and_says_how_to_fix(tmp_path, capsys):
 
 
 @pytest.mark.liggghts
-@needs_liggghts
+@pytest.mark.liggghts
 def test_short_insertion_is_an_error(tmp_path, capsys):
     # centric at 250 spheres/s for 0.05 s inserts about 12 of 300
     case = _case_file(tmp_path, "cylinder_centric", "max_time = 5", "max_time = 0.05")
@@ -101,7 +99,7 @@ def test_short_insertion_is_an_error(tmp_path, capsys):
 
 
 @pytest.mark.liggghts
-@needs_liggghts
+@pytest.mark.liggghts
 @pytest.mark.parametrize("np", ["1", "2"])       # under mpirun the error arrives as "ERROR on proc 0: ..."
 def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsys, np):
     broken = tmp_path / "templates"
@@ -122,7 +120,7 @@ def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsy
 
 
 @pytest.mark.liggghts
-@needs_liggghts
+@pytest.mark.liggghts
 def test_mpirun_two_processes(tmp_path):
     # a short run (0.05 s simulated ends at the time limit) keeps two ranks on shared cores cheap;
     # what is tested is the launch and the parsing of mpirun's output, not the settling
@@ -138,7 +136,7 @@ def test_mpirun_two_processes(tmp_path):
 
 
 @pytest.mark.liggghts
-@needs_liggghts
+@pytest.mark.liggghts
 def test_lost_particles_are_an_error(tmp_path, capsys):
     """A particle that leaves the box is lost; the run fails instead of passing for a packing."""
     import numpy as np

@@ -8,7 +8,6 @@ the forces at exactly that state.
 from __future__ import annotations
 
 import dataclasses
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +20,6 @@ from contactnet.parameters import derive
 from contactnet.runrecord import PAIR_KEYWORDS, read_record
 
 pytestmark = pytest.mark.liggghts
-if shutil.which("liggghts") is None:
-    pytest.skip("LIGGGHTS is not installed (apt-get install -y liggghts)", allow_module_level=True)
 
 ROOT = Path(__file__).resolve().parents[1]
 # Positions and forces are written with %.16g and the deck's parameters with 12 digits: 1e-6

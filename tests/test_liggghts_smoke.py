@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +16,6 @@ from contactnet.parameters import derive
 from contactnet.runrecord import read_record
 
 pytestmark = pytest.mark.liggghts
-if shutil.which("liggghts") is None:
-    pytest.skip("LIGGGHTS is not installed (apt-get install -y liggghts)", allow_module_level=True)
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = sorted((ROOT / "cases/smoke").glob("*.toml"))

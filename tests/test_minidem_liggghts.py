@@ -10,7 +10,6 @@ data file and printing positions, velocities and spins every N steps with 15 sig
 from __future__ import annotations
 
 import math
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -25,8 +24,6 @@ from contactnet.engines.minidem.simulation import Simulation
 from contactnet.engines.minidem.state import State
 from contactnet.engines.minidem.walls import CylinderWall, PlaneWall, floor
 
-pytestmark = pytest.mark.liggghts
-needs_liggghts = pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed")
 
 R = 0.001
 RHO = RAPESEED.density
@@ -139,7 +136,7 @@ def head_on_state(kind: str, v: float, gap: float) -> State:
     return State.spheres([[0, 0, R + gap]], R, RHO, v=[[0, 0, -v]])
 
 
-@needs_liggghts
+@pytest.mark.liggghts
 @pytest.mark.parametrize("kind", ["pair", "wall"])
 @pytest.mark.parametrize("v", [0.01, 0.1, 1.0, 5.0])
 def test_head_on_collisions_agree_between_liggghts_minidem_and_reference(tmp_path, kind, v):
@@ -161,7 +158,7 @@ def test_head_on_collisions_agree_between_liggghts_minidem_and_reference(tmp_pat
     assert mini == pytest.approx(lig, rel=1e-9)
 
 
-@needs_liggghts
+@pytest.mark.liggghts
 @pytest.mark.parametrize("angle", [10, 20, 30, 40, 50, 60, 70, 80])
 def test_oblique_wall_collisions_agree_in_rebound_tangential_velocity_and_spin(tmp_path, angle):
     v = 1.0
@@ -190,7 +187,7 @@ def test_oblique_wall_collisions_agree_in_rebound_tangential_velocity_and_spin(t
 WALL_HALF_WIDTH = 0.005      # side walls 5 mm from the axis
 
 
-@needs_liggghts
+@pytest.mark.liggghts
 @pytest.mark.parametrize("kind", ["xplane", "zcylinder"])
 def test_side_walls_agree_with_liggghts_for_a_spinning_oblique_impact(tmp_path, kind):
     """The cuboid's side plane and the cylinder (pushing inward) against LIGGGHTS's primitives:
@@ -220,7 +217,7 @@ def column(n: int) -> State:
     return State.spheres([[0, 0, R + 2 * R * k] for k in range(n)], R, RHO)
 
 
-@needs_liggghts
+@pytest.mark.liggghts
 @pytest.mark.parametrize("n", [1, 5])
 def test_static_overlaps_equal_the_hertz_balance(tmp_path, n):
     dt = 0.15 * physics.rayleigh_time(R, RAPESEED)     # the paper cases' step

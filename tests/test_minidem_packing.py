@@ -5,7 +5,6 @@ agree statistically (packing fraction, coordination, P(theta) in 10-degree bands
 from __future__ import annotations
 
 import math
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -22,8 +21,7 @@ from contactnet.parameters import derive
 from contactnet.runrecord import PAIR_KEYWORDS
 from contactnet.stats import coordination
 
-pytestmark = [pytest.mark.liggghts, pytest.mark.slow,
-              pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed")]
+pytestmark = [pytest.mark.liggghts, pytest.mark.slow]
 
 CASE = Path(__file__).resolve().parents[1] / "cases" / "smoke" / "cylinder_in_volume.toml"
 INITIAL_COLUMNS = ["id", "type", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius"]

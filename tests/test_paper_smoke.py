@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -22,7 +21,6 @@ ROOT = Path(__file__).resolve().parents[1]
 pytestmark = [
     pytest.mark.liggghts,
     pytest.mark.slow,
-    pytest.mark.skipif(shutil.which("liggghts") is None, reason="LIGGGHTS is not installed"),
     pytest.mark.skipif(importlib.util.find_spec("contactnet.engines.liggghts") is None
                        or importlib.util.find_spec("contactnet.analysis") is None,
                        reason="the runner or the analysis is not in this checkout"),

@@ -17,7 +17,6 @@ Tolerances used throughout:
 from __future__ import annotations
 
 import math
-import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -51,9 +50,7 @@ def _minidem_available() -> bool:
 
 
 ENGINES = [
-    pytest.param("liggghts", marks=[pytest.mark.liggghts,
-                                     pytest.mark.skipif(shutil.which("liggghts") is None,
-                                                        reason="LIGGGHTS is not installed")]),
+    pytest.param("liggghts", marks=pytest.mark.liggghts),
     pytest.param("minidem", marks=pytest.mark.skipif(not _minidem_available(), reason="mini DEM not available")),
 ]
 

@@ -4,7 +4,6 @@ through the CLI and is resumed without recomputing anything."""
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -26,8 +25,7 @@ def _minidem_available() -> bool:
         return False
 
 
-LIGGGHTS = [pytest.mark.liggghts, pytest.mark.skipif(shutil.which("liggghts") is None, reason="no LIGGGHTS")]
-ENGINES = [pytest.param("liggghts", marks=LIGGGHTS),
+ENGINES = [pytest.param("liggghts", marks=pytest.mark.liggghts),
            pytest.param("minidem", marks=pytest.mark.skipif(not _minidem_available(), reason="no mini DEM"))]
 
 
@@ -53,7 +51,7 @@ SMALL_CASE = SMOKE.read_text().replace("count = 300", "count = 60").replace(
 
 
 @pytest.mark.liggghts
-@pytest.mark.skipif(shutil.which("liggghts") is None, reason="no LIGGGHTS")
+@pytest.mark.liggghts
 def test_small_study_end_to_end_and_resumed(tmp_path, capsys):
     path = tmp_path / "small.toml"
     path.write_text(SMALL_CASE)

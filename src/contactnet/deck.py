@@ -67,17 +67,19 @@ class RenderedDeck:
 
 def templates_dir() -> Path:
     """The directory of the Jinja templates: $CONTACTNET_TEMPLATES, else the checkout's
-    liggghts_templates/ (three levels above this file: src/contactnet/deck.py)."""
+    liggghts_templates/ (three levels above this file: src/contactnet/deck.py), else the copy
+    a wheel installs next to this file (pyproject maps it to contactnet/liggghts_templates)."""
     env = os.environ.get(TEMPLATES_ENV)
     candidates = [Path(env)] if env else []
-    candidates.append(Path(__file__).resolve().parents[2] / "liggghts_templates")
+    here = Path(__file__).resolve().parent
+    candidates += [here.parents[1] / "liggghts_templates", here / "liggghts_templates"]
     for c in candidates:
         if (c / "base.deck.j2").is_file():
             return c
     raise ContactnetError("the LIGGGHTS deck templates were not found",
                           ", ".join(str(c) for c in candidates),
-                          f"install contactnet from its checkout (pip install -e .) or set {TEMPLATES_ENV} "
-                          "to the liggghts_templates directory")
+                          f"reinstall contactnet (pip install .) or set {TEMPLATES_ENV} "
+                          "to a liggghts_templates directory")
 
 
 def _g(value: float) -> str:
