@@ -104,7 +104,7 @@ def test_paraview_files_read_back_with_meshio(lattice_analysis):
 
 def test_no_temporary_files_are_left(lattice_analysis):
     _, out = lattice_analysis
-    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+    assert not [p.name for p in out.iterdir() if ".tmp" in p.name]
 
 
 def test_frames_of_different_timesteps_are_refused(tmp_path):

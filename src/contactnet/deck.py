@@ -19,6 +19,7 @@ import jinja2
 import numpy as np
 
 from . import __version__ as _version
+from .atomic import write_text_atomic
 from .case import Case
 from .errors import ContactnetError, locate
 from .io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
@@ -224,12 +225,6 @@ def _seeds(seed: int) -> tuple[int, int, int]:
     return out[0], out[1], out[2]
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def _data_file(case: Case, params: CaseParameters, initial: InitialState) -> str:
     """A read_data file (atom_style granular): Atoms `id type diameter density x y z`,
     Velocities `id vx vy vz omegax omegay omegaz` (column orders checked against LIGGGHTS 3.8.0)."""
@@ -319,7 +314,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
     }
     if initial is not None:
         data_path = run_dir / INITIAL_DATA_NAME
-        _write_atomic(data_path, _data_file(case, params, initial))
+        write_text_atomic(data_path, _data_file(case, params, initial))
         files.append(data_path)
         ctx["initial"] = {"source": initial.source, "data_file": INITIAL_DATA_NAME, "count": initial.count}
         ctx["count"] = initial.count
@@ -340,6 +335,6 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         ctx["dispersed"] = {"face_file": INSERTION_FACE_NAME, "speed": speed, "extrude_length": z_hi - z_lo}
     text = _environment().get_template("base.deck.j2").render(**ctx)
     deck = run_dir / DECK_NAME
-    _write_atomic(deck, text)
+    write_text_atomic(deck, text)
     files.insert(0, deck)
     return RenderedDeck(text=text, path=deck, particles=ctx["count"], files=files)

@@ -12,17 +12,16 @@
 
 from __future__ import annotations
 
-import contextlib
 import gzip
 import math
-import os
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import meshio
 import numpy as np
 import pandas as pd
 
+from .atomic import atomic_path
 from .contacts import ContactSet
 from .io.frames import AtomFrame
 from .projection import ContactMap
@@ -35,18 +34,6 @@ PARTICLES_VTU = "particles.vtu"
 CONTACTS_VTU = "contacts.vtu"
 CONTACT_COLUMNS = ("id_i", "id_j", "nx", "ny", "nz", "phi", "theta", "overlap", "normal_force")
 
-
-@contextlib.contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """Yield a temporary sibling of `path`; rename it onto `path` only if the block succeeds."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def write_maps(path: Path, cmap: ContactMap) -> Path:

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import meshio
 import numpy as np
+
+from .atomic import atomic_path
 
 # A disc is a fan of this many triangles: its area is within 0.3 % of the circle's,
 # (n/2pi) sin(2pi/n) = 0.9971 for n = 48, close enough for a stream's footprint.
@@ -36,7 +37,6 @@ def write_insertion_face(path: str | Path, shape: str, half_width: float, z: flo
     """Write the insertion face as an ASCII STL (LIGGGHTS reads ASCII STL) via a temporary name."""
     path = Path(path)
     points, cells = insertion_face(shape, half_width, z)
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    meshio.write_points_cells(str(tmp), points, [("triangle", cells)], file_format="stl", binary=False)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        meshio.write_points_cells(str(tmp), points, [("triangle", cells)], file_format="stl", binary=False)
     return path

@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .export import atomic_path  # noqa: E402
+from .atomic import atomic_path  # noqa: E402
 from .plots import PHI_TICKS, THETA_TICKS  # noqa: E402
 from .projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
 from .stats import theta_profile  # noqa: E402

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .atomic import atomic_path, write_text_atomic
 from .runrecord import write_json_atomic
 from .study import find_setting, point_value, results_of_kind
 from .study_grid import PARAMETERS, Axis, Point, point_label, reference_setting, setting_of
@@ -263,10 +264,9 @@ def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Pa
     fig.suptitle("What accuracy costs (one marker per run; x = above the time-step limit; dashed: Pareto front)",
                  fontsize=9)
     fig.tight_layout()
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=90)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=90)
     plt.close(fig)
-    tmp.replace(path)
 
 
 def write_outputs(results: list[dict], axes: list[Axis], study_dir: Path) -> dict[str, Path]:
@@ -278,13 +278,10 @@ def write_outputs(results: list[dict], axes: list[Axis], study_dir: Path) -> dic
     paths = {"csv": study_dir / "study.csv", "settings_csv": study_dir / "study_settings.csv",
              "md": study_dir / "study.md", "figure": study_dir / "pareto.png", "noise": study_dir / "noise.json"}
     for key, frame in (("csv", points), ("settings_csv", settings)):
-        tmp = paths[key].with_name(paths[key].name + ".tmp")
-        frame.to_csv(tmp, index=False)
-        tmp.replace(paths[key])
+        with atomic_path(paths[key]) as tmp:
+            frame.to_csv(tmp, index=False)
     pareto_figure(points, noise, paths["figure"], point_label(reference_setting(axes)))
-    tmp = paths["md"].with_name("study.md.tmp")
-    tmp.write_text(markdown_table(settings, noise, paths["figure"].name), encoding="utf-8")
-    tmp.replace(paths["md"])
+    write_text_atomic(paths["md"], markdown_table(settings, noise, paths["figure"].name))
     write_json_atomic(paths["noise"], noise)
     return paths
 

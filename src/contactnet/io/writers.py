@@ -14,13 +14,12 @@ frame, which the readers report, or skip with skip_incomplete, as for a killed L
 from __future__ import annotations
 
 import gzip
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..errors import ContactnetError
 from .frames import AtomFrame, ContactFrame
 from .pair_keywords import PAIR_KEYWORD_COLUMNS, normalize_keywords, pair_columns
@@ -149,16 +148,5 @@ def _write(path: Path, text: str, append: bool) -> None:
         with (gzip.open(path, "ab") if gz else open(path, "ab")) as stream:  # gzip: one more member
             stream.write(data)
         return
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as raw:
-            if gz:
-                with gzip.GzipFile(fileobj=raw, mode="wb") as stream:
-                    stream.write(data)
-            else:
-                raw.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a dump is an ordinary output file
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(gzip.compress(data) if gz else data)
