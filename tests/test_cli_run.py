@@ -40,7 +40,6 @@ def test_auto_engine_falls_back_to_minidem(monkeypatch, tmp_path):
 
 
 @pytest.mark.liggghts
-@pytest.mark.liggghts
 def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
     import contactnet.analysis
 
@@ -63,7 +62,6 @@ def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
 
 
 @pytest.mark.liggghts
-@pytest.mark.liggghts
 def test_time_limit_exits_nonzero_and_says_how_to_fix(tmp_path, capsys):
     # with intermediate frames every 0.01 s and VTK output, to check those on the way
     case = _case_file(tmp_path, "cylinder_in_volume", "max_time = 3", "max_time = 0.03",
@@ -85,7 +83,6 @@ def test_time_limit_exits_nonzero_and_says_how_to_fix(tmp_path, capsys):
 
 
 @pytest.mark.liggghts
-@pytest.mark.liggghts
 def test_short_insertion_is_an_error(tmp_path, capsys):
     # centric at 250 spheres/s for 0.05 s inserts about 12 of 300
     case = _case_file(tmp_path, "cylinder_centric", "max_time = 5", "max_time = 0.05")
@@ -98,7 +95,6 @@ def test_short_insertion_is_an_error(tmp_path, capsys):
     assert (out / "log.liggghts").is_file() and (out / "in.deck").is_file()      # nothing deleted
 
 
-@pytest.mark.liggghts
 @pytest.mark.liggghts
 @pytest.mark.parametrize("np", ["1", "2"])       # under mpirun the error arrives as "ERROR on proc 0: ..."
 def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsys, np):
@@ -120,7 +116,6 @@ def test_liggghts_error_names_message_and_deck_line(tmp_path, monkeypatch, capsy
 
 
 @pytest.mark.liggghts
-@pytest.mark.liggghts
 def test_mpirun_two_processes(tmp_path):
     # a short run (0.05 s simulated ends at the time limit) keeps two ranks on shared cores cheap;
     # what is tested is the launch and the parsing of mpirun's output, not the settling
@@ -135,7 +130,6 @@ def test_mpirun_two_processes(tmp_path):
     assert (out / f"post/atoms_{rec['steps']}.dump").is_file() and (out / f"post/pairs_{rec['steps']}.dump").is_file()
 
 
-@pytest.mark.liggghts
 @pytest.mark.liggghts
 def test_lost_particles_are_an_error(tmp_path, capsys):
     """A particle that leaves the box is lost; the run fails instead of passing for a packing."""
@@ -157,3 +151,16 @@ def test_lost_particles_are_an_error(tmp_path, capsys):
     assert "1 of 2 particles left the simulation box and were lost" in err
     rec = _status(out)
     assert rec["status"] == "failed" and rec["particles_final"] == 1 and rec["particles_inserted"] == 2
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["run", "case.toml", "-o", "out", "--np", "0"], "argument --np: 0 must be at least 1"),
+    (["paper", "--seeds", "three"], "argument --seeds: 'three' is not a whole number"),
+    (["study", "case.toml", "-o", "out", "--jobs", "-1"], "argument --jobs: -1 must be at least 1"),
+])
+def test_bad_counts_are_refused_before_anything_runs(argv, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2 and message in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []     # no run folder was made

@@ -51,7 +51,6 @@ SMALL_CASE = SMOKE.read_text().replace("count = 300", "count = 60").replace(
 
 
 @pytest.mark.liggghts
-@pytest.mark.liggghts
 def test_small_study_end_to_end_and_resumed(tmp_path, capsys):
     path = tmp_path / "small.toml"
     path.write_text(SMALL_CASE)

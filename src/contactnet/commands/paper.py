@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..engines import ENGINES
+from . import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -13,15 +14,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder: runs/, figures/, claims.json, report.html (default results/paper)")
     parser.add_argument("--cases", type=Path, default=Path("cases/paper"),
                         help="folder of case files (default cases/paper; cases/smoke for the small ones)")
-    parser.add_argument("--seeds", type=int, default=3, help="seeds per case: case.seed + k, k = 0..N-1 (default 3)")
-    parser.add_argument("--np", type=int, default=1, help="LIGGGHTS processes per run (mpirun -np; default 1)")
+    parser.add_argument("--seeds", type=at_least(1), default=3, help="seeds per case: case.seed + k, k = 0..N-1 (default 3)")
+    parser.add_argument("--np", type=at_least(1), default=1, help="LIGGGHTS processes per run (mpirun -np; default 1)")
     parser.add_argument("--engine", choices=ENGINES, default="auto", help="simulation engine (default auto)")
     parser.add_argument("--rerun", action="store_true", help="rerun cases whose settled runs exist")
     parser.add_argument("--only", default="", help="comma-separated case names to run (default: all)")
     parser.add_argument("--modulus-case", default="cuboid_in_volume",
                         help="case rerun with the 'standard' effective modulus for the modulus row "
                              "(default cuboid_in_volume; 'none' to skip)")
-    parser.add_argument("--modulus-seeds", type=int, default=1, help="seeds of the modulus variant (default 1)")
+    parser.add_argument("--modulus-seeds", type=at_least(0), default=1, help="seeds of the modulus variant (default 1)")
     parser.add_argument("--note", action="append", default=[],
                         help="a note for the report (repeatable), e.g. why a case was not run")
     parser.add_argument("--quiet", action="store_true", help="no progress output")

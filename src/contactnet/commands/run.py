@@ -10,12 +10,13 @@ import sys
 
 from ..case import load_case
 from ..engines import ENGINES, run_case
+from . import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
     parser.add_argument("-o", "--output", metavar="DIR", required=True, help="the run folder")
-    parser.add_argument("--np", type=int, default=1, metavar="N", help="MPI processes for LIGGGHTS (default 1)")
+    parser.add_argument("--np", type=at_least(1), default=1, metavar="N", help="MPI processes for LIGGGHTS (default 1)")
     parser.add_argument("--engine", choices=ENGINES, default="auto",
                         help="liggghts, minidem, or auto: LIGGGHTS when installed (default)")
     parser.add_argument("--initial", metavar="FILE", default=None,
@@ -27,9 +28,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
-    if args.np < 1:
-        print("contactnet run: error: --np must be at least 1", file=sys.stderr)
-        return 2
     record = run_case(case, args.output, engine=args.engine, np=args.np, initial=args.initial,
                       force=args.force, progress=not args.no_progress)
     print(f"{record.engine} {record.engine_version}: {record.status} after {record.steps} steps "
@@ -41,12 +39,7 @@ def main(args: argparse.Namespace) -> int:
         return 1
     if args.no_analyze:
         return 0
-    try:
-        from ..analysis import analyze_run
-    except ImportError:
-        print("contactnet run: the analysis module is not available; analyse later with "
-              f"`contactnet analyze {args.output}`", file=sys.stderr)
-        return 0
+    from ..analysis import analyze_run  # imported here: matplotlib is not needed for --no-analyze
     result = analyze_run(args.output)
     for name, path in result.files.items():
         print(f"  {name}: {path}")

@@ -7,10 +7,10 @@ import sys
 from pathlib import Path
 
 from ..case import load_case
-from ..errors import ContactnetError
 from ..study import default_jobs, run_study
 from ..study_grid import PARAMETER_HELP, build_axes, expand_grid
 from ..study_report import write_outputs
+from . import at_least
 
 ENGINES = ("liggghts", "minidem")
 
@@ -22,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         + "; ".join(f"{k}: {v}" for k, v in PARAMETER_HELP.items()))
     parser.add_argument("-o", "--output", required=True, help="study folder (rerun to resume)")
     parser.add_argument("--engine", choices=ENGINES, default="liggghts", help="engine for every point")
-    parser.add_argument("--jobs", type=int, default=None,
+    parser.add_argument("--jobs", type=at_least(1), default=None,
                         help="points run in parallel (default: one per core)")
     parser.add_argument("--dry-run", action="store_true", help="list the points and stop")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
@@ -30,9 +30,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     axes = build_axes(args.vary)
-    if args.jobs is not None and args.jobs < 1:
-        raise ContactnetError(f"--jobs {args.jobs} must be at least 1", "contactnet study --jobs",
-                              "give a positive number of parallel points")
     case = load_case(args.case)
     if args.dry_run:
         for point in expand_grid(axes):
