@@ -24,11 +24,9 @@ from .materials import Material
 ModulusFormula = Literal["paper", "standard"]
 MODULUS_FORMULAS: tuple[str, ...] = ("paper", "standard")
 
-# Constants of the Hertz and Ramirez et al. (PRE 60, 4465, 1999) solutions.
+# The elastic Hertz collision's duration (the damped one is integrated, kuwabara_kono_collision).
 # t = 2 (x_max/v) int_0^1 du/sqrt(1-u^(5/2)) = 3.21807 (m*/k)^(2/5) v^(-1/5) (quadrature)
 HERTZ_TIME_PREFACTOR = 3.2180654597
-RAMIREZ_C1 = 1.15344
-RAMIREZ_C2 = 0.79826
 STANDARD_GRAVITY = 9.81
 
 
@@ -161,14 +159,6 @@ def hertz_contact_time(law: ContactLaw, impact_speed: float) -> float:
 def hertz_peak_overlap(law: ContactLaw, impact_speed: float) -> float:
     """Peak overlap of an undamped Hertz contact: (5 m* v^2 / (4 k))^(2/5)."""
     return (5.0 * law.M_star * impact_speed ** 2 / (4.0 * law.k)) ** 0.4
-
-
-def ramirez_restitution(law: ContactLaw, impact_speed: float) -> float:
-    """Weak-damping series of Ramirez et al. (1999), valid for beta v^(1/5) <~ 0.02 only."""
-    A = 2.0 * law.c / (3.0 * law.k)
-    beta = 1.5 * A * (law.k / law.M_star) ** 0.4
-    s = beta * impact_speed ** 0.2
-    return 1.0 - RAMIREZ_C1 * s + RAMIREZ_C2 * s ** 2
 
 
 @dataclass(frozen=True)
