@@ -219,3 +219,32 @@ def test_liggghts_seeds_are_distinct_primes_below_int_max():
         assert all(10000 < p <= int_max and _is_prime(p) for p in triple), (s, triple)
     used = [p for triple in triples.values() for p in triple]
     assert len(used) == len(set(used))
+
+
+def test_initial_dump_is_checked_before_a_liggghts_deck_is_written(tmp_path):
+    """The deck path reads --initial through contactnet.initial like the mini DEM: a sphere
+    outside the container or a wall-type particle is refused by id, and no deck is left."""
+    from contactnet.io import write_atom_dump
+    from contactnet.io.frames import AtomFrame
+    case = _case()
+    params = derive(case)
+    r, h = case.particles.radius, params.geometry.half_width
+    columns = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius")
+
+    def dump(name, x, types):
+        x = np.asarray(x, float)
+        frame = AtomFrame(0, np.array([4, 7]), x, np.full(2, r), velocities=np.zeros((2, 3)),
+                          columns={"type": np.asarray(types)})
+        write_atom_dump(tmp_path / name, frame, columns=columns)
+        return tmp_path / name
+
+    inside = [[0, 0, r], [3 * r, 0, r]]
+    rendered = render_deck(case, params, tmp_path / "ok", initial=dump("ok.dump", inside, [1, 1]))
+    assert "read_data" in rendered.text
+    # 0.1 r beyond the side wall: twice the 5 % tolerance (initial.WALL_TOLERANCE_FRACTION)
+    outside = [[0, 0, r], [h - 0.9 * r, 0, r]]
+    with pytest.raises(ContactnetError, match=r"id\(s\) 7 of the initial particle file lie outside"):
+        render_deck(case, params, tmp_path / "out", initial=dump("out.dump", outside, [1, 1]))
+    with pytest.raises(ContactnetError, match=r"particle types \[1, 2\]"):
+        render_deck(case, params, tmp_path / "type", initial=dump("type.dump", inside, [1, 2]))
+    assert not (tmp_path / "out" / "in.deck").exists() and not (tmp_path / "type" / "in.deck").exists()

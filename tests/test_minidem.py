@@ -300,20 +300,21 @@ def initial_frame(x, radius=R, v=None) -> AtomFrame:
 
 
 def test_initial_file_refusals_name_the_particles():
-    geo = derive(parse_case(small_case())).geometry
+    case = parse_case(small_case())
+    geo = derive(case).geometry
     ok = [[0, 0, R], [2.5 * R, 0, R]]
-    assert initial_state(initial_frame(ok), RHO, geo, walls=True).n == 2
+    assert initial_state(initial_frame(ok), case, geo).n == 2
     # overlap 6 % of R > the 5 % limit
     deep = [[0, 0, R], [1.94 * R, 0, R], [0, 3 * R, R]]
     with pytest.raises(ContactnetError, match=r"id\(s\) 10, 20") as err:
-        initial_state(initial_frame(deep), RHO, geo, walls=True)
+        initial_state(initial_frame(deep), case, geo)
     assert f"{OVERLAP_LIMIT_FRACTION:.0%}" in err.value.what
     shallow = [[0, 0, R], [1.96 * R, 0, R]]     # 4 %: accepted
-    assert initial_state(initial_frame(shallow), RHO, geo, walls=True).n == 2
+    assert initial_state(initial_frame(shallow), case, geo).n == 2
     with pytest.raises(ContactnetError, match=r"id\(s\) 20 .*outside"):
-        initial_state(initial_frame([[0, 0, R], [geo.half_width, 0, R]]), RHO, geo, walls=True)
+        initial_state(initial_frame([[0, 0, R], [geo.half_width, 0, R]]), case, geo)
     with pytest.raises(ContactnetError, match=r"NaN.*id\(s\) 30"):
-        initial_state(initial_frame(ok + [[0, 5 * R, R]], v=[[0, 0, 0], [0, 0, 0], [np.nan, 0, 0]]), RHO, geo, walls=True)
+        initial_state(initial_frame(ok + [[0, 5 * R, R]], v=[[0, 0, 0], [0, 0, 0], [np.nan, 0, 0]]), case, geo)
 
 
 # --------------------------------------------------------------------------- run folder, insertion

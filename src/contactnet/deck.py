@@ -21,6 +21,7 @@ import numpy as np
 from . import __version__ as _version
 from .atomic import write_text_atomic
 from .case import Case
+from .initial import InitialState, read_initial_state
 from .errors import ContactnetError, locate
 from .io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from .meshes import write_insertion_face
@@ -37,22 +38,6 @@ HERTZ_MIN_YOUNGS_MODULUS = 5e6
 HERTZ_RESTITUTION_RANGE = (HERTZ_MODEL_MIN_RESTITUTION, 1.0)
 # insert/stream refuses a smaller normal velocity (LIGGGHTS.md)
 STREAM_MIN_SPEED = 1e-3
-
-
-@dataclass(frozen=True)
-class InitialState:
-    """Particles given by the user instead of a filling: ids, positions, velocities, spins, radii."""
-
-    source: Path
-    ids: np.ndarray
-    positions: np.ndarray
-    velocities: np.ndarray
-    omegas: np.ndarray
-    radii: np.ndarray
-
-    @property
-    def count(self) -> int:
-        return int(self.ids.shape[0])
 
 
 @dataclass(frozen=True)
@@ -249,32 +234,6 @@ def _data_file(case: Case, params: CaseParameters, initial: InitialState) -> str
     return "\n".join(out) + "\n"
 
 
-def read_initial_state(path: str | Path, case: Case) -> InitialState:
-    """Read the last frame of a LIGGGHTS `dump custom` file as the initial particle set.
-
-    Columns are found by name (id type x y z vx vy vz [omegax omegay omegaz] radius); a file
-    without radius takes the case's particle radius, one without omega starts without spin.
-    Only particle type 1 exists in a contactnet deck (type 2 is the walls).
-    """
-    from .io import read_atoms   # written by the io engineer; imported here to keep deck.py light
-
-    path = Path(path)
-    frame = read_atoms([path], frame="last", radius=case.particles.radius)
-    types = frame.columns.get("type")
-    if types is not None and np.any(np.asarray(types) != 1):
-        raise ContactnetError(f"the initial state has particle types {sorted(set(np.asarray(types).astype(int).tolist()))}; "
-                              "contactnet decks have particles of type 1 only", str(path),
-                              "set the type column to 1 (type 2 is reserved for walls)")
-    n = frame.n
-    velocities = frame.velocities if frame.velocities is not None else np.zeros((n, 3))
-    if all(k in frame.columns for k in ("omegax", "omegay", "omegaz")):
-        omegas = np.column_stack([frame.columns[k] for k in ("omegax", "omegay", "omegaz")]).astype(float)
-    else:
-        omegas = np.zeros((n, 3))
-    return InitialState(path, frame.ids, frame.positions, np.asarray(velocities, float), omegas,
-                        np.asarray(frame.radii, float))
-
-
 def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
                 initial: str | Path | InitialState | None = None) -> RenderedDeck:
     """Write in.deck for a case into run_dir (with the insertion-face STL of a dispersed fill,
@@ -289,7 +248,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
     if case.contact.model == "hertz_restitution":
         _check_hertz_restitution(case, params)
     if initial is not None and not isinstance(initial, InitialState):
-        initial = read_initial_state(initial, case)
+        initial = read_initial_state(initial, case, params.geometry)
     files: list[Path] = []
     geo = params.geometry
     pair_columns, pair_format = _pair_dump_layout()

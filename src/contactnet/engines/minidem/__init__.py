@@ -60,7 +60,7 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
     state = State.empty()
     inserter: Inserter | None = None
     if initial is not None:
-        state = initial_state(initial, case.particles.material.density, params.geometry, case.has("walls"))
+        state = initial_state(initial, case, params.geometry)
     else:
         inserter = Inserter(case, params)
     dumps = case.output.dumps

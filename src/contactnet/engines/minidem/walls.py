@@ -68,14 +68,3 @@ def container_walls(geometry: Geometry) -> list[Wall]:
     return [floor(),
             PlaneWall("x_lo", (-h, 0.0, 0.0), (1.0, 0.0, 0.0)), PlaneWall("x_hi", (h, 0.0, 0.0), (-1.0, 0.0, 0.0)),
             PlaneWall("y_lo", (0.0, -h, 0.0), (0.0, 1.0, 0.0)), PlaneWall("y_hi", (0.0, h, 0.0), (0.0, -1.0, 0.0))]
-
-
-def inside_container(x: np.ndarray, radius: np.ndarray, geometry: Geometry, tolerance: float = 0.0) -> np.ndarray:
-    """Mask of spheres lying inside the container (above the floor, within the side walls),
-    allowing an overlap of `tolerance` [m] with each wall."""
-    ok = x[:, 2] - radius >= -tolerance
-    if geometry.shape == "cylinder":
-        ok &= np.hypot(x[:, 0], x[:, 1]) + radius <= geometry.half_width + tolerance
-    else:
-        ok &= np.all(np.abs(x[:, :2]) + radius[:, None] <= geometry.half_width + tolerance, axis=1)
-    return ok

@@ -1,0 +1,104 @@
+"""The particles a user gives instead of a filling (`contactnet run --initial FILE`), read once
+and checked the same way for both engines.
+
+The last frame of a LIGGGHTS `dump custom` file (or an AtomFrame) becomes an InitialState:
+ids, positions, velocities, spins and radii. Columns are found by name; a file without radius
+takes the case's particle radius, one without velocities or omega starts at rest. Refused,
+naming the offending particle ids: NaN or infinite values, non-positive radii, repeated ids,
+particle types other than 1 (type 2 is the walls in a contactnet deck) and, when the case has
+walls, spheres outside the container by more than WALL_TOLERANCE_FRACTION of their radius.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .case import Case
+from .errors import ContactnetError
+from .io.frames import AtomFrame
+from .parameters import Geometry
+
+# A settled packing presses into a wall by ~1e-3 R; 5 % of the smallest radius is far beyond
+# any real contact, so a sphere further out than that was not inside the container.
+WALL_TOLERANCE_FRACTION = 0.05
+_SHOWN_IDS = 20
+
+
+@dataclass(frozen=True)
+class InitialState:
+    """Particles given by the user instead of a filling: ids, positions, velocities, spins, radii."""
+
+    source: str
+    ids: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    omegas: np.ndarray
+    radii: np.ndarray
+
+    @property
+    def count(self) -> int:
+        return int(self.ids.shape[0])
+
+
+def ids_text(ids: np.ndarray) -> str:
+    """Particle ids for a message: the first 20, then how many in all."""
+    ids = np.unique(ids)
+    shown = ", ".join(str(int(i)) for i in ids[:_SHOWN_IDS])
+    return shown + (f" ... ({ids.size} in all)" if ids.size > _SHOWN_IDS else "")
+
+
+def inside_container(x: np.ndarray, radius: np.ndarray, geometry: Geometry, tolerance: float = 0.0) -> np.ndarray:
+    """Mask of spheres lying inside the container (above the floor, within the side walls),
+    allowing an overlap of `tolerance` [m] with each wall."""
+    ok = x[:, 2] - radius >= -tolerance
+    if geometry.shape == "cylinder":
+        ok &= np.hypot(x[:, 0], x[:, 1]) + radius <= geometry.half_width + tolerance
+    else:
+        ok &= np.all(np.abs(x[:, :2]) + radius[:, None] <= geometry.half_width + tolerance, axis=1)
+    return ok
+
+
+def _frame(source: str | Path | AtomFrame, case: Case) -> tuple[AtomFrame, str]:
+    if isinstance(source, AtomFrame):
+        return source, str(source.source) if source.source else "<initial particles>"
+    from .io import read_atoms   # imported late: reading dumps is not needed to load a case
+    return read_atoms([Path(source)], frame="last", radius=case.particles.radius), str(source)
+
+
+def read_initial_state(source: str | Path | AtomFrame, case: Case, geometry: Geometry) -> InitialState:
+    """The checked initial particle set of a case (see the module docstring for the checks)."""
+    frame, where = _frame(source, case)
+    n = frame.n
+    cols = frame.columns
+    positions = np.asarray(frame.positions, float)
+    radii = np.asarray(frame.radii, float)
+    velocities = np.zeros((n, 3)) if frame.velocities is None else np.asarray(frame.velocities, float)
+    if all(k in cols for k in ("omegax", "omegay", "omegaz")):
+        omegas = np.column_stack([cols[k] for k in ("omegax", "omegay", "omegaz")]).astype(float)
+    else:
+        omegas = np.zeros((n, 3))
+    bad = ~(np.isfinite(positions).all(1) & np.isfinite(velocities).all(1) & np.isfinite(omegas).all(1)
+            & np.isfinite(radii) & (radii > 0))
+    if bad.any():
+        raise ContactnetError(f"the initial particle file has NaN/infinite values or non-positive radii for "
+                              f"particle id(s) {ids_text(frame.ids[bad])}", where,
+                              "fix or remove those particles in the initial file")
+    if np.unique(frame.ids).size != n:
+        raise ContactnetError("the initial particle file repeats particle ids", where, "give every particle a unique id")
+    types = cols.get("type")
+    if types is not None and np.any(np.asarray(types) != 1):
+        raise ContactnetError(f"the initial particle file has particle types "
+                              f"{sorted(set(np.asarray(types).astype(int).tolist()))}; "
+                              "contactnet decks have particles of type 1 only", where,
+                              "set the type column to 1 (type 2 is reserved for walls)")
+    if case.has("walls") and n:
+        outside = ~inside_container(positions, radii, geometry, tolerance=WALL_TOLERANCE_FRACTION * float(radii.min()))
+        if outside.any():
+            raise ContactnetError(f"particle id(s) {ids_text(frame.ids[outside])} of the initial particle file lie "
+                                  f"outside the container ({geometry.shape}, half-width {geometry.half_width:g} m, "
+                                  "floor at z = 0)", where,
+                                  "move them inside, or give a case whose container holds them")
+    return InitialState(where, np.asarray(frame.ids), positions, velocities, omegas, radii)
