@@ -12,12 +12,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from ... import __version__
 from ...case import Case
 from ...io.frames import AtomFrame
 from ...parameters import CaseParameters, output_every_steps
+from ...progress import RunProgress, estimated_steps
 from ...runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
 from .initial import OVERLAP_LIMIT_FRACTION, initial_state
 from .insertion import Inserter
@@ -91,7 +91,8 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
     started = time.perf_counter()
     status, ke = "time_limit", 0.0
     last_written = -1
-    bar = tqdm(total=params.max_steps, unit="step", disable=not progress, desc=f"minidem {case.name}")
+    bar = RunProgress(estimated_steps(case, params), record.particles_requested, f"minidem {case.name}",
+                      enabled=progress)
     try:
         if inserter is not None:
             first = inserter.due(0, sim.state)
@@ -114,8 +115,7 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
                 settled, ke = _settled(s, case, all_in)
                 contacts = 0 if sim.pair_term.last is None else int(sim.pair_term.last.i.size)
                 log.row(s, contacts, ke, sim.neighbors.builds)
-                bar.update(check)
-                bar.set_postfix(inserted=s.n, vmax=f"{s.max_speed():.3g}")
+                bar.update(s.step, s.n)
                 if settled:
                     status = "settled"
                     break
