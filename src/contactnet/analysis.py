@@ -354,7 +354,7 @@ def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: An
     """Analyse a run folder: dump patterns, pair keywords, material, contact law and container
     come from its run.json (and the case text it records); out_dir defaults to run_dir/analysis."""
     from .case import parse_case
-    from .parameters import derive, geometry
+    from .parameters import contact_laws, geometry
 
     run_dir = Path(run_dir)
     record = read_record(run_dir)
@@ -373,7 +373,7 @@ def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: An
         if kw.get("material") is None and kw.get("law") is None:
             # the law the run itself used (its modulus formula, its radius)
             kw["material"] = case.particles.material
-            kw["law"] = derive(case, check_timestep=False).pair
+            kw["law"] = contact_laws(case)[0]
         if kw.get("container") is None:
             geo = (record.parameters or {}).get("geometry") or {}
             shape = geo.get("shape") or geometry(case).shape
