@@ -160,3 +160,13 @@ def test_a_failing_seed_is_reported_and_the_others_finish(tmp_path):
     assert data["cases"] == ["cylinder_centric"]           # only measured cases are columns
     assert "left out by --only" in " ".join(data["not_run"])
     assert not (tmp_path / "figures" / "cuboid_centric.png").exists()
+
+
+def test_run_processes_come_from_the_recorded_command():
+    # the report lists each run's np beside its wall time: a run at np 2 is not timed like np 1
+    from contactnet.runrecord import RunRecord
+    def record(command):
+        return RunRecord("c", None, "", "liggghts", "3.8", command, 1, {})
+    assert record(["/usr/bin/mpirun", "-np", "2", "--oversubscribe", "liggghts", "-in", "in.deck"]).processes == 2
+    assert record(["/usr/bin/liggghts", "-in", "in.deck"]).processes == 1
+    assert record([]).processes == 1

@@ -77,6 +77,7 @@ class SeedRun:
     measures: claims_mod.RunMeasures | None
     figure: Path | None
     error: str = ""
+    processes: int = 1     # mpirun -np of the run (timings at different np are not comparable)
 
 
 @dataclass
@@ -242,7 +243,7 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
         measures = claims_mod.measure_map(cmap, seed=seeded_case.seed)
         return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,
                        record.wall_time, reused, _load_summary(analysis_dir), measures,
-                       _figure_of(analysis_dir))
+                       _figure_of(analysis_dir), processes=record.processes)
     except Exception as exc:    # noqa: BLE001 - one failed seed must not lose an hour of others
         # A ContactnetError is the user's to fix; anything else is a bug, recorded with its type
         # so the report and the exit status (1) show it rather than hiding it.
@@ -349,7 +350,8 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
                 "source": str(r.case.source) if r.case.source else None,
                 "effective_modulus": r.case.contact.effective_modulus,
                 "runs": [{"seed_index": s.seed_index, "seed": s.seed, "status": s.status,
-                          "wall_time": s.wall_time, "reused": s.reused, "error": s.error,
+                          "wall_time": s.wall_time, "processes": s.processes, "reused": s.reused,
+                          "error": s.error,
                           "run_dir": str(s.run_dir),
                           "measures": s.measures.values if s.measures else None,
                           "bootstrap_sigma": s.measures.sigmas if s.measures else None,

@@ -151,6 +151,7 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
             "rayleigh_fraction": c.numerics.timestep_rayleigh_fraction,
             "runs": [{"k": s.seed_index, "seed": s.seed, "status": s.status, "reused": s.reused,
                       "wall_time": _number(s.wall_time, 3), "error": s.error,
+                      "processes": s.processes,
                       "contacts": s.measures.n_contacts if s.measures else None} for s in r.runs],
             "stats": stats,
             "figure": rel(figure) if figure.is_file() else None,
@@ -160,7 +161,8 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
     if result.variant is not None:
         v = result.variant
         variant = {"name": v.name, "runs": [{"k": s.seed_index, "seed": s.seed, "status": s.status,
-                                             "wall_time": _number(s.wall_time, 3), "error": s.error}
+                                             "wall_time": _number(s.wall_time, 3), "error": s.error,
+                                             "processes": s.processes}
                                             for s in v.runs]}
     o = result.options
     command = (f"contactnet paper -o {o.out_dir} --cases {o.cases_dir} --seeds {o.seeds} --np {o.np} "

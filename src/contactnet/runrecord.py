@@ -57,6 +57,13 @@ class RunRecord:
     message: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
 
+    @property
+    def processes(self) -> int:
+        """MPI processes of the run: the N of `mpirun -np N` in its command, else 1."""
+        if "-np" in self.command[:-1]:
+            return int(self.command[self.command.index("-np") + 1])
+        return 1
+
 
 def write_json_atomic(path: Path, data: Any) -> None:
     """Write JSON to a temporary name and rename it, so a reader never sees half a file."""
