@@ -170,3 +170,18 @@ def test_run_processes_come_from_the_recorded_command():
     assert record(["/usr/bin/mpirun", "-np", "2", "--oversubscribe", "liggghts", "-in", "in.deck"]).processes == 2
     assert record(["/usr/bin/liggghts", "-in", "in.deck"]).processes == 1
     assert record([]).processes == 1
+
+
+def test_parallel_jobs_give_the_same_reproduction(reproduction, tmp_path):
+    """--jobs 2 runs whole seeds in worker processes: every seed, the variant included, must
+    come back to its own case and slot, so the claims table is the one the serial run gave
+    (the fake analysis is deterministic in the seed, so equal means exactly equal)."""
+    _, _, serial, options = reproduction
+    fake = FakeBackends()
+    parallel = reproduce(PaperOptions(out_dir=tmp_path, cases_dir=SMOKE, seeds=2, progress=False, jobs=2),
+                         run_case=fake.run_case, analyze_run=fake.analyze_run)
+    assert [r.name for r in parallel.cases] == [r.name for r in serial.cases]
+    for a, b in zip(parallel.cases + [parallel.variant], serial.cases + [serial.variant]):
+        assert [(s.seed_index, s.seed, s.status) for s in a.runs] == [(s.seed_index, s.seed, s.status) for s in b.runs]
+    assert parallel.table.to_dict() == serial.table.to_dict()
+    assert json.loads((tmp_path / "claims.json").read_text())["command"]["jobs"] == 2

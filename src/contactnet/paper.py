@@ -59,6 +59,7 @@ class PaperOptions:
     modulus_seeds: int = 1
     progress: bool = True
     notes: tuple[str, ...] = ()     # free text for the report, e.g. why a case was not run
+    jobs: int = 1                   # runs at once, each in its own process (np LIGGGHTS ranks each)
 
 
 @dataclass
@@ -229,8 +230,9 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
     try:
         if not reused:
             _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running")
+            # parallel runs would draw their progress bars over each other: log lines only
             run_case(seeded_case, run_dir, engine=options.engine, np=options.np, force=True,
-                     progress=options.progress)
+                     progress=options.progress and options.jobs <= 1)
         record = read_record(run_dir)
         if record.status != SETTLED:
             raise ContactnetError(f"run ended '{record.status}', not settled: {record.message}", str(run_dir),
@@ -257,12 +259,31 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
                        {}, None, None, error=what)
 
 
-def run_case_seeds(case: Case, seeds: int, runs_dir: Path, options: PaperOptions,
-                   run_case: Callable[..., Any], analyze_run: Callable[..., Any]) -> CaseResult:
-    result = CaseResult(case)
-    for k in range(seeds):
-        result.runs.append(run_seed(case, k, runs_dir / case.name, options, run_case, analyze_run))
-    return result
+def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: PaperOptions,
+                  run_case: Callable[..., Any], analyze_run: Callable[..., Any]) -> list[CaseResult]:
+    """Every seed of every (case, number of seeds), one after another or `options.jobs` at once.
+
+    Runs are independent, so N serial runs side by side keep N cores busy with no MPI traffic
+    and none of the idle rank that LIGGGHTS' split of the tall box in z leaves while the bed is
+    low. The pool runs whole seeds (run and analysis) in separate processes, because
+    matplotlib, which draws each analysis' figures, is not thread-safe.
+    """
+    tasks = [(case, k) for case, seeds in groups for k in range(seeds)]
+    done: dict[tuple[str, int], SeedRun] = {}
+    if options.jobs <= 1 or len(tasks) <= 1:
+        for case, k in tasks:
+            done[case.name, k] = run_seed(case, k, runs_dir / case.name, options, run_case, analyze_run)
+    else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        # a centric fill drops one sphere at a time and takes ~10x longer than the others:
+        # started first, it does not leave one core working alone at the end
+        order = sorted(tasks, key=lambda t: t[0].filling.method != "centric")
+        with ProcessPoolExecutor(max_workers=options.jobs) as pool:
+            futures = {pool.submit(run_seed, case, k, runs_dir / case.name, options, run_case, analyze_run):
+                       (case.name, k) for case, k in order}
+            for future in as_completed(futures):
+                done[futures[future]] = future.result()
+    return [CaseResult(case, [done[case.name, k] for k in range(seeds)]) for case, seeds in groups]
 
 
 # --------------------------------------------------------------------------- the whole
@@ -298,16 +319,16 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
     runs_dir = out / "runs"
     cases = load_cases(options.cases_dir, options.only)
     left_out = [c.name for c in load_cases(options.cases_dir) if c.name not in {k.name for k in cases}]
-    results = [run_case_seeds(c, options.seeds, runs_dir, options, run_case, analyze_run) for c in cases]
-
-    variant = None
+    groups = [(c, options.seeds) for c in cases]
     not_run: list[str] = [f"{name}: left out by --only" for name in left_out]
     base = next((c for c in cases if c.name == options.modulus_case), None)
-    if options.modulus_case and base is not None and options.modulus_seeds > 0:
-        variant = run_case_seeds(with_standard_modulus(base), options.modulus_seeds, runs_dir, options,
-                                 run_case, analyze_run)
+    with_variant = bool(options.modulus_case and base is not None and options.modulus_seeds > 0)
+    if with_variant:
+        groups.append((with_standard_modulus(base), options.modulus_seeds))
     elif options.modulus_case:
         not_run.append(f"modulus variant of {options.modulus_case}: that case is not in this reproduction")
+    results = run_all_seeds(groups, runs_dir, options, run_case, analyze_run)
+    variant = results.pop() if with_variant else None
 
     per_case = {r.name: r.measures() for r in results}
     for r in results:
@@ -360,7 +381,8 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
                          for s in r.runs]}
 
     o = result.options
-    return {"command": {"cases_dir": str(o.cases_dir), "seeds": o.seeds, "np": o.np, "engine": o.engine,
+    return {"command": {"cases_dir": str(o.cases_dir), "seeds": o.seeds, "np": o.np, "jobs": o.jobs,
+                        "engine": o.engine,
                         "rerun": o.rerun, "only": list(o.only), "modulus_case": o.modulus_case,
                         "modulus_seeds": o.modulus_seeds},
             "wall_time_s": result.wall_time, "run_wall_time_s": report.run_wall_time(result),

@@ -16,6 +16,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder of case files (default cases/paper; cases/smoke for the small ones)")
     parser.add_argument("--seeds", type=at_least(1), default=3, help="seeds per case: case.seed + k, k = 0..N-1 (default 3)")
     parser.add_argument("--np", type=at_least(1), default=1, help="LIGGGHTS processes per run (mpirun -np; default 1)")
+    parser.add_argument("--jobs", type=at_least(1), default=1,
+                        help="runs at once, each its own LIGGGHTS process of --np ranks (default 1; "
+                             "--jobs 2 --np 1 keeps both cores of a 2-core machine busy)")
     parser.add_argument("--engine", choices=ENGINES, default="auto", help="simulation engine (default auto)")
     parser.add_argument("--rerun", action="store_true", help="rerun cases whose settled runs exist")
     parser.add_argument("--only", default="", help="comma-separated case names to run (default: all)")
@@ -36,7 +39,7 @@ def main(args: argparse.Namespace) -> int:
     options = PaperOptions(out_dir=args.out, cases_dir=args.cases, seeds=args.seeds, np=args.np,
                            engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
                            modulus_seeds=args.modulus_seeds, progress=not args.quiet,
-                           notes=tuple(args.note))
+                           notes=tuple(args.note), jobs=args.jobs)
     result = reproduce(options)
     table = result.table
     width = max(len(c.key) for c in table.claims)
