@@ -82,11 +82,6 @@ _SIGN = np.uint64(1 << 63)
 _TWO53 = np.uint64(1 << 53)
 _DIGIT_LIMIT = np.uint64((2**64 - 1 - 9) // 10)  # mantissa*10 + digit still fits in uint64
 _EXPONENT_CAP = 100_000  # saturate absurd exponents; the Python fallback then decides
-_LOW_NIBBLES = np.uint64(0x0F0F0F0F0F0F0F0F)
-_TOP_BYTES = np.array([0] + [(2**64 - 1) ^ (2 ** (64 - 8 * k) - 1) for k in range(1, 9)], dtype=np.uint64)
-_POW10_INT = np.array([10**k for k in range(17)], dtype=np.uint64)
-_SEPARATOR_END = np.uint64(1 << 16)  # past the window: a token that fills it is not short
-_DIGIT_BITS = np.uint64(0xFFFF)
 
 
 @dataclass(frozen=True)
@@ -108,53 +103,6 @@ if AVAILABLE:
         def codegen(context, builder, sig, args):
             return builder.zext(builder.ctlz(args[0], ir.Constant(ir.IntType(1), 0)), ir.IntType(64))
         return types.int64(types.uint64), codegen
-
-    @intrinsic
-    def _trailing_zeros(typingctx, x):
-        """Trailing zero bits of a uint64 (64 for 0)."""
-        def codegen(context, builder, sig, args):
-            return builder.zext(builder.cttz(args[0], ir.Constant(ir.IntType(1), 0)), ir.IntType(64))
-        return types.int64(types.uint64), codegen
-
-    @intrinsic
-    def _load8(typingctx, buf, pos):
-        """The 8 bytes buf[pos:pos + 8] as a little-endian uint64 (one unaligned load, unchecked)."""
-        def codegen(context, builder, sig, args):
-            data = context.make_array(sig.args[0])(context, builder, args[0]).data
-            ptr = builder.gep(data, [args[1]], inbounds=True)
-            return builder.load(builder.bitcast(ptr, ir.IntType(64).as_pointer()), align=1)
-        return types.uint64(buf, types.int64), codegen
-
-    @intrinsic
-    def _classify16(typingctx, buf, pos):
-        """Of the 16 bytes buf[pos:pos + 16] (unchecked): bit i set if byte i is a digit, and
-        bit 16 + i if it is whitespace (space, \\t, \\n, \\v, \\f, \\r). One vector load and
-        compares, which every target lowers (no x86-only intrinsics)."""
-        def codegen(context, builder, sig, args):
-            data = context.make_array(sig.args[0])(context, builder, args[0]).data
-            i16, i64 = ir.IntType(16), ir.IntType(64)
-            vector = ir.VectorType(ir.IntType(8), 16)
-            ptr = builder.gep(data, [args[1]], inbounds=True)
-            v = builder.load(builder.bitcast(ptr, vector.as_pointer()), align=1)
-
-            def splat(byte):
-                return ir.Constant(vector, [byte] * 16)
-
-            digit = builder.icmp_unsigned("<", builder.sub(v, splat(48)), splat(10))
-            space = builder.or_(builder.icmp_unsigned("==", v, splat(32)),
-                                builder.icmp_unsigned("<", builder.sub(v, splat(9)), splat(5)))
-            digits = builder.zext(builder.bitcast(digit, i16), i64)
-            spaces = builder.zext(builder.bitcast(space, i16), i64)
-            return builder.or_(digits, builder.shl(spaces, ir.Constant(i64, 16)))
-        return types.uint64(buf, types.int64), codegen
-
-    @numba.njit(cache=True, nogil=True, inline="always")
-    def _eight_digits(w):
-        """The number written by the 8 bytes of w, each a digit value 0-9, the first (lowest)
-        byte the most significant: three multiplies that each join neighbouring groups."""
-        w = (w * np.uint64(2561)) >> np.uint64(8)
-        w = ((w & np.uint64(0x00FF00FF00FF00FF)) * np.uint64(6553601)) >> np.uint64(16)
-        return ((w & np.uint64(0x0000FFFF0000FFFF)) * np.uint64(42949672960001)) >> _U32
 
     @numba.njit(cache=True, nogil=True, inline="always")
     def _mul128(a, b):
@@ -246,127 +194,83 @@ if AVAILABLE:
                 start = pos
                 c = buf[np.uint64(pos)]
                 negative = c == 45
+                pos += np.int64(negative | (c == 43))
+                mantissa = _U0
+                exponent = 0
                 inexact = False
-                short = False
-                if pos >= 16 and pos + 24 <= n:
-                    # Short tokens (all %g output), without a loop or a branch on the bytes.
-                    # The token's end comes from the whitespace bits alone, so the next token
-                    # can start before this one is read; the reading below depends only on
-                    # the token's bytes, and the CPU overlaps it for several tokens (the byte
-                    # loops chain each token to the one before and mispredict at every exit).
-                    # It accepts exactly the tokens of up to 15 bytes, at most 8 digits
-                    # before the point and 4 in the exponent, that the loops below accept,
-                    # and yields the same mantissa and exponent; others take those loops.
-                    # The loads reach 16 bytes before pos and 24 after, hence the bounds.
-                    bits = _classify16(buf, pos)
-                    length = _trailing_zeros((bits >> np.uint64(16)) | _SEPARATOR_END)
-                    sign = np.int64(negative | (c == 43))
-                    p = pos + sign
-                    digit_bits = (bits & _DIGIT_BITS) >> np.uint64(sign)
-                    n1 = _trailing_zeros(~digit_bits)
-                    point = buf[np.uint64(p + n1)] == 46
-                    j = n1 + np.int64(point)
-                    n2 = _trailing_zeros(~(digit_bits >> np.uint64(j)))
-                    q = j + n2  # past the mantissa
-                    has_exponent = (buf[np.uint64(p + q)] | 32) == 101
-                    exp_sign = buf[np.uint64(p + q + 1)]
-                    exp_negative = exp_sign == 45
-                    t = q + 1 + np.int64(exp_negative | (exp_sign == 43))  # the exponent's digits
-                    ne = _trailing_zeros(~(digit_bits >> np.uint64(t)))
-                    end = sign + (t + ne if has_exponent else q)
-                    short = ((end == length) & (length < 16) & (n1 + n2 > 0) & (n1 <= 8)
-                             & ((not has_exponent) | ((ne > 0) & (ne <= 4))))
-                    # Each digit run as the top bytes of the 8-byte word that ends with it,
-                    # the bytes before it masked to 0 (leading zeros).
-                    w = _load8(buf, p + n1 - 8) & _LOW_NIBBLES & _TOP_BYTES[np.uint64(min(n1, 8))]
-                    mantissa = _eight_digits(w) * _POW10_INT[np.uint64(n2)]
-                    w = _load8(buf, p + q - 8) & _LOW_NIBBLES & _TOP_BYTES[np.uint64(min(n2, 8))]
-                    mantissa += _eight_digits(w)
-                    w = _load8(buf, p + q - 16) & _LOW_NIBBLES & _TOP_BYTES[np.uint64(max(n2 - 8, 0))]
-                    mantissa += _eight_digits(w) * _POW10_INT[8]
-                    w = _load8(buf, p + t + ne - 8) & _LOW_NIBBLES & _TOP_BYTES[np.uint64(min(ne, 8))]
-                    value = np.int64(_eight_digits(w))
-                    exponent = (-value if exp_negative else value) if has_exponent else 0
-                    exponent -= n2
-                    if short:
-                        pos += length
-                if not short:
-                    pos += np.int64(negative | (c == 43))
-                    mantissa = _U0
-                    exponent = 0
-                    digits_start = pos
-                    # Up to 19 digits cannot overflow the mantissa: the loops accumulate without
-                    # checking, and the rare longer ones are read again below with the checks.
+                digits_start = pos
+                # Up to 19 digits cannot overflow the mantissa: the loops accumulate without
+                # checking, and the rare longer ones are read again below with the checks.
+                while True:
+                    d = buf[np.uint64(pos)] - np.uint8(48)  # wraps for bytes below '0'
+                    if d > 9:
+                        break
+                    mantissa = mantissa * _U10 + np.uint64(d)
+                    pos += 1
+                digits = pos - digits_start
+                if buf[np.uint64(pos)] == 46:
+                    pos += 1
+                    fraction_start = pos
                     while True:
-                        d = buf[np.uint64(pos)] - np.uint8(48)  # wraps for bytes below '0'
+                        d = buf[np.uint64(pos)] - np.uint8(48)
                         if d > 9:
                             break
                         mantissa = mantissa * _U10 + np.uint64(d)
                         pos += 1
-                    digits = pos - digits_start
+                    exponent = fraction_start - pos
+                    digits -= exponent
+                if digits > 19 and digits - _leading_zeros_of(buf, digits_start) > 19:
+                    pos = digits_start
+                    mantissa = _U0
+                    exponent = 0
+                    while True:
+                        c = buf[np.uint64(pos)]
+                        if c < 48 or c > 57:
+                            break
+                        if mantissa <= _DIGIT_LIMIT:
+                            mantissa = mantissa * _U10 + (np.uint64(c) - _U48)
+                        else:  # beyond ~19 digits: scale, and remember whether a digit was lost
+                            exponent += 1
+                            inexact |= c != 48
+                        pos += 1
                     if buf[np.uint64(pos)] == 46:
                         pos += 1
-                        fraction_start = pos
-                        while True:
-                            d = buf[np.uint64(pos)] - np.uint8(48)
-                            if d > 9:
-                                break
-                            mantissa = mantissa * _U10 + np.uint64(d)
-                            pos += 1
-                        exponent = fraction_start - pos
-                        digits -= exponent
-                    if digits > 19 and digits - _leading_zeros_of(buf, digits_start) > 19:
-                        pos = digits_start
-                        mantissa = _U0
-                        exponent = 0
                         while True:
                             c = buf[np.uint64(pos)]
                             if c < 48 or c > 57:
                                 break
                             if mantissa <= _DIGIT_LIMIT:
                                 mantissa = mantissa * _U10 + (np.uint64(c) - _U48)
-                            else:  # beyond ~19 digits: scale, and remember whether a digit was lost
-                                exponent += 1
+                                exponent -= 1
+                            else:
                                 inexact |= c != 48
                             pos += 1
-                        if buf[np.uint64(pos)] == 46:
-                            pos += 1
-                            while True:
-                                c = buf[np.uint64(pos)]
-                                if c < 48 or c > 57:
-                                    break
-                                if mantissa <= _DIGIT_LIMIT:
-                                    mantissa = mantissa * _U10 + (np.uint64(c) - _U48)
-                                    exponent -= 1
-                                else:
-                                    inexact |= c != 48
-                                pos += 1
-                    if digits == 0:
-                        return BAD_TOKEN, row, col, 0
-                    if (buf[np.uint64(pos)] | 32) == 101:
+                if digits == 0:
+                    return BAD_TOKEN, row, col, 0
+                if (buf[np.uint64(pos)] | 32) == 101:
+                    pos += 1
+                    exp_negative = False
+                    if buf[np.uint64(pos)] == 45:
+                        exp_negative = True
                         pos += 1
-                        exp_negative = False
-                        if buf[np.uint64(pos)] == 45:
-                            exp_negative = True
-                            pos += 1
-                        elif buf[np.uint64(pos)] == 43:
-                            pos += 1
-                        value = 0
-                        exp_digits = 0
-                        while True:
-                            c = buf[np.uint64(pos)]
-                            if c < 48 or c > 57:
-                                break
-                            if value < _EXPONENT_CAP:
-                                value = value * 10 + (np.int64(c) - 48)
-                            exp_digits += 1
-                            pos += 1
-                        if exp_digits == 0:
-                            return BAD_TOKEN, row, col, 0
-                        exponent += -value if exp_negative else value
-                    c = buf[np.uint64(pos)]  # the token must end at a separator or the row's end
-                    if not (c == 32 or c == 10 or c == 9 or c == 13 or c == 11 or c == 12):
+                    elif buf[np.uint64(pos)] == 43:
+                        pos += 1
+                    value = 0
+                    exp_digits = 0
+                    while True:
+                        c = buf[np.uint64(pos)]
+                        if c < 48 or c > 57:
+                            break
+                        if value < _EXPONENT_CAP:
+                            value = value * 10 + (np.int64(c) - 48)
+                        exp_digits += 1
+                        pos += 1
+                    if exp_digits == 0:
                         return BAD_TOKEN, row, col, 0
+                    exponent += -value if exp_negative else value
+                c = buf[np.uint64(pos)]  # the token must end at a separator or the row's end
+                if not (c == 32 or c == 10 or c == 9 or c == 13 or c == 11 or c == 12):
+                    return BAD_TOKEN, row, col, 0
                 done = False
                 if inexact:
                     pass
