@@ -31,7 +31,10 @@ pytestmark = [
 def smoke_reproduction(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper_smoke")
     done = subprocess.run([sys.executable, "-m", "contactnet.cli", "paper", "--cases", str(ROOT / "cases" / "smoke"),
-                           "--seeds", "1", "-o", str(out), "--engine", "liggghts", "--quiet"],
+                           "--seeds", "1", "-o", str(out), "--engine", "liggghts", "--quiet",
+                           # the real runner and analysis through the worker pool, as the
+                           # committed full-size reproduction was run
+                           "--jobs", "2"],
                           capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-3000:]
     return out, json.loads((out / "claims.json").read_text())
@@ -52,7 +55,7 @@ def test_claims_json_has_every_claim_for_every_case(smoke_reproduction):
 def test_every_run_settled_and_was_measured(smoke_reproduction):
     _, data = smoke_reproduction
     runs = [run for case in data["runs"] for run in case["runs"]]
-    assert len(runs) == 6
+    assert len(runs) == 6 and data["command"]["jobs"] == 2
     for run in runs:
         assert run["status"] == "settled" and run["measures"] is not None, run
 
