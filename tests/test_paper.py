@@ -185,3 +185,13 @@ def test_parallel_jobs_give_the_same_reproduction(reproduction, tmp_path):
         assert [(s.seed_index, s.seed, s.status) for s in a.runs] == [(s.seed_index, s.seed, s.status) for s in b.runs]
     assert parallel.table.to_dict() == serial.table.to_dict()
     assert json.loads((tmp_path / "claims.json").read_text())["command"]["jobs"] == 2
+
+
+def test_pooled_seeds_are_the_projection_of_all_their_normals():
+    # Pooling runs for the comparison sheet must equal projecting every normal together
+    # (counts add; P is not the mean of the runs' P when the runs differ in size): exact.
+    from contactnet.report import pooled_probability
+    a, b = isotropic_normals(700, 1), close_packed_normals("fcc", 1300, rotation_deg=10, jitter_deg=1.0, seed=2)
+    pooled, contacts = pooled_probability([project(a), project(b)])
+    np.testing.assert_array_equal(pooled, project(np.vstack([a, b])).probability)
+    assert contacts == len(a) + len(b)

@@ -347,8 +347,8 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
             report.shrink_png(first.figure, target)
         elif target.exists():
             target.unlink()     # a figure left by an earlier invocation would not be this run's
-    maps = {r.name: load_map(s.analysis_dir) for r in results
-            for s in r.runs[:1] if s.measures is not None}
+    maps = {r.name: [load_map(s.analysis_dir) for s in r.runs if s.measures is not None] for r in results}
+    maps = {name: runs for name, runs in maps.items() if runs}
     comparison = report.comparison_figure(maps, figures_dir / "comparison.png") if maps else None
 
     result = PaperResult(options, results, variant, table, time.perf_counter() - start,

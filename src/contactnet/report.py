@@ -12,7 +12,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
 
 import jinja2
 import matplotlib
@@ -37,37 +37,51 @@ SHARED_SCALE_PERCENTILE = 99.5
 FIGURE_MAX_WIDTH = 1100
 
 
-def comparison_figure(maps: Mapping[str, ContactMap], path: Path) -> Path:
+def pooled_probability(maps: Sequence[ContactMap]) -> tuple[np.ndarray, int]:
+    """P of several runs of one case taken together, and their number of contacts: every
+    normal of every run counted once, P = Σ counts / Σ total (not the mean of the runs' P)."""
+    counts = np.sum([m.counts for m in maps], axis=0)
+    total = int(sum(m.total for m in maps))
+    return (counts / total if total else np.zeros(maps[0].counts.shape)), total // 2
+
+
+def comparison_figure(maps: Mapping[str, Sequence[ContactMap]], path: Path) -> Path:
     """The cases' P maps side by side on ONE colour scale, and their θ profiles per steradian.
 
-    Maps in a 2 x 3 grid (θ downward, as the analysis draws them), then one panel with every
-    case's θ profile and the isotropic 1/4π. Saved as PNG through a temporary name.
+    Each case's seeds are pooled (pooled_probability): three seeds hold three times the
+    contacts of one, so the sheet shows the case rather than one run's noise. Maps in a 2 x 3
+    grid (θ downward, as the analysis draws them), then one panel with every case's θ profile
+    and the isotropic 1/4π. Saved as PNG through a temporary name.
     """
     names = list(maps)
-    vmax = float(np.percentile(np.concatenate([m.probability.ravel() for m in maps.values()]),
+    pooled = {name: pooled_probability(runs) for name, runs in maps.items()}
+    binning = {name: runs[0].binning for name, runs in maps.items()}
+    vmax = float(np.percentile(np.concatenate([p.ravel() for p, _ in pooled.values()]),
                                SHARED_SCALE_PERCENTILE)) or None
     ncols = 3
     nrows = math.ceil(len(names) / ncols)
     fig = plt.figure(figsize=(15, 3.6 * nrows + 4.2))
-    # hspace leaves room for each map's title below the φ label of the map above it
-    gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1.0] * nrows + [1.15], hspace=0.45)
+    # hspace leaves room for each map's title below the φ label of the map above it, wspace for θ labels
+    gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1.0] * nrows + [1.15], hspace=0.6, wspace=0.3)
     image = None
     for i, name in enumerate(names):
         ax = fig.add_subplot(gs[i // ncols, i % ncols])
-        image = ax.imshow(maps[name].probability, origin="upper", extent=(0, 2 * math.pi, math.pi, 0),
+        image = ax.imshow(pooled[name][0], origin="upper", extent=(0, 2 * math.pi, math.pi, 0),
                           aspect="auto", cmap="viridis", vmin=0.0, vmax=vmax, interpolation="nearest")
         ax.set_xticks(*PHI_TICKS)
         ax.set_yticks(*THETA_TICKS)
-        ax.set_title(f"{name.replace('_', ' ')}  ({maps[name].total // 2} contacts)", fontsize=10)
+        seeds = len(maps[name])
+        ax.set_title(f"{name.replace('_', ' ')}\n({pooled[name][1]} contacts"
+                     + (f", {seeds} seeds pooled)" if seeds > 1 else ")"), fontsize=10)
         ax.set_xlabel("φ [rad]")
         ax.set_ylabel("θ [rad]")
     if image is not None:
         fig.colorbar(image, ax=fig.axes, label=f"P (one scale; clipped at the {SHARED_SCALE_PERCENTILE:g}th percentile)",
                      shrink=0.6, location="right")
     ax = fig.add_subplot(gs[nrows, :])
-    for name, m in maps.items():
-        profile = theta_profile(m.probability, m.binning)
-        ax.plot(np.degrees(m.binning.theta_centres), profile.density, label=name.replace("_", " "), lw=1.2)
+    for name, (probability, _) in pooled.items():
+        profile = theta_profile(probability, binning[name])
+        ax.plot(np.degrees(binning[name].theta_centres), profile.density, label=name.replace("_", " "), lw=1.2)
     ax.axhline(ISOTROPIC_DENSITY, color="k", ls="--", lw=0.8, label="isotropic 1/4π")
     for lo, hi in ((30, 35), (145, 150)):
         ax.axvspan(lo, hi, color="grey", alpha=0.15)
@@ -75,7 +89,7 @@ def comparison_figure(maps: Mapping[str, ContactMap], path: Path) -> Path:
     ax.set_xlim(0, 180)
     ax.set_xlabel("θ [°] (grey: the paper's bands 30-35° and 145-150°)")
     ax.set_ylabel("density per steradian")
-    ax.legend(ncol=4, fontsize=8)
+    ax.legend(ncol=7, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.01))  # above: inside it hid the dips
     with atomic_path(Path(path)) as tmp:
         fig.savefig(tmp, format="png", dpi=80)
     plt.close(fig)
