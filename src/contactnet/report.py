@@ -164,7 +164,7 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
             "nu": c.particles.material.poisson_ratio, "friction": c.particles.friction,
             "rayleigh_fraction": c.numerics.timestep_rayleigh_fraction,
             "runs": [{"k": s.seed_index, "seed": s.seed, "status": s.status, "reused": s.reused,
-                      "wall_time": _number(s.wall_time, 3), "error": s.error,
+                      "wall_time": _number(s.wall_time, 4), "error": s.error,
                       "processes": s.processes,
                       "contacts": s.measures.n_contacts if s.measures else None} for s in r.runs],
             "stats": stats,
@@ -175,12 +175,13 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
     if result.variant is not None:
         v = result.variant
         variant = {"name": v.name, "runs": [{"k": s.seed_index, "seed": s.seed, "status": s.status,
-                                             "wall_time": _number(s.wall_time, 3), "error": s.error,
+                                             "wall_time": _number(s.wall_time, 4), "error": s.error,
                                              "processes": s.processes}
                                             for s in v.runs]}
     o = result.options
     command = (f"contactnet paper -o {o.out_dir} --cases {o.cases_dir} --seeds {o.seeds} --np {o.np} "
-               f"--engine {o.engine}" + (" --rerun" if o.rerun else "") +
+               f"--jobs {o.jobs} --engine {o.engine} --modulus-case {o.modulus_case or 'none'} "
+               f"--modulus-seeds {o.modulus_seeds}" + (" --rerun" if o.rerun else "") +
                (f" --only {','.join(o.only)}" if o.only else ""))
     siblings = []
     for other in sorted(out_dir.glob("*/report.html")):
