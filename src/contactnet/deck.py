@@ -3,8 +3,8 @@
 The numbers all come from `parameters.derive` (and through it from `physics`); this module
 only decides which template blocks a case needs and formats the values. The templates live in
 the top-level `liggghts_templates/` of the checkout (found relative to this file, which is how
-the editable install of the README works); the environment variable CONTACTNET_TEMPLATES
-points elsewhere when the package is installed without its checkout.
+the editable install of the README works); a wheel installs them as contactnet/liggghts_templates,
+and the environment variable CONTACTNET_TEMPLATES points to edited copies.
 """
 
 from __future__ import annotations
