@@ -36,9 +36,9 @@ def check_overlaps(initial: InitialState) -> None:
             "separate them (or generate the set with an in_volume insertion, which never overlaps)")
 
 
-def initial_state(source: str | Path | AtomFrame | InitialState, case: Case, geometry: Geometry) -> State:
+def initial_state(source: str | Path | AtomFrame, case: Case, geometry: Geometry) -> State:
     """A State from an initial particle set, checked by contactnet.initial and check_overlaps."""
-    initial = source if isinstance(source, InitialState) else read_initial_state(source, case, geometry)
+    initial = read_initial_state(source, case, geometry)
     check_overlaps(initial)
     return State.spheres(initial.positions, initial.radii, case.particles.material.density,
                          v=initial.velocities, omega=initial.omegas, ids=initial.ids)
