@@ -61,7 +61,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="contact tolerance for --contacts-from positions, relative to the diameter; "
                              "'print' covers positions printed with %%g's 6 digits")
     parser.add_argument("--bins", type=float, default=2.0, metavar="DEG", help="cell size in degrees (divides 180)")
-    parser.add_argument("--bootstrap", type=at_least(0), default=200, metavar="N", help="bootstrap resamples for the noise")
+    parser.add_argument("--bootstrap", type=at_least(2), default=200, metavar="N",
+                        help="bootstrap resamples for the noise (at least 2: the noise is their std)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the bootstrap")
     parser.add_argument("--container", type=_container, default=None, metavar="cuboid:H|cylinder:R",
                         help="container for the core packing fraction, floor z = 0 and axis x = y = 0: "
