@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from contactnet.contacts import detect_contacts
+from contactnet.analysis.contacts import detect_contacts
 from contactnet.io.frames import AtomFrame
 
 D = 0.002

@@ -26,7 +26,7 @@ from contactnet.engines.minidem.insertion import Inserter
 from contactnet.engines.minidem.output import atom_frame
 from contactnet.engines.minidem.state import State
 from contactnet.io import write_atom_dump
-from contactnet.parameters import derive
+from contactnet.physics.parameters import derive
 
 ROOT = Path(__file__).resolve().parents[1]
 INITIAL_COLUMNS = ["id", "type", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius"]

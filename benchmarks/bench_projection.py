@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from contactnet.projection import angles, binning, cells, counts_map, project
+from contactnet.analysis.projection import angles, binning, cells, counts_map, project
 
 
 def best_of(repeats: int, fn) -> tuple[float, object]:

@@ -11,11 +11,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from contactnet.analysis import SUMMARY_KEYS, analyze_frames
+from contactnet.analysis.pipeline import SUMMARY_KEYS, analyze_frames
 from contactnet.errors import ContactnetError
-from contactnet.export import CONTACT_COLUMNS
+from contactnet.analysis.export import CONTACT_COLUMNS
 from contactnet.io.frames import ContactFrame
-from contactnet.stats import Container
+from contactnet.analysis.stats import Container
 
 from test_analysis_lattices import D, sc_neighbour_pairs, simple_cubic
 

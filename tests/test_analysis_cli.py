@@ -13,14 +13,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from contactnet.analysis import analyze, analyze_run
+from contactnet.analysis.pipeline import analyze, analyze_run
 from contactnet.case import load_case
 from contactnet.cli import main
-from contactnet.contacts import detect_contacts
+from contactnet.analysis.contacts import detect_contacts
 from contactnet.io import write_atom_dump, write_contact_dump
 from contactnet.io.frames import ContactFrame
-from contactnet.parameters import derive
-from contactnet.runrecord import RunRecord, write_record
+from contactnet.physics.parameters import derive
+from contactnet.engines.run_folder import RunRecord, write_record
 
 from test_analysis_lattices import D, simple_cubic
 

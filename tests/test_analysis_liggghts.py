@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from contactnet.analysis import analyze, analyze_run
+from contactnet.analysis.pipeline import analyze, analyze_run
 
 pytestmark = [pytest.mark.liggghts, pytest.mark.slow]
 
@@ -55,7 +55,7 @@ def test_pair_dump_and_geometric_detection_find_the_same_pairs(run_dir):
 
 
 def test_g_printed_positions_with_the_print_tolerance_miss_no_solver_contact(run_dir):
-    from contactnet.contacts import detect_contacts, print_precision_tolerance
+    from contactnet.analysis.contacts import detect_contacts, print_precision_tolerance
     from contactnet.io.frames import AtomFrame
 
     files = sorted(str(p) for p in (run_dir / "post").glob("*.dump"))

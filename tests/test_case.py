@@ -11,7 +11,7 @@ import pytest
 from contactnet.case import load_case
 from contactnet.engines import prepare_run_dir, run_case
 from contactnet.errors import ContactnetError
-from contactnet.parameters import derive
+from contactnet.physics.parameters import derive
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = sorted((ROOT / "cases").glob("*/*.toml"))

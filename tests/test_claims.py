@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from contactnet import claims
-from contactnet.projection import project
+from contactnet.paper import claims
+from contactnet.analysis.projection import project
 
 N_CONTACTS = 7500      # the paper's ~7-8k contacts (PHYSICS.md), so noise levels are realistic
 INTERLAYER_THETA_DEG = math.degrees(math.acos(math.sqrt(2.0 / 3.0)))   # 35.26°
@@ -161,7 +161,7 @@ def test_force_density_correlation_of_a_force_following_density():
     normals = close_packed_normals("fcc", N_CONTACTS, rotation_deg=0.0, jitter_deg=3.0, seed=9)
     cmap = project(normals)
     # Force proportional to the local cell count: the correlation must be strongly positive.
-    from contactnet.projection import cells
+    from contactnet.analysis.projection import cells
     c = cells(normals, cmap.binning)
     force = cmap.counts[c.row, c.col].astype(float)
     forced = project(normals, normal_force=force)

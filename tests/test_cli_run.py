@@ -41,14 +41,14 @@ def test_auto_engine_falls_back_to_minidem(monkeypatch, tmp_path):
 
 @pytest.mark.liggghts
 def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
-    import contactnet.analysis
+    import contactnet.analysis.pipeline
 
     calls = []
 
     class Result:
         files = {"map": tmp_path / "map.png"}
 
-    monkeypatch.setattr(contactnet.analysis, "analyze_run", lambda run_dir: calls.append(Path(run_dir)) or Result())
+    monkeypatch.setattr(contactnet.analysis.pipeline, "analyze_run", lambda run_dir: calls.append(Path(run_dir)) or Result())
     out = tmp_path / "run"
     code = cli.main(["run", str(SMOKE / "cylinder_in_volume.toml"), "-o", str(out), "--no-progress"])
     assert code == 0

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from contactnet.contacts import (build_contacts, contacts_from_pairs, detect_contacts,
+from contactnet.analysis.contacts import (build_contacts, contacts_from_pairs, detect_contacts,
                                  print_precision_tolerance)
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame, ContactFrame
-from contactnet.materials import RAPESEED
+from contactnet.case.materials import RAPESEED
 from contactnet.physics import contact_law
 
 from test_analysis_lattices import D, fcc, sc_neighbour_pairs, simple_cubic

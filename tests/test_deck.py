@@ -14,10 +14,10 @@ import pytest
 
 from contactnet import cli
 from contactnet.case import load_case
-from contactnet.deck import TEMPLATES_ENV, render_deck, templates_dir
+from contactnet.engines.liggghts.deck import TEMPLATES_ENV, render_deck, templates_dir
 from contactnet.errors import ContactnetError
-from contactnet.materials import Material
-from contactnet.parameters import derive
+from contactnet.case.materials import Material
+from contactnet.physics.parameters import derive
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "cases/smoke"
@@ -208,8 +208,8 @@ def test_liggghts_seeds_are_distinct_primes_below_int_max():
     and different seeds must not share a generator.
     """
     from contactnet.case import MAX_SEED
-    from contactnet.deck import _is_prime, _seeds
-    from contactnet.paper import SEED_STRIDE
+    from contactnet.engines.liggghts.deck import _is_prime, _seeds
+    from contactnet.paper.reproduce import SEED_STRIDE
     int_max = 2**31 - 1
     seeds = [1, 2, 9999, 10000, 10001, MAX_SEED]
     seeds += [base + SEED_STRIDE * k for base in (15485863, 32452843) for k in range(10)]
@@ -222,7 +222,7 @@ def test_liggghts_seeds_are_distinct_primes_below_int_max():
 
 
 def test_initial_dump_is_checked_before_a_liggghts_deck_is_written(tmp_path):
-    """The deck path reads --initial through contactnet.initial like the mini DEM: a sphere
+    """The deck path reads --initial through contactnet.engines.initial_set like the mini DEM: a sphere
     outside the container or a wall-type particle is refused by id, and no deck is left."""
     from contactnet.io import write_atom_dump
     from contactnet.io.frames import AtomFrame

@@ -16,8 +16,8 @@ import pytest
 from contactnet.case import load_case
 from contactnet.engines import run_case
 from contactnet.io import AtomFrame, read_atoms, read_contacts, write_atom_dump
-from contactnet.parameters import derive
-from contactnet.runrecord import PAIR_KEYWORDS, read_record
+from contactnet.physics.parameters import derive
+from contactnet.engines.run_folder import PAIR_KEYWORDS, read_record
 
 pytestmark = pytest.mark.liggghts
 

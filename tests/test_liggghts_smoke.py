@@ -12,8 +12,8 @@ from contactnet import physics
 from contactnet.case import load_case
 from contactnet.engines import run_case
 from contactnet.io import check_consistent, read_atoms, read_contacts
-from contactnet.parameters import derive
-from contactnet.runrecord import read_record
+from contactnet.physics.parameters import derive
+from contactnet.engines.run_folder import read_record
 
 pytestmark = pytest.mark.liggghts
 

@@ -14,11 +14,11 @@ from contactnet import physics
 from contactnet.case import parse_case
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame
-from contactnet.materials import RAPESEED
-from contactnet.parameters import derive
+from contactnet.case.materials import RAPESEED
+from contactnet.physics.parameters import derive
 from contactnet.engines.minidem import forces as forces_module
 from contactnet.engines.minidem import kernels
-from contactnet.engines.minidem.initial import OVERLAP_LIMIT_FRACTION, initial_state
+from contactnet.engines.minidem.initial_state import OVERLAP_LIMIT_FRACTION, initial_state
 from contactnet.engines.minidem.neighbors import NeighborList, brute_force_pairs, cell_list_pairs
 from contactnet.engines.minidem.scene import Scene, refuse_unsupported, scene_from_case
 from contactnet.engines.minidem.simulation import Simulation
@@ -322,7 +322,7 @@ def test_initial_file_refusals_name_the_particles():
 def test_run_writes_a_run_folder_the_readers_take(tmp_path):
     from contactnet.engines.minidem import run
     from contactnet.io import read_atoms, read_contacts
-    from contactnet.runrecord import PAIR_KEYWORDS, read_record
+    from contactnet.engines.run_folder import PAIR_KEYWORDS, read_record
 
     text = small_case().replace("vtk = false", "vtk = false\nevery = 0.05")
     case = parse_case(text)

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from contactnet import physics
-from contactnet.materials import RAPESEED
+from contactnet.case.materials import RAPESEED
 from contactnet.physics import ContactLaw
 from contactnet.engines.minidem.scene import Scene
 from contactnet.engines.minidem.simulation import Simulation

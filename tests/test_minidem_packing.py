@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 
 from contactnet.case import parse_case
-from contactnet.contacts import contacts_from_pairs
+from contactnet.analysis.contacts import contacts_from_pairs
 from contactnet.engines import run_case
 from contactnet.engines.minidem.insertion import Inserter
 from contactnet.engines.minidem.output import atom_frame
 from contactnet.engines.minidem.state import State
 from contactnet.io import iter_atom_frames, read_atoms, read_contacts, write_atom_dump
-from contactnet.parameters import derive
-from contactnet.runrecord import PAIR_KEYWORDS
-from contactnet.stats import coordination
+from contactnet.physics.parameters import derive
+from contactnet.engines.run_folder import PAIR_KEYWORDS
+from contactnet.analysis.stats import coordination
 
 pytestmark = [pytest.mark.liggghts, pytest.mark.slow]
 

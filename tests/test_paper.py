@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from contactnet import claims
-from contactnet.export import MAPS_FILE, SUMMARY_FILE, write_maps, write_summary
-from contactnet.paper import PaperOptions, reproduce, seeded
-from contactnet.projection import project
-from contactnet.runrecord import RunRecord, read_record, write_record
+from contactnet.paper import claims
+from contactnet.analysis.export import MAPS_FILE, SUMMARY_FILE, write_maps, write_summary
+from contactnet.paper.reproduce import PaperOptions, reproduce, seeded
+from contactnet.analysis.projection import project
+from contactnet.engines.run_folder import RunRecord, read_record, write_record
 
 from test_claims import close_packed_normals, isotropic_normals
 
@@ -120,7 +120,7 @@ def test_seeds_give_distinct_liggghts_generators():
     # or two "seeds" are the same run (found in the first smoke reproduction: seed+1 and
     # seed+2 mapped to identical primes).
     from contactnet.case import load_case
-    from contactnet.deck import _seeds
+    from contactnet.engines.liggghts.deck import _seeds
     for path in sorted(SMOKE.glob("*.toml")):
         case = load_case(path)
         primes = [set(_seeds(seeded(case, k).seed)) for k in range(5)]
@@ -164,7 +164,7 @@ def test_a_failing_seed_is_reported_and_the_others_finish(tmp_path):
 
 def test_run_processes_come_from_the_recorded_command():
     # the report lists each run's np beside its wall time: a run at np 2 is not timed like np 1
-    from contactnet.runrecord import RunRecord
+    from contactnet.engines.run_folder import RunRecord
     def record(command):
         return RunRecord("c", None, "", "liggghts", "3.8", command, 1, {})
     assert record(["/usr/bin/mpirun", "-np", "2", "--oversubscribe", "liggghts", "-in", "in.deck"]).processes == 2
@@ -190,7 +190,7 @@ def test_parallel_jobs_give_the_same_reproduction(reproduction, tmp_path):
 def test_pooled_seeds_are_the_projection_of_all_their_normals():
     # Pooling runs for the comparison sheet must equal projecting every normal together
     # (counts add; P is not the mean of the runs' P when the runs differ in size): exact.
-    from contactnet.report import pooled_probability
+    from contactnet.paper.report import pooled_probability
     a, b = isotropic_normals(700, 1), close_packed_normals("fcc", 1300, rotation_deg=10, jitter_deg=1.0, seed=2)
     pooled, contacts = pooled_probability([project(a), project(b)])
     np.testing.assert_array_equal(pooled, project(np.vstack([a, b])).probability)

@@ -22,7 +22,7 @@ pytestmark = [
     pytest.mark.liggghts,
     pytest.mark.slow,
     pytest.mark.skipif(importlib.util.find_spec("contactnet.engines.liggghts") is None
-                       or importlib.util.find_spec("contactnet.analysis") is None,
+                       or importlib.util.find_spec("contactnet.analysis.pipeline") is None,
                        reason="the runner or the analysis is not in this checkout"),
 ]
 

@@ -12,7 +12,7 @@ import math
 import pytest
 
 from contactnet import physics
-from contactnet.materials import RAPESEED, RIGID
+from contactnet.case.materials import RAPESEED, RIGID
 
 E, NU, B, SIGMA, RHO = 8.7e6, 0.17, 708.2, 0.15, 1050.0   # the paper's rapeseed
 R = 0.001                                                  # d = 2 mm

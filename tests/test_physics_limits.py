@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from contactnet import physics
-from contactnet.materials import RAPESEED
+from contactnet.case.materials import RAPESEED
 
 R = 0.001
 

@@ -6,8 +6,8 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 
-from contactnet.plots import _coarsen, density_figure, network_figure
-from contactnet.projection import project
+from contactnet.analysis.plots import _coarsen, density_figure, network_figure
+from contactnet.analysis.projection import project
 
 from test_analysis_lattices import fcc
 from test_projection import isotropic_normals

@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from contactnet.contacts import detect_contacts
-from contactnet.projection import ISOTROPIC_DENSITY, angles, binning, cells, project
-from contactnet.stats import theta_profile
+from contactnet.analysis.contacts import detect_contacts
+from contactnet.analysis.projection import ISOTROPIC_DENSITY, angles, binning, cells, project
+from contactnet.analysis.stats import theta_profile
 
 from test_analysis_lattices import fcc, simple_cubic
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from contactnet.paper import PaperOptions, reproduce
+from contactnet.paper.reproduce import PaperOptions, reproduce
 
 from test_paper import SMOKE, FakeBackends
 

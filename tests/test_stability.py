@@ -27,9 +27,9 @@ from contactnet import physics
 from contactnet.case import parse_case
 from contactnet.cli import main as cli_main
 from contactnet.errors import ContactnetError
-from contactnet.parameters import derive
-from contactnet.study_grid import damping_for_restitution, scale_stiffness
-from contactnet.study_scenes import (Particles, atom_frames, explicit_case, head_on, kinetic_energy, pair_gap,
+from contactnet.physics.parameters import derive
+from contactnet.study.grid import damping_for_restitution, scale_stiffness
+from contactnet.study.scenes import (Particles, atom_frames, explicit_case, head_on, kinetic_energy, pair_gap,
                                      run_explicit)
 
 PRINT_RTOL = 1e-4

@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from contactnet.contacts import ContactSet, detect_contacts
+from contactnet.analysis.contacts import ContactSet, detect_contacts
 from contactnet.io.frames import AtomFrame
-from contactnet.projection import binning, cells, project
-from contactnet.stats import (Container, bootstrap_noise, coordination, equator_fraction, fabric,
+from contactnet.analysis.projection import binning, cells, project
+from contactnet.analysis.stats import (Container, bootstrap_noise, coordination, equator_fraction, fabric,
                               packing_profile, theta_profile)
 
 from test_analysis_lattices import D, fcc, simple_cubic

@@ -11,8 +11,8 @@ import pytest
 
 from contactnet.case import load_case, parse_case
 from contactnet.cli import main as cli_main
-from contactnet.study_collision import measure_collision
-from contactnet.study_grid import apply_point
+from contactnet.study.collision import measure_collision
+from contactnet.study.grid import apply_point
 
 SMOKE = Path(__file__).resolve().parents[1] / "cases" / "smoke" / "cuboid_in_volume.toml"
 

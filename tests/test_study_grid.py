@@ -9,8 +9,8 @@ import pytest
 from contactnet import physics
 from contactnet.case import load_case
 from contactnet.errors import ContactnetError
-from contactnet.parameters import derive
-from contactnet.study_grid import (apply_point, build_axes, damping_for_restitution, expand_grid, parse_vary,
+from contactnet.physics.parameters import derive
+from contactnet.study.grid import (apply_point, build_axes, damping_for_restitution, expand_grid, parse_vary,
                                    point_key, point_label, reference_setting, scale_stiffness, setting_of)
 
 SMOKE = Path(__file__).resolve().parents[1] / "cases" / "smoke" / "cylinder_in_volume.toml"

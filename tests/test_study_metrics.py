@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from contactnet.projection import binning, project
-from contactnet.study_metrics import (judge, map_l1, pooled_pair_distance, pooled_seed_std, profile_rms,
+from contactnet.analysis.projection import binning, project
+from contactnet.study.metrics import (judge, map_l1, pooled_pair_distance, pooled_seed_std, profile_rms,
                                       relative_error, theta_profile)
 
 SHAPE = (90, 180)

@@ -11,10 +11,10 @@ import pandas as pd
 import pytest
 
 from contactnet.case import load_case
-from contactnet.runrecord import write_json_atomic
-from contactnet.study import RESULT_JSON, RESULT_VERSION, load_result, plan_tasks, run_study
-from contactnet.study_grid import build_axes, point_label
-from contactnet.study_report import pareto_front, write_outputs
+from contactnet.engines.run_folder import write_json_atomic
+from contactnet.study.runner import RESULT_JSON, RESULT_VERSION, load_result, plan_tasks, run_study
+from contactnet.study.grid import build_axes, point_label
+from contactnet.study.report import pareto_front, write_outputs
 
 SMOKE = Path(__file__).resolve().parents[1] / "cases" / "smoke" / "cuboid_in_volume.toml"
 SEEDS = (1, 2, 3)
@@ -22,7 +22,7 @@ SEEDS = (1, 2, 3)
 
 def _sampled_map(rng, equator_weight: float, n: int = 8000) -> np.ndarray:
     """A P map of n random normals, a fraction `equator_weight` of them on the equator."""
-    from contactnet.projection import project
+    from contactnet.analysis.projection import project
     v = rng.normal(size=(n, 3))
     k = int(equator_weight * n)
     v[:k, 2] = 0.0

@@ -10,7 +10,7 @@ import argparse
 import sys
 from typing import Sequence
 
-from .errors import ContactnetError
+from contactnet.errors import ContactnetError
 
 # The subcommands: name -> (module, help). Each module provides `add_arguments(parser)` and
 # `main(args) -> int`; build_parser imports it only to offer the command.

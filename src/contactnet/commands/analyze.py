@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import argparse
 
-from ..contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
-from ..errors import ContactnetError
-from . import at_least
+from contactnet.analysis.contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
+from contactnet.errors import ContactnetError
+from contactnet.commands import at_least
 
 
 def _frame(text: str) -> str | int:
@@ -26,7 +26,7 @@ def _frame(text: str) -> str | int:
 
 
 def _container(text: str):
-    from ..stats import CONTAINER_SHAPES, Container
+    from contactnet.analysis.stats import CONTAINER_SHAPES, Container
 
     shape, _, size = text.partition(":")
     try:
@@ -96,8 +96,8 @@ def _print_summary(result, out_dir) -> None:
 def main(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from ..analysis import analyze
-    from ..runrecord import is_run_folder
+    from contactnet.analysis.pipeline import analyze
+    from contactnet.engines.run_folder import is_run_folder
 
     run_folder = len(args.paths) == 1 and is_run_folder(Path(args.paths[0]))
     if args.output is None and not run_folder:

@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import argparse
 
-from .. import physics
-from ..case import Case, load_case
-from ..parameters import CaseParameters, check_timestep, derive
-from ..progress import estimated_steps
+from contactnet import physics
+from contactnet.case import Case, load_case
+from contactnet.physics.parameters import CaseParameters, check_timestep, derive
+from contactnet.engines.progress import estimated_steps
 
 # The impact speeds at which the restitution is shown: the range of a pour (PHYSICS.md quotes 0.1, 1 m/s).
 RESTITUTION_SPEEDS = (0.1, 1.0)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from ..case import load_case
-from ..deck import render_deck
-from ..engines import prepare_run_dir
-from ..parameters import derive
+from contactnet.case import load_case
+from contactnet.engines.liggghts.deck import render_deck
+from contactnet.engines import prepare_run_dir
+from contactnet.physics.parameters import derive
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..engines import ENGINES
-from . import at_least
+from contactnet.engines import ENGINES
+from contactnet.commands import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..paper import PaperOptions, reproduce
+    from contactnet.paper.reproduce import PaperOptions, reproduce
 
     only = tuple(s.strip() for s in args.only.split(",") if s.strip())
     modulus_case = None if args.modulus_case.lower() == "none" else args.modulus_case

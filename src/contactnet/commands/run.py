@@ -8,9 +8,9 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..case import load_case
-from ..engines import ENGINES, run_case
-from . import at_least
+from contactnet.case import load_case
+from contactnet.engines import ENGINES, run_case
+from contactnet.commands import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,7 +39,7 @@ def main(args: argparse.Namespace) -> int:
         return 1
     if args.no_analyze:
         return 0
-    from ..analysis import analyze_run  # imported here: matplotlib is not needed for --no-analyze
+    from contactnet.analysis.pipeline import analyze_run  # imported here: matplotlib is not needed for --no-analyze
     result = analyze_run(args.output)
     for name, path in result.files.items():
         print(f"  {name}: {path}")

@@ -6,11 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..case import load_case
-from ..study import default_jobs, run_study
-from ..study_grid import PARAMETER_HELP, build_axes, expand_grid
-from ..study_report import write_outputs
-from . import at_least
+from contactnet.case import load_case
+from contactnet.study.runner import default_jobs, run_study
+from contactnet.study.grid import PARAMETER_HELP, build_axes, expand_grid
+from contactnet.study.report import write_outputs
+from contactnet.commands import at_least
 
 ENGINES = ("liggghts", "minidem")
 

@@ -9,11 +9,11 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ..case import Case
-from ..errors import ContactnetError
-from ..parameters import derive
-from ..runrecord import RunRecord
-from .liggghts import INSTALL_HINT, find_liggghts
+from contactnet.case import Case
+from contactnet.errors import ContactnetError
+from contactnet.physics.parameters import derive
+from contactnet.engines.run_folder import RunRecord
+from contactnet.engines.liggghts import INSTALL_HINT, find_liggghts
 
 ENGINES = ("auto", "liggghts", "minidem")
 # Files and dump patterns a run writes; --force replaces these and deletes nothing else.
@@ -58,7 +58,7 @@ def prepare_run_dir(out_dir: str | Path, force: bool) -> Path:
 def _minidem_run(engine: str):
     """The mini DEM's run(), imported only when it is used."""
     try:
-        from .minidem import run
+        from contactnet.engines.minidem import run
     except ImportError:
         if engine == "auto":
             raise ContactnetError("LIGGGHTS is not installed and the mini DEM engine is not available",
@@ -81,12 +81,12 @@ def run_case(case: Case, out_dir: str | Path, *, engine: str = "auto", np: int =
     params = derive(case, check_timestep=check_timestep)
     chosen = select_engine(engine)
     if chosen == "liggghts":
-        from . import liggghts
+        from contactnet.engines import liggghts
         liggghts.require_liggghts()
         out = prepare_run_dir(out_dir, force)
         return liggghts.run(case, params, out, np=np, initial=initial, progress=progress)
     minidem_run = _minidem_run(engine)
-    from .minidem.scene import refuse_unsupported
+    from contactnet.engines.minidem.scene import refuse_unsupported
     refuse_unsupported(case)      # before the folder is touched, so a refusal leaves nothing behind
     out = prepare_run_dir(out_dir, force)
     return minidem_run(case, params, out, initial=initial, progress=progress)

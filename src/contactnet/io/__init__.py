@@ -26,12 +26,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ContactnetError, locate
-from . import dump_text, vtk
-from .dump_text import PendingFrame, TruncatedFrame
-from .frames import AtomFrame, ContactFrame
-from .pair_keywords import PAIR_KEYWORD_COLUMNS, pair_columns
-from .writers import write_atom_dump, write_contact_dump
+from contactnet.errors import ContactnetError, locate
+from contactnet.io import dump_text, vtk
+from contactnet.io.dump_text import PendingFrame, TruncatedFrame
+from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.io.pair_keywords import PAIR_KEYWORD_COLUMNS, pair_columns
+from contactnet.io.writers import write_atom_dump, write_contact_dump
 
 __all__ = ["AtomFrame", "ContactFrame", "PAIR_KEYWORD_COLUMNS", "check_consistent", "expand_paths",
            "iter_atom_frames", "iter_contact_frames", "pair_columns", "read_atoms", "read_contacts",

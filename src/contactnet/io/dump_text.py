@@ -30,9 +30,9 @@ from typing import BinaryIO
 import numpy as np
 import pandas as pd
 
-from ..errors import ContactnetError, locate
-from .frames import AtomFrame, ContactFrame
-from .pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, resolve_entry_names
+from contactnet.errors import ContactnetError, locate
+from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, resolve_entry_names
 
 GZIP_MAGIC = b"\x1f\x8b"
 _CHUNK = 1 << 22
@@ -503,7 +503,7 @@ def _fast_table(data: bytes, count: int, ncol: int) -> np.ndarray | None:
 @functools.cache
 def _fastparse():
     """The fastparse module, or None if numba turns out not to be importable."""
-    from . import fastparse
+    from contactnet.io import fastparse
     return fastparse if fastparse.AVAILABLE else None
 
 

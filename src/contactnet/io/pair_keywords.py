@@ -13,7 +13,7 @@ import difflib
 import re
 from collections.abc import Sequence
 
-from ..errors import ContactnetError
+from contactnet.errors import ContactnetError
 
 # LIGGGHTS 3.8.0 order (checked with the Debian binary: `pos id force delta` gives 13 columns,
 # `delta pos` gives pos first, no keyword at all gives 25). `history` has as many values as

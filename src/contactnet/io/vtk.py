@@ -25,11 +25,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ContactnetError, locate
-from .dump_text import (PendingFrame, RowLocator, TruncatedFrame, build_atom_frame, build_contact_frame,
+from contactnet.errors import ContactnetError, locate
+from contactnet.io.dump_text import (PendingFrame, RowLocator, TruncatedFrame, build_atom_frame, build_contact_frame,
                         open_binary, timestep_from_name, token_problem)
-from .frames import AtomFrame, ContactFrame
-from .pair_keywords import PAIR_KEYWORD_COLUMNS
+from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.io.pair_keywords import PAIR_KEYWORD_COLUMNS
 
 VTK_SUFFIXES = (".vtk", ".vtu", ".vtp")
 _FIX_VTK = "the file is damaged or not a LIGGGHTS VTK dump; regenerate it"

@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_path
-from ..errors import ContactnetError
-from .frames import AtomFrame, ContactFrame
-from .pair_keywords import PAIR_KEYWORD_COLUMNS, normalize_keywords, pair_columns
+from contactnet.atomic import atomic_path
+from contactnet.errors import ContactnetError
+from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.io.pair_keywords import PAIR_KEYWORD_COLUMNS, normalize_keywords, pair_columns
 
 DEFAULT_ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz",
                         "omegax", "omegay", "omegaz", "radius")

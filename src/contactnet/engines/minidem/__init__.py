@@ -1,6 +1,6 @@
 """The built-in mini DEM: an engine independent of LIGGGHTS that shares only the equations.
 
-It reads the same Case, takes its numbers from contactnet.parameters/physics, and writes the
+It reads the same Case, takes its numbers from contactnet.physics.parameters/physics, and writes the
 same run folder as the LIGGGHTS engine (run.json, scene.json, a log, LIGGGHTS-format dumps),
 so the analysis cannot tell the two apart. Entry point: `run(case, params, out_dir)`.
 """
@@ -13,18 +13,18 @@ from pathlib import Path
 
 import numpy as np
 
-from ... import __version__
-from ...case import Case
-from ...io.frames import AtomFrame
-from ...parameters import CaseParameters, output_every_steps
-from ...progress import RunProgress, estimated_steps
-from ...runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
-from .initial import OVERLAP_LIMIT_FRACTION, initial_state
-from .insertion import Inserter
-from .output import LOG_NAME, RunLog, write_frame
-from .scene import Scene, refuse_unsupported, scene_from_case
-from .simulation import Simulation
-from .state import State
+from contactnet import __version__
+from contactnet.case import Case
+from contactnet.io.frames import AtomFrame
+from contactnet.physics.parameters import CaseParameters, output_every_steps
+from contactnet.engines.progress import RunProgress, estimated_steps
+from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
+from contactnet.engines.minidem.initial_state import OVERLAP_LIMIT_FRACTION, initial_state
+from contactnet.engines.minidem.insertion import Inserter
+from contactnet.engines.minidem.output import LOG_NAME, RunLog, write_frame
+from contactnet.engines.minidem.scene import Scene, refuse_unsupported, scene_from_case
+from contactnet.engines.minidem.simulation import Simulation
+from contactnet.engines.minidem.state import State
 
 __all__ = ["run", "Scene", "Simulation", "State", "scene_from_case", "refuse_unsupported",
            "OVERLAP_LIMIT_FRACTION", "SCENE_JSON"]

@@ -17,11 +17,11 @@ from typing import Protocol
 
 import numpy as np
 
-from ...physics import ContactLaw
-from . import kernels
-from .neighbors import NeighborList
-from .state import State
-from .walls import Wall
+from contactnet.physics import ContactLaw
+from contactnet.engines.minidem import kernels
+from contactnet.engines.minidem.neighbors import NeighborList
+from contactnet.engines.minidem.state import State
+from contactnet.engines.minidem.walls import Wall
 
 
 @dataclass

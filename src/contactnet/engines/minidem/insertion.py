@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ...case import Case
-from ...parameters import CaseParameters, Geometry, centric_insert_every_steps
-from .state import State
+from contactnet.case import Case
+from contactnet.physics.parameters import CaseParameters, Geometry, centric_insert_every_steps
+from contactnet.engines.minidem.state import State
 
 # LIGGGHTS's default number of attempts to place one particle (fix insert: maxattempt 50)
 MAX_ATTEMPTS = 50

@@ -4,8 +4,8 @@ installed; they evaluate the same expressions element by element."""
 
 from __future__ import annotations
 
-from . import kernels
-from .state import State
+from contactnet.engines.minidem import kernels
+from contactnet.engines.minidem.state import State
 
 
 def half_kick(state: State, dt: float) -> None:

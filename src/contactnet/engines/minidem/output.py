@@ -8,10 +8,10 @@ from typing import TextIO
 
 import numpy as np
 
-from ...io.frames import AtomFrame, ContactFrame
-from ...runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
-from .forces import PairSnapshot
-from .state import State
+from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
+from contactnet.engines.minidem.forces import PairSnapshot
+from contactnet.engines.minidem.state import State
 
 LOG_NAME = "log.minidem"
 
@@ -39,7 +39,7 @@ def contact_frame(state: State, pairs: PairSnapshot | None) -> ContactFrame:
 def write_frame(run_dir: Path, state: State, pairs: PairSnapshot | None, box: np.ndarray,
                 dumps: tuple[str, ...]) -> None:
     """Write post/atoms_<step>.dump and/or post/pairs_<step>.dump for the current step."""
-    from ...io import write_atom_dump, write_contact_dump
+    from contactnet.io import write_atom_dump, write_contact_dump
     post = Path(run_dir) / POST_DIR
     post.mkdir(parents=True, exist_ok=True)
     if "atoms" in dumps:

@@ -5,14 +5,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ...case import Case
-from ...errors import ContactnetError, locate
-from ...parameters import CaseParameters, Geometry
-from ...physics import ContactLaw
-from .forces import ForceField, GravityTerm, PairContactTerm, TangentialHistory, Term, WallContactTerm
-from . import kernels
-from .neighbors import NeighborList
-from .walls import Wall, container_walls
+from contactnet.case import Case
+from contactnet.errors import ContactnetError, locate
+from contactnet.physics.parameters import CaseParameters, Geometry
+from contactnet.physics import ContactLaw
+from contactnet.engines.minidem.forces import ForceField, GravityTerm, PairContactTerm, TangentialHistory, Term, WallContactTerm
+from contactnet.engines.minidem import kernels
+from contactnet.engines.minidem.neighbors import NeighborList
+from contactnet.engines.minidem.walls import Wall, container_walls
 
 # Effects this engine computes; anything else a case lists is refused by name.
 IMPLEMENTED_EFFECTS = frozenset({"gravity", "walls", "friction", "tangential_damping"})

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from .forces import PairContactTerm
-from .integrator import drift, half_kick
-from .neighbors import NeighborList
-from .scene import Scene, build_force_field
-from .state import State
+from contactnet.engines.minidem.forces import PairContactTerm
+from contactnet.engines.minidem.integrator import drift, half_kick
+from contactnet.engines.minidem.neighbors import NeighborList
+from contactnet.engines.minidem.scene import Scene, build_force_field
+from contactnet.engines.minidem.state import State
 
 
 class Simulation:

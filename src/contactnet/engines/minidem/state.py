@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ...physics import sphere_mass
+from contactnet.physics import sphere_mass
 
 # Solid sphere: I = 2/5 m R^2 (LIGGGHTS fix nve/sphere uses the same INERTIA = 0.4).
 SPHERE_INERTIA_FACTOR = 0.4

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...parameters import Geometry
+from contactnet.physics.parameters import Geometry
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,9 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .case import Case
-from .io.frames import AtomFrame
-from .runrecord import RunRecord
+from contactnet.case import Case
+from contactnet.io.frames import AtomFrame
+from contactnet.engines.run_folder import RunRecord
 
 INITIAL_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius")
 
@@ -58,8 +58,8 @@ def explicit_case(base: Case, count: int, *, effects: Iterable[str] | None = Non
 
 def run_explicit(case: Case, particles: Particles, out_dir: Path, engine: str) -> RunRecord:
     """Write the initial particle file and run `case` from it in `out_dir` (replacing it)."""
-    from .engines import run_case
-    from .io import write_atom_dump
+    from contactnet.engines import run_case
+    from contactnet.io import write_atom_dump
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -71,7 +71,7 @@ def run_explicit(case: Case, particles: Particles, out_dir: Path, engine: str) -
 
 def atom_frames(run_dir: Path) -> list[AtomFrame]:
     """Every atom frame a run wrote, in time order, sorted by particle id."""
-    from .io import expand_paths, iter_atom_frames
+    from contactnet.io import expand_paths, iter_atom_frames
 
     paths = expand_paths([str(Path(run_dir) / "post" / "atoms_*.dump")])
     frames = sorted(iter_atom_frames(paths), key=lambda f: f.timestep)

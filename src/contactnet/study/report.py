@@ -16,11 +16,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .atomic import atomic_path, write_text_atomic
-from .runrecord import write_json_atomic
-from .study import find_setting, point_value, results_of_kind
-from .study_grid import PARAMETERS, Axis, Point, point_label, reference_setting, setting_of
-from .study_metrics import (FREE_NOISE_FACTOR, Verdict, judge, map_l1, pooled_pair_distance, pooled_seed_std,
+from contactnet.atomic import atomic_path, write_text_atomic
+from contactnet.engines.run_folder import write_json_atomic
+from contactnet.study.runner import find_setting, point_value, results_of_kind
+from contactnet.study.grid import PARAMETERS, Axis, Point, point_label, reference_setting, setting_of
+from contactnet.study.metrics import (FREE_NOISE_FACTOR, Verdict, judge, map_l1, pooled_pair_distance, pooled_seed_std,
                             profile_rms, relative_error)
 
 # Scalars of the analysis summary compared between settings: (column, summary key, label).

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .case import Case
-from .errors import ContactnetError
-from .io.frames import AtomFrame
-from .parameters import Geometry
+from contactnet.case import Case
+from contactnet.errors import ContactnetError
+from contactnet.io.frames import AtomFrame
+from contactnet.physics.parameters import Geometry
 
 # A settled packing presses into a wall by ~1e-3 R; 5 % of the smallest radius is far beyond
 # any real contact, so a sphere further out than that was not inside the container.
@@ -64,7 +64,7 @@ def inside_container(x: np.ndarray, radius: np.ndarray, geometry: Geometry, tole
 def _frame(source: str | Path | AtomFrame, case: Case) -> tuple[AtomFrame, str]:
     if isinstance(source, AtomFrame):
         return source, str(source.source) if source.source else "<initial particles>"
-    from .io import read_atoms   # imported late: reading dumps is not needed to load a case
+    from contactnet.io import read_atoms   # imported late: reading dumps is not needed to load a case
     return read_atoms([Path(source)], frame="last", radius=case.particles.radius), str(source)
 
 

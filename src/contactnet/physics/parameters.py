@@ -9,10 +9,10 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-from . import physics
-from .case import Case, expected_fill_height
-from .errors import ContactnetError, locate
-from .physics import ContactLaw, TimestepLimit
+from contactnet import physics
+from contactnet.case import Case, expected_fill_height
+from contactnet.errors import ContactnetError, locate
+from contactnet.physics import ContactLaw, TimestepLimit
 
 
 @dataclass(frozen=True)

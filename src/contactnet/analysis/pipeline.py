@@ -16,15 +16,15 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from . import export, plots
-from .contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
-from .errors import ContactnetError
-from .io.frames import AtomFrame, ContactFrame
-from .materials import RAPESEED, Material
-from .physics import ContactLaw, contact_law
-from .projection import ContactMap, angles, binning, cells, project
-from .runrecord import PAIR_KEYWORDS, is_run_folder, read_record
-from .stats import (Container, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
+from contactnet.analysis import export, plots
+from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
+from contactnet.errors import ContactnetError
+from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.case.materials import RAPESEED, Material
+from contactnet.physics import ContactLaw, contact_law
+from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
+from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
+from contactnet.analysis.stats import (Container, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
                     bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
                     theta_profile)
 
@@ -107,7 +107,7 @@ def default_pair_keywords(pair_files: list[Path]) -> list[str] | None:
 
 def split_inputs(paths: Sequence[str | Path]) -> tuple[list[Path], list[Path]]:
     """Expand files and patterns and sort them into atom dumps and pair dumps by content."""
-    from .io import expand_paths
+    from contactnet.io import expand_paths
 
     files = expand_paths(list(paths))
     atom_files = [p for p in files if dump_kind(p) == "atoms"]
@@ -133,7 +133,7 @@ def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | 
     both have is taken and a note says so (no common one is an error). An integer frame is a
     timestep both must have.
     """
-    from .io import check_consistent, iter_atom_frames, iter_contact_frames, read_atoms, read_contacts
+    from contactnet.io import check_consistent, iter_atom_frames, iter_contact_frames, read_atoms, read_contacts
 
     if not atom_files:
         raise ContactnetError("no atom dump among the inputs", ", ".join(map(str, pair_files)) or "<none>",
@@ -242,7 +242,7 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
     """
-    from .io import check_consistent
+    from contactnet.io import check_consistent
 
     notes = list(notes or [])
     if pairs is not None:
@@ -353,8 +353,8 @@ def analyze(paths: Sequence[str | Path], out_dir: str | Path | None, *, frame: s
 def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: Any) -> AnalysisResult:
     """Analyse a run folder: dump patterns, pair keywords, material, contact law and container
     come from its run.json (and the case text it records); out_dir defaults to run_dir/analysis."""
-    from .case import parse_case
-    from .parameters import contact_laws, geometry
+    from contactnet.case import parse_case
+    from contactnet.physics.parameters import contact_laws, geometry
 
     run_dir = Path(run_dir)
     record = read_record(run_dir)

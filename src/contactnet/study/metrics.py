@@ -15,8 +15,8 @@ from typing import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
 
-from . import stats
-from .projection import Binning, binning
+from contactnet.analysis import stats
+from contactnet.analysis.projection import Binning, binning
 
 # A setting differs from the reference when the difference exceeds this many seed-to-seed
 # noise units (the brief's rule; about a 95 % two-sided band for a normal scatter).

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .errors import ContactnetError
-from .io.frames import AtomFrame, ContactFrame
-from .physics import ContactLaw
+from contactnet.errors import ContactnetError
+from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.physics import ContactLaw
 
 CONTACT_SOURCES = ("auto", "pairs", "positions")
 FORCE_SOURCES = ("auto", "dump", "overlap")

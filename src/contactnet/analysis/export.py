@@ -21,11 +21,11 @@ import meshio
 import numpy as np
 import pandas as pd
 
-from .atomic import atomic_path
-from .contacts import ContactSet
-from .io.frames import AtomFrame
-from .projection import ContactMap
-from .runrecord import write_json_atomic
+from contactnet.atomic import atomic_path
+from contactnet.analysis.contacts import ContactSet
+from contactnet.io.frames import AtomFrame
+from contactnet.analysis.projection import ContactMap
+from contactnet.engines.run_folder import write_json_atomic
 
 MAPS_FILE = "maps.npz"
 SUMMARY_FILE = "summary.json"

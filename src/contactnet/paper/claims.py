@@ -22,8 +22,8 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 from scipy import stats as scipy_stats
 
-from .projection import ContactMap, binning, density_from_probability
-from .stats import row_solid_angle, theta_profile
+from contactnet.analysis.projection import ContactMap, binning, density_from_probability
+from contactnet.analysis.stats import row_solid_angle, theta_profile
 
 REPRODUCED = "reproduced"
 NOT_REPRODUCED = "not reproduced"

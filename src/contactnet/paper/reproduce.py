@@ -20,95 +20,20 @@ import os
 import platform
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-from . import claims as claims_mod
-from .case import Case, load_case
-from .errors import ContactnetError
-from .projection import ContactMap
-from .runrecord import is_run_folder, read_record, write_json_atomic
+from contactnet.paper import claims as claims_mod
+from contactnet.case import Case, load_case
+from contactnet.errors import ContactnetError
+from contactnet.analysis.projection import ContactMap
+from contactnet.engines.run_folder import is_run_folder, read_record, write_json_atomic
 
-PAPER_PARTICLES = 3000            # the paper's assembly size (PHYSICS.md)
-SETTLED = "settled"
-ANALYSIS_DIR = "analysis"
-MODULUS_VARIANT_SUFFIX = "_standard_modulus"
-# The paper's figure of each case (cuboid dispersed has none: it completes the grid).
-PAPER_FIGURE = {"cuboid_centric": "Fig. 4", "cuboid_in_volume": "Fig. 5", "cylinder_centric": "Fig. 6",
-                "cylinder_in_volume": "Fig. 7", "cylinder_dispersed": "Fig. 8",
-                "cuboid_dispersed": "(no figure in the paper)"}
-CASE_ORDER = ("cuboid_centric", "cuboid_in_volume", "cuboid_dispersed",
-              "cylinder_centric", "cylinder_in_volume", "cylinder_dispersed")
-
-
-@dataclass
-class PaperOptions:
-    """What to reproduce and how: the case folder, seeds, engine, processes, reuse."""
-
-    out_dir: Path
-    cases_dir: Path = Path("cases/paper")
-    seeds: int = 3
-    np: int = 1
-    engine: str = "auto"
-    rerun: bool = False
-    only: tuple[str, ...] = ()
-    modulus_case: str | None = "cuboid_in_volume"
-    modulus_seeds: int = 1
-    progress: bool = True
-    notes: tuple[str, ...] = ()     # free text for the report, e.g. why a case was not run
-    jobs: int = 1                   # runs at once, each in its own process (np LIGGGHTS ranks each)
-
-
-@dataclass
-class SeedRun:
-    """One analysed run: where it lives, its record, statistics and claim measures."""
-
-    case_name: str
-    seed_index: int
-    seed: int
-    run_dir: Path
-    analysis_dir: Path
-    status: str
-    wall_time: float | None
-    reused: bool
-    summary: dict[str, Any]
-    measures: claims_mod.RunMeasures | None
-    figure: Path | None
-    error: str = ""
-    processes: int = 1     # mpirun -np of the run (timings at different np are not comparable)
-
-
-@dataclass
-class CaseResult:
-    case: Case
-    runs: list[SeedRun] = field(default_factory=list)
-
-    @property
-    def name(self) -> str:
-        return self.case.name
-
-    @property
-    def scale(self) -> str:
-        n = self.case.particles.count
-        return "full-size" if n >= PAPER_PARTICLES else f"smoke-scale ({n} of {PAPER_PARTICLES} spheres)"
-
-    def measures(self) -> list[claims_mod.RunMeasures]:
-        return [r.measures for r in self.runs if r.measures is not None]
-
-
-@dataclass
-class PaperResult:
-    options: PaperOptions
-    cases: list[CaseResult]
-    variant: CaseResult | None
-    table: claims_mod.ClaimsTable
-    wall_time: float
-    machine: dict[str, Any]
-    comparison_figure: Path | None
-    not_run: list[str]
+from contactnet.paper.results import (ANALYSIS_DIR, CASE_ORDER, MODULUS_VARIANT_SUFFIX,
+                                      SETTLED, CaseResult, PaperOptions, PaperResult, SeedRun)
 
 
 # --------------------------------------------------------------------------- machine
@@ -201,7 +126,7 @@ def _figure_of(analysis_dir: Path) -> Path | None:
 
 def load_map(analysis_dir: Path) -> ContactMap:
     """The ContactMap of an analysis folder, from its maps.npz (export's file contract)."""
-    from .export import MAPS_FILE
+    from contactnet.analysis.export import MAPS_FILE
     path = Path(analysis_dir) / MAPS_FILE
     try:
         with np.load(path) as data:
@@ -212,7 +137,7 @@ def load_map(analysis_dir: Path) -> ContactMap:
 
 
 def _load_summary(analysis_dir: Path) -> dict[str, Any]:
-    from .export import SUMMARY_FILE
+    from contactnet.analysis.export import SUMMARY_FILE
     try:
         return json.loads((Path(analysis_dir) / SUMMARY_FILE).read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError):
@@ -222,7 +147,7 @@ def _load_summary(analysis_dir: Path) -> dict[str, Any]:
 def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
              run_case: Callable[..., Any], analyze_run: Callable[..., Any]) -> SeedRun:
     """Run (or reuse) and analyse seed k of a case; a failure is recorded, not raised."""
-    from .export import MAPS_FILE, SUMMARY_FILE
+    from contactnet.analysis.export import MAPS_FILE, SUMMARY_FILE
     seeded_case = seeded(case, k)
     run_dir = case_dir / f"seed{k}"
     analysis_dir = run_dir / ANALYSIS_DIR
@@ -291,8 +216,8 @@ def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: Paper
 def _default_backends() -> tuple[Callable[..., Any], Callable[..., Any]]:
     """The runner and the analysis, imported late: they are separate modules of the package."""
     try:
-        from .engines import run_case
-        from .analysis import analyze_run
+        from contactnet.engines import run_case
+        from contactnet.analysis.pipeline import analyze_run
     except ImportError as exc:
         raise ContactnetError(f"the runner or the analysis is not available: {exc}", "contactnet.engines",
                               "update the checkout: contactnet paper needs engines.run_case and "
@@ -305,9 +230,9 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
     """Run, analyse and judge every case; write figures, claims.json and report.html.
 
     `run_case` and `analyze_run` default to contactnet.engines.run_case and
-    contactnet.analysis.analyze_run (they are parameters so that a test can substitute them).
+    contactnet.analysis.pipeline.analyze_run (they are parameters so that a test can substitute them).
     """
-    from . import report
+    from contactnet.paper import report
     if run_case is None or analyze_run is None:
         default_run, default_analyze = _default_backends()
         run_case = run_case or default_run
@@ -365,7 +290,7 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
     "cases" is the list of case names (the table's columns); "runs" holds per case its scale,
     particles and, per seed, status, wall time and the measured values.
     """
-    from . import report
+    from contactnet.paper import report
     def case_entry(r: CaseResult) -> dict[str, Any]:
         return {"name": r.name, "scale": r.scale, "particles": r.case.particles.count,
                 "source": str(r.case.source) if r.case.source else None,

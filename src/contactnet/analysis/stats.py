@@ -27,10 +27,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .contacts import ContactSet
-from .errors import ContactnetError
-from .io.frames import AtomFrame
-from .projection import Binning, Cells, counts_map
+from contactnet.analysis.contacts import ContactSet
+from contactnet.errors import ContactnetError
+from contactnet.io.frames import AtomFrame
+from contactnet.analysis.projection import Binning, Cells, counts_map
 
 RATTLER_MIN_CONTACTS = 2
 CORE_MARGIN_IN_DIAMETERS = 2.0

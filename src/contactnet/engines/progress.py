@@ -11,8 +11,8 @@ import sys
 
 from tqdm import tqdm
 
-from .case import Case
-from .parameters import CaseParameters, release_height
+from contactnet.case import Case
+from contactnet.physics.parameters import CaseParameters, release_height
 
 
 class RunProgress:

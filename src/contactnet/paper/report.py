@@ -21,15 +21,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .atomic import atomic_path  # noqa: E402
-from .plots import PHI_TICKS, THETA_TICKS  # noqa: E402
-from .projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
-from .stats import theta_profile  # noqa: E402
+from contactnet.atomic import atomic_path  # noqa: E402
+from contactnet.analysis.plots import PHI_TICKS, THETA_TICKS  # noqa: E402
+from contactnet.analysis.projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
+from contactnet.analysis.stats import theta_profile  # noqa: E402
+from contactnet.paper.results import PAPER_FIGURE  # noqa: E402
 
 if TYPE_CHECKING:
-    from .paper import PaperResult
+    from contactnet.paper.results import PaperResult
 
-TEMPLATE_DIR = Path(__file__).with_name("report_templates")
+TEMPLATE_DIR = Path(__file__).with_name("templates")
 TEMPLATE = "report.html.j2"
 # Colour scale of the comparison sheet: the 99.5th percentile of all six maps' P, so that a few
 # very full cells (lattice spots) do not wash out the rest, and all maps share it.
@@ -143,7 +144,6 @@ STAT_KEYS = ("n_particles", "n_contacts", "coordination_number", "coordination_n
 
 def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
     """Everything the template shows, as plain values (paths relative to the report)."""
-    from .paper import PAPER_FIGURE
 
     def rel(path: Path | None) -> str | None:
         return os.path.relpath(path, out_dir) if path is not None else None

@@ -18,16 +18,16 @@ from pathlib import Path
 import jinja2
 import numpy as np
 
-from . import __version__ as _version
-from .atomic import write_text_atomic
-from .case import Case
-from .initial import InitialState, read_initial_state
-from .errors import ContactnetError, locate
-from .io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
-from .meshes import write_insertion_face
-from .physics import HERTZ_MODEL_MIN_RESTITUTION
-from .parameters import CaseParameters, centric_insert_every_steps, output_every_steps
-from .runrecord import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
+from contactnet import __version__ as _version
+from contactnet.atomic import write_text_atomic
+from contactnet.case import Case
+from contactnet.engines.initial_set import InitialState, read_initial_state
+from contactnet.errors import ContactnetError, locate
+from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
+from contactnet.engines.liggghts.meshes import write_insertion_face
+from contactnet.physics import HERTZ_MODEL_MIN_RESTITUTION
+from contactnet.physics.parameters import CaseParameters, centric_insert_every_steps, output_every_steps
+from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
 
 DECK_NAME = "in.deck"
 INITIAL_DATA_NAME = "initial.data"
@@ -53,12 +53,12 @@ class RenderedDeck:
 
 def templates_dir() -> Path:
     """The directory of the Jinja templates: $CONTACTNET_TEMPLATES, else the checkout's
-    liggghts_templates/ (three levels above this file: src/contactnet/deck.py), else the copy
-    a wheel installs next to this file (pyproject maps it to contactnet/liggghts_templates)."""
+    liggghts_templates/ (two levels above the package: src/contactnet/), else the copy a wheel
+    installs inside the package (pyproject maps it to contactnet/liggghts_templates)."""
     env = os.environ.get(TEMPLATES_ENV)
     candidates = [Path(env)] if env else []
-    here = Path(__file__).resolve().parent
-    candidates += [here.parents[1] / "liggghts_templates", here / "liggghts_templates"]
+    package = Path(__file__).resolve().parents[2]   # src/contactnet/engines/liggghts/deck.py
+    candidates += [package.parents[1] / "liggghts_templates", package / "liggghts_templates"]
     for c in candidates:
         if (c / "base.deck.j2").is_file():
             return c

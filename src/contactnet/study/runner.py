@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from .case import Case
-from .errors import ContactnetError
-from .runrecord import write_json_atomic
-from .study_grid import (Axis, Point, apply_point, expand_grid, point_key, point_label, reference_setting,
+from contactnet.case import Case
+from contactnet.errors import ContactnetError
+from contactnet.engines.run_folder import write_json_atomic
+from contactnet.study.grid import (Axis, Point, apply_point, expand_grid, point_key, point_label, reference_setting,
                          setting_of)
 
 RESULT_JSON = "result.json"
@@ -88,8 +88,8 @@ def _base_result(task: Task, case: Case) -> dict:
 
 
 def _run_packing(task: Task, case: Case, engine: str) -> dict:
-    from .analysis import analyze_run
-    from .engines import run_case
+    from contactnet.analysis.pipeline import analyze_run
+    from contactnet.engines import run_case
 
     result, pc = _base_result(task, case)
     run_dir, analysis_dir = task.folder / "run", task.folder / "analysis"
@@ -123,7 +123,7 @@ def _run_packing(task: Task, case: Case, engine: str) -> dict:
 
 
 def _run_collision(task: Task, case: Case, engine: str) -> dict:
-    from .study_collision import measure_collision
+    from contactnet.study.collision import measure_collision
 
     result, pc = _base_result(task, case)
     t0 = time.perf_counter()

@@ -8,7 +8,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from .atomic import atomic_path
+from contactnet.atomic import atomic_path
 
 # A disc is a fan of this many triangles: its area is within 0.3 % of the circle's,
 # (n/2pi) sin(2pi/n) = 0.9971 for n = 48, close enough for a stream's footprint.

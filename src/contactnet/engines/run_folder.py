@@ -15,8 +15,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .atomic import write_text_atomic
-from .errors import ContactnetError
+from contactnet.atomic import write_text_atomic
+from contactnet.errors import ContactnetError
 
 RUN_JSON = "run.json"
 POST_DIR = "post"

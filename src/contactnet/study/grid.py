@@ -17,11 +17,11 @@ from typing import Any
 
 from scipy.optimize import brentq
 
-from . import physics
-from .case import CONTACT_MODELS, Case
-from .errors import ContactnetError
-from .materials import Material
-from .parameters import CaseParameters, contact_laws, derive, largest_impact_speed
+from contactnet import physics
+from contactnet.case import CONTACT_MODELS, Case
+from contactnet.errors import ContactnetError
+from contactnet.case.materials import Material
+from contactnet.physics.parameters import CaseParameters, contact_laws, derive, largest_impact_speed
 
 # The parameters a study can vary, in the order they appear in labels and tables.
 PARAMETERS: tuple[str, ...] = ("timestep", "stiffness", "model", "seed")

@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import physics
-from .case import Case
-from .errors import ContactnetError
-from .parameters import derive
-from .study_metrics import relative_error
-from .study_scenes import atom_frames, explicit_case, head_on, pair_gap, run_explicit
+from contactnet import physics
+from contactnet.case import Case
+from contactnet.errors import ContactnetError
+from contactnet.physics.parameters import derive
+from contactnet.study.metrics import relative_error
+from contactnet.study.scenes import atom_frames, explicit_case, head_on, pair_gap, run_explicit
 
 # Surface gap at the start, in radii: small, so the approach costs few steps, yet larger than
 # one step of relative motion at the time steps a study uses (0.35 t_R x 1 m/s ~ 0.01 R).

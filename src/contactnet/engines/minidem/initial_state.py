@@ -1,4 +1,4 @@
-"""The mini DEM's start from an initial particle set (contactnet.initial reads and checks it for
+"""The mini DEM's start from an initial particle set (contactnet.engines.initial_set reads and checks it for
 both engines). The mini DEM refuses in addition an overlap deeper than OVERLAP_LIMIT_FRACTION of
 the smaller radius, which LIGGGHTS resolves (tests/test_stability.py) and the mini DEM would
 launch apart with an energy it was not written to handle. Offending particles are named by id."""
@@ -9,13 +9,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ...case import Case
-from ...errors import ContactnetError
-from ...initial import InitialState, ids_text, read_initial_state
-from ...io.frames import AtomFrame
-from ...parameters import Geometry
-from .neighbors import cell_list_pairs
-from .state import State
+from contactnet.case import Case
+from contactnet.errors import ContactnetError
+from contactnet.engines.initial_set import InitialState, ids_text, read_initial_state
+from contactnet.io.frames import AtomFrame
+from contactnet.physics.parameters import Geometry
+from contactnet.engines.minidem.neighbors import cell_list_pairs
+from contactnet.engines.minidem.state import State
 
 # A settled Kuwabara-Kono packing overlaps by ~1e-3 R (static_overlap under a few weights);
 # 5 % of the smaller radius is far beyond any real contact and would launch the pair apart.
@@ -37,7 +37,7 @@ def check_overlaps(initial: InitialState) -> None:
 
 
 def initial_state(source: str | Path | AtomFrame, case: Case, geometry: Geometry) -> State:
-    """A State from an initial particle set, checked by contactnet.initial and check_overlaps."""
+    """A State from an initial particle set, checked by contactnet.engines.initial_set and check_overlaps."""
     initial = read_initial_state(source, case, geometry)
     check_overlaps(initial)
     return State.spheres(initial.positions, initial.radii, case.particles.material.density,

@@ -16,12 +16,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..case import Case
-from ..deck import render_deck
-from ..errors import ContactnetError, locate
-from ..parameters import CaseParameters
-from ..progress import RunProgress, estimated_steps
-from ..runrecord import POST_DIR, RunRecord, write_record
+from contactnet.case import Case
+from contactnet.engines.liggghts.deck import render_deck
+from contactnet.errors import ContactnetError, locate
+from contactnet.physics.parameters import CaseParameters
+from contactnet.engines.progress import RunProgress, estimated_steps
+from contactnet.engines.run_folder import POST_DIR, RunRecord, write_record
 
 BINARY_ENV = "CONTACTNET_LIGGGHTS"
 LOG_NAME = "log.liggghts"

@@ -25,8 +25,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from .atomic import atomic_path  # noqa: E402
-from .projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
+from contactnet.atomic import atomic_path  # noqa: E402
+from contactnet.analysis.projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
 
 BAR_CELL_DEG = 10.0
 COLOUR_PERCENTILE = 99.0

@@ -1,0 +1,159 @@
+"""The case model: a scene (container, filling, particles, contact, numerics, effects, output)
+as frozen dataclasses, with the geometry a case implies (capacity, expected fill height).
+The reader that builds a `Case` from a TOML file is `contactnet.case.reader`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from contactnet.case.materials import Material
+
+CONTAINER_SHAPES = ("cuboid", "cylinder")
+FILLING_METHODS = ("centric", "dispersed", "in_volume")
+CONTACT_MODELS = ("kuwabara_kono", "hertz_restitution")
+EFFECTS = ("gravity", "walls", "friction", "tangential_damping", "rolling_resistance")
+DUMP_KINDS = ("atoms", "pairs")
+# Densest random packing of equal spheres: a container holds at most this volume fraction.
+RANDOM_CLOSE_PACKING = 0.64
+# Fill-height estimate for a poured bed (random loose packing, PHYSICS.md 0.55-0.60).
+POURED_PACKING = 0.58
+# The largest case seed: LIGGGHTS refuses seeds above INT_MAX (2147483647); the margin leaves
+# room for the deck's three primes and for `contactnet paper`'s seed + 1000 k of hundreds of seeds.
+MAX_SEED = 2_147_000_000
+
+
+@dataclass(frozen=True)
+class Particles:
+    count: int
+    diameter: float
+    material: Material
+    friction: float
+    rolling_friction: float = 0.0
+
+    @property
+    def radius(self) -> float:
+        return self.diameter / 2.0
+
+    @property
+    def volume(self) -> float:
+        return math.pi / 6.0 * self.diameter ** 3
+
+    @property
+    def mass(self) -> float:
+        return self.volume * self.material.density
+
+
+@dataclass(frozen=True)
+class Walls:
+    material: Material
+    friction: float
+
+
+@dataclass(frozen=True)
+class Container:
+    """A flat-floored container, axis z, floor at z = 0, centred on x = y = 0.
+
+    width_in_diameters is the side of a cuboid's square base or a cylinder's diameter.
+    """
+
+    shape: str
+    width_in_diameters: float
+    height_in_diameters: float
+
+    def base_area(self, d: float) -> float:
+        w = self.width_in_diameters * d
+        return w * w if self.shape == "cuboid" else math.pi * w * w / 4.0
+
+    def volume(self, d: float) -> float:
+        return self.base_area(d) * self.height_in_diameters * d
+
+
+@dataclass(frozen=True)
+class Filling:
+    """How particles enter. centric: one by one on the axis; dispersed: a stream over
+    `stream_fraction` of the cross-section; in_volume: random positions below
+    `fill_height_in_diameters`, then released. Speeds in m/s, rate in particles per second."""
+
+    method: str
+    rate: float
+    drop_height_in_diameters: float
+    initial_speed: float
+    stream_fraction: float
+    fill_height_in_diameters: float
+
+
+@dataclass(frozen=True)
+class Contact:
+    model: str
+    effective_modulus: str
+    limit_force: bool
+    restitution_speed: float
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Time step (seconds, or a fraction of the Rayleigh time), neighbour skin, and when to stop.
+
+    A run is settled when every particle is inserted and the maximum particle speed is below
+    settle_max_speed (and the mean kinetic energy per particle below settle_kinetic_energy when
+    that is given), checked every check_interval of simulated time, up to max_time.
+    """
+
+    timestep: float | None
+    timestep_rayleigh_fraction: float | None
+    skin_in_diameters: float
+    settle_max_speed: float
+    settle_kinetic_energy: float | None
+    check_interval: float
+    max_time: float
+    allow_unstable_timestep: bool
+
+
+@dataclass(frozen=True)
+class Output:
+    dumps: tuple[str, ...]
+    every: float | None      # simulated seconds between frames; None: the final frame only
+    vtk: bool
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    description: str
+    seed: int
+    particles: Particles
+    walls: Walls
+    container: Container
+    filling: Filling
+    contact: Contact
+    numerics: Numerics
+    effects: frozenset[str]
+    gravity: float
+    output: Output
+    source: Path | None = None
+    text: str = field(default="", repr=False, compare=False)
+
+    def has(self, effect: str) -> bool:
+        return effect in self.effects
+
+    def with_changes(self, **sections: Any) -> "Case":
+        """A copy with whole sections or top-level fields replaced (used by studies)."""
+        return replace(self, **sections)
+
+
+
+
+def capacity(case: Case, packing_fraction: float = RANDOM_CLOSE_PACKING) -> int:
+    """How many particles fit in the container at `packing_fraction`."""
+    d = case.particles.diameter
+    return int(case.container.volume(d) * packing_fraction / case.particles.volume)
+
+
+def expected_fill_height(case: Case, packing_fraction: float = POURED_PACKING) -> float:
+    """Bed height [m] of the requested particles at a poured packing fraction."""
+    d = case.particles.diameter
+    return case.particles.count * case.particles.volume / (packing_fraction * case.container.base_area(d))
