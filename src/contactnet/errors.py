@@ -34,6 +34,17 @@ class ContactnetError(Exception):
         return "\n".join(parts)
 
 
+class SetupError(ContactnetError):
+    """The run could not start or could not keep its files: a missing or non-executable binary,
+    an unwritable or full disk, a folder held by another run. Nothing was learnt about the
+    case, so studies and reproductions retry such a point instead of caching it."""
+
+
+class RunError(ContactnetError):
+    """The solver ran and the case failed: a LIGGGHTS ERROR, an instability, particles lost,
+    energy growth. This is an outcome of the case; retrying the same case gives it again."""
+
+
 def locate(path: object, line: int | None = None, key: str | None = None,
            timestep: int | None = None) -> str:
     """Format a location as 'file, line N, key K, timestep T' with the parts that are known."""

@@ -145,8 +145,6 @@ class Case:
         return replace(self, **sections)
 
 
-
-
 def capacity(case: Case, packing_fraction: float = RANDOM_CLOSE_PACKING) -> int:
     """How many particles fit in the container at `packing_fraction`."""
     d = case.particles.diameter

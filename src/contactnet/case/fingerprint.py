@@ -1,0 +1,69 @@
+"""A case's identity: its normalised content (every value after defaults, nothing from the file's
+spelling) and a hash of it, plus the differences between two such contents in words.
+
+Two cases with equal hashes describe the same scene: a run made from one may stand for the
+other. The name, the description and the source file are labels, not content: they are left out
+of the hash, so renaming a case does not invalidate its runs, while any physical change does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from typing import Any
+
+from contactnet.case.model import Case
+
+# fields that label a case without changing what is simulated
+LABEL_FIELDS = ("name", "description", "source", "text")
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready form of a case value: dataclasses as dicts, sets sorted, floats exact (repr)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, (frozenset, set)):
+        return sorted(_plain(v) for v in value)
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in sorted(value.items())}
+    if isinstance(value, float):
+        # repr keeps every bit; inf/nan have no JSON literal
+        return repr(value) if not math.isfinite(value) else value
+    if hasattr(value, "__fspath__"):
+        return str(value)
+    return value
+
+
+def normalised_case(case: Case) -> dict[str, Any]:
+    """Every field of the case after defaults, as plain JSON values, labels left out."""
+    return {f.name: _plain(getattr(case, f.name)) for f in dataclasses.fields(case)
+            if f.name not in LABEL_FIELDS}
+
+
+def case_hash(case: Case) -> str:
+    """SHA-256 (first 16 hex digits) of the normalised case: equal for equal scenes."""
+    text = json.dumps(normalised_case(case), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(data, dict):
+        out: dict[str, Any] = {}
+        for k, v in data.items():
+            out.update(_flatten(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    return {prefix: data}
+
+
+def differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    """What changed between two normalised cases, one line per key: `particles.friction 0.3 → 0.9`."""
+    a, b = _flatten(old), _flatten(new)
+    lines = []
+    for key in sorted(set(a) | set(b)):
+        if a.get(key, "<absent>") != b.get(key, "<absent>"):
+            lines.append(f"{key} {a.get(key, '<absent>')} → {b.get(key, '<absent>')}")
+    return lines
