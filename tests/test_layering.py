@@ -15,17 +15,20 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
-# layer of each top-level subpackage or module of contactnet; equal layers may import each other
-# only within one subpackage (study and paper are peers and stay independent of each other)
-LAYERS = {
-    "__init__": 0, "errors": 0, "atomic": 0,
-    "case": 1, "io": 1,
-    "physics": 2,
-    "engines": 3,
-    "analysis": 4,
-    "study": 5, "paper": 5,
-    "commands": 6, "cli": 6,
-}
+def _load_layers() -> dict[str, int]:
+    """The layers as docs/architecture.md states them (docs/make_architecture.py holds them):
+    one definition serves the page and this contract. Equal layers may import each other only
+    within one package (study and paper are peers and stay independent of each other)."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("make_architecture", SRC.parent / "docs" / "make_architecture.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    layers = {unit: level for level, units in enumerate(module.LAYERS) for unit in units}
+    layers["__init__"] = 0
+    return layers
+
+
+LAYERS = _load_layers()
 
 
 def module_name(path: Path) -> str:
