@@ -1,0 +1,124 @@
+"""Contact and force anisotropies of a 3-D contact network and the stress–force–fabric relation.
+
+The directional distributions are expanded to second order (Rothenburg & Bathurst 1989; 3-D
+form of Ouadfel & Rothenburg 2001, as used by Guo & Zhao 2013):
+
+    E(n)    = (1/4π) [1 + a^c_ij n_i n_j]                     density of contact normals
+    f_n(n)  = f0 [1 + a^n_ij n_i n_j]                         mean normal force in direction n
+    f_t(n)  = f0 [a^t_ik n_k - (a^t_kl n_k n_l) n_i]          mean tangential force (⊥ n)
+
+with traceless symmetric a^c, a^n, a^t. Estimators from the contacts (each weighted by 1/(4π E)
+in the force tensors, so that a dense direction does not pass for a strong one):
+
+    φ_ij   = <n_i n_j>                                 a^c = 15/2 dev(φ)
+    χ^n_ij = <f_n n_i n_j / (1 + a^c:nn)>,  f0 = tr χ^n,  a^n = 15/2 dev(χ^n) / f0
+    χ^t_ij = <f_t,i n_j / (1 + a^c:nn)>,               a^t = 5 sym dev(χ^t) / f0
+
+The last factor follows from (1/4π)∮ f_t,i n_j dΩ = f0 (a^t_ij/3 - 2 a^t_ij/15) = f0 a^t_ij / 5
+(with (1/4π)∮ n_i n_j n_k n_l dΩ = (δ_ij δ_kl + δ_ik δ_jl + δ_il δ_jk)/15). The same integrals
+give the stress of a packing of N_c contacts of mean branch length l̄ in a volume V, to first
+order in the anisotropies (stress_force_fabric):
+
+    σ_ij = N_c l̄ f0 / (3 V) [δ_ij + 2/5 (a^c_ij + a^n_ij) + 3/5 a^t_ij]
+
+The scalar magnitude of each tensor is sqrt(2/3 a:a): for an axisymmetric
+a = a·diag(-1/2, -1/2, 1) it is a, the convention of the papers above. Each contact enters
+once; n and -n give the same tensors.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def deviator(tensor: np.ndarray) -> np.ndarray:
+    """The traceless part of a (3, 3) tensor."""
+    return tensor - np.trace(tensor) / 3.0 * np.eye(3)
+
+
+def magnitude(tensor: np.ndarray) -> float:
+    """sqrt(2/3 a:a) of a traceless tensor: a for a = a·diag(-1/2, -1/2, 1)."""
+    return float(np.sqrt(2.0 / 3.0 * np.sum(tensor * tensor)))
+
+
+@dataclass(frozen=True)
+class Anisotropy:
+    """One anisotropy tensor: (3, 3) traceless `tensor`, its scalar `magnitude`, eigenvalues in
+    ascending order and the unit eigenvectors as columns (`directions[:, -1]` is the major one)."""
+
+    tensor: np.ndarray
+    magnitude: float
+    eigenvalues: np.ndarray
+    directions: np.ndarray
+
+    @classmethod
+    def of(cls, tensor: np.ndarray) -> "Anisotropy":
+        sym = 0.5 * (tensor + tensor.T)
+        values, vectors = np.linalg.eigh(sym)
+        return cls(sym, magnitude(sym), values, vectors)
+
+    def to_json(self) -> dict:
+        return {"tensor": self.tensor.tolist(), "magnitude": self.magnitude,
+                "eigenvalues": self.eigenvalues.tolist(), "major_direction": self.directions[:, -1].tolist()}
+
+
+@dataclass(frozen=True)
+class NetworkAnisotropy:
+    """a^c, a^n, a^t of a set of contacts and the mean normal force f0 [N] of the expansion.
+    An empty or force-less set gives NaN-free zeros with `n_contacts` telling why."""
+
+    n_contacts: int
+    f0: float
+    contact: Anisotropy
+    normal_force: Anisotropy
+    tangential_force: Anisotropy
+
+    def to_json(self) -> dict:
+        return {"n_contacts": self.n_contacts, "f0": self.f0, "a_c": self.contact.to_json(),
+                "a_n": self.normal_force.to_json(), "a_t": self.tangential_force.to_json()}
+
+
+_ZERO = Anisotropy.of(np.zeros((3, 3)))
+
+
+def _quadratic(a: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """a_ij n_i n_j for each normal."""
+    return np.einsum("ci,ij,cj->c", normals, a, normals)
+
+
+def network_anisotropy(normals: np.ndarray, normal_force: np.ndarray | None = None,
+                       tangential_force: np.ndarray | None = None) -> NetworkAnisotropy:
+    """a^c, a^n, a^t of contacts with unit `normals` (M, 3), normal force magnitudes (M,) and
+    tangential force vectors (M, 3) (perpendicular to n; None for frictionless or unknown)."""
+    normals = np.asarray(normals, dtype=float).reshape(-1, 3)
+    m = normals.shape[0]
+    if m == 0:
+        return NetworkAnisotropy(0, 0.0, _ZERO, _ZERO, _ZERO)
+    fabric = normals.T @ normals / m
+    a_c = 7.5 * deviator(fabric)
+    if normal_force is None or not np.all(np.isfinite(normal_force)):
+        return NetworkAnisotropy(m, 0.0, Anisotropy.of(a_c), _ZERO, _ZERO)
+    # 1 + a^c:nn is the contact density relative to isotropy; it stays positive for a^c of a
+    # real distribution but a second-order fit can dip below zero for extreme fabrics
+    weight = 1.0 / np.maximum(1.0 + _quadratic(a_c, normals), 1e-3)
+    fn = np.asarray(normal_force, dtype=float)
+    chi_n = np.einsum("c,ci,cj->ij", fn * weight, normals, normals) / m
+    f0 = float(np.trace(chi_n))
+    if f0 <= 0.0:
+        return NetworkAnisotropy(m, 0.0, Anisotropy.of(a_c), _ZERO, _ZERO)
+    a_n = 7.5 * deviator(chi_n) / f0
+    a_t = np.zeros((3, 3))
+    if tangential_force is not None:
+        ft = np.asarray(tangential_force, dtype=float).reshape(-1, 3)
+        chi_t = np.einsum("c,ci,cj->ij", weight, ft, normals) / m
+        a_t = 5.0 * deviator(0.5 * (chi_t + chi_t.T)) / f0
+    return NetworkAnisotropy(m, f0, Anisotropy.of(a_c), Anisotropy.of(a_n), Anisotropy.of(a_t))
+
+
+def stress_force_fabric(anisotropy: NetworkAnisotropy, mean_branch_length: float, volume: float) -> np.ndarray:
+    """σ (3, 3) [Pa] predicted from the anisotropies: N_c l̄ f0/(3V) [δ + 2/5(a^c + a^n) + 3/5 a^t]."""
+    a = anisotropy
+    scale = a.n_contacts * mean_branch_length * a.f0 / (3.0 * volume)
+    return scale * (np.eye(3) + 0.4 * (a.contact.tensor + a.normal_force.tensor) + 0.6 * a.tangential_force.tensor)
