@@ -1,0 +1,119 @@
+"""The contact-network measures of one frame, for the whole bed, its bulk and its wall layer:
+contact and force anisotropies with the stress–force–fabric check, the Love–Weber stress and
+Janssen's K over the height, strong and weak networks, local bond order and the rotational
+power spectrum of the normals. Inputs are arrays, so that any contact source serves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from contactnet.analysis.anisotropy import NetworkAnisotropy, network_anisotropy, stress_force_fabric
+from contactnet.analysis.networks import ForceNetworks, force_networks
+from contactnet.analysis.order import BondOrder, PowerSpectrum, bond_order, normal_power_spectrum
+from contactnet.analysis.regions import Region, base_area, bed_regions
+from contactnet.analysis.stress import StressLayer, janssen_ratio, layer_profile, love_weber, principal
+
+# the ordering of a flat wall reaches a few diameters into a packing (PHYSICS.md: "near a wall
+# the density oscillates over a few diameters")
+DEFAULT_WALL_LAYER_IN_DIAMETERS = 3.0
+STRESS_LAYER_IN_DIAMETERS = 2.0
+
+
+def _matrix(a: np.ndarray) -> list[list[float]]:
+    return np.nan_to_num(a).tolist()
+
+
+@dataclass(frozen=True)
+class RegionMeasures:
+    """The measures of one region of the bed."""
+
+    region: str
+    volume: float
+    n_contacts: int
+    anisotropy: NetworkAnisotropy
+    stress: np.ndarray               # Love–Weber, directly summed [Pa]
+    stress_principal: np.ndarray     # ascending [Pa]
+    janssen_ratio: float
+    stress_predicted: np.ndarray     # from the anisotropies (stress–force–fabric) [Pa]
+    sff_difference: float            # max |predicted - direct| / mean direct stress; NaN when unstressed
+    networks: ForceNetworks
+
+    def to_json(self) -> dict:
+        def clean(v: float) -> float | None:
+            return float(v) if np.isfinite(v) else None
+        return {"region": self.region, "volume": self.volume, "n_contacts": self.n_contacts,
+                "anisotropy": self.anisotropy.to_json(), "stress": _matrix(self.stress),
+                "stress_principal": np.nan_to_num(self.stress_principal).tolist(),
+                "janssen_ratio": clean(self.janssen_ratio), "stress_predicted": _matrix(self.stress_predicted),
+                "stress_force_fabric_difference": clean(self.sff_difference), "networks": self.networks.to_json()}
+
+
+@dataclass(frozen=True)
+class NetworkMeasures:
+    """Every measure of one frame: per region, the stress profile, bond order and spectrum."""
+
+    wall_layer: float
+    regions: dict[str, RegionMeasures]
+    stress_layers: list[StressLayer]
+    order: BondOrder
+    spectrum: PowerSpectrum
+    notes: list[str] = field(default_factory=list)
+
+    def to_json(self) -> dict:
+        return {"wall_layer": self.wall_layer, "regions": {k: v.to_json() for k, v in self.regions.items()},
+                "stress_layers": [layer.to_json() for layer in self.stress_layers],
+                "bond_order": self.order.to_json(), "normal_power_spectrum": self.spectrum.to_json(),
+                "notes": list(self.notes)}
+
+
+def _region_measures(region: Region, normals, normal_force, tangential, force_on_j, branch) -> RegionMeasures:
+    inside = region.inside
+    n = normals[inside]
+    anisotropy = network_anisotropy(n, normal_force[inside], tangential[inside])
+    volume = region.volume
+    if volume > 0.0 and inside.any():
+        sigma = love_weber(force_on_j[inside], branch[inside], volume)
+        mean_length = float(np.linalg.norm(branch[inside], axis=1).mean())
+        predicted = stress_force_fabric(anisotropy, mean_length, volume)
+    else:
+        sigma = predicted = np.zeros((3, 3))
+    scale = float(np.trace(sigma) / 3.0)
+    difference = float(np.max(np.abs(predicted - sigma)) / scale) if scale > 0.0 else float("nan")
+    terms = np.einsum("ci,cj->cij", force_on_j[inside], branch[inside])
+    return RegionMeasures(region.name, volume, int(inside.sum()), anisotropy, sigma,
+                          principal(sigma)[0], janssen_ratio(sigma), predicted, difference,
+                          force_networks(n, normal_force[inside], terms))
+
+
+def network_measures(*, n_particles: int, index_i: np.ndarray, index_j: np.ndarray, normals: np.ndarray,
+                     branch: np.ndarray, midpoints: np.ndarray, force_on_j: np.ndarray | None,
+                     normal_force: np.ndarray, container: Any, bed_top: float, diameter: float,
+                     wall_layer_in_diameters: float = DEFAULT_WALL_LAYER_IN_DIAMETERS) -> NetworkMeasures:
+    """All measures of one frame's M contacts: particle indices (M,), unit normals i -> j (M, 3),
+    branch vectors (M, 3), midpoints (M, 3), the force on j from i (M, 3; None when only normal
+    magnitudes are known, then f_n n is used and tangential measures are zero), normal force
+    magnitudes (M,), the container geometry, the bed's top [m] and the mean diameter [m]."""
+    notes: list[str] = []
+    normals = np.asarray(normals, dtype=float).reshape(-1, 3)
+    normal_force = np.nan_to_num(np.asarray(normal_force, dtype=float), nan=0.0)
+    if force_on_j is None:
+        force_on_j = normal_force[:, None] * normals
+        notes.append("no force vectors in the data: stresses use the normal forces alone, a_t is 0")
+    force_on_j = np.asarray(force_on_j, dtype=float).reshape(-1, 3)
+    tangential = force_on_j - np.einsum("ci,ci->c", force_on_j, normals)[:, None] * normals
+    if len(normals) == 0:
+        notes.append("no contacts: every measure is zero")
+    layer = wall_layer_in_diameters * diameter
+    regions = bed_regions(midpoints, container, bed_top, layer)
+    per_region = {name: _region_measures(region, normals, normal_force, tangential, force_on_j, branch)
+                  for name, region in regions.items()}
+    step = STRESS_LAYER_IN_DIAMETERS * diameter
+    height = max(bed_top - container.floor_z, step)
+    edges = container.floor_z + np.arange(0.0, height + step, step)
+    layers = layer_profile(force_on_j, branch, midpoints, base_area(container), edges)
+    order = bond_order(n_particles, index_i, index_j, branch, "contacts")
+    return NetworkMeasures(layer, per_region, layers, order, normal_power_spectrum(normals), notes)
