@@ -64,7 +64,7 @@ def test_measures_of_a_vertically_loaded_lattice():
     vertical = np.abs(normals[:, 2]) > 0.5
     fn = np.where(vertical, force, 0.0)
     box = Box("cuboid", (0.0, 0.0), (cells * d / 2, cells * d / 2), 0.0)
-    m = network_measures(n_particles=len(points), index_i=i, index_j=j, normals=normals, branch=bond,
+    m = network_measures(positions=points, normals=normals, branch=bond,
                          midpoints=0.5 * (points[i] + points[j]), force_on_j=fn[:, None] * normals,
                          normal_force=fn, container=box, bed_top=cells * d, diameter=d,
                          wall_layer_in_diameters=1.0)
@@ -88,7 +88,7 @@ def test_measures_of_a_vertically_loaded_lattice():
 
 def test_an_empty_network_gives_zeros_and_says_so():
     box = Box("cylinder", (0.0, 0.0), (0.01, 0.01), 0.0)
-    m = network_measures(n_particles=3, index_i=np.zeros(0, int), index_j=np.zeros(0, int),
+    m = network_measures(positions=np.array([[0, 0, 0.001], [0.005, 0, 0.001], [0, 0.005, 0.001]]),
                          normals=np.zeros((0, 3)), branch=np.zeros((0, 3)), midpoints=np.zeros((0, 3)),
                          force_on_j=None, normal_force=np.zeros(0), container=box, bed_top=0.004, diameter=0.002)
     data = m.to_json()
@@ -96,3 +96,21 @@ def test_an_empty_network_gives_zeros_and_says_so():
     import json
     text = json.dumps(data, allow_nan=False)    # NaN-free: json refuses NaN with allow_nan=False
     assert "regions" in text
+
+
+def test_the_measures_figure_is_drawn_for_a_lattice_and_for_an_empty_network(tmp_path):
+    from contactnet.analysis.measure_plots import measures_figure
+    d, cells = 0.002, 4
+    points = (np.array([[i, j, k] for i in range(cells) for j in range(cells) for k in range(cells)], float) + 0.5) * d
+    i, j, bond = neighbours_within(points, 1.01 * d)
+    fn = np.linspace(0.1, 2.0, len(bond))
+    box = Box("cuboid", (cells * d / 2, cells * d / 2), (cells * d / 2, cells * d / 2), 0.0)
+    full = network_measures(positions=points, normals=bond / d, branch=bond, midpoints=0.5 * (points[i] + points[j]),
+                            force_on_j=None, normal_force=fn, container=box, bed_top=cells * d, diameter=d)
+    empty = network_measures(positions=points, normals=np.zeros((0, 3)), branch=np.zeros((0, 3)),
+                             midpoints=np.zeros((0, 3)), force_on_j=None, normal_force=np.zeros(0),
+                             container=box, bed_top=cells * d, diameter=d)
+    for name, m, f in (("full", full, fn), ("empty", empty, np.zeros(0))):
+        paths = measures_figure(m, f, tmp_path, footer="footer", stem=name)
+        assert [p.suffix for p in paths] == [".png", ".pdf"]
+        assert all(p.stat().st_size > 5000 for p in paths)

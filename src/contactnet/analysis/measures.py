@@ -13,7 +13,8 @@ import numpy as np
 
 from contactnet.analysis.anisotropy import NetworkAnisotropy, network_anisotropy, stress_force_fabric
 from contactnet.analysis.networks import ForceNetworks, force_networks
-from contactnet.analysis.order import BondOrder, PowerSpectrum, bond_order, normal_power_spectrum
+from contactnet.analysis.order import (NEIGHBOUR_CUTOFF_IN_DIAMETERS, BondOrder, PowerSpectrum, bond_order,
+                                      neighbours_within, normal_power_spectrum)
 from contactnet.analysis.regions import Region, base_area, bed_regions
 from contactnet.analysis.stress import StressLayer, janssen_ratio, layer_profile, love_weber, principal
 
@@ -89,14 +90,15 @@ def _region_measures(region: Region, normals, normal_force, tangential, force_on
                           force_networks(n, normal_force[inside], terms))
 
 
-def network_measures(*, n_particles: int, index_i: np.ndarray, index_j: np.ndarray, normals: np.ndarray,
+def network_measures(*, positions: np.ndarray, normals: np.ndarray,
                      branch: np.ndarray, midpoints: np.ndarray, force_on_j: np.ndarray | None,
                      normal_force: np.ndarray, container: Any, bed_top: float, diameter: float,
                      wall_layer_in_diameters: float = DEFAULT_WALL_LAYER_IN_DIAMETERS) -> NetworkMeasures:
-    """All measures of one frame's M contacts: particle indices (M,), unit normals i -> j (M, 3),
-    branch vectors (M, 3), midpoints (M, 3), the force on j from i (M, 3; None when only normal
-    magnitudes are known, then f_n n is used and tangential measures are zero), normal force
-    magnitudes (M,), the container geometry, the bed's top [m] and the mean diameter [m]."""
+    """All measures of one frame: particle centres (N, 3) and its M contacts' unit normals i -> j
+    (M, 3), branch vectors (M, 3), midpoints (M, 3), the force on j from i (M, 3; None when only
+    normal magnitudes are known, then f_n n is used and tangential measures are zero), normal
+    force magnitudes (M,); the container geometry, the bed's top [m] and the mean diameter [m].
+    Bond order uses the neighbours within NEIGHBOUR_CUTOFF_IN_DIAMETERS mean diameters."""
     notes: list[str] = []
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     normal_force = np.nan_to_num(np.asarray(normal_force, dtype=float), nan=0.0)
@@ -115,5 +117,8 @@ def network_measures(*, n_particles: int, index_i: np.ndarray, index_j: np.ndarr
     height = max(bed_top - container.floor_z, step)
     edges = container.floor_z + np.arange(0.0, height + step, step)
     layers = layer_profile(force_on_j, branch, midpoints, base_area(container), edges)
-    order = bond_order(n_particles, index_i, index_j, branch, "contacts")
+    cutoff = NEIGHBOUR_CUTOFF_IN_DIAMETERS * diameter
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    order = bond_order(len(positions), *neighbours_within(positions, cutoff),
+                       f"neighbours within {NEIGHBOUR_CUTOFF_IN_DIAMETERS:g} d")
     return NetworkMeasures(layer, per_region, layers, order, normal_power_spectrum(normals), notes)

@@ -11,11 +11,13 @@ For particle i with bonds b to its neighbours (unit vectors r̂_b):
 q4, q6, w6 = 0.19094, 0.57452, -0.01316 (FCC, 12 neighbours), 0.09722, 0.48476, -0.01244 (HCP),
 0.76376, 0.35355, 0.01316 (simple cubic, 6).
 
-A particle is called crystal-like when q6 ≥ CRYSTAL_Q6 (0.40, between HCP's 0.485 and the
-0.2–0.35 of random close packings of spheres with their 12 nearest neighbours) and then FCC- or
-HCP-like by the nearer of the two lattices in the (q4, q6) plane; otherwise disorder-like.
-Neighbours are the particle's contacts or all particles within a cutoff (for a packing, the first
-minimum of g(r), about 1.2–1.4 d); the result says which.
+A particle is called FCC- or HCP-like when q6 ≥ CRYSTAL_Q6 (0.40, between HCP's 0.485 and the
+0.2–0.35 of random close packings of spheres with their 12 nearest neighbours) and its (q4, q6)
+lies within REFERENCE_RADIUS of that lattice's point (the nearer one); otherwise disorder-like
+(which includes other orders, such as simple cubic). The references hold for the full shell of
+nearest neighbours, so the classification wants geometric neighbours within a cutoff (the first
+minimum of g(r), about 1.2–1.4 d, NEIGHBOUR_CUTOFF_IN_DIAMETERS by default), not contacts alone;
+the result says which neighbours it used.
 
 The spectrum S_l = sqrt(4π/(2l+1) Σ_m |<Y_lm(n)>|²) over the contact normals n and -n is 1 for
 l = 0, vanishes for odd l by the central symmetry, and for isotropic normals is of order the
@@ -33,6 +35,10 @@ import numpy as np
 from scipy.special import sph_harm_y
 
 CRYSTAL_Q6 = 0.40
+# half the distance between the FCC and HCP points in the (q4, q6) plane (0.13): a point nearer
+# than this to one of them is nearer to it than to the other by construction
+REFERENCE_RADIUS = 0.065
+NEIGHBOUR_CUTOFF_IN_DIAMETERS = 1.2
 LATTICE_Q4_Q6 = {"fcc": (0.19094, 0.57452), "hcp": (0.09722, 0.48476)}
 
 
@@ -135,8 +141,8 @@ def bond_order(n_particles: int, index_i: np.ndarray, index_j: np.ndarray, bond:
     crystal = has & (q6 >= CRYSTAL_Q6)
     d_fcc = np.hypot(q4 - LATTICE_Q4_Q6["fcc"][0], q6 - LATTICE_Q4_Q6["fcc"][1])
     d_hcp = np.hypot(q4 - LATTICE_Q4_Q6["hcp"][0], q6 - LATTICE_Q4_Q6["hcp"][1])
-    kind[crystal & (d_fcc <= d_hcp)] = "fcc"
-    kind[crystal & (d_fcc > d_hcp)] = "hcp"
+    kind[crystal & (d_fcc <= REFERENCE_RADIUS)] = "fcc"
+    kind[crystal & (d_hcp <= REFERENCE_RADIUS)] = "hcp"
     n_has = int(has.sum())
     fractions = {k: (float(np.sum(kind == k)) / n_has if n_has else 0.0) for k in ("fcc", "hcp", "disordered")}
     return BondOrder(q4, q6, w4, w6, counts.astype(np.int64), kind, fractions, neighbour_rule)
