@@ -6,12 +6,12 @@ total grows with it rather than overflowing.
 
 from __future__ import annotations
 
-import math
 import sys
 
 from tqdm import tqdm
 
 from contactnet.case import Case
+from contactnet.physics.bodies import free_fall_time
 from contactnet.physics.parameters import CaseParameters, release_height
 
 
@@ -55,6 +55,6 @@ def estimated_steps(case: Case, params: CaseParameters) -> int:
     the free-fall time, for the bounces) and SETTLE_ALLOWANCE; never more than max_steps."""
     height = release_height(case)
     g = case.gravity if case.has("gravity") else 0.0
-    fall = 2.0 * math.sqrt(2.0 * height / g) if g > 0 else 0.0
+    fall = 2.0 * free_fall_time(height, 0.0, g) if g > 0 else 0.0
     settle = int((fall + SETTLE_ALLOWANCE) / params.timestep)
     return min(params.max_steps, params.insertion_steps + settle)

@@ -11,7 +11,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from contactnet.physics.contact_law import (HERTZ_MODEL_MIN_RESTITUTION, HERTZ_TIME_PREFACTOR, ContactLaw,
-                                            hertz_contact_time, liggghts_hertz_force)
+                                            hertz_contact_time, kk_normal_force, liggghts_hertz_force)
 
 
 @dataclass(frozen=True)
@@ -79,7 +79,7 @@ def kuwabara_kono_collision(law: ContactLaw, impact_speed: float, limit_force: b
                             rtol: float = 1e-12) -> CollisionResult:
     """Head-on collision under the Kuwabara-Kono law of `law` (pair or wall)."""
     def force(x: float, v: float) -> float:
-        return law.k * x ** 1.5 + law.c * math.sqrt(x) * v
+        return float(kk_normal_force(law.k, law.c, x, v, False))    # signed: the integrator clips it
     scale = hertz_contact_time(law, impact_speed)
     return integrate_collision(law.M_star, force, impact_speed, scale, limit_force, rtol)
 

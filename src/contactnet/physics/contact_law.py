@@ -17,6 +17,7 @@ from typing import Callable, Literal
 import numpy as np
 
 from contactnet.case.materials import Material
+from contactnet.physics.bodies import sphere_mass
 
 ModulusFormula = Literal["paper", "standard"]
 
@@ -67,8 +68,47 @@ def effective_shear_modulus(mi: Material, mj: Material) -> float:
     return math.inf if inv == 0.0 else 1.0 / inv
 
 
-def sphere_mass(radius: float, density: float) -> float:
-    return 4.0 / 3.0 * math.pi * radius ** 3 * density
+# A spring force below this counts as none, so that the slip ratio mu|Fn|/|Ft| stays finite:
+# far below the force of any real contact (~1e-12 N for micrometre grains).
+_NO_FORCE = 1e-300
+
+
+def kk_normal_force(k, c, overlap, overlap_rate, limit_force):
+    """Kuwabara-Kono normal force F = k x^(3/2) + c x^(1/2) dx/dt, written once.
+
+    k [N m^-3/2], c [N s m^-3/2], overlap x [m] (a negative one counts as 0), overlap_rate
+    dx/dt [m/s] (> 0 while the bodies approach); with limit_force the force is clipped at 0
+    (LIGGGHTS limitForce: no attraction at the end of a damped contact). Only numpy ufuncs and
+    arithmetic, so the same function takes floats or arrays, and numba compiles it unchanged
+    (engines/minidem/kernels.py).
+    """
+    x = np.maximum(overlap, 0.0)
+    force = (k * x + c * overlap_rate) * np.sqrt(x)
+    if limit_force:
+        force = np.maximum(force, 0.0)
+    return force
+
+
+def mindlin_history_force(hx, hy, hz, tx, ty, tz, nx, ny, nz, dt, kt, gammat, friction, normal_force):
+    """One step of the tangential spring-slider of LIGGGHTS `tangential history`, written once.
+
+    The shear history h [m] grows by the relative tangential velocity t [m/s] times dt and is
+    turned into the tangent plane of the unit normal n; Ft = -kt h (kt [N/m] = kt_ij sqrt(R* x)).
+    Coulomb: when |Ft| exceeds friction |Fn| it is scaled back to that and h = -Ft/kt (the
+    spring slips); only a sticking contact adds the tangential damping -gammat t (gammat
+    [N s/m], 0 without tangential damping). Returns (Ftx, Fty, Ftz, hx, hy, hz), floats or
+    arrays alike: only ufuncs and arithmetic, so numba compiles the same function.
+    """
+    hx, hy, hz = hx + tx * dt, hy + ty * dt, hz + tz * dt
+    along = hx * nx + hy * ny + hz * nz
+    hx, hy, hz = hx - along * nx, hy - along * ny, hz - along * nz
+    spring = kt * np.sqrt(hx * hx + hy * hy + hz * hz)
+    coulomb = friction * np.abs(normal_force)
+    # 1 while sticking (coulomb/spring >= 1), the slip factor while sliding
+    ratio = np.minimum(1.0, coulomb / np.maximum(spring, _NO_FORCE))
+    damping = gammat * (spring <= coulomb)
+    hx, hy, hz = ratio * hx, ratio * hy, ratio * hz
+    return (-kt * hx - damping * tx, -kt * hy - damping * ty, -kt * hz - damping * tz, hx, hy, hz)
 
 
 @dataclass(frozen=True)
@@ -97,9 +137,7 @@ class ContactLaw:
 
     def normal_force(self, overlap, overlap_rate, limit_force: bool = True):
         """Kuwabara-Kono normal force for overlap x >= 0 and approach rate dx/dt (arrays allowed)."""
-        x = np.maximum(overlap, 0.0)
-        f = self.k * x ** 1.5 + self.c * np.sqrt(x) * overlap_rate
-        return np.maximum(f, 0.0) if limit_force else f
+        return kk_normal_force(self.k, self.c, overlap, overlap_rate, limit_force)
 
     def elastic_force(self, overlap):
         """The elastic part k x^1.5 only, as the paper computed forces from overlaps."""

@@ -1,5 +1,5 @@
-"""Time scales of a contact: the Rayleigh time, the stability limit of velocity Verlet on the
-stiffest contact mode, and free-fall kinematics."""
+"""Time scales of a contact: the Rayleigh time and the stability limit of velocity Verlet on
+the stiffest contact mode (free-fall kinematics are in physics.bodies)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,6 @@ from dataclasses import dataclass
 from contactnet.case.materials import Material
 from contactnet.physics.collision import kuwabara_kono_collision
 from contactnet.physics.contact_law import ContactLaw
-
-STANDARD_GRAVITY = 9.81
-
 
 def rayleigh_time(radius: float, material: Material) -> float:
     """t_R = pi R sqrt(rho/G) / (0.1631 nu + 0.8766), as LIGGGHTS's check/timestep/gran."""
@@ -85,8 +82,3 @@ def timestep_limit(laws: list[ContactLaw], material: Material, radius: float,
               f"factor {VERLET_SAFETY} covers several simultaneous contacts: dt_max = {limit:.4g} s "
               f"= {limit / t_r:.3f} t_R")
     return TimestepLimit(limit, t_r, impact_speed, omega, kind, reason)
-
-
-def free_fall_speed(height: float, initial_speed: float = 0.0, gravity: float = STANDARD_GRAVITY) -> float:
-    """Speed after falling `height` from `initial_speed`."""
-    return math.sqrt(initial_speed ** 2 + 2.0 * gravity * max(height, 0.0))

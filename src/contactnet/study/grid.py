@@ -15,13 +15,11 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
-from scipy.optimize import brentq
-
-from contactnet import physics
 from contactnet.case import CONTACT_MODELS, Case
 from contactnet.errors import ContactnetError
-from contactnet.case.materials import Material
-from contactnet.physics.parameters import CaseParameters, contact_laws, derive, largest_impact_speed
+from contactnet.physics.parameters import CaseParameters, derive, largest_impact_speed
+# the stiffness scaling is physics; the study re-exports it under its old names
+from contactnet.physics.stiffness_scaling import damping_for_restitution, scale_stiffness  # noqa: F401
 
 # The parameters a study can vary, in the order they appear in labels and tables.
 PARAMETERS: tuple[str, ...] = ("timestep", "stiffness", "model", "seed")
@@ -163,54 +161,6 @@ class PointCase:
     damping_factor: float      # factor applied to B (1 unless the stiffness was scaled)
     notes: tuple[str, ...]
     params: CaseParameters     # the derived numbers of `case` (its time step unchecked)
-
-
-def _scaled_material(m: Material, stiffness: float, damping: float) -> Material:
-    if m.is_rigid:
-        return m      # a rigid wall stays rigid: E* already takes the particle's modulus only
-    return replace(m, name=f"{m.name} E x{stiffness:g}", youngs_modulus=m.youngs_modulus * stiffness,
-                   bulk_viscosity=m.bulk_viscosity * damping)
-
-
-def scale_stiffness(case: Case, stiffness: float, damping: float) -> Case:
-    """The case with every deformable material's E multiplied by `stiffness` and B by `damping`."""
-    p, w = case.particles, case.walls
-    return case.with_changes(
-        particles=replace(p, material=_scaled_material(p.material, stiffness, damping)),
-        walls=replace(w, material=_scaled_material(w.material, stiffness, damping)))
-
-
-def _pair_law(case: Case):
-    # the law alone: a full derive would also integrate the time-step limit's collisions at
-    # every step of the root find below
-    return contact_laws(case)[0]
-
-
-def damping_for_restitution(case: Case, stiffness: float, impact_speed: float) -> float:
-    """The factor on B that keeps the particle-particle restitution at `impact_speed` when E is
-    multiplied by `stiffness`: a 1-D root find of physics.kuwabara_kono_collision in log B.
-
-    Restitution falls monotonically with B, so the bracket is widened by decades from B x1
-    until it holds the target. (Dimensional analysis says the answer is stiffness^0.6, since
-    e depends on c/k (k/m*)^(2/5) v^(1/5) alone; the tests check the root find against it.)
-    """
-    if stiffness == 1.0:
-        return 1.0
-    target = physics.kuwabara_kono_collision(_pair_law(case), impact_speed).restitution
-
-    def excess(log_b: float) -> float:
-        law = _pair_law(scale_stiffness(case, stiffness, 10.0 ** log_b))
-        return physics.kuwabara_kono_collision(law, impact_speed, rtol=1e-10).restitution - target
-
-    lo, hi = -1.0, 1.0
-    for _ in range(8):
-        if excess(lo) > 0 > excess(hi):
-            break
-        lo, hi = lo - 1.0, hi + 1.0
-    else:
-        raise ContactnetError(f"no damping keeps the restitution {target:.4g} at E x{stiffness:g}",
-                              "contactnet study --vary stiffness", "choose a stiffness factor nearer 1")
-    return 10.0 ** brentq(excess, lo, hi, xtol=1e-10)
 
 
 def apply_point(case: Case, point: Point) -> PointCase:

@@ -16,6 +16,7 @@ import numpy as np
 
 from contactnet.case import Case
 from contactnet.io.frames import AtomFrame
+from contactnet.physics.bodies import sphere_inertia, sphere_mass
 from contactnet.engines.run_folder import RunRecord
 
 INITIAL_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius")
@@ -91,11 +92,11 @@ def pair_gap(frame: AtomFrame, i: int = 0, j: int = 1) -> float:
 
 def kinetic_energy(frame: AtomFrame, density: float) -> float:
     """Translational plus rotational kinetic energy [J] of a frame (solid spheres)."""
-    m = 4.0 / 3.0 * np.pi * frame.radii ** 3 * density
+    m = sphere_mass(frame.radii, density)
     ke = 0.5 * np.sum(m * np.sum(frame.velocities ** 2, axis=1))
     if all(k in frame.columns for k in ("omegax", "omegay", "omegaz")):
         w = np.stack([frame.columns[k] for k in ("omegax", "omegay", "omegaz")], axis=1)
-        ke += 0.5 * np.sum(0.4 * m * frame.radii ** 2 * np.sum(w ** 2, axis=1))
+        ke += 0.5 * np.sum(sphere_inertia(m, frame.radii) * np.sum(w ** 2, axis=1))
     return float(ke)
 
 

@@ -1,8 +1,10 @@
 """Force terms of the mini DEM, composed per case (jax-md style): each effect is one small term
 that adds its forces and torques, and a case gets exactly the terms of the effects it lists.
 
-The contact law is LIGGGHTS `hertz/stiffness` with `tangential history`, taken from the
-ContactLaw numbers of `contactnet.physics` (kn_ij, kt_ij, gamman_ij, gammat_ij, friction):
+The contact law is LIGGGHTS `hertz/stiffness` with `tangential history`: the functions
+kk_normal_force and mindlin_history_force of `contactnet.physics.contact_law` (the numba
+kernels compile the same functions), with the ContactLaw numbers (kn_ij, kt_ij, gamman_ij,
+gammat_ij, friction):
     kn = kn_ij sqrt(R* d), gamman = gamman_ij M* sqrt(R* d), Fn = kn d - gamman vn
     (vn < 0 while approaching; Fn >= 0 with limitForce)
     shear += vtr dt, projected on the tangent plane; Ft = -kt shear, kt = kt_ij sqrt(R* d);
@@ -18,6 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from contactnet.physics import ContactLaw
+from contactnet.physics.contact_law import kk_normal_force, mindlin_history_force
 from contactnet.engines.minidem import kernels
 from contactnet.engines.minidem.neighbors import NeighborList
 from contactnet.engines.minidem.state import State
@@ -61,10 +64,10 @@ def _tangential_kinematics(vr: np.ndarray, n: np.ndarray, spin_arm: np.ndarray) 
 
 
 def normal_force(law: ContactLaw, c: Contacts, limit_force: bool) -> np.ndarray:
-    """Kuwabara-Kono normal force of each contact as LIGGGHTS hertz/stiffness computes it."""
-    poly = np.sqrt(c.r_eff * c.overlap)
-    fn = law.kn_ij * poly * c.overlap - law.gamman_ij * c.m_eff * poly * c.vn
-    return np.maximum(fn, 0.0) if limit_force else fn
+    """Kuwabara-Kono normal force of each contact as LIGGGHTS hertz/stiffness computes it:
+    k = kn_ij sqrt(R*), c = gamman_ij M* sqrt(R*) per contact (M*, R* of each pair), dx/dt = -vn."""
+    root_r = np.sqrt(c.r_eff)
+    return kk_normal_force(law.kn_ij * root_r, law.gamman_ij * c.m_eff * root_r, c.overlap, -c.vn, limit_force)
 
 
 class TangentialHistory:
@@ -76,24 +79,13 @@ class TangentialHistory:
 
     def apply(self, c: Contacts, fn: np.ndarray, shear: np.ndarray, dt: float) -> np.ndarray:
         """Update the shear history (C, 3) in place and return the tangential force on i (C, 3)."""
-        shear += c.vtr * dt
-        # rotate the history with the contact: remove what now points along the normal
-        shear -= _rowdot(shear, c.n)[:, None] * c.n
         poly = np.sqrt(c.r_eff * c.overlap)
-        kt = self.law.kt_ij * poly
-        ft = -kt[:, None] * shear
-        ft_shear = kt * np.sqrt(_rowdot(shear, shear))
-        ft_friction = self.law.friction * np.abs(fn)
-        slide = ft_shear > ft_friction       # implies ft_shear > 0: the ratio below is finite
-        if np.any(slide):
-            ratio = ft_friction[slide] / ft_shear[slide]
-            ft[slide] *= ratio[:, None]
-            shear[slide] = -ft[slide] / kt[slide][:, None]
-        if self.damping:
-            stick = ~slide
-            gammat = self.law.gammat_ij * c.m_eff[stick] * poly[stick]
-            ft[stick] -= gammat[:, None] * c.vtr[stick]
-        return ft
+        gammat = self.law.gammat_ij * c.m_eff * poly if self.damping else 0.0
+        ftx, fty, ftz, hx, hy, hz = mindlin_history_force(
+            shear[:, 0], shear[:, 1], shear[:, 2], c.vtr[:, 0], c.vtr[:, 1], c.vtr[:, 2],
+            c.n[:, 0], c.n[:, 1], c.n[:, 2], dt, self.law.kt_ij * poly, gammat, self.law.friction, fn)
+        shear[:, 0], shear[:, 1], shear[:, 2] = hx, hy, hz
+        return np.stack([ftx, fty, ftz], axis=1)
 
 
 class Term(Protocol):

@@ -18,6 +18,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from contactnet.case import Case
+from contactnet.physics.bodies import free_fall_time
 from contactnet.physics.parameters import CaseParameters, Geometry, centric_insert_every_steps
 from contactnet.engines.minidem.state import State
 
@@ -110,7 +111,7 @@ class Inserter:
             self.interval, self.per_event = centric_insert_every_steps(case, params), 1.0
         else:
             g = case.gravity if case.has("gravity") else 0.0
-            clear = _time_to_fall(self.region.z[1] - self.region.z[0], self.speed, g)
+            clear = free_fall_time(self.region.z[1] - self.region.z[0], self.speed, g)
             self.interval = max(1, math.ceil(clear / dt))
             self.per_event = case.filling.rate * self.interval * dt
         self._owed = 0.0
@@ -146,9 +147,3 @@ class Inserter:
 def _region(geometry: Geometry, radius: float) -> Region:
     return Region(geometry.insertion_shape, geometry.insertion_half_width, geometry.insertion_z, radius)
 
-
-def _time_to_fall(height: float, speed: float, g: float) -> float:
-    """Time for a particle starting down at `speed` to fall `height` under gravity g."""
-    if g <= 0.0:
-        return height / max(speed, 1e-3)
-    return (-speed + math.sqrt(speed * speed + 2.0 * g * height)) / g

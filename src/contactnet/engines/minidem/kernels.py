@@ -1,5 +1,6 @@
-"""Compiled (numba) loops of the contact terms: the same equations as the numpy code of
-forces.py, one pass over the pairs (or particles x walls) per step, for speed.
+"""Compiled (numba) loops of the contact terms: one pass over the pairs (or particles x walls)
+per step, for speed. The force law itself is not written here: it is the Python function of
+contactnet.physics.contact_law, compiled by numba, which forces.py's numpy code calls too.
 
 numba is optional: `AVAILABLE` says whether it imported, and forces.py falls back to its numpy
 code when it did not. The `tangential` and `damping` flags are compile-time-like switches: with
@@ -13,6 +14,8 @@ import math
 
 import numpy as np
 
+from contactnet.physics.contact_law import kk_normal_force, mindlin_history_force
+
 try:
     import numba
     AVAILABLE = True
@@ -25,49 +28,33 @@ def _jit(fn):
     return numba.njit(cache=True, fastmath=False)(fn) if AVAILABLE else fn
 
 
+# The contact law of contactnet.physics, compiled as it is written there.
+_kk_normal_force = _jit(kk_normal_force)
+_mindlin_history_force = _jit(mindlin_history_force)
+
+
 @_jit
 def _contact(nx, ny, nz, overlap, meff, reff, vrx, vry, vrz, sx, sy, sz,
              shear, k, kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt):
     """hertz/stiffness normal force and tangential history of one contact.
 
     (vrx, vry, vrz): relative velocity of the centres; (sx, sy, sz) = cri wi + crj wj.
+    LIGGGHTS's Fn = kn_ij sqrt(R* x) x - gamman_ij M* sqrt(R* x) vn is Kuwabara-Kono with
+    k = kn_ij sqrt(R*), c = gamman_ij M* sqrt(R*) and dx/dt = -vn.
     Returns (Fn, ftx, fty, ftz); shear[k] is updated in place."""
     vn = vrx * nx + vry * ny + vrz * nz
-    poly = math.sqrt(reff * overlap)
-    fn = kn_ij * poly * overlap - gamman_ij * meff * poly * vn
-    if limit and fn < 0.0:
-        fn = 0.0
+    root_r = math.sqrt(reff)
+    fn = _kk_normal_force(kn_ij * root_r, gamman_ij * meff * root_r, overlap, -vn, limit)
     ftx = fty = ftz = 0.0
     if tangential:
         # vtr = vr - vn n + n x (cri wi + crj wj)
         tx = vrx - vn * nx + (ny * sz - nz * sy)
         ty = vry - vn * ny + (nz * sx - nx * sz)
         tz = vrz - vn * nz + (nx * sy - ny * sx)
-        hx = shear[k, 0] + tx * dt
-        hy = shear[k, 1] + ty * dt
-        hz = shear[k, 2] + tz * dt
-        along = hx * nx + hy * ny + hz * nz
-        hx -= along * nx
-        hy -= along * ny
-        hz -= along * nz
-        kt = kt_ij * poly
-        ftx, fty, ftz = -kt * hx, -kt * hy, -kt * hz
-        ft_shear = kt * math.sqrt(hx * hx + hy * hy + hz * hz)
-        ft_friction = mu * abs(fn)
-        if ft_shear > ft_friction:
-            if ft_shear > 0.0:
-                ratio = ft_friction / ft_shear
-                ftx *= ratio
-                fty *= ratio
-                ftz *= ratio
-                hx, hy, hz = -ftx / kt, -fty / kt, -ftz / kt
-            else:
-                ftx = fty = ftz = 0.0
-        elif damping:
-            gammat = gammat_ij * meff * poly
-            ftx -= gammat * tx
-            fty -= gammat * ty
-            ftz -= gammat * tz
+        poly = math.sqrt(reff * overlap)
+        gammat = gammat_ij * meff * poly if damping else 0.0
+        ftx, fty, ftz, hx, hy, hz = _mindlin_history_force(shear[k, 0], shear[k, 1], shear[k, 2], tx, ty, tz,
+                                                           nx, ny, nz, dt, kt_ij * poly, gammat, mu, fn)
         shear[k, 0], shear[k, 1], shear[k, 2] = hx, hy, hz
     return fn, ftx, fty, ftz
 

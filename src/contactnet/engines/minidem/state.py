@@ -10,10 +10,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from contactnet.physics import sphere_mass
+from contactnet.physics.bodies import SPHERE_INERTIA_FACTOR, sphere_inertia, sphere_mass
 
-# Solid sphere: I = 2/5 m R^2 (LIGGGHTS fix nve/sphere uses the same INERTIA = 0.4).
-SPHERE_INERTIA_FACTOR = 0.4
+__all__ = ["State", "SPHERE_INERTIA_FACTOR"]
 
 
 @dataclass
@@ -66,7 +65,7 @@ class State:
             x=x,
             v=np.zeros((n, 3)) if v is None else np.array(v, dtype=float).reshape(n, 3),
             omega=np.zeros((n, 3)) if omega is None else np.array(omega, dtype=float).reshape(n, 3),
-            radius=radius, mass=mass, inertia=SPHERE_INERTIA_FACTOR * mass * radius ** 2,
+            radius=radius, mass=mass, inertia=sphere_inertia(mass, radius),
         )
 
     def append(self, other: "State") -> None:
