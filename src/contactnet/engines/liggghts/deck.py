@@ -27,6 +27,7 @@ from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, 
 from contactnet.engines.liggghts.meshes import write_insertion_face
 from contactnet.physics import HERTZ_MODEL_MIN_RESTITUTION
 from contactnet.physics.parameters import CaseParameters, centric_insert_every_steps, output_every_steps
+from contactnet.physics.runaway import run_limits
 from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
 
 DECK_NAME = "in.deck"
@@ -234,6 +235,16 @@ def _data_file(case: Case, params: CaseParameters, initial: InitialState) -> str
     return "\n".join(out) + "\n"
 
 
+def _settle_context(case: Case, params: CaseParameters, initial: InitialState | None) -> dict:
+    """The settle criterion and runaway bounds of physics, as settle.j2 renders them: the same
+    definitions the mini DEM evaluates."""
+    limits = (run_limits(case, params) if initial is None else
+              run_limits(case, params, initial.positions, initial.velocities, initial.radii))
+    insertion_end = 0.0 if initial is not None else params.insertion_steps * params.timestep
+    return {"settle": limits.settle, "runaway": limits.runaway,
+            "settle_explanation": limits.settle.explain(insertion_end), "number": _g}
+
+
 def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
                 initial: str | Path | InitialState | None = None) -> RenderedDeck:
     """Write in.deck for a case into run_dir (with the insertion-face STL of a dispersed fill,
@@ -270,6 +281,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         "pair_keywords": " ".join(PAIR_KEYWORDS), "pair_columns": pair_columns, "pair_format": pair_format,
         "output_every": output_every_steps(case, params),
         "count": case.particles.count, "initial": None,
+        **_settle_context(case, params, initial),
     }
     if initial is not None:
         data_path = run_dir / INITIAL_DATA_NAME

@@ -18,7 +18,7 @@ from pathlib import Path
 
 from contactnet.case import Case
 from contactnet.engines.liggghts.deck import render_deck
-from contactnet.errors import ContactnetError, locate
+from contactnet.errors import ContactnetError, RunError, locate
 from contactnet.physics.parameters import CaseParameters
 from contactnet.engines.progress import RunProgress, estimated_steps
 from contactnet.engines.run_folder import POST_DIR, RunRecord, write_record
@@ -33,6 +33,8 @@ _ERROR = re.compile(r"^ERROR(?: on proc \d+)?: (.*?)(?: \(\S+:\d+\))?\s*$")
 # written by settle.j2: CONTACTNET_<KIND> step S atoms N inserted I vmax V ke_per_particle K
 _MARKER = re.compile(r"^CONTACTNET_(PROGRESS|SETTLED|TIME_LIMIT) step (\d+) atoms (\d+) inserted (\S+) "
                      r"vmax (\S+) ke_per_particle (\S+)")
+# written by settle.j2 when the physical speed bound (physics.runaway) is passed or particles are lost
+_RUNAWAY = re.compile(r"^CONTACTNET_RUNAWAY step (\d+) atoms (\d+) inserted (\S+) vmax (\S+) fastest (\S+) bound (\S+)")
 
 
 def find_liggghts() -> str | None:
@@ -108,6 +110,7 @@ class LogScan:
     ke_per_particle: float | None = None
     done: bool = False
     warnings: list[str] = field(default_factory=list)
+    runaway: tuple[str, ...] | None = None
 
     def feed(self, line: str) -> bool:
         """Take one output line; True when it moved the progress (a marker line)."""
@@ -122,7 +125,9 @@ class LogScan:
             if kind != "PROGRESS":
                 self.outcome = "settled" if kind == "SETTLED" else "time_limit"
             return True
-        if text == "CONTACTNET_DONE":
+        if m := _RUNAWAY.match(text):
+            self.runaway = m.groups()
+        elif text == "CONTACTNET_DONE":
             self.done = True
         elif m := _LOOP.match(text):
             self.loop_time += float(m.group(1))
@@ -223,6 +228,14 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path, *, np: int = 1,
 def _check_outcome(case: Case, scan: LogScan, exit_code: int | None, requested: int,
                    deck: Path, log: Path, out_dir: Path) -> ContactnetError | None:
     """The reason a finished run is not a usable packing, or None."""
+    if scan.runaway is not None:
+        step, atoms, inserted, vmax, fastest, bound = scan.runaway
+        lost = int(float(inserted)) - int(atoms)
+        return RunError(f"LIGGGHTS stopped a runaway at step {step}: " + (
+            f"{lost} of {int(float(inserted))} particles left the box and were lost" if lost > 0 else
+            f"particle id {int(float(fastest))} moves at {float(vmax):.3g} m/s, above the physical bound {bound} m/s"),
+            f"log: {log}", "lower the time step (numerics.timestep_rayleigh_fraction), start the filling above the floor, "
+            "or raise container.height_in_diameters if spheres bounce out over the open top")
     if exit_code != 0 or scan.error is not None or scan.outcome is None or not scan.done:
         return _failure(scan, deck, log, exit_code)
     if scan.inserted < requested:

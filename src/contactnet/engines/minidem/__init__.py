@@ -17,8 +17,11 @@ from contactnet import __version__
 from contactnet.case import Case
 from contactnet.io.frames import AtomFrame
 from contactnet.physics.parameters import CaseParameters, output_every_steps
+from contactnet.physics.runaway import run_limits
+from contactnet.physics.settle import SettleCriterion
 from contactnet.engines.progress import RunProgress, estimated_steps
 from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
+from contactnet.engines.minidem.guard import RunawayGuard
 from contactnet.engines.minidem.initial_state import OVERLAP_LIMIT_FRACTION, initial_state
 from contactnet.engines.minidem.insertion import Inserter
 from contactnet.engines.minidem.output import LOG_NAME, RunLog, write_frame
@@ -32,17 +35,19 @@ __all__ = ["run", "Scene", "Simulation", "State", "scene_from_case", "refuse_uns
 SCENE_JSON = "scene.json"
 
 
-def _settled(state: State, case: Case, all_inserted: bool) -> tuple[bool, float]:
-    """The settling criterion of the decks: everything inserted, max speed below
-    settle_max_speed and, when given, translational KE per particle below settle_kinetic_energy."""
+def _ke_per_particle(state: State) -> float:
+    """Mean translational kinetic energy per particle [J], as LIGGGHTS's ke/atoms."""
     if state.n == 0:
-        return False, 0.0
-    ke = float(np.mean(0.5 * state.mass * np.einsum("ij,ij->i", state.v, state.v)))
-    num = case.numerics
-    ok = all_inserted and state.max_speed() < num.settle_max_speed
-    if num.settle_kinetic_energy is not None:
-        ok = ok and ke < num.settle_kinetic_energy
-    return ok, ke
+        return 0.0
+    return float(np.mean(0.5 * state.mass * np.einsum("ij,ij->i", state.v, state.v)))
+
+
+def settle_and_guard(case: Case, params: CaseParameters, initial: State | None) -> tuple[SettleCriterion, RunawayGuard]:
+    """The settle criterion and the runaway guard of a run, from the filling or the initial set."""
+    limits = (run_limits(case, params) if initial is None else
+              run_limits(case, params, initial.x, initial.v, initial.radius))
+    g = case.gravity if case.has("gravity") else 0.0
+    return limits.settle, RunawayGuard(limits.runaway, g, str(case.source or case.name), limits.stored_energy)
 
 
 def run(case: Case, params: CaseParameters, out_dir: str | Path,
@@ -85,7 +90,9 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
                 f"tangential: {'history' if scene.friction else 'off'}",
                 f"# max_steps = {params.max_steps}, check every {params.check_every_steps} steps"])
 
-    sim = Simulation(scene, state)
+    criterion, guard = settle_and_guard(case, params, state if initial is not None else None)
+    monitor = criterion.monitor()
+    sim = Simulation(scene, state, guard)
     every = output_every_steps(case, params)
     check = params.check_every_steps
     started = time.perf_counter()
@@ -112,7 +119,10 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
                 last_written = s.step
             if s.step % check == 0:
                 all_in = inserter is None or inserter.done
-                settled, ke = _settled(s, case, all_in)
+                ke = _ke_per_particle(s)
+                guard.check_energy(s)
+                # an in-volume fill that placed fewer than asked for is all in (LIGGGHTS's runner refuses it)
+                settled = monitor.observe(criterion.particles if all_in else s.n, s.max_speed(), ke)
                 contacts = 0 if sim.pair_term.last is None else int(sim.pair_term.last.i.size)
                 log.row(s, contacts, ke, sim.neighbors.builds)
                 bar.update(s.step, s.n)
@@ -129,7 +139,7 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
     s = sim.state
     if s.step != last_written:
         write_frame(out, s, sim.pair_term.last, box, dumps)
-    _, ke = _settled(s, case, True)
+    ke = _ke_per_particle(s)
     engine_time = time.perf_counter() - started
     log.line(f"# {status} at step {s.step} (t = {s.time:.6g} s), {s.n} particles, "
              f"{engine_time:.3f} s, {s.n * s.step / max(engine_time, 1e-9):.4g} atom-steps/s")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from contactnet.engines.minidem.forces import PairContactTerm
+from contactnet.engines.minidem.guard import RunawayGuard
 from contactnet.engines.minidem.integrator import drift, half_kick
 from contactnet.engines.minidem.neighbors import NeighborList
 from contactnet.engines.minidem.scene import Scene, build_force_field
@@ -12,11 +13,13 @@ from contactnet.engines.minidem.state import State
 class Simulation:
     """A scene and its particles, advanced step by step like LIGGGHTS's Verlet run: forces are
     computed once at set-up, then each step half-kicks, drifts, inserts, updates the neighbour
-    list, computes forces and half-kicks again."""
+    list, computes forces and half-kicks again. A RunawayGuard, when given, checks the motion
+    at set-up and before every neighbour-list rebuild, and counts the energy of insertions."""
 
-    def __init__(self, scene: Scene, state: State | None = None):
+    def __init__(self, scene: Scene, state: State | None = None, guard: RunawayGuard | None = None):
         self.scene = scene
         self.state = state if state is not None else State.empty()
+        self.guard = guard
         self.neighbors = NeighborList(scene.skin)
         self.forces = build_force_field(scene, self.neighbors)
         self._set_up = False
@@ -29,6 +32,9 @@ class Simulation:
 
     def set_up(self) -> None:
         """Build the neighbour list and compute the forces of the initial state."""
+        if self.guard is not None:
+            self.guard.admit(self.state)
+            self.guard.check_motion(self.state)
         self.neighbors.update(self.state.x, self.state.radius, self.state.ids, force=True)
         self.forces(self.state, self.scene.dt)
         self._set_up = True
@@ -43,7 +49,14 @@ class Simulation:
         inserted = new_particles is not None and new_particles.n > 0
         if inserted:
             s.append(new_particles)
-        self.neighbors.update(s.x, s.radius, s.ids, force=inserted)
+            if self.guard is not None:
+                self.guard.admit(new_particles)
+        if inserted or self.neighbors.needs_rebuild(s.x):
+            # a particle has moved by half the skin: the moment to see whether it is running away,
+            # before the rebuild spans a cell grid over wherever it went
+            if self.guard is not None:
+                self.guard.check_motion(s)
+            self.neighbors.update(s.x, s.radius, s.ids, force=True)
         self.forces(s, dt)
         half_kick(s, dt)
         s.step += 1

@@ -1,0 +1,84 @@
+"""The mini DEM's watch over a run: particles that leave the box or pass through a wall,
+speeds past the physical bound, NaN, and mechanical energy growing with no source
+(contactnet.physics.runaway defines the bounds). A breach raises RunError naming the
+particles by id, within seconds: the motion checks run before every neighbour-list rebuild
+(which a fast particle forces every few steps, and which would otherwise build a cell grid
+over the escaped particle's whole flight until memory runs out), the energy check at every
+settle check.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from contactnet.engines.initial_set import ids_text
+from contactnet.engines.minidem.state import State
+from contactnet.errors import RunError, locate
+from contactnet.physics.runaway import ENERGY_GROWTH_TOLERANCE, RunawayBounds, mechanical_energy
+
+# How many of the most energetic particles an energy-growth message names.
+_NAMED = 10
+
+_FIX = ("lower the time step (numerics.timestep_rayleigh_fraction), check that the filling starts above "
+        "the floor (filling.drop_height_in_diameters >= 1) and inside the container, or raise "
+        "container.height_in_diameters if spheres bounce out over the open top")
+
+
+class RunawayGuard:
+    """Checks a State against RunawayBounds; `admit` records the energy each particle brings."""
+
+    def __init__(self, bounds: RunawayBounds, gravity: float, where: str, stored_energy: float = 0.0):
+        self.bounds = bounds
+        self.gravity = gravity
+        self.where = where
+        self.energy_in = stored_energy
+        # the energy scale the tolerance is a fraction of: each particle at the reference speed
+        self.energy_scale = 0.0
+
+    def admit(self, particles: State) -> None:
+        """Count the mechanical energy of newly inserted (or initial) particles as a source."""
+        if particles.n == 0:
+            return
+        self.energy_in += float(np.sum(self._energy(particles)))
+        v_ref = self.bounds.release_speed + self.bounds.elastic_speed
+        self.energy_scale += float(np.sum(0.5 * particles.mass)) * max(v_ref, 1e-3) ** 2
+
+    def _energy(self, s: State) -> np.ndarray:
+        return mechanical_energy(s.mass, s.inertia, s.x, s.v, s.omega, self.gravity)
+
+    def _fail(self, what: str, s: State) -> RunError:
+        return RunError(what, locate(self.where, timestep=s.step) + f" (t = {s.time:.4g} s)", _FIX)
+
+    def check_motion(self, s: State) -> None:
+        """Raise RunError if a particle is NaN, outside the box, through a wall or too fast."""
+        bad = np.flatnonzero(~(np.isfinite(s.x).all(axis=1) & np.isfinite(s.v).all(axis=1)))
+        if bad.size:
+            raise self._fail(f"the mini DEM blew up: position or velocity of particle(s) {ids_text(s.ids[bad])} "
+                             "is not a number", s)
+        out = self.bounds.outside_box(s.x)
+        if out.size:
+            raise self._fail(f"{out.size} of {s.n} particles left the simulation box "
+                             f"(LIGGGHTS would lose them): id(s) {ids_text(s.ids[out])}, highest at "
+                             f"z = {float(s.x[out, 2].max()):.4g} m, box {self.bounds.box}", s)
+        through = self.bounds.through_walls(s.x)
+        if through.size:
+            raise self._fail(f"{through.size} particle(s) passed through a container wall: id(s) "
+                             f"{ids_text(s.ids[through])}", s)
+        fast = self.bounds.too_fast(s.v)
+        if fast.size:
+            speed = np.sqrt(np.einsum("ij,ij->i", s.v[fast], s.v[fast]))
+            raise self._fail(f"{fast.size} particle(s) move faster than the physical bound "
+                             f"{self.bounds.speed:.3g} m/s (up to {float(speed.max()):.3g} m/s): id(s) "
+                             f"{ids_text(s.ids[fast])}; the bound is {self.bounds.reason()}", s)
+
+    def check_energy(self, s: State) -> None:
+        """Raise RunError if the mechanical energy exceeds what came in by more than the tolerance."""
+        if s.n == 0:
+            return
+        energy = self._energy(s)
+        excess = float(energy.sum()) - self.energy_in
+        if excess > ENERGY_GROWTH_TOLERANCE * self.energy_scale:
+            top = s.ids[np.argsort(energy)[::-1][:_NAMED]]
+            raise self._fail(f"the mechanical energy grew by {excess:.3g} J with no source (the particles brought "
+                             f"{self.energy_in:.3g} J, tolerance {ENERGY_GROWTH_TOLERANCE:g} x {self.energy_scale:.3g} J); "
+                             f"the most energetic particle(s): id(s) {ids_text(top)}", s)
