@@ -231,9 +231,10 @@ def _check_outcome(case: Case, scan: LogScan, exit_code: int | None, requested: 
     if scan.runaway is not None:
         step, atoms, inserted, vmax, fastest, bound = scan.runaway
         lost = int(float(inserted)) - int(atoms)
-        return RunError(f"LIGGGHTS stopped a runaway at step {step}: " + (
-            f"{lost} of {int(float(inserted))} particles left the box and were lost" if lost > 0 else
-            f"particle id {int(float(fastest))} moves at {float(vmax):.3g} m/s, above the physical bound {bound} m/s"),
+        return RunError((
+            f"{lost} of {int(float(inserted))} particles left the simulation box and were lost (final count {atoms})"
+            if lost > 0 else f"particle id {int(float(fastest))} moves at {float(vmax):.3g} m/s, above the physical "
+            f"bound {bound} m/s") + f": the run was stopped at step {step}",
             f"log: {log}", "lower the time step (numerics.timestep_rayleigh_fraction), start the filling above the floor, "
             "or raise container.height_in_diameters if spheres bounce out over the open top")
     if exit_code != 0 or scan.error is not None or scan.outcome is None or not scan.done:
