@@ -36,6 +36,12 @@ from contactnet.physics.parameters import CaseParameters, release_height
 # reached has rung down by more than (1/e^2)^5 ~ 1e4 in energy.
 QUIET_CONTACT_TIMES = 5
 
+# The slowest collision whose contact time the window is measured in [m/s]. A contact lasts
+# longer the slower it is, but only as v^(-1/5): at 1 mm/s 1.6 times as long as at 10 mm/s. A
+# threshold below it is a criterion switched off on purpose (study scenes use 1e-300 m/s, at
+# which the collision could not even be integrated), not a physical one.
+SLOWEST_COLLISION = 1e-3
+
 # The quantities a check looks at, by the names both engines give them (settle.j2 defines the
 # LIGGGHTS variables v_inserted, v_vmax and v_ke_per_particle).
 _OPERATORS = {">=": operator.ge, "<": operator.lt}
@@ -171,7 +177,7 @@ def settle_criterion(case: Case, params: CaseParameters, release: Release | None
     g = case.gravity if case.has("gravity") else 0.0
     interval = params.check_every_steps * params.timestep
     fall = free_fall_time(release.height, release.speed, g) if g > 0 else 0.0
-    contact = kuwabara_kono_collision(params.pair, num.settle_max_speed,
+    contact = kuwabara_kono_collision(params.pair, max(num.settle_max_speed, SLOWEST_COLLISION),
                                       limit_force=case.contact.limit_force, rtol=1e-8).contact_time
     window = QUIET_CONTACT_TIMES * contact
     if g > 0:
