@@ -12,6 +12,7 @@ from contactnet import physics
 from contactnet.case import Case, load_case
 from contactnet.physics.parameters import CaseParameters, check_timestep, derive
 from contactnet.engines.progress import estimated_steps
+from contactnet.physics.runaway import run_limits
 
 # The impact speeds at which the restitution is shown: the range of a pour (PHYSICS.md quotes 0.1, 1 m/s).
 RESTITUTION_SPEEDS = (0.1, 1.0)
@@ -51,7 +52,18 @@ def report(case: Case, params: CaseParameters) -> str:
               f"(container height {case.container.height_in_diameters:g} d)",
               f"  estimated steps {estimated_steps(case, params)} (insertion {params.insertion_steps}, "
               f"at most {params.max_steps}, checked every {params.check_every_steps})"]
+    lines += settle_lines(case, params)
     return "\n".join(lines)
+
+
+def settle_lines(case: Case, params: CaseParameters) -> list[str]:
+    """The settle criterion and the runaway bound both engines apply, with where they come from."""
+    limits = run_limits(case, params)
+    explanation = limits.settle.explain(params.insertion_steps * params.timestep)
+    return ([f"  {explanation[0]}"] + [f"  {line}" for line in explanation[1:]] +
+            [f"  runaway: a run stops with an error when a particle leaves the box, passes through a wall or "
+             f"moves faster than {limits.runaway.speed:.3g} m/s",
+             f"    = {limits.runaway.reason()}"])
 
 
 def main(args: argparse.Namespace) -> int:

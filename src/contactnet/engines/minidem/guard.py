@@ -57,9 +57,11 @@ class RunawayGuard:
                              "is not a number", s)
         out = self.bounds.outside_box(s.x)
         if out.size:
+            x, y, z = s.x[out[0]]
+            box = ", ".join(f"{lo:.4g}..{hi:.4g}" for lo, hi in self.bounds.box)
             raise self._fail(f"{out.size} of {s.n} particles left the simulation box "
-                             f"(LIGGGHTS would lose them): id(s) {ids_text(s.ids[out])}, highest at "
-                             f"z = {float(s.x[out, 2].max()):.4g} m, box {self.bounds.box}", s)
+                             f"(LIGGGHTS would lose them): id(s) {ids_text(s.ids[out])}; id {int(s.ids[out[0]])} "
+                             f"is at ({x:.4g}, {y:.4g}, {z:.4g}) m, the box spans x, y, z = {box} m", s)
         through = self.bounds.through_walls(s.x)
         if through.size:
             raise self._fail(f"{through.size} particle(s) passed through a container wall: id(s) "
