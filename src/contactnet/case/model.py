@@ -98,9 +98,11 @@ class Contact:
 class Numerics:
     """Time step (seconds, or a fraction of the Rayleigh time), neighbour skin, and when to stop.
 
-    A run is settled when every particle is inserted and the maximum particle speed is below
-    settle_max_speed (and the mean kinetic energy per particle below settle_kinetic_energy when
-    that is given), checked every check_interval of simulated time, up to max_time.
+    A check every check_interval of simulated time is quiet when every particle is inserted and
+    the maximum particle speed is below settle_max_speed (and the mean kinetic energy per
+    particle below settle_kinetic_energy when that is given); the run is settled after enough
+    quiet checks, no earlier than the free fall from the release height after the last
+    insertion (contactnet.physics.settle defines it for both engines), or stops at max_time.
     """
 
     timestep: float | None
