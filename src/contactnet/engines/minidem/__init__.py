@@ -84,13 +84,16 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
     write_json_atomic(out / SCENE_JSON, scene.describe())
     write_record(out, record)
     box = np.array(params.geometry.box, dtype=float)
+    criterion, guard = settle_and_guard(case, params, state if initial is not None else None)
+    insertion_end = 0.0 if inserter is None else params.insertion_steps * params.timestep
     log = RunLog(out / LOG_NAME)
     log.header([f"# contactnet mini DEM {__version__}: case {case.name}, seed {case.seed}",
                 f"# dt = {scene.dt:.6g} s, terms: {', '.join(scene.term_names())}, "
                 f"tangential: {'history' if scene.friction else 'off'}",
-                f"# max_steps = {params.max_steps}, check every {params.check_every_steps} steps"])
+                f"# max_steps = {params.max_steps}, check every {params.check_every_steps} steps"]
+               + [f"# {line}" for line in criterion.explain(insertion_end)]
+               + [f"# runaway: stopped above {guard.bounds.speed:.4g} m/s ({guard.bounds.reason()})"])
 
-    criterion, guard = settle_and_guard(case, params, state if initial is not None else None)
     monitor = criterion.monitor()
     sim = Simulation(scene, state, guard)
     every = output_every_steps(case, params)
