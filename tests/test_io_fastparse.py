@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from contactnet.errors import ContactnetError
-from contactnet.io import dump_text, fastparse, read_atoms
+from contactnet.io import fast_path, fastparse, read_atoms
 from contactnet.io.fastparse import BAD_TOKEN, OK, ROW_COUNT, ROW_LENGTH, parse_rows
 from test_io_support import atom_frame_text, atom_table, write
 
@@ -255,7 +255,7 @@ def test_g_rounded_id_after_irregular_spacing_is_named(tmp_path):
 
 @pytest.mark.parametrize("use_fastparse", [True, False])
 def test_readers_agree_with_and_without_numba(tmp_path, monkeypatch, use_fastparse):
-    monkeypatch.setattr(dump_text, "_USE_FASTPARSE", use_fastparse)
+    monkeypatch.setattr(fast_path, "USE_FASTPARSE", use_fastparse)
     cols = atom_table(9, seed=4)
     frame = read_atoms(write(tmp_path / "a.txt", atom_frame_text(2, cols)))
     assert np.array_equal(frame.ids, cols["id"])

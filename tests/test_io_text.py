@@ -14,7 +14,7 @@ import pytest
 
 from contactnet.errors import ContactnetError
 from contactnet.io import expand_paths, iter_atom_frames, read_atoms
-from contactnet.io.dump_text import LineReader
+from contactnet.io.text_lines import LineReader
 from test_io_support import ATOM_COLUMNS, atom_frame_text, atom_table, frame_text, g_round, write
 
 
@@ -231,8 +231,8 @@ def test_line_reader_is_exact_across_chunk_boundaries(chunk):
 def test_line_reader_counts_many_lines_with_and_without_numba(monkeypatch, use_fastparse, chunk):
     # take(n) counts newlines in blocks (compiled) or in doubling windows (numpy): both must
     # stop exactly at the n-th line, inside a block, across chunks and at the end of the file.
-    from contactnet.io import dump_text
-    monkeypatch.setattr(dump_text, "_USE_FASTPARSE", use_fastparse)
+    from contactnet.io import fast_path
+    monkeypatch.setattr(fast_path, "USE_FASTPARSE", use_fastparse)
     lines = [b"%d %s\n" % (i, b"x" * (i % 37)) for i in range(3000)]
     data = b"".join(lines) + b"tail"
     reader = LineReader(io.BytesIO(data), Path("mem"), chunk_size=chunk)

@@ -1,14 +1,13 @@
 """Orchestration of one analysis: dumps -> frames -> contacts -> maps, statistics, figures, files.
 
 `analyze(paths, out_dir)` takes dump files or glob patterns (atom and pair dumps may be mixed:
-each file is classified by its content, `ITEM: ATOMS` or `ITEM: ENTRIES`) or a run folder;
+io tells from its content what each file holds) or a run folder;
 `analyze_run(run_dir)` reads the run's record for the dump patterns, pair keywords, material
 and container; `analyze_frames(atoms, pairs, out_dir)` does the work on frames already read.
 """
 
 from __future__ import annotations
 
-import gzip
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,7 +18,9 @@ import numpy as np
 from contactnet.analysis import export, plots
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
 from contactnet.errors import ContactnetError
+from contactnet.io import ATOMS, CONTACTS, DumpSeries, check_consistent, expand_paths, kind_of, names_compute_columns
 from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.io.series import frame_choice
 from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
@@ -33,11 +34,12 @@ SUMMARY_KEYS = ("n_particles", "n_contacts", "coordination_number", "coordinatio
                 "packing_fraction_core", "packing_profile", "fabric_tensor", "fabric_eigenvalues",
                 "fabric_anisotropy", "equator_fraction", "theta_profile", "noise", "timestep", "source",
                 "input_files")
-# Lines scanned for an ITEM header when classifying a dump by content.
-SNIFF_LINES = 40
 # Forces from overlaps need a material; plain dumps (no run folder) are assumed to be the paper's.
 DEFAULT_MATERIAL = RAPESEED
-DEFAULT_MODULUS_FORMULA = "paper"
+# The effective modulus of plain dumps is the one a case gets when it names none (Hertz's
+# 'standard'; the case reader's default, which a test holds this to), so the same dumps give
+# the same forces whether analysed as files or as a run folder.
+DEFAULT_MODULUS_FORMULA = "standard"
 
 
 def _stderr(message: str) -> None:
@@ -64,63 +66,18 @@ class AnalysisResult:
 
 # --------------------------------------------------------------------------- input files
 
-def _header(path: Path) -> str | None:
-    """The first `ITEM: ATOMS ...` or `ITEM: ENTRIES ...` line of a text dump (plain or .gz)."""
-    opener = gzip.open if path.name.lower().endswith(".gz") else open
-    try:
-        with opener(path, "rt", encoding="utf-8", errors="replace") as fh:
-            for _, line in zip(range(SNIFF_LINES), fh):
-                if line.startswith(("ITEM: ATOMS", "ITEM: ENTRIES")):
-                    return line.strip()
-    except OSError as exc:
-        raise ContactnetError(f"cannot read {path}: {exc}", str(path), "check the path and permissions") from None
-    return None
-
-
-def _is_vtk(path: Path) -> bool:
-    return path.name.lower().endswith((".vtk", ".vtu", ".vtp"))
-
-
-def dump_kind(path: Path) -> str:
-    """'atoms' (dump custom) or 'pairs' (dump local) from the first ITEM header of a text dump;
-    VTK files by name (a name with 'pair' or 'local' holds contacts)."""
-    path = Path(path)
-    if _is_vtk(path):
-        name = path.name.lower()
-        return "pairs" if ("pair" in name or "local" in name) else "atoms"
-    header = _header(path)
-    if header is None:
-        raise ContactnetError(f"{path} is neither an atom dump (ITEM: ATOMS) nor a pair dump (ITEM: ENTRIES)",
-                              str(path), "give LIGGGHTS dump custom or dump local files")
-    return "atoms" if header.startswith("ITEM: ATOMS") else "pairs"
-
-
 def default_pair_keywords(pair_files: list[Path]) -> list[str] | None:
     """Keywords for pair dumps when none are given: LIGGGHTS's c_ID[k] columns need them (the
     runner's PAIR_KEYWORDS are assumed); dumps that name their columns, and VTK, need none."""
-    first = pair_files[0]
-    if _is_vtk(first):
-        return None
-    header = _header(first) or ""
-    return list(PAIR_KEYWORDS) if "c_" in header else None
+    return list(PAIR_KEYWORDS) if names_compute_columns(pair_files[0]) else None
 
 
 def split_inputs(paths: Sequence[str | Path]) -> tuple[list[Path], list[Path]]:
-    """Expand files and patterns and sort them into atom dumps and pair dumps by content."""
-    from contactnet.io import expand_paths
-
+    """Expand files and patterns and sort them into atom dumps and pair dumps by content (io
+    tells what each file holds)."""
     files = expand_paths(list(paths))
-    atom_files = [p for p in files if dump_kind(p) == "atoms"]
-    pair_files = [p for p in files if p not in atom_files]
-    return atom_files, pair_files
-
-
-def _timesteps(frames, label: str, show: bool) -> list[int]:
-    """Timesteps of every frame, with a frames-read counter on stderr."""
-    from tqdm import tqdm
-
-    return [frame.timestep for frame in tqdm(frames, desc=label, unit="frame", file=sys.stderr,
-                                             disable=not show, leave=False)]
+    kinds = {path: kind_of(path) for path in files}
+    return [p for p in files if kinds[p] == ATOMS], [p for p in files if kinds[p] == CONTACTS]
 
 
 def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | int = "last",
@@ -131,36 +88,33 @@ def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | 
 
     frame='last' takes the last frame of each; if those timesteps differ, the latest timestep
     both have is taken and a note says so (no common one is an error). An integer frame is a
-    timestep both must have.
+    timestep both must have. Timesteps come from the series (file names or frame headers):
+    no frame is parsed to learn them.
     """
-    from contactnet.io import check_consistent, iter_atom_frames, iter_contact_frames, read_atoms, read_contacts
-
     if not atom_files:
         raise ContactnetError("no atom dump among the inputs", ", ".join(map(str, pair_files)) or "<none>",
                               "give a dump custom file (id x y z radius ...) as well")
     notes: list[str] = []
+    atom_series = DumpSeries(atom_files, ATOMS, radius=radius, skip_incomplete=skip_incomplete)
     progress(f"reading atoms from {len(atom_files)} file(s), frame {frame}")
-    atoms = read_atoms(atom_files, frame=frame, radius=radius, skip_incomplete=skip_incomplete)
+    atoms = atom_series.select(frame)
     progress(f"  atoms: step {atoms.timestep}, {atoms.n} particles")
     if not pair_files:
         return atoms, None, notes
     keywords = list(pair_keywords) if pair_keywords else default_pair_keywords(pair_files)
+    pair_series = DumpSeries(pair_files, CONTACTS, keywords=keywords, skip_incomplete=skip_incomplete)
     progress(f"reading contacts from {len(pair_files)} file(s), frame {frame}")
-    pairs = read_contacts(pair_files, keywords=keywords, frame=frame, skip_incomplete=skip_incomplete)
+    pairs = pair_series.select(frame)
     progress(f"  contacts: step {pairs.timestep}, {pairs.n} pairs")
     if pairs.timestep == atoms.timestep:
         check_consistent(atoms, pairs)
         return atoms, pairs, notes
     where = f"atoms {atom_files[0]}…, pairs {pair_files[0]}…"
-    if frame != "last":
+    if frame_choice(frame) != "last":
         raise ContactnetError(f"atom frame is step {atoms.timestep} but pair frame is step {pairs.timestep}",
                               where, "give dumps of the same run and timestep")
     progress("  last frames differ; looking for the latest common timestep")
-    show = progress is _stderr
-    atom_steps = set(_timesteps(iter_atom_frames(atom_files, radius=radius, skip_incomplete=skip_incomplete),
-                                "atom frames read", show))
-    pair_steps = set(_timesteps(iter_contact_frames(pair_files, keywords=keywords, skip_incomplete=skip_incomplete),
-                                "pair frames read", show))
+    atom_steps, pair_steps = set(atom_series.timesteps), set(pair_series.timesteps)
     common = sorted(atom_steps & pair_steps)
     if not common:
         raise ContactnetError(
@@ -171,8 +125,7 @@ def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | 
     notes.append(f"last frames differ (atoms step {atoms.timestep}, pairs step {pairs.timestep}); "
                  f"analysed the latest common step {step}")
     progress("  " + notes[-1])
-    atoms = read_atoms(atom_files, frame=step, radius=radius, skip_incomplete=skip_incomplete)
-    pairs = read_contacts(pair_files, keywords=keywords, frame=step, skip_incomplete=skip_incomplete)
+    atoms, pairs = atom_series.frame_at(step), pair_series.frame_at(step)
     check_consistent(atoms, pairs)
     return atoms, pairs, notes
 
@@ -242,8 +195,6 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
     """
-    from contactnet.io import check_consistent
-
     notes = list(notes or [])
     if pairs is not None:
         check_consistent(atoms, pairs)

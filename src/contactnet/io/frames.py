@@ -6,10 +6,15 @@ which engine or format wrote a dump.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+# What a dump holds: particles (dump custom, custom/vtk) or contacts (dump local of compute
+# pair/gran/local, local/gran/vtk).
+ATOMS, CONTACTS = "atoms", "contacts"
 
 
 @dataclass
@@ -58,3 +63,16 @@ class ContactFrame:
     @property
     def n(self) -> int:
         return int(self.id_i.shape[0])
+
+
+@dataclass(frozen=True)
+class PendingFrame:
+    """A frame found in a file but not parsed yet: its timestep, and how to parse it.
+
+    load parses what the scan already holds (the rows of a text frame); reload reads the frame
+    from its file again, so an index of frames keeps their places, not their bytes.
+    """
+
+    timestep: int
+    load: Callable[[], AtomFrame | ContactFrame]
+    reload: Callable[[], AtomFrame | ContactFrame]

@@ -6,7 +6,9 @@ Three containers, one intermediate (VtkData) and one conversion per frame kind:
 - XML `.vtu`: meshio (its per-format reader, since meshio.read calls sys.exit on failure);
 - XML `.vtp` (PolyData, which meshio 5.3 cannot read): a small ElementTree reader, ASCII only.
 
-A VTK file holds one frame; its timestep is the last number in the file name. Points are
+Which container a file is, and whether it holds particles or contacts, is read from its
+content (container_of, kind_of), never from its name. A VTK file holds one frame; its timestep
+is the last number in the file name. Points are
 float32 in LIGGGHTS's VTK output, so positions carry about 7 significant digits.
 local/gran/vtk writes the two particle centres of a contact as points and one LINE cell per
 contact (three when the compute has `contactPoint`: i-j, i-cp, j-cp, collapsed here), with
@@ -16,6 +18,7 @@ match pos_i/pos_j to atoms), force, force_normal, delta, ...
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 import zlib
 from collections.abc import Iterator, Sequence
@@ -26,10 +29,13 @@ from pathlib import Path
 import numpy as np
 
 from contactnet.errors import ContactnetError, locate
-from contactnet.io.dump_text import (PendingFrame, RowLocator, TruncatedFrame, build_atom_frame, build_contact_frame,
-                        open_binary, timestep_from_name, token_problem)
-from contactnet.io.frames import AtomFrame, ContactFrame
+from contactnet.io.compression import DECOMPRESSION_ERRORS, is_gzip, open_binary, strip_gzip_suffix, unreadable
+from contactnet.io.frame_build import RowLocator, build_atom_frame, build_contact_frame
+from contactnet.io.frames import ATOMS, CONTACTS, AtomFrame, ContactFrame, PendingFrame
 from contactnet.io.pair_keywords import PAIR_KEYWORD_COLUMNS
+from contactnet.io.problems import TruncatedFrame
+from contactnet.io.text_rows import token_problem
+from contactnet.io.timestep_names import timestep_from_name
 
 VTK_SUFFIXES = (".vtk", ".vtu", ".vtp")
 _FIX_VTK = "the file is damaged or not a LIGGGHTS VTK dump; regenerate it"
@@ -46,14 +52,83 @@ _CONTACT_ARRAYS: dict[str, tuple[str, ...]] = {
 }
 
 
-def is_vtk(path: Path) -> bool:
-    """True for .vtk/.vtu/.vtp names (also with .gz)."""
+def has_vtk_name(path: Path) -> bool:
+    """True for .vtk/.vtu/.vtp names (also with .gz): only to leave LIGGGHTS's *_boundingBox_*
+    companions out of patterns; what a file holds is told by its content."""
     return _suffix(path) in VTK_SUFFIXES
 
 
 def _suffix(path: Path) -> str:
-    name = path.name.lower()
-    return Path(name[:-3] if name.endswith(".gz") else name).suffix
+    return Path(strip_gzip_suffix(path.name.lower())).suffix
+
+
+# ---------------------------------------------------------------- what a file holds, by content
+
+LEGACY, VTU, VTP = "vtk", "vtu", "vtp"
+_LEGACY_MAGIC = b"# vtk DataFile"
+_XML_TYPE = re.compile(rb"<VTKFile\b[^>]*\btype=\"(\w+)\"")
+_XML_CONTAINERS = {b"UnstructuredGrid": VTU, b"PolyData": VTP}
+# The first section after POINTS says what a legacy file holds: particles are vertices with
+# point data, contacts are lines with cell data.
+_LEGACY_SECTION = re.compile(rb"^[ \t]*(VERTICES|LINES|POINT_DATA|CELL_DATA)\b", re.MULTILINE | re.IGNORECASE)
+_LEGACY_KIND = {b"VERTICES": ATOMS, b"POINT_DATA": ATOMS, b"LINES": CONTACTS, b"CELL_DATA": CONTACTS}
+_NO_POINTS = re.compile(rb"^[ \t]*POINTS[ \t]+0\b", re.MULTILINE | re.IGNORECASE)
+# Particles carry their data (id, radius, ...) on the points; contacts on the line cells.
+_XML_POINT_DATA = re.compile(rb"<PointData\s*/>|<PointData\b[^>]*>\s*(<DataArray|</PointData>)")
+_SEARCH_CHUNK = 1 << 20
+_SEARCH_OVERLAP = 256
+
+
+def container_of(head: bytes) -> str | None:
+    """'vtk' (legacy), 'vtu' or 'vtp' from a file's first (decompressed) bytes, or None."""
+    start = head.lstrip()
+    if start.startswith(_LEGACY_MAGIC):
+        return LEGACY
+    if start.startswith((b"<?xml", b"<VTKFile")) and (found := _XML_TYPE.search(head)):
+        return _XML_CONTAINERS.get(found.group(1))
+    return None
+
+
+def _first_match(path: Path, pattern: re.Pattern, skip_lines: int = 0) -> re.Match | None:
+    """The first match of pattern in the file's (decompressed) content after its first
+    skip_lines lines, read in chunks that overlap by more than any match is long; a cut gzip
+    stream ends the search."""
+    tail, start = b"", None
+    with open_binary(path) as stream:
+        while True:
+            try:
+                chunk = stream.read(_SEARCH_CHUNK)
+            except EOFError:
+                chunk = b""
+            except DECOMPRESSION_ERRORS as exc:
+                raise unreadable(path, exc) from exc
+            window = tail + chunk
+            if start is None:  # the first window: step over the lines not to be searched
+                start = 0
+                for _ in range(skip_lines):
+                    start = window.find(b"\n", start) + 1 or len(window)
+            if (found := pattern.search(window, start)) is not None or not chunk:
+                return found
+            tail, start = window[-_SEARCH_OVERLAP:], 0
+
+
+def kind_of(path: Path, container: str) -> str | None:
+    """'atoms' or 'contacts' from what the file holds, or None when it shows neither (a cut
+    or damaged file, whose reader then names the fault).
+
+    Legacy: vertices or point data are particles, lines or cell data contacts; a file with
+    POINTS 0 and nothing else is LIGGGHTS's local/gran/vtk output without contacts. XML:
+    arrays on the points are particles, none (an empty PointData) contacts.
+    """
+    if container == LEGACY:  # the title, line 2, may hold any word
+        found = _first_match(path, _LEGACY_SECTION, skip_lines=2)
+        if found is not None:
+            return _LEGACY_KIND[found.group(1).upper()]
+        return CONTACTS if _first_match(path, _NO_POINTS) is not None else None
+    found = _first_match(path, _XML_POINT_DATA)
+    if found is None:
+        return None
+    return ATOMS if found.group(1) == b"<DataArray" else CONTACTS
 
 
 @dataclass
@@ -292,7 +367,7 @@ def read_vtu(path: Path) -> VtkData:
     """Read an XML UnstructuredGrid with meshio (ASCII, binary or compressed)."""
     import meshio  # imported here: only .vtu needs it, and it is slow to import
 
-    if path.name.lower().endswith(".gz"):
+    if _is_gzipped(path):
         raise ContactnetError("gzipped .vtu is not supported", str(path), fix="gunzip the file first")
     try:
         mesh = meshio.vtu.read(str(path))
@@ -309,6 +384,11 @@ def read_vtu(path: Path) -> VtkData:
         data.cell_data = {k: np.concatenate([np.asarray(v[i]) for i in blocks]) for k, v in mesh.cell_data.items()}
     _check_finite(data)
     return data
+
+
+def _is_gzipped(path: Path) -> bool:
+    with open(path, "rb") as stream:
+        return is_gzip(stream.read(2))
 
 
 def _ends_like_vtk_xml(path: Path) -> bool:
@@ -410,9 +490,9 @@ def _xml_lines(lines: ET.Element | None, path: Path, n_lines: int) -> np.ndarray
 
 # ---------------------------------------------------------------- frames
 
-def read_vtk_data(path: Path) -> VtkData:
-    """Parse any of the three containers, chosen by extension."""
-    reader = {".vtk": read_legacy, ".vtu": read_vtu, ".vtp": read_vtp}[_suffix(path)]
+def read_vtk_data(path: Path, container: str) -> VtkData:
+    """Parse a file of one of the three containers ('vtk', 'vtu', 'vtp': container_of)."""
+    reader = {LEGACY: read_legacy, VTU: read_vtu, VTP: read_vtp}[container]
     data = reader(path)
     if data.lines is not None and len(data.lines) and data.lines.max() >= len(data.points):
         raise ContactnetError("a cell refers to a point that does not exist", str(path), fix=_FIX_VTK)
@@ -428,9 +508,9 @@ def _split_components(name: str, values: np.ndarray, axes: Sequence[str]) -> dic
     return {f"{name}[{k + 1}]": values[:, k] for k in range(values.shape[1])}
 
 
-def atoms_from_vtk(path: Path, timestep: int, radius: float | None = None) -> AtomFrame:
+def atoms_from_vtk(path: Path, timestep: int, radius: float | None = None, *, container: str) -> AtomFrame:
     """AtomFrame from a custom/vtk file: points plus point data id, type, v, radius, ..."""
-    data = read_vtk_data(path)
+    data = read_vtk_data(path, container)
     rows = RowLocator(path, timestep, unit="point")
     if "id" not in data.point_data and data.lines is not None:
         raise ContactnetError("this VTK file holds contacts (LINE cells, no point data 'id')", rows.where(),
@@ -444,9 +524,9 @@ def atoms_from_vtk(path: Path, timestep: int, radius: float | None = None) -> At
     return build_atom_frame(named, timestep=timestep, path=path, box=None, radius=radius, rows=rows)
 
 
-def contacts_from_vtk(path: Path, timestep: int) -> ContactFrame:
+def contacts_from_vtk(path: Path, timestep: int, *, container: str) -> ContactFrame:
     """ContactFrame from a local/gran/vtk file: LINE cells between the two particle centres."""
-    data = read_vtk_data(path)
+    data = read_vtk_data(path, container)
     rows = RowLocator(path, timestep, unit="cell")
     if data.lines is None:
         if len(data.points):
@@ -499,14 +579,19 @@ def _timestep(path: Path) -> int:
     return timestep
 
 
-def scan_atom_frames(path: Path, radius: float | None = None) -> Iterator[PendingFrame]:
+def _pending(timestep: int, load) -> PendingFrame:
+    return PendingFrame(timestep, load, load)  # nothing is held between scan and load: reload is load
+
+
+def scan_atom_frames(path: Path, radius: float | None = None, *, container: str) -> Iterator[PendingFrame]:
     """The one frame of a custom/vtk file, parsed when loaded."""
     timestep = _timestep(path)
-    yield PendingFrame(timestep, partial(atoms_from_vtk, path, timestep, radius))
+    yield _pending(timestep, partial(atoms_from_vtk, path, timestep, radius, container=container))
 
 
-def scan_contact_frames(path: Path, keywords: Sequence[str] | str | None = None) -> Iterator[PendingFrame]:
+def scan_contact_frames(path: Path, keywords: Sequence[str] | str | None = None, *,
+                        container: str) -> Iterator[PendingFrame]:
     """The one frame of a local/gran/vtk file, parsed when loaded (its arrays are named, so
     keywords are not needed and are ignored)."""
     timestep = _timestep(path)
-    yield PendingFrame(timestep, partial(contacts_from_vtk, path, timestep))
+    yield _pending(timestep, partial(contacts_from_vtk, path, timestep, container=container))
