@@ -9,7 +9,7 @@ and container; `analyze_frames(atoms, pairs, out_dir)` does the work on frames a
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -322,7 +322,9 @@ def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: An
         notes.append(f"case text of the run could not be read ({exc.what}); material and container assumed")
     if case is not None:
         if kw.get("material") is None and kw.get("law") is None:
-            # the law the run itself used (its modulus formula, its radius)
+            # the law the run itself used (its radius, and its modulus formula unless one is asked for)
+            if kw.get("modulus_formula") is not None:
+                case = replace(case, contact=replace(case.contact, effective_modulus=kw["modulus_formula"]))
             kw["material"] = case.particles.material
             kw["law"] = contact_laws(case)[0]
         if kw.get("container") is None:

@@ -14,6 +14,7 @@ import argparse
 from contactnet.analysis.contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
 from contactnet.errors import ContactnetError
 from contactnet.commands import at_least
+from contactnet.physics import MODULUS_FORMULAS
 
 
 def _frame(text: str) -> str | int:
@@ -57,6 +58,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip a truncated last frame instead of failing")
     parser.add_argument("--force-from", choices=FORCE_SOURCES, default="auto",
                         help="dump: |force_normal| of the pair dump; overlap: elastic k·delta^1.5")
+    parser.add_argument("--modulus", choices=MODULUS_FORMULAS, default=None,
+                        help="effective modulus of the elastic law for forces from overlaps: standard "
+                             "(Hertz) or paper (the paper's printed formula); default: the run's case, "
+                             "else standard, as a case that names none")
     parser.add_argument("--tolerance", default=str(DEFAULT_RELATIVE_TOLERANCE), metavar="REL|print",
                         help="contact tolerance for --contacts-from positions, relative to the diameter; "
                              "'print' covers positions printed with %%g's 6 digits")
@@ -105,6 +110,8 @@ def main(args: argparse.Namespace) -> int:
     out_dir = Path(args.output) if args.output else Path(args.paths[0]) / "analysis"
     keywords = [k.strip() for k in args.pair_keywords.split(",") if k.strip()] if args.pair_keywords else None
     kw = {}
+    if args.modulus is not None:
+        kw["modulus_formula"] = args.modulus
     if args.container is not None:
         kw["container"] = args.container
     if args.tolerance != "print":
