@@ -11,10 +11,13 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
-from contactnet.analysis.pipeline import analyze, analyze_run
-from contactnet.case import load_case
+from contactnet.analysis.pipeline import DEFAULT_MODULUS_FORMULA, analyze, analyze_run
+from contactnet.case import load_case, parse_case
+from contactnet.case.materials import RAPESEED
+from contactnet.physics import contact_law
 from contactnet.cli import main
 from contactnet.analysis.contacts import detect_contacts
 from contactnet.io import write_atom_dump, write_contact_dump
@@ -155,3 +158,76 @@ def test_run_folder_gives_material_container_and_default_output(tmp_path):
     # of the 0.9999 d lattice over (4.5 d)²: π/6 · 16/20.25 / 0.9999 (z ends as test_analysis)
     expected = math.pi / 6 * 16 / 20.25 / 0.9999
     assert result.summary["packing_fraction_core"] == pytest.approx(expected, rel=1e-4)
+
+
+def _run_folder(tmp_path, case_text: str, step: int = 500) -> Path:
+    """A run folder of the smoke case (given as text) holding a lattice whose pair dump has
+    overlaps but no forces: the analysis computes forces with an elastic law."""
+    case_file = tmp_path / "case.toml"
+    case_file.write_text(case_text)
+    case = load_case(case_file)
+    run_dir = tmp_path / "run"
+    (run_dir / "post").mkdir(parents=True)
+    atoms = simple_cubic(8, spacing=D * (1 - 1e-4), timestep=step)
+    write_atom_dump(run_dir / "post" / f"atoms_{step}.dump", atoms, columns=ATOM_COLUMNS)
+    write_contact_dump(run_dir / "post" / f"pairs_{step}.dump",
+                       replace(_pair_frame(atoms, step), force_normal=None, force=None), keywords=("pos", "id", "delta"))
+    record = RunRecord(case_name=case.name, case_file=str(case_file), case_text=case_text, engine="liggghts",
+                       engine_version="test", command=[], seed=case.seed,
+                       parameters=derive(case, check_timestep=False).to_dict(),
+                       pair_keywords=["pos", "id", "delta"], status="settled")
+    write_record(run_dir, record)
+    return run_dir
+
+
+def test_run_folder_and_plain_dumps_give_the_same_forces_with_the_default_modulus(tmp_path):
+    # the smoke case without its effective_modulus line: the case default applies
+    text = "\n".join(line for line in SMOKE_CASE.read_text().splitlines() if "effective_modulus" not in line)
+    assert parse_case(text).contact.effective_modulus == DEFAULT_MODULUS_FORMULA == "standard"
+    run_dir = _run_folder(tmp_path, text)
+    as_run = analyze_run(run_dir, tmp_path / "a", bootstrap=2, figures=False, progress=_quiet)
+    plain = analyze([str(run_dir / "post" / "*.dump")], None, bootstrap=2, figures=False, progress=_quiet)
+    assert as_run.contacts.force_source == plain.contacts.force_source == "overlap"
+    # the same law (material, radius, formula) on the same overlaps. rtol 1e-12: the plain
+    # analysis takes the radius as the mean of the dumped radii, the run the case's d/2, which
+    # can differ in the last bit; the two formulas differ by 17 %
+    np.testing.assert_allclose(plain.contacts.normal_force, as_run.contacts.normal_force, rtol=1e-12)
+    assert "'standard' effective modulus" in " ".join(plain.notes)
+
+
+def test_modulus_option_chooses_the_formula_for_plain_dumps_and_run_folders(tmp_path):
+    run_dir = _run_folder(tmp_path, SMOKE_CASE.read_text())   # this case names 'paper'
+    dumps = str(run_dir / "post" / "*.dump")
+    k = {f: contact_law("pair", RAPESEED, RAPESEED, D / 2, 0.0, f).k for f in ("standard", "paper")}
+    assert k["paper"] != pytest.approx(k["standard"], rel=0.05)   # the two formulas really differ here
+    # rtol 1e-12: the same k δ^1.5 up to a few ulps of a factor sqrt(R*/R*) for equal spheres;
+    # contacts.csv.gz prints %.17g, which round-trips
+    for formula in ("standard", "paper"):
+        out = tmp_path / f"plain_{formula}"
+        assert main(["analyze", dumps, "-o", str(out), "--modulus", formula, "--bootstrap", "2", "--no-figures"]) == 0
+        table = pd.read_csv(out / "contacts.csv.gz")
+        np.testing.assert_allclose(table["normal_force"], k[formula] * table["overlap"] ** 1.5, rtol=1e-12)
+    # a run folder follows its case ('paper') unless a formula is asked for
+    for asked, expected in ((None, "paper"), ("standard", "standard")):
+        extra = {} if asked is None else {"modulus_formula": asked}
+        result = analyze_run(run_dir, tmp_path / f"run_{asked}", bootstrap=2, figures=False, progress=_quiet, **extra)
+        np.testing.assert_allclose(result.contacts.normal_force, k[expected] * result.contacts.overlap ** 1.5,
+                                   rtol=1e-12)
+
+
+def test_frame_zero_is_analysed_and_an_absent_frame_lists_the_steps(tmp_path, capsys):
+    # a series as LIGGGHTS writes `dump ... atoms_*.dump`, its first frame at step 0 (a run
+    # started from an initial set has its particles there)
+    for step in (0, 100):
+        atoms = simple_cubic(4, spacing=D * (1 - 1e-4), timestep=step)
+        write_atom_dump(tmp_path / f"atoms_{step}.dump", atoms, columns=ATOM_COLUMNS)
+        write_contact_dump(tmp_path / f"pairs_{step}.dump", _pair_frame(atoms, step))
+    pattern = str(tmp_path / "*.dump")
+    out = tmp_path / "o"
+    assert main(["analyze", pattern, "-o", str(out), "--frame", "0", "--bootstrap", "2", "--no-figures"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["timestep"] == 0 and summary["n_contacts"] == 3 * 16 * 3      # SC neighbours of 4³ sites
+    assert main(["analyze", pattern, "-o", str(out), "--frame", "7", "--no-figures"]) == 2
+    err = capsys.readouterr().err
+    assert "no frame with timestep 7; available: 0 100" in err and "atoms_0.dump" in err
+    assert "Traceback" not in err

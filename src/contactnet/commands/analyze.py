@@ -47,6 +47,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default: RUN/analysis for a run folder; required for files)")
     parser.add_argument("--frame", type=_frame, default="last", metavar="last|STEP",
                         help="which timestep to analyse (default: the last one both dumps have)")
+    parser.add_argument("--modulus", choices=MODULUS_FORMULAS, default=None,
+                        help="effective modulus of the elastic law for forces from overlaps: standard "
+                             "(Hertz) or paper (the paper's printed formula); default: the run's case, "
+                             "else standard, as a case that names none")
     parser.add_argument("--contacts-from", choices=CONTACT_SOURCES, default="auto",
                         help="pairs: the solver's pair dump; positions: |xj-xi| <= Ri+Rj+tol; "
                              "auto: pairs when a pair dump is given")
@@ -58,10 +62,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="skip a truncated last frame instead of failing")
     parser.add_argument("--force-from", choices=FORCE_SOURCES, default="auto",
                         help="dump: |force_normal| of the pair dump; overlap: elastic k·delta^1.5")
-    parser.add_argument("--modulus", choices=MODULUS_FORMULAS, default=None,
-                        help="effective modulus of the elastic law for forces from overlaps: standard "
-                             "(Hertz) or paper (the paper's printed formula); default: the run's case, "
-                             "else standard, as a case that names none")
     parser.add_argument("--tolerance", default=str(DEFAULT_RELATIVE_TOLERANCE), metavar="REL|print",
                         help="contact tolerance for --contacts-from positions, relative to the diameter; "
                              "'print' covers positions printed with %%g's 6 digits")
@@ -109,9 +109,8 @@ def main(args: argparse.Namespace) -> int:
         raise ContactnetError("no output folder given", "-o", "add -o DIR (only a run folder has a default)")
     out_dir = Path(args.output) if args.output else Path(args.paths[0]) / "analysis"
     keywords = [k.strip() for k in args.pair_keywords.split(",") if k.strip()] if args.pair_keywords else None
+    modulus = {} if args.modulus is None else {"modulus_formula": args.modulus}
     kw = {}
-    if args.modulus is not None:
-        kw["modulus_formula"] = args.modulus
     if args.container is not None:
         kw["container"] = args.container
     if args.tolerance != "print":
@@ -125,7 +124,7 @@ def main(args: argparse.Namespace) -> int:
     result = analyze(args.paths, out_dir, frame=args.frame, contacts_from=args.contacts_from,
                      pair_keywords=keywords, radius=args.radius, skip_incomplete=args.skip_incomplete,
                      force_from=args.force_from, bins_deg=args.bins, bootstrap=args.bootstrap, seed=args.seed,
-                     figures=not args.no_figures, **kw)
+                     figures=not args.no_figures, **kw, **modulus)
     _print_summary(result, out_dir)
     return 0
 
