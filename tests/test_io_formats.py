@@ -95,12 +95,15 @@ def test_unknown_or_mismatched_format_names_the_known_ones(tmp_path):
     assert "holds contacts" in message and "read_contacts" in message and "vtu-atoms" in message
 
 
-def test_a_file_no_format_claims_names_file_and_formats(tmp_path):
-    path = write(tmp_path / "notes_1.vtk", "hello world\n")
-    message = str(pytest.raises(ContactnetError, kind_of, path).value)
-    assert "not a dump format contactnet reads (it starts 'hello world')" in message
-    assert "notes_1.vtk" in message and all(name in message for name in FORMATS)
-    assert "it is empty" in str(pytest.raises(ContactnetError, kind_of, write(tmp_path / "e.dump", "")).value)
+def test_a_file_no_format_claims_names_file_line_and_formats(tmp_path):
+    # the reader its name suggests locates the fault; the message names every format too
+    for name, fault in (("notes_1.vtk", "not a legacy VTK file"), ("notes.txt", "not a LAMMPS/LIGGGHTS text dump")):
+        path = write(tmp_path / name, "hello world\n")
+        for call in (lambda: kind_of(path), lambda: read_atoms(path)):
+            message = str(pytest.raises(ContactnetError, call).value)
+            assert fault in message and f"{name}, line 1" in message
+            assert all(fmt in message for fmt in FORMATS), message
+    assert "empty file" in str(pytest.raises(ContactnetError, kind_of, write(tmp_path / "e.dump", "")).value)
 
 
 def test_a_text_dump_under_a_vtk_name_is_read_as_text(tmp_path):

@@ -20,6 +20,7 @@ from contactnet.errors import ContactnetError
 from contactnet.io import dump_text, vtk
 from contactnet.io.compression import GZIP_SUFFIX, Head, read_head, strip_gzip_suffix
 from contactnet.io.frames import ATOMS, CONTACTS, PendingFrame
+from contactnet.io.problems import TruncatedFrame
 
 # Enough for the header of a text dump's first frame (about ten lines) and an XML file's
 # opening tags, however long the lines of a damaged file.
@@ -128,10 +129,10 @@ def named(name: str, kind: str | None = None) -> Format:
 def detect(path: Path, kind: str | None = None, format: str | None = None) -> Format:
     """The format of a file: format= when given, else the one whose sniffer claims the content.
 
-    Formats whose suffix the name has are sniffed first, then all others. If none claims the
-    file and a kind is asked for, the reader of that kind for the file's suffix reads it and
-    names the fault (a damaged header, an empty file); otherwise the error names the known
-    formats. A file of the other kind is refused with the reader to use.
+    Formats whose suffix the name has are sniffed first, then all others. A file of the other
+    kind is refused with the reader to use. If none claims the file, the reader (of the asked
+    kind) that its suffix suggests reads its first frame, so a damaged file's error names its
+    line; that error, or the one for a file nothing reads, names the known formats.
     """
     if format is not None:
         return named(format, kind)
@@ -146,10 +147,28 @@ def detect(path: Path, kind: str | None = None, format: str | None = None) -> Fo
             raise ContactnetError(f"this is {found.description}, not {_KIND_WORDS[kind]}", str(path),
                                   fix=f"read it with {READERS[found.kind]} (or give format= if it is misread)")
         return found
-    fallback = [f for f in by_suffix if kind is not None and f.kind == kind]
-    if len(fallback) == 1:
-        return fallback[0]
+    fallback = [f for f in by_suffix if kind is None or f.kind == kind]
+    if fallback:
+        _raise_what_the_reader_finds(fallback[0], path)
+        if kind is not None and len(fallback) == 1:
+            return fallback[0]
     start = probe.head.data.lstrip()[:40].decode("latin-1")
     shown = f"it starts {start.splitlines()[0]!r}" if start else "it is empty"
     raise ContactnetError(f"not a dump format contactnet reads ({shown})", str(path),
                           fix=f"give a file of one of: {known_formats(kind)}; or name its format with format=")
+
+
+def _raise_what_the_reader_finds(fmt: Format, path: Path) -> None:
+    """Read the first frame of a file no sniffer claims with the reader its name suggests, for
+    that reader's located error (a damaged header names its line), told the known formats too;
+    returns if the frame reads. A truncated file stays a TruncatedFrame, which skip_incomplete
+    may skip."""
+    try:
+        pending = next(iter(fmt.scan(path, None)), None)
+        if pending is not None:
+            pending.load()
+    except TruncatedFrame:
+        raise
+    except ContactnetError as exc:
+        raise ContactnetError(exc.what, exc.where, f"{exc.fix}; contactnet reads {known_formats()}",
+                              exc.details) from None
