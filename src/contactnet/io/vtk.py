@@ -256,6 +256,9 @@ def read_legacy(path: Path) -> VtkData:
             _legacy_arrays(cur, words, *target)
         else:
             raise ContactnetError(f"unexpected line {' '.join(words)[:60]!r}", cur.where(), fix=_FIX_VTK)
+    for kind, cell in cells.items():  # vertices too: the frame does not use them, but they say the file is damaged
+        if cell.size and (cell.max() >= len(data.points) or cell.min() < 0):
+            raise ContactnetError(f"a cell refers to a point that does not exist ({kind})", str(path), fix=_FIX_VTK)
     _attach_lines(data, cells)
     return data
 
