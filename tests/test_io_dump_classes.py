@@ -20,7 +20,7 @@ from contactnet.cli import main
 from contactnet.errors import ContactnetError
 from contactnet.io import ATOMS, CONTACTS, DumpSeries
 from test_io_support import (atom_frame_text, atom_table, compute_header, contact_rows, frame_text,
-                             legacy_vtk_atoms, legacy_vtk_contacts, vtp_contacts)
+                             legacy_vtk_contacts, vtp_contacts)
 
 KEYWORDS = "pos id force delta"
 HEADER = "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"

@@ -15,7 +15,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from contactnet.errors import ContactnetError
-from contactnet.io import iter_atom_frames, iter_contact_frames, pair_columns, read_atoms, read_contacts
+from contactnet.io import (ATOMS, CONTACTS, iter_atom_frames, iter_contact_frames, kind_of, names_compute_columns,
+                           pair_columns, read_atoms, read_contacts)
 from contactnet.io.frames import AtomFrame, ContactFrame
 from test_io_support import (atom_frame_text, atom_table, compute_header, contact_rows, frame_text,
                              legacy_vtk_atoms, legacy_vtk_contacts, vtp_contacts, vtu_atoms)
@@ -151,3 +152,70 @@ def test_mangled_text_before_compression():
 @given(data=st.data())
 def test_mangled_vtk(name, data):
     _only_contactnet_errors(name, data.draw(_mangled(BASES[name])), data.draw(st.booleans()))
+
+
+# ---------------------------------------------------------------- sniffing, gzip above all
+
+GZ_BASES = ["atoms.txt.gz", "pairs_5.vtk.gz", "pairs_5.vtp.gz"]
+
+
+@st.composite
+def _mangled_start(draw, data: bytes) -> bytes:
+    """Damage within the first 64 bytes: the gzip header and the first deflate block, where a
+    corrupt file used to escape as a zlib or EOF traceback."""
+    rng = random.Random(draw(st.integers(0, 2**32 - 1)))
+    data = bytearray(data)
+    for _ in range(draw(st.integers(1, 4))):
+        if not data:
+            break
+        at = rng.randrange(min(64, len(data)))
+        if draw(st.booleans()):
+            data[at] = draw(st.integers(0, 255))
+        else:
+            del data[at:]
+    return bytes(data)
+
+
+def _sniff_only_contactnet_errors(name: str, data: bytes) -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / name
+        path.write_bytes(data)
+        hidden = Path(folder) / name.replace(".gz", "")   # the same bytes under a plain name
+        hidden.write_bytes(data)
+        for target in (path, hidden):
+            try:
+                kind = kind_of(target)
+            except ContactnetError:
+                continue
+            assert kind in (ATOMS, CONTACTS)
+            try:
+                names_compute_columns(target) if kind == CONTACTS else None
+            except ContactnetError:
+                pass
+
+
+@pytest.mark.parametrize("name", GZ_BASES)
+@FAST
+@given(data=st.data())
+def test_gz_damaged_near_its_start_is_sniffed_or_refused(name, data):
+    _sniff_only_contactnet_errors(name, data.draw(_mangled_start(BASES[name])))
+
+
+@pytest.mark.parametrize("name", sorted(BASES))
+@SLOWER
+@given(data=st.data())
+def test_sniffing_mangled_files_gives_a_kind_or_a_project_error(name, data):
+    _sniff_only_contactnet_errors(name, data.draw(_mangled(BASES[name])))
+
+
+def test_sniffed_kinds_of_the_bases():
+    # without this, sniffers that refuse everything would pass the fuzzers above
+    for name, data in BASES.items():
+        with tempfile.TemporaryDirectory() as folder:
+            path = Path(folder) / name
+            path.write_bytes(data)
+            assert kind_of(path) == (ATOMS if "atoms" in name else CONTACTS)
+            hidden = Path(folder) / ("x" + name.replace(".gz", ""))
+            hidden.write_bytes(data)
+            if not name.endswith(".vtu"):  # meshio reads .vtu by path; that and .vtu.gz are refused
+                assert kind_of(hidden) == kind_of(path)
