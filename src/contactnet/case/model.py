@@ -24,6 +24,11 @@ POURED_PACKING = 0.58
 # The largest case seed: LIGGGHTS refuses seeds above INT_MAX (2147483647); the margin leaves
 # room for the deck's three primes and for `contactnet paper`'s seed + 1000 k of hundreds of seeds.
 MAX_SEED = 2_147_000_000
+# The most particles a case may ask for. LIGGGHTS's ids are 32-bit, but long before that a run
+# stops being feasible: one frame of the two dumps takes about 1.3 kB a particle (16 atom columns
+# and ~2.5 contacts of 17 columns at %.16g), 13 GB a frame at 1e7, and at the measured
+# ~1.7e7 particle-steps per second of one core (LIGGGHTS.md: 3000 spheres) a 1e7 bed settles in weeks.
+MAX_PARTICLES = 10_000_000
 
 
 @dataclass(frozen=True)

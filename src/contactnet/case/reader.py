@@ -2,7 +2,9 @@
 validated, typed `Case`.
 
 Every mistake a user can make in a case file is caught here, before anything is launched,
-with the file, the line, the key, the value given and what is allowed.
+with the file, the line, the key, the value given and what is allowed. Limits that need the
+derived time step (the step budget, the size of the output) are checked by
+`contactnet.engines.limits`, which locates its errors with `key_location`.
 """
 
 from __future__ import annotations
@@ -15,8 +17,9 @@ from typing import Any
 
 from contactnet.case.materials import NAMED_MATERIALS, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
-                                   MAX_SEED, RANDOM_CLOSE_PACKING, Case, Contact, Container, Filling, Numerics,
-                                   Output, Particles, Walls, capacity)
+                                   MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, Case, Contact, Container,
+                                   Filling, Numerics, Output, Particles, Walls, capacity)
+from contactnet.case.safe_text import comment_problem, control_characters
 from contactnet.errors import ContactnetError, locate
 
 
@@ -42,7 +45,64 @@ _SCHEMA: dict[str, dict[str, type | tuple[type, ...]]] = {
 _MATERIAL_KEYS = {"youngs_modulus": (int, float), "poisson_ratio": (int, float),
                   "bulk_viscosity": (int, float), "viscous_poisson": (int, float),
                   "density": (int, float), "name": str}
+_MATERIAL_NUMBERS = ("youngs_modulus", "poisson_ratio", "bulk_viscosity", "viscous_poisson", "density")
 _REQUIRED_SECTIONS = ("particles", "container", "filling")
+# SI values of a granular scene span about 1e-20 (the kinetic energy of a settled micron grain)
+# to 1e12 (steel's modulus is 2e11); beyond 1e-30..1e30 products such as m v^2 or E R^1/2 d^3/2
+# leave the range of a double or lose every digit, so such a value is a typo, not a scene.
+MAGNITUDE_RANGE = (1e-30, 1e30)
+# Heights are where spheres are created: below one diameter a sphere cannot be placed above the floor.
+MIN_HEIGHT_IN_DIAMETERS = 1.0
+# characters that would turn a case name into another path (runs are stored under case names)
+_PATH_CHARACTERS = ("/", "\\")
+
+
+def line_of(text: str, section: str, key: str | None = None) -> int | None:
+    """The 1-based line of `key` in `[section]` of a case file's text (section "" is the top
+    level); the section's header line when the key is absent, None when the section is."""
+    lines = text.splitlines()
+    start = 0
+    if section:
+        pat = re.compile(r"^\s*\[\s*" + re.escape(section) + r"\s*\]")
+        for i, line in enumerate(lines):
+            if pat.match(line):
+                start = i
+                break
+        else:
+            return None
+    if key is None:
+        return start + 1
+    kpat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
+    for i in range(start, len(lines)):
+        if i > start and section and lines[i].lstrip().startswith("["):
+            break
+        if not section and lines[i].lstrip().startswith("["):
+            break
+        if kpat.match(lines[i]):
+            return i + 1
+    return start + 1 if section else None
+
+
+def key_location(case: Case, dotted_key: str) -> str:
+    """'file, line N, key K' of a dotted key ('numerics.timestep') of a loaded case, for the
+    errors of checks that run after the case was read."""
+    section, _, key = dotted_key.rpartition(".")
+    line = line_of(case.text, section, key) if case.text else None
+    return locate(case.source or "<case>", line, dotted_key)
+
+
+def _type_names(expected: type | tuple[type, ...]) -> str:
+    return expected.__name__ if isinstance(expected, type) else " or ".join(t.__name__ for t in expected)
+
+
+def _magnitude_problem(value: float) -> str | None:
+    """Why a number cannot be an SI value of a scene (None when it can)."""
+    if not math.isfinite(value):
+        return "is not a finite number"
+    lo, hi = MAGNITUDE_RANGE
+    if value != 0 and not lo <= abs(value) <= hi:
+        return f"is outside the magnitudes {lo:g} to {hi:g} that any SI value of a granular scene lies in"
+    return None
 
 
 class _Reader:
@@ -52,27 +112,7 @@ class _Reader:
         self.path, self.text, self.data = path, text, data
 
     def line_of(self, section: str, key: str | None = None) -> int | None:
-        lines = self.text.splitlines()
-        start = 0
-        if section:
-            pat = re.compile(r"^\s*\[\s*" + re.escape(section) + r"\s*\]")
-            for i, line in enumerate(lines):
-                if pat.match(line):
-                    start = i
-                    break
-            else:
-                return None
-        if key is None:
-            return start + 1
-        kpat = re.compile(r"^\s*" + re.escape(key) + r"\s*=")
-        for i in range(start, len(lines)):
-            if i > start and section and lines[i].lstrip().startswith("["):
-                break
-            if not section and lines[i].lstrip().startswith("["):
-                break
-            if kpat.match(lines[i]):
-                return i + 1
-        return start + 1 if section else None
+        return line_of(self.text, section, key)
 
     def fail(self, section: str, key: str | None, what: str, fix: str) -> ContactnetError:
         dotted = f"{section}.{key}" if section and key else (key or section)
@@ -100,10 +140,19 @@ class _Reader:
         else:
             ok = isinstance(value, expected)
         if not ok:
-            names = expected.__name__ if isinstance(expected, type) else " or ".join(t.__name__ for t in expected)
+            names = _type_names(expected)
             raise self.fail(section, key, f"'{key}' must be {names}, got {value!r} ({type(value).__name__})",
                             f"give {key} a value of type {names}")
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            self.check_magnitude(section, key, key, value)
         return value
+
+    def check_magnitude(self, section: str, key: str, label: str, value: float) -> None:
+        problem = _magnitude_problem(value)
+        if problem:
+            raise self.fail(section, key, f"'{label}' = {value!r} {problem}",
+                            f"give {label} as a finite SI value (e.g. 0.002 for a 2 mm diameter); "
+                            "check the exponent")
 
     def positive(self, section: str, key: str, default: Any = None, *, required: bool = False,
                  allow_zero: bool = False) -> Any:
@@ -122,6 +171,18 @@ class _Reader:
             raise self.fail(section, key, f"'{key}' = {value!r} is not one of {', '.join(allowed)}",
                             f"use one of: {', '.join(repr(a) for a in allowed)}")
         return value
+
+    def names(self, section: str, key: str, default: list[str], allowed: tuple[str, ...], label: str) -> list[str]:
+        """A list of names from `allowed` (effects, dumps), each a string, none twice."""
+        values = self.get(section, key, default)
+        for v in values:
+            if v not in allowed:
+                raise self.fail(section, key, f"unknown {label} {v!r}", f"{label}s are: {', '.join(allowed)}")
+        repeated = sorted({v for v in values if values.count(v) > 1})
+        if repeated:
+            raise self.fail(section, key, f"{section}.{key} names {', '.join(map(repr, repeated))} twice",
+                            f"list each {label} once")
+        return values
 
     def check_keys(self) -> None:
         for section, value in self.data.items():
@@ -143,6 +204,15 @@ class _Reader:
                 raise ContactnetError(f"missing required section [{section}]", str(self.path),
                                       f"add a [{section}] section (see the case-file reference in README.md)")
 
+    def check_strings(self) -> None:
+        """No control character in any string or key of the file (they could reach a deck)."""
+        for section, key, label, text in _strings(self.data):
+            bad = control_characters(text)
+            if bad:
+                raise self.fail(section, key, f"{label} contains the control character(s) {', '.join(bad)} "
+                                f"({text!r})", "write it on one line without control characters: a newline "
+                                "in a value that reaches the LIGGGHTS deck would add commands to it")
+
     def material(self, section: str, default: str | Material) -> Material:
         value = self.get(section, "material", default)
         if isinstance(value, Material):
@@ -154,12 +224,19 @@ class _Reader:
                                 "{ youngs_modulus = ..., poisson_ratio = ..., bulk_viscosity = ..., "
                                 "viscous_poisson = ..., density = ... }")
             return NAMED_MATERIALS[value]
+        return Material(name=str(value.get("name", "custom")), **self.material_numbers(section, value))
+
+    def material_numbers(self, section: str, value: dict) -> dict[str, float]:
+        """The five numbers of an inline material table, each checked."""
         for k in value:
             if k not in _MATERIAL_KEYS:
                 raise self.fail(section, "material", f"unknown material property '{k}'",
                                 f"allowed: {', '.join(_MATERIAL_KEYS)}")
+        if "name" in value and not isinstance(value["name"], str):
+            raise self.fail(section, "material", f"material 'name' must be str, got {value['name']!r}",
+                            "give the material's name in quotes")
         props = {}
-        for k in ("youngs_modulus", "poisson_ratio", "bulk_viscosity", "viscous_poisson", "density"):
+        for k in _MATERIAL_NUMBERS:
             if k not in value:
                 raise self.fail(section, "material", f"material table lacks '{k}'",
                                 f"give all of youngs_modulus, poisson_ratio, bulk_viscosity, viscous_poisson, density")
@@ -167,6 +244,7 @@ class _Reader:
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 raise self.fail(section, "material", f"material '{k}' must be a number, got {v!r}",
                                 f"give {k} as a number in SI units")
+            self.check_magnitude(section, "material", f"material {k}", v)
             props[k] = float(v)
         for k in ("poisson_ratio", "viscous_poisson"):
             if not 0.0 <= props[k] < 0.5:
@@ -176,7 +254,21 @@ class _Reader:
             if not props[k] > 0.0:
                 raise self.fail(section, "material", f"material {k} = {props[k]} must be > 0",
                                 f"give {k} > 0 in SI units")
-        return Material(name=str(value.get("name", "custom")), **props)
+        return props
+
+
+def _strings(data: dict, section: str = ""):
+    """(section, key, label, text) of every string and key in the parsed TOML, lists and inline tables included."""
+    for key, value in data.items():
+        if isinstance(value, dict) and not section:
+            yield from _strings(value, key)
+            continue
+        where = f"{section}.{key}" if section else key
+        yield section, str(key), f"the key name {key!r}", str(key)
+        items = value if isinstance(value, list) else list(value.values()) if isinstance(value, dict) else [value]
+        for item in items:
+            if isinstance(item, str):
+                yield section, str(key), f"'{where}'", item
 
 
 def load_case(path: str | Path) -> Case:
@@ -195,30 +287,87 @@ def load_case(path: str | Path) -> Case:
 def parse_case(text: str, path: str | Path = "<case>") -> Case:
     """Validate TOML text as a case (see load_case)."""
     path = Path(path)
+    r = _Reader(path, text, _toml(text, path))
+    r.check_keys()
+    r.check_strings()
+    particles = _particles(r)
+    walls = Walls(material=r.material("walls", particles.material),
+                  friction=float(r.positive("walls", "friction", particles.friction, allow_zero=True)))
+    container = _container(r)
+    filling, contact, numerics = _filling(r, container), _contact(r), _numerics(r)
+    effects, output = _effects(r, particles), _output(r)
+    name, description = _name(r, path), _description(r)
+    gravity = float(r.positive("effects", "gravity", 9.81))
+    case = Case(name=name, description=description, seed=_seed(r), particles=particles, walls=walls,
+                container=container, filling=filling, contact=contact, numerics=numerics, effects=effects,
+                gravity=gravity, output=output, source=path, text=text)
+    _check_capacity(case, r)
+    return case
+
+
+def _toml(text: str, path: Path) -> dict:
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         m = re.search(r"line (\d+)", str(exc))
         raise ContactnetError(f"case file is not valid TOML: {exc}",
                               locate(path, int(m.group(1)) if m else None),
                               "fix the TOML syntax (strings in quotes, one key = value per line)") from None
-    r = _Reader(path, text, data)
-    r.check_keys()
 
-    particle_material = r.material("particles", "rapeseed")
+
+def _name(r: _Reader, path: Path) -> str:
+    """The case's name (default: the file name): it labels the deck and names run folders."""
+    name = r.get("", "name", path.stem) or path.stem
+    problem = comment_problem(name)
+    if problem is None and (any(c in name for c in _PATH_CHARACTERS) or name in (".", "..")):
+        problem = "it would name a folder outside the runs folder (runs are stored under case names)"
+    if problem:
+        raise r.fail("", "name", f"'name' = {name!r} cannot be used: {problem}",
+                     "use letters, digits, '_', '-' or '.' (e.g. name = \"cuboid_centric\")")
+    return name
+
+
+def _description(r: _Reader) -> str:
+    description = r.get("", "description", "")
+    problem = comment_problem(description)
+    if problem:
+        raise r.fail("", "description", f"'description' cannot be written into the deck: {problem}",
+                     "end the description with a word or a full stop")
+    return description
+
+
+def _seed(r: _Reader) -> int:
+    seed = r.get("", "seed", 1)
+    if not 1 <= seed <= MAX_SEED:
+        raise r.fail("", "seed", f"'seed' = {seed} must be an integer from 1 to {MAX_SEED}",
+                     "LIGGGHTS needs a positive seed below INT_MAX (a large prime such as "
+                     "32452843 is customary)")
+    return seed
+
+
+def _particles(r: _Reader) -> Particles:
+    material = r.material("particles", "rapeseed")
+    if material.is_rigid:
+        raise r.fail("particles", "material", f"particles cannot be of material {material.name!r}: a rigid "
+                     "(infinitely stiff, infinitely dense) sphere has no contact time and no mass",
+                     "'rigid' is for walls only; give the particles 'rapeseed' or an inline table "
+                     "{ youngs_modulus = ..., poisson_ratio = ..., bulk_viscosity = ..., viscous_poisson = ..., density = ... }")
     count = r.get("particles", "count", required=True)
     if count < 1:
         raise r.fail("particles", "count", f"'count' = {count} must be at least 1", "request one particle or more")
-    particles = Particles(
+    if count > MAX_PARTICLES:
+        raise r.fail("particles", "count", f"'count' = {count} is above the {MAX_PARTICLES:,} particles "
+                     "contactnet can run and analyse", f"request at most {MAX_PARTICLES:,} particles")
+    return Particles(
         count=count,
         diameter=float(r.positive("particles", "diameter", required=True)),
-        material=particle_material,
+        material=material,
         friction=float(r.positive("particles", "friction", 0.3, allow_zero=True)),
         rolling_friction=float(r.positive("particles", "rolling_friction", 0.0, allow_zero=True)),
     )
-    walls = Walls(material=r.material("walls", particle_material),
-                  friction=float(r.positive("walls", "friction", particles.friction, allow_zero=True)))
 
+
+def _container(r: _Reader) -> Container:
     shape = r.choice("container", "shape", CONTAINER_SHAPES)
     width_key = "side_in_diameters" if shape == "cuboid" else "diameter_in_diameters"
     other_key = "diameter_in_diameters" if shape == "cuboid" else "side_in_diameters"
@@ -230,7 +379,10 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
     if container.width_in_diameters < 1.0:
         raise r.fail("container", width_key, f"'{width_key}' = {container.width_in_diameters} is narrower than one particle",
                      "the container must be at least 1 particle diameter wide")
+    return container
 
+
+def _filling(r: _Reader, container: Container) -> Filling:
     method = r.choice("filling", "method", FILLING_METHODS)
     filling = Filling(
         method=method,
@@ -247,26 +399,38 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
     if filling.stream_fraction > 1.0:
         raise r.fail("filling", "stream_fraction", f"'stream_fraction' = {filling.stream_fraction} exceeds 1",
                      "give the fraction of the cross-section the stream covers, in (0, 1]")
+    # the height that matters for the method: where its spheres are created
+    used = "fill_height_in_diameters" if method == "in_volume" else "drop_height_in_diameters"
     for key, value in (("drop_height_in_diameters", filling.drop_height_in_diameters),
                        ("fill_height_in_diameters", filling.fill_height_in_diameters)):
         if value > container.height_in_diameters:
             raise r.fail("filling", key, f"'{key}' = {value} is above the container top "
                          f"(height_in_diameters = {container.height_in_diameters})",
                          f"lower {key} or raise container.height_in_diameters")
+        if key == used and value < MIN_HEIGHT_IN_DIAMETERS:
+            raise r.fail("filling", key, f"'{key}' = {value} is below one particle diameter: a {method} "
+                         "filling cannot create a sphere there without cutting the floor",
+                         f"set {key} to at least {MIN_HEIGHT_IN_DIAMETERS:g} (and raise container.height_in_diameters "
+                         "if needed)")
+    return filling
 
-    contact = Contact(
+
+def _contact(r: _Reader) -> Contact:
+    return Contact(
         model=r.choice("contact", "model", CONTACT_MODELS, "kuwabara_kono"),
         effective_modulus=r.choice("contact", "effective_modulus", ("paper", "standard"), "standard"),
         limit_force=bool(r.get("contact", "limit_force", True)),
         restitution_speed=float(r.positive("contact", "restitution_speed", 1.0)),
     )
 
+
+def _numerics(r: _Reader) -> Numerics:
     has_dt = "timestep" in r.table("numerics")
     has_frac = "timestep_rayleigh_fraction" in r.table("numerics")
     if has_dt and has_frac:
         raise r.fail("numerics", "timestep", "give either 'timestep' (seconds) or 'timestep_rayleigh_fraction', not both",
                      "delete one of the two keys")
-    numerics = Numerics(
+    return Numerics(
         timestep=float(r.positive("numerics", "timestep")) if has_dt else None,
         timestep_rayleigh_fraction=(float(r.positive("numerics", "timestep_rayleigh_fraction", 0.15))
                                     if not has_dt else None),
@@ -279,42 +443,26 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
         allow_unstable_timestep=bool(r.get("numerics", "allow_unstable_timestep", False)),
     )
 
-    enabled = r.get("effects", "enabled", ["gravity", "walls", "friction"])
-    for e in enabled:
-        if e not in EFFECTS:
-            raise r.fail("effects", "enabled", f"unknown effect {e!r}", f"effects are: {', '.join(EFFECTS)}")
-    effects = frozenset(enabled)
+
+def _effects(r: _Reader, particles: Particles) -> frozenset[str]:
+    effects = frozenset(r.names("effects", "enabled", ["gravity", "walls", "friction"], EFFECTS, "effect"))
     if "rolling_resistance" in effects and particles.rolling_friction <= 0.0:
         raise r.fail("particles", "rolling_friction", "effect 'rolling_resistance' is enabled but "
                      "particles.rolling_friction is 0", "give particles.rolling_friction > 0 (e.g. 0.05)")
     if "tangential_damping" in effects and "friction" not in effects:
         raise r.fail("effects", "enabled", "'tangential_damping' needs the 'friction' effect (the tangential spring)",
                      "add 'friction' to effects.enabled or remove 'tangential_damping'")
+    return effects
 
-    dumps = r.get("output", "dumps", ["atoms", "pairs"])
-    for dk in dumps:
-        if dk not in DUMP_KINDS:
-            raise r.fail("output", "dumps", f"unknown dump {dk!r}", f"dumps are: {', '.join(DUMP_KINDS)}")
-    output = Output(dumps=tuple(dumps),
-                    every=float(r.positive("output", "every")) if "every" in r.table("output") else None,
-                    vtk=bool(r.get("output", "vtk", False)))
 
-    case = Case(
-        name=r.get("", "name", path.stem) or path.stem,
-        description=r.get("", "description", ""),
-        seed=r.get("", "seed", 1),
-        particles=particles, walls=walls, container=container, filling=filling, contact=contact,
-        numerics=numerics, effects=effects,
-        gravity=float(r.positive("effects", "gravity", 9.81)),
-        output=output, source=path, text=text,
-    )
-    if not 1 <= case.seed <= MAX_SEED:
-        raise r.fail("", "seed", f"'seed' = {case.seed} must be an integer from 1 to {MAX_SEED}",
-                     "LIGGGHTS needs a positive seed below INT_MAX (a large prime such as "
-                     "32452843 is customary)")
-    _check_capacity(case, r)
-    return case
-
+def _output(r: _Reader) -> Output:
+    dumps = r.names("output", "dumps", ["atoms", "pairs"], DUMP_KINDS, "dump")
+    if not dumps:
+        raise r.fail("output", "dumps", "'dumps' = [] asks for no dump: the run would leave nothing to analyse",
+                     f"list at least one of {', '.join(DUMP_KINDS)} (e.g. dumps = [\"atoms\", \"pairs\"])")
+    return Output(dumps=tuple(dumps),
+                  every=float(r.positive("output", "every")) if "every" in r.table("output") else None,
+                  vtk=bool(r.get("output", "vtk", False)))
 
 
 def _check_capacity(case: Case, r: _Reader) -> None:

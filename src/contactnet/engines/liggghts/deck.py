@@ -21,7 +21,9 @@ import numpy as np
 from contactnet import __version__ as _version
 from contactnet.atomic import write_text_atomic
 from contactnet.case import Case
+from contactnet.case.safe_text import argument_problem, comment_problem
 from contactnet.engines.initial_set import InitialState, read_initial_state
+from contactnet.engines.limits import check_run_limits
 from contactnet.errors import ContactnetError, locate
 from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from contactnet.engines.liggghts.meshes import write_insertion_face
@@ -35,6 +37,9 @@ INSERTION_FACE_NAME = "insertion_face.stl"
 TEMPLATES_ENV = "CONTACTNET_TEMPLATES"
 # LIGGGHTS `model hertz` refuses these (global_properties.cpp, LIGGGHTS.md)
 HERTZ_MIN_YOUNGS_MODULUS = 5e6
+# ... and, in SI units, moduli above this one without `hard_particles yes` (global_properties.cpp:371,
+# "youngsModulus <= 1e9 required for SI units"; checked with the Debian binary)
+HARD_PARTICLES_YOUNGS_MODULUS = 1e9
 HERTZ_RESTITUTION_RANGE = (HERTZ_MODEL_MIN_RESTITUTION, 1.0)
 # insert/stream refuses a smaller normal velocity (LIGGGHTS.md)
 STREAM_MIN_SPEED = 1e-3
@@ -68,11 +73,56 @@ def templates_dir() -> Path:
                           "to a liggghts_templates directory")
 
 
+class DeckValueError(ContactnetError):
+    """A value that would change the commands of a deck (see contactnet.case.safe_text)."""
+
+
+def _refuse(value: object, problem: str) -> DeckValueError:
+    return DeckValueError(f"refusing to write {value!r} into a LIGGGHTS deck: {problem}", "the deck renderer",
+                          "remove the character from the case's name, description or file name (or the "
+                          "initial file's name); a case file can never add LIGGGHTS commands")
+
+
 def _g(value: float) -> str:
     """Numbers in decks: 12 significant digits, enough for forces equal to 1e-10 relative."""
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
         return str(int(value))
+    if not math.isfinite(float(value)):
+        # LIGGGHTS would read 'inf' or 'nan' as a word, not as a number
+        raise _refuse(value, "it is not a finite number")
     return f"{float(value):.12g}"
+
+
+class CommentText(str):
+    """Text checked for a deck comment: `$`, `#` and quotes may stay, newlines and a final `&` may not."""
+
+
+def comment_text(value: object) -> CommentText:
+    """`value` as text for a comment line (or a data file's title), refused when it could end the
+    comment (a control character) or swallow the next line (a final `&`)."""
+    text = str(value)
+    problem = comment_problem(text)
+    if problem:
+        raise _refuse(text, problem)
+    return CommentText(text)
+
+
+def deck_value(value: object) -> str:
+    """The finalize hook of the deck environment: every `{{ ... }}` a template renders passes here.
+
+    Comment text (the `comment` filter) is already checked; anything else is a word of a command
+    and must not contain a character that starts a new command, continues a line, expands a
+    variable, starts a comment or closes a quote. A missing value (None) is refused too.
+    """
+    if isinstance(value, CommentText):
+        return value
+    if value is None:
+        raise _refuse(value, "the value is missing (a template names something the case does not have)")
+    text = _g(value) if isinstance(value, float) else str(value)
+    problem = argument_problem(text)
+    if problem:
+        raise _refuse(text, problem)
+    return text
 
 
 def _environment() -> jinja2.Environment:
@@ -85,8 +135,9 @@ def _environment_for(directory: Path) -> jinja2.Environment:
     # the process (studies render many); auto_reload still picks up edited templates
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(directory)),
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-                             keep_trailing_newline=True)
+                             keep_trailing_newline=True, finalize=deck_value)
     env.filters["g"] = _g
+    env.filters["comment"] = comment_text
     return env
 
 
@@ -219,7 +270,7 @@ def _data_file(case: Case, params: CaseParameters, initial: InitialState) -> str
     lo = np.minimum(box[:, 0], (initial.positions - r[:, None]).min(axis=0) - margin)
     hi = np.maximum(box[:, 1], (initial.positions + r[:, None]).max(axis=0) + margin)
     rho = case.particles.material.density
-    out = [f"contactnet initial state of case '{case.name}' from {initial.source}", "",
+    out = [comment_text(f"contactnet initial state of case '{case.name}' from {initial.source}"), "",
            f"{initial.count} atoms", "2 atom types", ""]
     for axis, (a, b) in zip("xyz", zip(lo, hi)):
         out.append(f"{_g(a)} {_g(b)} {axis}lo {axis}hi")
@@ -241,19 +292,35 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
 
     `initial` replaces the filling by the particles of a dump file: the deck creates exactly
     those particles with their velocities and spins, then runs the same settling loop.
-    Every file is written to a temporary name and renamed.
+    Every file is written to a temporary name and renamed. Nothing is written when the case
+    is refused (engines.limits, the model hertz bounds, the initial set's checks, a deck value).
     """
     run_dir = Path(run_dir)
-    (run_dir / POST_DIR).mkdir(parents=True, exist_ok=True)
+    check_run_limits(case, params)
     if case.contact.model == "hertz_restitution":
         _check_hertz_restitution(case, params)
     if initial is not None and not isinstance(initial, InitialState):
         initial = read_initial_state(initial, case, params.geometry)
-    files: list[Path] = []
+    ctx = _context(case, params)
+    if initial is not None:
+        ctx["initial"] = {"source": initial.source, "data_file": INITIAL_DATA_NAME, "count": initial.count}
+        ctx["count"] = initial.count
+    else:
+        ctx.update(_filling_context(case, params))
+    text = _environment().get_template("base.deck.j2").render(**ctx)
+    (run_dir / POST_DIR).mkdir(parents=True, exist_ok=True)
+    files = _write_side_files(case, params, run_dir, initial)
+    deck = run_dir / DECK_NAME
+    write_text_atomic(deck, text)
+    return RenderedDeck(text=text, path=deck, particles=ctx["count"], files=[deck] + files)
+
+
+def _context(case: Case, params: CaseParameters) -> dict:
+    """The template variables every deck has (the filling or initial set adds its own)."""
     geo = params.geometry
     pair_columns, pair_format = _pair_dump_layout()
     youngs = _youngs(case)
-    ctx: dict = {
+    return {
         "case": case, "params": params, "geometry": geo, "box": geo.box,
         "source": case.source or "<in memory>", "version": _version,
         "header": _header(case, params), "skin": case.numerics.skin_in_diameters * case.particles.diameter,
@@ -262,6 +329,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         "pairmatrix": lambda attr: _matrix(getattr(params.pair, attr), getattr(params.wall, attr)),
         "restitution_matrix": _matrix(params.hertz_restitution or 0.0, params.hertz_restitution_wall or 0.0),
         "soft_particles": min(youngs) < HERTZ_MIN_YOUNGS_MODULUS,
+        "hard_particles": max(youngs) > HARD_PARTICLES_YOUNGS_MODULUS,
         "rolling_matrix": _matrix(case.particles.rolling_friction, case.particles.rolling_friction),
         "normal_model": "hertz/stiffness" if case.contact.model == "kuwabara_kono" else "hertz",
         "submodels": _submodels(case), "model_keywords": _model_keywords(case),
@@ -271,29 +339,35 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         "output_every": output_every_steps(case, params),
         "count": case.particles.count, "initial": None,
     }
-    if initial is not None:
-        data_path = run_dir / INITIAL_DATA_NAME
-        write_text_atomic(data_path, _data_file(case, params, initial))
-        files.append(data_path)
-        ctx["initial"] = {"source": initial.source, "data_file": INITIAL_DATA_NAME, "count": initial.count}
-        ctx["count"] = initial.count
-    elif case.filling.method == "centric":
-        ctx["centric"] = _centric_schedule(case, params)
-    elif case.filling.method == "dispersed":
+
+
+def _filling_context(case: Case, params: CaseParameters) -> dict:
+    """The template variables of the case's filling method (in_volume needs none)."""
+    if case.filling.method == "centric":
+        return {"centric": _centric_schedule(case, params)}
+    if case.filling.method == "dispersed":
         speed = case.filling.initial_speed
         if speed < STREAM_MIN_SPEED:
             raise ContactnetError(f"a dispersed stream needs filling.initial_speed >= {STREAM_MIN_SPEED} m/s "
                                   f"(LIGGGHTS insert/stream), got {speed:g}",
                                   locate(case.source or "<case>", key="filling.initial_speed"),
                                   f"set filling.initial_speed to at least {STREAM_MIN_SPEED}")
-        z_lo, z_hi = geo.insertion_z
-        face = run_dir / INSERTION_FACE_NAME
-        write_insertion_face(face, geo.insertion_shape, geo.insertion_half_width, z_lo)
-        files.append(face)
+        z_lo, z_hi = params.geometry.insertion_z
         # the face sits at the bottom of the insertion volume; LIGGGHTS extrudes it against the velocity
-        ctx["dispersed"] = {"face_file": INSERTION_FACE_NAME, "speed": speed, "extrude_length": z_hi - z_lo}
-    text = _environment().get_template("base.deck.j2").render(**ctx)
-    deck = run_dir / DECK_NAME
-    write_text_atomic(deck, text)
-    files.insert(0, deck)
-    return RenderedDeck(text=text, path=deck, particles=ctx["count"], files=files)
+        return {"dispersed": {"face_file": INSERTION_FACE_NAME, "speed": speed, "extrude_length": z_hi - z_lo}}
+    return {}
+
+
+def _write_side_files(case: Case, params: CaseParameters, run_dir: Path,
+                      initial: InitialState | None) -> list[Path]:
+    """The files a deck reads besides itself: the initial set's data file or a stream's face."""
+    if initial is not None:
+        data_path = run_dir / INITIAL_DATA_NAME
+        write_text_atomic(data_path, _data_file(case, params, initial))
+        return [data_path]
+    if case.filling.method == "dispersed":
+        geo = params.geometry
+        face = run_dir / INSERTION_FACE_NAME
+        write_insertion_face(face, geo.insertion_shape, geo.insertion_half_width, geo.insertion_z[0])
+        return [face]
+    return []
