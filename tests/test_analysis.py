@@ -15,7 +15,7 @@ from contactnet.analysis.pipeline import SUMMARY_KEYS, analyze_frames
 from contactnet.errors import ContactnetError
 from contactnet.analysis.export import CONTACT_COLUMNS
 from contactnet.io.frames import ContactFrame
-from contactnet.analysis.stats import Container
+from contactnet.analysis.stats import ContainerGeometry
 
 from test_analysis_lattices import D, sc_neighbour_pairs, simple_cubic
 
@@ -35,7 +35,7 @@ def lattice_analysis(tmp_path_factory):
     force = np.linalg.norm(atoms.positions[j], axis=1)[:, None] * np.array([[0.0, 0.0, 1.0]])
     frame = ContactFrame(0, atoms.ids[i], atoms.ids[j], atoms.positions[i], atoms.positions[j],
                          force_normal=force, delta=np.full(len(pairs), 1e-4 * D))
-    result = analyze_frames(atoms, frame, out, container=Container.from_geometry("cuboid", 5 * D),
+    result = analyze_frames(atoms, frame, out, container=ContainerGeometry.from_geometry("cuboid", 5 * D),
                             bootstrap=20, figures=False, progress=_quiet)
     return result, out
 

@@ -29,7 +29,7 @@ from contactnet.cli import main as cli_main
 from contactnet.errors import ContactnetError
 from contactnet.physics.parameters import derive
 from contactnet.study.grid import damping_for_restitution, scale_stiffness
-from contactnet.study.scenes import (Particles, atom_frames, explicit_case, head_on, kinetic_energy, pair_gap,
+from contactnet.study.scenes import (ExplicitParticles, atom_frames, explicit_case, head_on, kinetic_energy, pair_gap,
                                      run_explicit)
 
 PRINT_RTOL = 1e-4
@@ -88,7 +88,7 @@ enabled = [{effects}]
     return parse_case(text, "stability.toml")
 
 
-def run_scene(case, particles: Particles, tmp_path: Path, engine: str, duration: float, frames: int = 200,
+def run_scene(case, particles: ExplicitParticles, tmp_path: Path, engine: str, duration: float, frames: int = 200,
               effects=None):
     """Run explicit particles for `duration` with about `frames` frames; return (case, frames)."""
     dt = derive(case, check_timestep=False).timestep
@@ -170,7 +170,7 @@ def test_wall_impact_at_10_m_s(engine, tmp_path):
     assert p.timestep < physics.timestep_limit([p.pair, p.wall], case.particles.material, R, 10.0).limit
     exact = physics.kuwabara_kono_collision(p.wall, 10.0)
     z0 = R + 0.05 * R
-    start = Particles(np.array([[0.0, 0.0, z0]]), np.array([[0.0, 0.0, -10.0]]), R)
+    start = ExplicitParticles(np.array([[0.0, 0.0, z0]]), np.array([[0.0, 0.0, -10.0]]), R)
     c, frames = run_scene(case, start, tmp_path, engine, 0.05 * R / 10.0 + 3.0 * exact.contact_time,
                           effects=("walls",))
     assert_sane(frames, 1, c)
@@ -204,7 +204,7 @@ def test_largest_allowed_timestep_is_stable(engine, tmp_path):
     derive(case)    # exactly at the limit: allowed
     rng = np.random.default_rng(5)
     pos = _loose_grid(3, 3, 1.2 * D, 2.0 * D) + rng.uniform(-0.05, 0.05, (27, 3)) * D
-    start = Particles(pos, np.zeros_like(pos), R)
+    start = ExplicitParticles(pos, np.zeros_like(pos), R)
     c, frames = run_scene(case, start, tmp_path, engine, 0.1, frames=50)
     assert_sane(frames, 27, c)
     assert_energy_bounded(frames, c)
@@ -323,23 +323,32 @@ def test_settled_pile_held_one_second(engine, settled_pile, tmp_path):
     assert creep < 0.25 * PILE_SETTLE_SPEED * 1.0, f"the pile crept {creep / D:.3g} d in 1 s"
 
 
-# --------------------------------------------------------------------------- initial overlap of 10 % R
+# --------------------------------------------------------------------------- initial overlaps
 
-@pytest.mark.parametrize("engine", ENGINES)
-def test_initial_overlap_of_ten_percent(engine, tmp_path):
-    case = base_case(effects='"walls", "friction"')
-    overlap = 0.1 * R
+def _overlapping_pair(case, overlap):
     c0 = np.array(centre(case))
     pos = np.stack([c0 - [R - overlap / 2, 0, 0], c0 + [R - overlap / 2, 0, 0]])
-    start = Particles(pos, np.zeros_like(pos), R)
+    return ExplicitParticles(pos, np.zeros_like(pos), R)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_initial_overlap_of_ten_percent_is_refused_alike(engine, tmp_path):
+    # both engines check an initial set with engines.initial_set: an overlap beyond
+    # OVERLAP_LIMIT_FRACTION (5 %) is refused clearly, naming the particles and the limit
+    case = base_case(effects='"walls", "friction"')
+    with pytest.raises(ContactnetError) as info:
+        run_scene(case, _overlapping_pair(case, 0.1 * R), tmp_path, engine, 1e-3)
+    assert "overlap" in info.value.what and "1, 2" in info.value.what and "5%" in info.value.what
+    assert info.value.fix
+
+
+@pytest.mark.liggghts
+def test_initial_overlap_below_the_limit_is_separated_by_liggghts(tmp_path):
+    engine = "liggghts"
+    case = base_case(effects='"walls", "friction"')
+    overlap = 0.04 * R          # accepted: below OVERLAP_LIMIT_FRACTION (5 %)
+    start = _overlapping_pair(case, overlap)
     law = derive(case).pair
-    if engine == "minidem":
-        # the mini DEM refuses initial overlaps beyond OVERLAP_LIMIT_FRACTION (5 %) and has no
-        # override: check that it refuses clearly, naming the particles and the limit
-        with pytest.raises(ContactnetError) as info:
-            run_scene(case, start, tmp_path, engine, 1e-3)
-        assert "overlap" in info.value.what and "1, 2" in info.value.what and info.value.fix
-        return
     # LIGGGHTS separates them: the stored elastic energy 2/5 k x^(5/2) is the most they can take
     stored = 0.4 * law.k * overlap ** 2.5
     c, frames = run_scene(case, start, tmp_path, engine, 2e-3, effects=("walls", "friction"))
@@ -358,7 +367,7 @@ def test_sphere_exactly_above_another(engine, tmp_path):
     case = base_case(effects='"gravity", "walls", "friction"')
     static = physics.static_overlap(derive(case).wall, 2 * 4.0 / 3.0 * math.pi * R ** 3 * RHO * 9.81)
     pos = np.array([[0.0, 0.0, R - static], [0.0, 0.0, 3 * R + 0.02 * R]])
-    start = Particles(pos, np.zeros_like(pos), R)
+    start = ExplicitParticles(pos, np.zeros_like(pos), R)
     c, frames = run_scene(case, start, tmp_path, engine, 0.05, frames=50)
     assert_sane(frames, 2, c)
     assert_energy_bounded(frames, c)
@@ -377,7 +386,7 @@ def test_symmetric_stack_stays_symmetric(engine, tmp_path):
     h = R * math.sqrt(2.0)           # the top centre sits at R + h above the square's centres
     base = [(sx * R, sy * R, R) for sx in (-1, 1) for sy in (-1, 1)]
     pos = np.array(base + [(0.0, 0.0, R + h + 0.01 * R)])
-    start = Particles(pos, np.zeros_like(pos), R)
+    start = ExplicitParticles(pos, np.zeros_like(pos), R)
     c, frames = run_scene(case, start, tmp_path, engine, 0.05, frames=50)
     assert_sane(frames, 5, c)
     assert_energy_bounded(frames, c)
@@ -402,7 +411,7 @@ def test_narrow_container_zero_gravity(engine, count, tmp_path):
     else:
         pos = np.array([[0.0, 0.0, z - 1.1 * R], [0.0, 0.0, z + 1.1 * R]])
         vel = np.array([[0.3, 0.0, 0.2], [-0.2, 0.3, -0.2]])
-    start = Particles(pos, vel, R)
+    start = ExplicitParticles(pos, vel, R)
     c, frames = run_scene(case, start, tmp_path, engine, 0.05, frames=100, effects=("walls", "friction"))
     assert_sane(frames, count, c)
     assert_energy_bounded(frames, c)

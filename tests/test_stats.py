@@ -12,7 +12,7 @@ from scipy.integrate import quad
 from contactnet.analysis.contacts import ContactSet, detect_contacts
 from contactnet.io.frames import AtomFrame
 from contactnet.analysis.projection import binning, cells, project
-from contactnet.analysis.stats import (Container, bootstrap_noise, coordination, equator_fraction, fabric,
+from contactnet.analysis.stats import (ContainerGeometry, bootstrap_noise, coordination, equator_fraction, fabric,
                               packing_profile, theta_profile)
 
 from test_analysis_lattices import D, fcc, simple_cubic
@@ -54,7 +54,7 @@ def test_rattlers_are_removed_iteratively():
 
 def test_core_packing_fraction_of_a_simple_cubic_box_is_pi_over_6():
     frame = simple_cubic(10)                                  # fills [-5d, 5d]² × [0, 10d]
-    profile = packing_profile(frame, Container.from_geometry("cuboid", 5 * D))
+    profile = packing_profile(frame, ContainerGeometry.from_geometry("cuboid", 5 * D))
     # lattice cells align with the core edges (2 d in), so centre-counting is exact: only
     # float rounding remains (1e-12 relative)
     assert profile.core_fraction == pytest.approx(math.pi / 6, rel=1e-12)
@@ -64,7 +64,7 @@ def test_core_packing_fraction_of_a_simple_cubic_box_is_pi_over_6():
 
 def test_slab_volumes_are_exact_sphere_caps():
     frame = simple_cubic(10)
-    profile = packing_profile(frame, Container.from_geometry("cuboid", 5 * D), slab_in_diameters=0.25)
+    profile = packing_profile(frame, ContainerGeometry.from_geometry("cuboid", 5 * D), slab_in_diameters=0.25)
     r = D / 2
     # the first slab [2d, 2.25d] cuts the layer centred at 2.5d: a cap of height d/4, integrated
     # independently as ∫ π (R² - u²) du over u in [-R, -R/2]
@@ -75,7 +75,7 @@ def test_slab_volumes_are_exact_sphere_caps():
 
 def test_cylinder_core_uses_the_circular_cross_section():
     frame = simple_cubic(12)
-    container = Container.from_geometry("cylinder", 6 * D)
+    container = ContainerGeometry.from_geometry("cylinder", 6 * D)
     profile = packing_profile(frame, container)
     # core radius 4 d; the sphere columns whose centre lies inside it, each π/6 d² of solid
     # per unit height, over the disc area π (4 d)²
@@ -87,7 +87,7 @@ def test_cylinder_core_uses_the_circular_cross_section():
 
 def test_bounding_box_container_is_the_lattice_box():
     frame = simple_cubic(10)
-    box = Container.from_bounding_box(frame)
+    box = ContainerGeometry.from_bounding_box(frame)
     assert box.shape == "cuboid" and box.floor_z == pytest.approx(0.0, abs=1e-18)
     assert box.half_widths == pytest.approx((5 * D, 5 * D))
     assert packing_profile(frame, box).core_fraction == pytest.approx(math.pi / 6, rel=1e-12)

@@ -9,7 +9,7 @@ import pytest
 
 from contactnet.analysis.projection import binning, project
 from contactnet.study.metrics import (judge, map_l1, pooled_pair_distance, pooled_seed_std, profile_rms,
-                                      relative_error, theta_profile)
+                                      relative_error, theta_density_profile)
 
 SHAPE = (90, 180)
 
@@ -23,7 +23,7 @@ def isotropic_map() -> np.ndarray:
 
 def test_isotropic_profile_is_one_over_four_pi():
     # exact: every row holds P = row solid angle / 4π; float sums to ~1e-15
-    assert np.allclose(theta_profile(isotropic_map()), 1.0 / (4.0 * math.pi), rtol=1e-12)
+    assert np.allclose(theta_density_profile(isotropic_map()), 1.0 / (4.0 * math.pi), rtol=1e-12)
 
 
 def test_sampled_isotropic_normals_approach_the_isotropic_profile():

@@ -24,7 +24,7 @@ from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
-from contactnet.analysis.stats import (Container, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
+from contactnet.analysis.stats import (ContainerGeometry, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
                     bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
                     theta_profile)
 
@@ -232,7 +232,7 @@ def _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, not
 def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | Path | None, *,
                    contacts_from: str = "auto", force_from: str = "auto", material: Material | None = None,
                    modulus_formula: str = DEFAULT_MODULUS_FORMULA, law: ContactLaw | None = None,
-                   container: Container | None = None,
+                   container: ContainerGeometry | None = None,
                    relative_tolerance: float | str = DEFAULT_RELATIVE_TOLERANCE, bins_deg: float = 2.0,
                    bootstrap: int = 200, seed: int = 1, figures: bool = True,
                    inputs: dict[str, list[str]] | None = None, notes: list[str] | None = None,
@@ -247,11 +247,13 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     notes = list(notes or [])
     if pairs is not None:
         check_consistent(atoms, pairs)
-    if law is None:
+    if law is None and atoms.n:     # a frame without particles has no radius for a law (and no contact)
         if material is None:
             notes.append(f"forces from overlaps (if used) assume {DEFAULT_MATERIAL.name}, "
                          f"'{modulus_formula}' effective modulus")
         law = _law_for(atoms, material, modulus_formula)
+    if atoms.n == 0:
+        notes.append(f"the frame (timestep {atoms.timestep}) has no particles: nothing to map")
     if relative_tolerance == "print":
         # positions printed with %g's 6 significant digits (LIGGGHTS's default dump format)
         relative_tolerance = print_precision_tolerance(atoms.positions, 2.0 * float(np.mean(atoms.radii)))
@@ -269,10 +271,13 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     forces = contacts.normal_force if contacts.force_source != "none" else None
     cmap = project(contacts.normal, forces, grid_cells=grid_cells)
     coord = coordination(contacts, atoms.n)
-    if container is None:
-        container = Container.from_bounding_box(atoms)
-        notes.append(f"container geometry assumed: {container.assumed}")
+    if contacts.n == 0:
+        notes.append(f"no particle-particle contacts among the {atoms.n} particles: the maps are all zero and "
+                     "the fabric, its anisotropy and the equator fraction are undefined (null in summary.json)")
     try:
+        if container is None:
+            container = ContainerGeometry.from_bounding_box(atoms)
+            notes.append(f"container geometry assumed: {container.assumed}")
         packing = packing_profile(atoms, container)
     except ContactnetError as exc:
         packing = None
@@ -378,7 +383,7 @@ def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: An
             geo = (record.parameters or {}).get("geometry") or {}
             shape = geo.get("shape") or geometry(case).shape
             half = geo.get("half_width") or geometry(case).half_width
-            kw["container"] = Container.from_geometry(shape, float(half))
+            kw["container"] = ContainerGeometry.from_geometry(shape, float(half))
     kw["notes"] = list(kw.get("notes") or []) + notes
     kw.pop("out_dir", None)
     out = Path(out_dir) if out_dir is not None else run_dir / "analysis"

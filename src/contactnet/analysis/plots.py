@@ -89,6 +89,10 @@ def _bars_panel(ax, cmap: ContactMap) -> None:
 
 
 def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
+    if positions.shape[0] == 0:
+        # an empty frame is a valid result: say so where the deposit would be
+        ax.set_title("(b) deposit: no particles in this frame", fontsize=10)
+        return
     # Marker area in points² from the radius relative to the bed's width: a rough true size.
     span = float(np.ptp(positions[:, 0])) or 1.0
     size = (radii / span * 150.0) ** 2 * math.pi

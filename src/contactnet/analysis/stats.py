@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from contactnet.analysis.contacts import ContactSet
+from contactnet.case.model import CONTAINER_SHAPES
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame
 from contactnet.analysis.projection import Binning, Cells, counts_map
@@ -35,7 +36,6 @@ from contactnet.analysis.projection import Binning, Cells, counts_map
 RATTLER_MIN_CONTACTS = 2
 CORE_MARGIN_IN_DIAMETERS = 2.0
 EQUATOR_BAND_DEG = (80.0, 100.0)
-CONTAINER_SHAPES = ("cuboid", "cylinder")
 
 
 # --------------------------------------------------------------------------- coordination
@@ -78,8 +78,8 @@ def coordination(contacts: ContactSet, n_particles: int) -> Coordination:
 # --------------------------------------------------------------------------- packing fraction
 
 @dataclass(frozen=True)
-class Container:
-    """Container for the core region: cuboid (half_widths x, y) or cylinder (radius), axis
+class ContainerGeometry:
+    """The container geometry that bounds the core region: cuboid (half_widths x, y) or cylinder (radius), axis
     through centre_xy, floor at floor_z. `assumed` says how it was obtained."""
 
     shape: str
@@ -89,7 +89,7 @@ class Container:
     assumed: str = "given"
 
     @classmethod
-    def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters") -> "Container":
+    def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters") -> "ContainerGeometry":
         """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry)."""
         if shape not in CONTAINER_SHAPES:
             raise ContactnetError(f"unknown container shape {shape!r}", "container",
@@ -97,9 +97,12 @@ class Container:
         return cls(shape, (0.0, 0.0), (half_width, half_width), 0.0, assumed)
 
     @classmethod
-    def from_bounding_box(cls, atoms: AtomFrame) -> "Container":
+    def from_bounding_box(cls, atoms: AtomFrame) -> "ContainerGeometry":
         """Assumption when nothing is known: a cuboid whose walls touch the outermost spheres
-        and whose floor touches the lowest one."""
+        and whose floor touches the lowest one. A frame without particles has no box."""
+        if atoms.n == 0:
+            raise ContactnetError("the frame has no particles, so no container can be assumed around them",
+                                  f"timestep {atoms.timestep}", "analyse a frame with particles")
         lo = atoms.positions - atoms.radii[:, None]
         hi = atoms.positions + atoms.radii[:, None]
         lo, hi = lo.min(axis=0), hi.max(axis=0)
@@ -115,7 +118,7 @@ class PackingProfile:
     fraction: np.ndarray         # (K,) solid fraction per slab
     core_z: tuple[float, float]
     core_half_widths: tuple[float, float]
-    container: Container
+    container: ContainerGeometry
 
 
 def _volume_below(u: np.ndarray, radius: np.ndarray) -> np.ndarray:
@@ -124,8 +127,11 @@ def _volume_below(u: np.ndarray, radius: np.ndarray) -> np.ndarray:
     return math.pi * (radius + u) ** 2 * (2.0 * radius - u) / 3.0
 
 
-def packing_profile(atoms: AtomFrame, container: Container, slab_in_diameters: float = 1.0) -> PackingProfile:
+def packing_profile(atoms: AtomFrame, container: ContainerGeometry, slab_in_diameters: float = 1.0) -> PackingProfile:
     """Solid fraction of the core region and its profile in horizontal slabs (see module doc)."""
+    if atoms.n == 0:
+        raise ContactnetError("the frame has no particles, so it has no packing fraction",
+                              f"timestep {atoms.timestep}", "analyse a frame with particles")
     d = 2.0 * float(np.mean(atoms.radii))
     margin = CORE_MARGIN_IN_DIAMETERS * d
     hx, hy = (w - margin for w in container.half_widths)
@@ -169,8 +175,12 @@ class Fabric:
 
 def fabric(normals: np.ndarray) -> Fabric:
     """Satake fabric tensor of unit normals (M, 3) and its anisotropy (definitions in module doc)."""
-    n = np.asarray(normals, dtype=np.float64)
-    tensor = n.T @ n / n.shape[0] if n.shape[0] else np.full((3, 3), np.nan)
+    n = np.asarray(normals, dtype=np.float64).reshape(-1, 3)
+    if n.shape[0] == 0:
+        # no contact, no fabric: every value is undefined (NaN here, null in summary.json)
+        undefined = np.full((3, 3), np.nan)
+        return Fabric(undefined, np.full(3, np.nan), undefined.copy(), math.nan, math.nan)
+    tensor = n.T @ n / n.shape[0]
     values, vectors = np.linalg.eigh(tensor)
     order = np.argsort(values)[::-1]
     dev = tensor - np.eye(3) * np.trace(tensor) / 3.0

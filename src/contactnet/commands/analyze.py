@@ -10,6 +10,7 @@ floor are not in pair/gran/local and are not counted in coordination numbers eit
 from __future__ import annotations
 
 import argparse
+import math
 
 from contactnet.analysis.contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
 from contactnet.errors import ContactnetError
@@ -25,8 +26,47 @@ def _frame(text: str) -> str | int:
         raise argparse.ArgumentTypeError(f"--frame takes 'last' or a timestep, not {text!r}") from None
 
 
+def _finite(text: str, option: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{option} takes a number, not {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{option} takes a finite number, not {text!r}")
+    return value
+
+
+def _bins(text: str) -> float:
+    """--bins: a cell size in degrees that divides 180 (checked here, so a bad one never reaches the analysis)."""
+    value = _finite(text, "--bins")
+    cells = 180.0 / value if value > 0 else 0.0
+    if value <= 0 or value > 180 or abs(cells - round(cells)) > 1e-9:
+        raise argparse.ArgumentTypeError(f"--bins takes a cell size in degrees that divides 180 (e.g. 2, 3, 5, 10), "
+                                         f"not {text!r}")
+    return value
+
+
+def _tolerance(text: str) -> float | str:
+    """--tolerance: 'print' or a relative tolerance >= 0."""
+    if text == "print":
+        return text
+    value = _finite(text, "--tolerance")
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"--tolerance takes a relative tolerance >= 0 or 'print', not {text!r}")
+    return value
+
+
+def _radius(text: str) -> float:
+    """--radius: a particle radius in metres, finite and > 0."""
+    value = _finite(text, "--radius")
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"--radius takes a radius in metres > 0, not {text!r}")
+    return value
+
+
 def _container(text: str):
-    from contactnet.analysis.stats import CONTAINER_SHAPES, Container
+    from contactnet.analysis.stats import ContainerGeometry
+    from contactnet.case.model import CONTAINER_SHAPES
 
     shape, _, size = text.partition(":")
     try:
@@ -36,7 +76,7 @@ def _container(text: str):
     if shape not in CONTAINER_SHAPES or not half_width > 0:
         raise argparse.ArgumentTypeError(f"--container takes cuboid:HALF_SIDE or cylinder:RADIUS in metres, "
                                          f"not {text!r}")
-    return Container.from_geometry(shape, half_width, assumed="given (--container)")
+    return ContainerGeometry.from_geometry(shape, half_width, assumed="given (--container)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -52,23 +92,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--pair-keywords", default=None, metavar="pos,id,force,...",
                         help="the pair/gran/local keywords of the pair dump "
                              "(default: from run.json, else pos,id,force,force_normal,delta)")
-    parser.add_argument("--radius", type=float, default=None, help="particle radius [m] when the dump has none")
+    parser.add_argument("--radius", type=_radius, default=None, help="particle radius [m] when the dump has none")
     parser.add_argument("--skip-incomplete", action="store_true",
                         help="skip a truncated last frame instead of failing")
     parser.add_argument("--force-from", choices=FORCE_SOURCES, default="auto",
                         help="dump: |force_normal| of the pair dump; overlap: elastic k·delta^1.5")
-    parser.add_argument("--tolerance", default=str(DEFAULT_RELATIVE_TOLERANCE), metavar="REL|print",
+    parser.add_argument("--tolerance", type=_tolerance, default=DEFAULT_RELATIVE_TOLERANCE, metavar="REL|print",
                         help="contact tolerance for --contacts-from positions, relative to the diameter; "
                              "'print' covers positions printed with %%g's 6 digits")
-    parser.add_argument("--bins", type=float, default=2.0, metavar="DEG", help="cell size in degrees (divides 180)")
+    parser.add_argument("--bins", type=_bins, default=2.0, metavar="DEG", help="cell size in degrees (divides 180)")
     parser.add_argument("--bootstrap", type=at_least(2), default=200, metavar="N",
                         help="bootstrap resamples for the noise (at least 2: the noise is their std)")
-    parser.add_argument("--seed", type=int, default=1, help="seed of the bootstrap")
+    parser.add_argument("--seed", type=at_least(0), default=1, help="seed of the bootstrap (a whole number >= 0)")
     parser.add_argument("--container", type=_container, default=None, metavar="cuboid:H|cylinder:R",
                         help="container for the core packing fraction, floor z = 0 and axis x = y = 0: "
                              "cuboid half side H or cylinder radius R in metres (default: from run.json, "
                              "else the particles' bounding box)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG/PDF figures")
+
+
+def _number(value: float, spec: str) -> str:
+    """A summary number, or 'undefined' for the NaN of an empty network (no contacts)."""
+    return "undefined" if value is None or not math.isfinite(value) else format(value, spec)
 
 
 def _print_summary(result, out_dir) -> None:
@@ -80,9 +125,9 @@ def _print_summary(result, out_dir) -> None:
         ("coordination Z", f"{s['coordination_number']:.3f}"),
         ("Z without rattlers", f"{s['coordination_number_without_rattlers']:.3f} ({s['n_rattlers']} rattlers)"),
         ("packing fraction (core)", "n/a" if s["packing_fraction_core"] is None else f"{s['packing_fraction_core']:.4f}"),
-        ("fabric eigenvalues", " ".join(f"{v:.4f}" for v in s["fabric_eigenvalues"])),
-        ("fabric anisotropy a", f"{s['fabric_anisotropy']:.4f}"),
-        ("equator fraction 80-100°", f"{s['equator_fraction']:.4f} (isotropic 0.1736)"),
+        ("fabric eigenvalues", " ".join(_number(v, ".4f") for v in s["fabric_eigenvalues"])),
+        ("fabric anisotropy a", _number(s["fabric_anisotropy"], ".4f")),
+        ("equator fraction 80-100°", f"{_number(s['equator_fraction'], '.4f')} (isotropic 0.1736)"),
         ("map noise: mean std of P", f"{s['noise']['P_std_mean']:.3g} (mean P {s['noise']['P_mean']:.3g})"),
         ("output", str(out_dir)),
     ]
@@ -107,14 +152,7 @@ def main(args: argparse.Namespace) -> int:
     kw = {}
     if args.container is not None:
         kw["container"] = args.container
-    if args.tolerance != "print":
-        try:
-            kw["relative_tolerance"] = float(args.tolerance)
-        except ValueError:
-            raise ContactnetError(f"--tolerance takes a number or 'print', not {args.tolerance!r}",
-                                  "--tolerance", "e.g. --tolerance 1e-6 or --tolerance print") from None
-    else:
-        kw["relative_tolerance"] = "print"
+    kw["relative_tolerance"] = args.tolerance
     result = analyze(args.paths, out_dir, frame=args.frame, contacts_from=args.contacts_from,
                      pair_keywords=keywords, radius=args.radius, skip_incomplete=args.skip_incomplete,
                      force_from=args.force_from, bins_deg=args.bins, bootstrap=args.bootstrap, seed=args.seed,

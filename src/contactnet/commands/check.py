@@ -1,7 +1,8 @@
 """`contactnet check CASE`: validate a case and print every derived number the run will use.
 
 Exits non-zero (through the ContactnetError of parameters.derive) when the time step is above
-the stability limit, after printing the numbers that show why.
+the stability limit, or (engines.limits) when the run would take too many steps or write too much,
+after printing the numbers that show why.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ import argparse
 from contactnet import physics
 from contactnet.case import Case, load_case
 from contactnet.physics.parameters import CaseParameters, check_timestep, derive
+from contactnet.engines.limits import check_run_limits
 from contactnet.engines.progress import estimated_steps
 
 # The impact speeds at which the restitution is shown: the range of a pour (PHYSICS.md quotes 0.1, 1 m/s).
@@ -60,4 +62,6 @@ def main(args: argparse.Namespace) -> int:
     print(report(case, params))
     check_timestep(case, params)    # the located error when the time step is above the limit
     print("  ok: the time step is within the stability limit")
+    check_run_limits(case, params)  # steps, output size, insertion region, as a run would refuse them
+    print("  ok: within the step budget and the output size limit")
     return 0

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from contactnet.case import Case
 from contactnet.errors import ContactnetError
+from contactnet.engines.limits import check_run_limits
 from contactnet.physics.parameters import derive
 from contactnet.engines.run_folder import RunRecord
 from contactnet.engines.liggghts import INSTALL_HINT, find_liggghts
@@ -79,6 +80,7 @@ def run_case(case: Case, out_dir: str | Path, *, engine: str = "auto", np: int =
     'time_limit'; failures raise ContactnetError with run.json left saying 'failed'.
     """
     params = derive(case, check_timestep=check_timestep)
+    check_run_limits(case, params)     # steps, output size, insertion region: for both engines
     chosen = select_engine(engine)
     if chosen == "liggghts":
         from contactnet.engines import liggghts

@@ -5,8 +5,12 @@ The last frame of a LIGGGHTS `dump custom` file (or an AtomFrame) becomes an Ini
 ids, positions, velocities, spins and radii. Columns are found by name; a file without radius
 takes the case's particle radius, one without velocities or omega starts at rest. Refused,
 naming the offending particle ids: NaN or infinite values, non-positive radii, repeated ids,
-particle types other than 1 (type 2 is the walls in a contactnet deck) and, when the case has
-walls, spheres outside the container by more than WALL_TOLERANCE_FRACTION of their radius.
+particle types other than 1 (type 2 is the walls in a contactnet deck), when the case has
+walls, spheres outside the container by more than WALL_TOLERANCE_FRACTION of their radius, and
+pairs overlapping by more than OVERLAP_LIMIT_FRACTION of the smaller radius. The last matters
+to both engines: the mini DEM would launch such a pair apart with an energy it was not written
+to handle, and LIGGGHTS accepts a 50 % overlap and crashes (segmentation fault) on coincident
+spheres. One check here serves both.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from contactnet.case import Case
 from contactnet.errors import ContactnetError
@@ -24,6 +29,9 @@ from contactnet.physics.parameters import Geometry
 # A settled packing presses into a wall by ~1e-3 R; 5 % of the smallest radius is far beyond
 # any real contact, so a sphere further out than that was not inside the container.
 WALL_TOLERANCE_FRACTION = 0.05
+# A settled Kuwabara-Kono packing overlaps by ~1e-3 R (static_overlap under a few weights);
+# 5 % of the smaller radius is far beyond any real contact and would launch the pair apart.
+OVERLAP_LIMIT_FRACTION = 0.05
 _SHOWN_IDS = 20
 
 
@@ -59,6 +67,32 @@ def inside_container(x: np.ndarray, radius: np.ndarray, geometry: Geometry, tole
     else:
         ok &= np.all(np.abs(x[:, :2]) + radius[:, None] <= geometry.half_width + tolerance, axis=1)
     return ok
+
+
+def overlapping_pairs(positions: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Index pairs (i, j), i < j, of spheres that overlap, and the depth of each overlap [m]
+    (candidates from a cKDTree within twice the largest radius: never O(N^2))."""
+    if positions.shape[0] < 2:
+        empty = np.zeros(0, np.int64)
+        return empty, empty, np.zeros(0)
+    pairs = cKDTree(positions).query_pairs(2.0 * float(radii.max()), output_type="ndarray").astype(np.int64)
+    i, j = pairs[:, 0], pairs[:, 1]
+    depth = radii[i] + radii[j] - np.linalg.norm(positions[i] - positions[j], axis=1)
+    touching = depth > 0.0
+    return i[touching], j[touching], depth[touching]
+
+
+def check_overlaps(initial: InitialState) -> None:
+    """Refuse pairs overlapping by more than OVERLAP_LIMIT_FRACTION of the smaller radius, by id."""
+    r = initial.radii
+    i, j, depth = overlapping_pairs(initial.positions, r)
+    deep = depth > OVERLAP_LIMIT_FRACTION * np.minimum(r[i], r[j])
+    if deep.any():
+        raise ContactnetError(
+            f"particles of the initial file overlap by more than {OVERLAP_LIMIT_FRACTION:.0%} of the smaller "
+            f"radius: id(s) {ids_text(np.concatenate([initial.ids[i[deep]], initial.ids[j[deep]]]))} "
+            f"(deepest {float(np.max(depth[deep] / np.minimum(r[i], r[j])[deep])):.0%})", initial.source,
+            "separate them (or generate the set with an in_volume insertion, which never overlaps)")
 
 
 def _frame(source: str | Path | AtomFrame, case: Case) -> tuple[AtomFrame, str]:
@@ -101,4 +135,6 @@ def read_initial_state(source: str | Path | AtomFrame, case: Case, geometry: Geo
                                   f"outside the container ({geometry.shape}, half-width {geometry.half_width:g} m, "
                                   "floor at z = 0)", where,
                                   "move them inside, or give a case whose container holds them")
-    return InitialState(where, np.asarray(frame.ids), positions, velocities, omegas, radii)
+    initial = InitialState(where, np.asarray(frame.ids), positions, velocities, omegas, radii)
+    check_overlaps(initial)
+    return initial

@@ -32,7 +32,7 @@ def _grid_of(p_map: np.ndarray) -> Binning:
     return grid
 
 
-def theta_profile(p_map: np.ndarray) -> np.ndarray:
+def theta_density_profile(p_map: np.ndarray) -> np.ndarray:
     """Density of contact normals per steradian in each θ row (stats.theta_profile): an
     isotropic network gives 1/(4π) in every row."""
     p_map = np.asarray(p_map, dtype=float)
@@ -51,7 +51,7 @@ def profile_rms(p_a: np.ndarray, p_b: np.ndarray) -> float:
     """Solid-angle-weighted RMS difference of the per-steradian θ profiles of two P maps,
     in units of the isotropic density 1/(4π) (so 0.1 means a 10 % typical deviation)."""
     w = stats.row_solid_angle(_grid_of(np.asarray(p_a)))
-    diff = (theta_profile(p_a) - theta_profile(p_b)) * 4.0 * math.pi
+    diff = (theta_density_profile(p_a) - theta_density_profile(p_b)) * 4.0 * math.pi
     return float(math.sqrt(np.sum(w * diff ** 2) / np.sum(w)))
 
 

@@ -22,7 +22,7 @@ INITIAL_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "omegax", "ome
 
 
 @dataclass(frozen=True)
-class Particles:
+class ExplicitParticles:
     """Explicit particles: positions (N, 3) [m], velocities (N, 3) [m/s], one radius [m]."""
 
     positions: np.ndarray
@@ -56,7 +56,7 @@ def explicit_case(base: Case, count: int, *, effects: Iterable[str] | None = Non
         effects=frozenset(base.effects if effects is None else effects))
 
 
-def run_explicit(case: Case, particles: Particles, out_dir: Path, engine: str) -> RunRecord:
+def run_explicit(case: Case, particles: ExplicitParticles, out_dir: Path, engine: str) -> RunRecord:
     """Write the initial particle file and run `case` from it in `out_dir` (replacing it)."""
     from contactnet.engines import run_case
     from contactnet.io import write_atom_dump
@@ -100,11 +100,11 @@ def kinetic_energy(frame: AtomFrame, density: float) -> float:
 
 
 def head_on(radius: float, speed: float, gap: float, centre: Sequence[float] = (0.0, 0.0, 0.0),
-            axis: Sequence[float] = (1.0, 0.0, 0.0)) -> Particles:
+            axis: Sequence[float] = (1.0, 0.0, 0.0)) -> ExplicitParticles:
     """Two equal spheres on `axis`, `gap` apart at the surfaces, closing at relative `speed`."""
     a = np.asarray(axis, float) / np.linalg.norm(axis)
     c = np.asarray(centre, float)
     half = radius + gap / 2.0
     pos = np.stack([c - half * a, c + half * a])
     vel = np.stack([0.5 * speed * a, -0.5 * speed * a])
-    return Particles(pos, vel, radius)
+    return ExplicitParticles(pos, vel, radius)
