@@ -10,8 +10,8 @@ import math
 from dataclasses import asdict, dataclass
 
 from contactnet import physics
-from contactnet.case import Case, expected_fill_height
-from contactnet.errors import ContactnetError, locate
+from contactnet.case import Case, expected_fill_height, key_location
+from contactnet.errors import ContactnetError
 from contactnet.physics import ContactLaw, TimestepLimit
 
 
@@ -168,7 +168,7 @@ def _check_timestep(case: Case, dt: float, limit: TimestepLimit) -> None:
     raise ContactnetError(
         f"time step {dt:.4g} s ({dt / t_r:.3f} t_R) is above the stability limit "
         f"{limit.limit:.4g} s ({limit.limit / t_r:.3f} t_R): {limit.reason}",
-        locate(case.source or "<case>", key=key),
+        key_location(case, key),
         f"lower the time step to at most {limit.limit:.4g} s "
         f"(timestep_rayleigh_fraction <= {limit.limit / t_r:.3f}), or set "
         "numerics.allow_unstable_timestep = true to run anyway")
@@ -191,7 +191,7 @@ def _hertz_inputs(case: Case, pair: ContactLaw, wall: ContactLaw) -> tuple[float
         except ValueError as exc:
             raise ContactnetError(
                 f"contact.model 'hertz_restitution' cannot match Kuwabara-Kono for {law.kind} contacts: {exc}",
-                locate(case.source or "<case>", key="contact.limit_force"),
+                key_location(case, "contact.limit_force"),
                 "set contact.limit_force = false (model hertz then rebounds with exactly its input e), "
                 "or use contact.model = 'kuwabara_kono'") from None
         targets.append(target)

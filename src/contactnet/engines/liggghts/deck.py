@@ -20,11 +20,11 @@ import numpy as np
 
 from contactnet import __version__ as _version
 from contactnet.atomic import write_text_atomic
-from contactnet.case import Case
+from contactnet.case import Case, key_location
 from contactnet.case.safe_text import argument_problem, comment_problem
 from contactnet.engines.initial_set import InitialState, read_initial_state
 from contactnet.engines.limits import check_run_limits
-from contactnet.errors import ContactnetError, locate
+from contactnet.errors import ContactnetError
 from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from contactnet.engines.liggghts.meshes import write_insertion_face
 from contactnet.physics import HERTZ_MODEL_MIN_RESTITUTION
@@ -160,7 +160,7 @@ def _atom_format() -> str:
 
 
 def _check_hertz_restitution(case: Case, params: CaseParameters) -> None:
-    where = locate(case.source or "<case>", key="contact.model")
+    where = key_location(case, "contact.model")
     for label, material in (("particles", case.particles.material), ("walls", case.walls.material)):
         if not material.youngs_modulus > HERTZ_MIN_YOUNGS_MODULUS or not math.isfinite(material.youngs_modulus):
             raise ContactnetError(
@@ -307,9 +307,14 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         ctx["count"] = initial.count
     else:
         ctx.update(_filling_context(case, params))
-    text = _environment().get_template("base.deck.j2").render(**ctx)
-    (run_dir / POST_DIR).mkdir(parents=True, exist_ok=True)
-    files = _write_side_files(case, params, run_dir, initial)
+    try:
+        text = _environment().get_template("base.deck.j2").render(**ctx)
+        (run_dir / POST_DIR).mkdir(parents=True, exist_ok=True)
+        files = _write_side_files(case, params, run_dir, initial)
+    except DeckValueError as exc:
+        # the hook cannot know which case the value came from: say it here
+        raise DeckValueError(exc.what, f"the deck of case {case.name!r} from {str(case.source or '<in memory>')!r}",
+                             exc.fix) from None
     deck = run_dir / DECK_NAME
     write_text_atomic(deck, text)
     return RenderedDeck(text=text, path=deck, particles=ctx["count"], files=[deck] + files)
@@ -350,7 +355,7 @@ def _filling_context(case: Case, params: CaseParameters) -> dict:
         if speed < STREAM_MIN_SPEED:
             raise ContactnetError(f"a dispersed stream needs filling.initial_speed >= {STREAM_MIN_SPEED} m/s "
                                   f"(LIGGGHTS insert/stream), got {speed:g}",
-                                  locate(case.source or "<case>", key="filling.initial_speed"),
+                                  key_location(case, "filling.initial_speed"),
                                   f"set filling.initial_speed to at least {STREAM_MIN_SPEED}")
         z_lo, z_hi = params.geometry.insertion_z
         # the face sits at the bottom of the insertion volume; LIGGGHTS extrudes it against the velocity
