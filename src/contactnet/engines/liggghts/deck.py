@@ -20,7 +20,7 @@ import numpy as np
 
 from contactnet import __version__ as _version
 from contactnet.atomic import write_text_atomic
-from contactnet.case import Case, key_location
+from contactnet.case import CONTACT_MODELS, CONTAINER_SHAPES, FILLING_METHODS, Case, key_location
 from contactnet.case.safe_text import argument_problem, comment_problem
 from contactnet.engines.initial_set import InitialState, read_initial_state
 from contactnet.engines.limits import check_run_limits
@@ -296,6 +296,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
     is refused (engines.limits, the model hertz bounds, the initial set's checks, a deck value).
     """
     run_dir = Path(run_dir)
+    _check_template_choices(case)
     check_run_limits(case, params)
     if case.contact.model == "hertz_restitution":
         _check_hertz_restitution(case, params)
@@ -318,6 +319,16 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
     deck = run_dir / DECK_NAME
     write_text_atomic(deck, text)
     return RenderedDeck(text=text, path=deck, particles=ctx["count"], files=[deck] + files)
+
+
+def _check_template_choices(case: Case) -> None:
+    """The choices that name template blocks, for a Case built in memory that no reader checked."""
+    for key, value, allowed in (("container.shape", case.container.shape, CONTAINER_SHAPES),
+                                ("filling.method", case.filling.method, FILLING_METHODS),
+                                ("contact.model", case.contact.model, CONTACT_MODELS)):
+        if value not in allowed:
+            raise ContactnetError(f"{key} = {value!r} is not one of {', '.join(allowed)}", key_location(case, key),
+                                  f"use one of: {', '.join(repr(a) for a in allowed)}")
 
 
 def _context(case: Case, params: CaseParameters) -> dict:
