@@ -2,9 +2,10 @@
 named materials. `load_case(path)` is the entry point."""
 
 from contactnet.case.materials import NAMED_MATERIALS, RAPESEED, RIGID, Material
-from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS, MAX_PARTICLES, MAX_SEED,
-                                   POURED_PACKING, RANDOM_CLOSE_PACKING, Case, Contact, Container, Filling, Numerics,
-                                   Output, Particles, Walls, capacity, expected_fill_height)
+from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
+                                   MAX_PARTICLES, MAX_SEED, POURED_PACKING, RANDOM_CLOSE_PACKING, Case, Contact,
+                                   Container, Filling, Numerics, Output, Particles, Walls, capacity,
+                                   expected_fill_height)
 from contactnet.case.reader import key_location, load_case, parse_case
 
 __all__ = [
