@@ -183,6 +183,11 @@ def test_deck_adds_hard_particles_above_one_gigapascal(tmp_path):
     soft = _case(TINY.replace("MATERIAL", RAPESEED).replace("DESCRIPTION", "soft"))
     assert re.search(r"^hard_particles\s+yes$", render_deck(stiff, derive(stiff), tmp_path / "s").text, re.M)
     assert "hard_particles" not in render_deck(soft, derive(soft), tmp_path / "r").text
+    # soft spheres in a stiff container: the wall type's modulus needs it as much
+    stiff_walls = _case(TINY.replace("MATERIAL", RAPESEED).replace("DESCRIPTION", "walls")
+                        .replace("[container]", f"[walls]\nmaterial = {STIFF}\n[container]"))
+    assert stiff_walls.walls.material.youngs_modulus > 1e9 > stiff_walls.particles.material.youngs_modulus
+    assert "hard_particles  yes" in render_deck(stiff_walls, derive(stiff_walls), tmp_path / "w").text
 
 
 def _liggghts(run_dir: Path) -> subprocess.CompletedProcess:
