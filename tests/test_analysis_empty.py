@@ -99,3 +99,28 @@ def test_good_options_still_parse(tmp_path):
                  "--radius", "0.001", "--seed", "0", "--bootstrap", "2", "--no-figures"]) == 0
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["bins_deg"] == 5.0
+
+
+@pytest.mark.parametrize("name", list(FRAMES))
+@pytest.mark.parametrize("extra", ["--tolerance print", "--contacts-from positions", "pair dump"])
+def test_empty_networks_through_every_contact_source_raise_no_warning(name, extra, tmp_path, capsys):
+    import warnings
+
+    from contactnet.io import write_contact_dump
+    from contactnet.io.frames import ContactFrame
+
+    dump = _dump(tmp_path, FRAMES[name])
+    args = ["analyze", str(dump), "-o", str(tmp_path / "out"), "--bootstrap", "2", "--no-figures"]
+    if extra == "pair dump":
+        none, no_vectors = np.zeros(0, np.int64), np.zeros((0, 3))
+        pairs = ContactFrame(100, none, none, no_vectors, no_vectors, force=no_vectors, force_normal=no_vectors,
+                             delta=np.zeros(0))
+        write_contact_dump(tmp_path / "pairs_100.dump", pairs, keywords=["pos", "id", "force", "force_normal", "delta"])
+        args.insert(2, str(tmp_path / "pairs_100.dump"))
+    else:
+        args += extra.split()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)     # a mean of nothing would warn
+        assert main(args) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text(), parse_constant=_strict)
+    assert summary["n_contacts"] == 0

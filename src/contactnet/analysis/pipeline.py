@@ -256,7 +256,8 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
         notes.append(f"the frame (timestep {atoms.timestep}) has no particles: nothing to map")
     if relative_tolerance == "print":
         # positions printed with %g's 6 significant digits (LIGGGHTS's default dump format)
-        relative_tolerance = print_precision_tolerance(atoms.positions, 2.0 * float(np.mean(atoms.radii)))
+        relative_tolerance = print_precision_tolerance(atoms.positions, 2.0 * float(np.mean(atoms.radii))) \
+            if atoms.n else 0.0
         notes.append(f"contact tolerance for %g-printed positions: {relative_tolerance:.3g} d")
     contacts = build_contacts(atoms, pairs, contacts_from=contacts_from, force_from=force_from, law=law,
                               relative_tolerance=relative_tolerance)
