@@ -89,3 +89,17 @@ def test_insertion_region_must_stay_above_the_floor():
         check_insertion_region(low, params)
     need = 1.5 - params.geometry.insertion_z[0] / case.particles.diameter
     assert f"at least {need:.3g}" in info.value.fix and math.isclose(need, 2.0)
+
+
+def test_run_case_refuses_before_the_folder_is_touched(tmp_path):
+    from contactnet.engines import run_case
+    case = _with_timestep(_case(), 1e-9)      # 3 s / 1e-9 s = 3e9 steps
+    with pytest.raises(ContactnetError, match="steps, more than"):
+        run_case(case, tmp_path / "run", engine="minidem", progress=False)
+    assert not (tmp_path / "run").exists()
+
+
+def test_check_says_the_limits_hold(capsys):
+    from contactnet.cli import main
+    assert main(["check", str(ROOT / "cases/smoke/cuboid_centric.toml")]) == 0
+    assert "ok: within the step budget and the output size limit" in capsys.readouterr().out
