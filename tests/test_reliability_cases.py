@@ -83,6 +83,8 @@ CLASSES = [
               "control character", "effects.enabled", "generate", marker=True),
     CaseClass("newline_in_dumps_entry", _replace('dumps = ["atoms", "pairs"]', f'dumps = ["atoms", "{INJECT}"]'),
               "control character", "output.dumps", "generate", marker=True),
+    CaseClass("newline_in_key_name", _replace("count = 300", '"a\\nb" = 1\ncount = 300'),
+              "control character", "particles.a\\nb"),
     CaseClass("carriage_return_in_name", _replace('name = "cylinder_in_volume"', 'name = "a\\rb"'),
               "control character", "name"),
     CaseClass("line_separator_in_description", _replace('description = "Smoke', 'description = "a\\u2028b'),

@@ -209,6 +209,8 @@ class _Reader:
         for section, key, label, text in _strings(self.data):
             bad = control_characters(text)
             if bad:
+                # a key is echoed in the location: escaped, so the message stays one line each
+                key = key.encode("unicode_escape").decode("ascii") if control_characters(key) else key
                 raise self.fail(section, key, f"{label} contains the control character(s) {', '.join(bad)} "
                                 f"({text!r})", "write it on one line without control characters: a newline "
                                 "in a value that reaches the LIGGGHTS deck would add commands to it")
@@ -288,8 +290,8 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
     """Validate TOML text as a case (see load_case)."""
     path = Path(path)
     r = _Reader(path, text, _toml(text, path))
+    r.check_strings()     # first: a key with a newline must not be echoed raw by check_keys
     r.check_keys()
-    r.check_strings()
     particles = _particles(r)
     walls = Walls(material=r.material("walls", particles.material),
                   friction=float(r.positive("walls", "friction", particles.friction, allow_zero=True)))

@@ -118,7 +118,9 @@ def deck_value(value: object) -> str:
         return value
     if value is None:
         raise _refuse(value, "the value is missing (a template names something the case does not have)")
-    text = _g(value) if isinstance(value, float) else str(value)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise _refuse(value, "it is not a finite number")
+    text = str(value)
     problem = argument_problem(text)
     if problem:
         raise _refuse(text, problem)
