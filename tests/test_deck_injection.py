@@ -192,7 +192,7 @@ def test_deck_adds_hard_particles_above_one_gigapascal(tmp_path):
 
 def _liggghts(run_dir: Path) -> subprocess.CompletedProcess:
     return subprocess.run([find_liggghts(), "-in", "in.deck", "-log", "log.liggghts"], cwd=run_dir,
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, errors="replace", timeout=120)
 
 
 @pytest.mark.liggghts
