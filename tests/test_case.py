@@ -186,3 +186,32 @@ def test_seed_outside_liggghts_range(tmp_path, seed):
     # LIGGGHTS refuses seeds above INT_MAX; the case reader must say so before a run starts.
     err = _error(tmp_path, _replace("seed = 15485863", f"seed = {seed}"))
     assert f"'seed' = {seed} must be an integer from 1 to" in err.what and "seed" in err.where
+
+
+@pytest.mark.parametrize("old, new, key, what", [
+    ("fill_height_in_diameters = 11.5", "fill_height_in_diameters = 0.99", "filling.fill_height_in_diameters",
+     "'fill_height_in_diameters' = 0.99 is below one particle diameter"),
+    ('dumps = ["atoms", "pairs"]', "dumps = []", "output.dumps", "'dumps' = [] asks for no dump"),
+    ('dumps = ["atoms", "pairs"]', 'dumps = ["pairs", "pairs"]', "output.dumps", "names 'pairs' twice"),
+    ('material = "rapeseed"', 'material = "rigid"', "particles.material", "particles cannot be of material 'rigid'"),
+    ("count = 300", "count = 10000001", "particles.count", "'count' = 10000001 is above the 10,000,000"),
+    ("diameter = 0.002", "diameter = 1e-31", "particles.diameter", "'diameter' = 1e-31 is outside the magnitudes"),
+    ("diameter = 0.002", "diameter = -inf", "particles.diameter", "'diameter' = -inf is not a finite number"),
+    ("friction = 0.3", "friction = 1e31", "particles.friction", "'friction' = 1e+31 is outside the magnitudes"),
+    ("max_time = 3", "max_time = nan", "numerics.max_time", "'max_time' = nan is not a finite number"),
+    ('name = "cylinder_in_volume"', 'name = "a/b"', "name", "'name' = 'a/b' cannot be used"),
+    ('300 spheres"', '300 spheres &"', "description", "ends with '&'"),
+])
+def test_new_refusals_name_value_line_and_key(tmp_path, old, new, key, what):
+    text = _replace(old, new)
+    err = _error(tmp_path, text)
+    assert what in err.what
+    assert f"line {_line_of(text, key.split('.')[-1] + ' =')}" in err.where and f"key '{key}'" in err.where
+    assert err.fix
+
+
+def test_magnitude_bounds_are_inclusive(tmp_path):
+    # 1e-30 and 1e30 themselves are allowed (MAGNITUDE_RANGE is closed); the case fails later or not at all
+    for value in ("1e-30", "1e30"):
+        text = _replace("friction = 0.3", f"friction = {value}")
+        load_case(_write(tmp_path, text, f"f{value}.toml"))
