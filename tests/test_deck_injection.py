@@ -19,7 +19,8 @@ import pytest
 
 from contactnet.case import parse_case
 from contactnet.engines.liggghts import find_liggghts
-from contactnet.engines.liggghts.deck import CommentText, DeckValueError, comment_text, deck_value, render_deck
+from contactnet.engines.liggghts.deck import render_deck
+from contactnet.engines.liggghts.deck_values import CommentText, DeckValueError, comment_text, deck_value
 from contactnet.errors import ContactnetError
 from contactnet.physics.parameters import derive
 

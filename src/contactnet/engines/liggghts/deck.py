@@ -21,9 +21,9 @@ import numpy as np
 from contactnet import __version__ as _version
 from contactnet.atomic import write_text_atomic
 from contactnet.case import CONTACT_MODELS, CONTAINER_SHAPES, FILLING_METHODS, Case, key_location
-from contactnet.case.safe_text import argument_problem, comment_problem
 from contactnet.engines.initial_set import InitialState, read_initial_state
 from contactnet.engines.limits import check_run_limits
+from contactnet.engines.liggghts.deck_values import DeckValueError, comment_text, deck_value, refuse
 from contactnet.errors import ContactnetError
 from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from contactnet.engines.liggghts.meshes import write_insertion_face
@@ -73,58 +73,14 @@ def templates_dir() -> Path:
                           "to a liggghts_templates directory")
 
 
-class DeckValueError(ContactnetError):
-    """A value that would change the commands of a deck (see contactnet.case.safe_text)."""
-
-
-def _refuse(value: object, problem: str) -> DeckValueError:
-    return DeckValueError(f"refusing to write {value!r} into a LIGGGHTS deck: {problem}", "the deck renderer",
-                          "remove the character from the case's name, description or file name (or the "
-                          "initial file's name); a case file can never add LIGGGHTS commands")
-
-
 def _g(value: float) -> str:
     """Numbers in decks: 12 significant digits, enough for forces equal to 1e-10 relative."""
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
         return str(int(value))
     if not math.isfinite(float(value)):
         # LIGGGHTS would read 'inf' or 'nan' as a word, not as a number
-        raise _refuse(value, "it is not a finite number")
+        raise refuse(value, "it is not a finite number")
     return f"{float(value):.12g}"
-
-
-class CommentText(str):
-    """Text checked for a deck comment: `$`, `#` and quotes may stay, newlines and a final `&` may not."""
-
-
-def comment_text(value: object) -> CommentText:
-    """`value` as text for a comment line (or a data file's title), refused when it could end the
-    comment (a control character) or swallow the next line (a final `&`)."""
-    text = str(value)
-    problem = comment_problem(text)
-    if problem:
-        raise _refuse(text, problem)
-    return CommentText(text)
-
-
-def deck_value(value: object) -> str:
-    """The finalize hook of the deck environment: every `{{ ... }}` a template renders passes here.
-
-    Comment text (the `comment` filter) is already checked; anything else is a word of a command
-    and must not contain a character that starts a new command, continues a line, expands a
-    variable, starts a comment or closes a quote. A missing value (None) is refused too.
-    """
-    if isinstance(value, CommentText):
-        return value
-    if value is None:
-        raise _refuse(value, "the value is missing (a template names something the case does not have)")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise _refuse(value, "it is not a finite number")
-    text = str(value)
-    problem = argument_problem(text)
-    if problem:
-        raise _refuse(text, problem)
-    return text
 
 
 def _environment() -> jinja2.Environment:
