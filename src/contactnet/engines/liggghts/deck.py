@@ -23,7 +23,7 @@ from contactnet.atomic import write_text_atomic
 from contactnet.case import CONTACT_MODELS, CONTAINER_SHAPES, FILLING_METHODS, Case, key_location
 from contactnet.engines.initial_set import InitialState, read_initial_state
 from contactnet.engines.limits import check_run_limits
-from contactnet.engines.liggghts.deck_values import DeckValueError, comment_text, deck_value, refuse
+from contactnet.engines.liggghts.deck_values import DeckValueError, comment_text, deck_value, expression, refuse
 from contactnet.errors import ContactnetError
 from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from contactnet.engines.liggghts.meshes import write_insertion_face
@@ -97,6 +97,7 @@ def _environment_for(directory: Path) -> jinja2.Environment:
                              keep_trailing_newline=True, finalize=deck_value)
     env.filters["g"] = _g
     env.filters["comment"] = comment_text
+    env.filters["expression"] = expression
     return env
 
 
@@ -271,7 +272,7 @@ def render_deck(case: Case, params: CaseParameters, run_dir: str | Path,
         _check_hertz_restitution(case, params)
     if initial is not None and not isinstance(initial, InitialState):
         initial = read_initial_state(initial, case, params.geometry)
-    ctx = _context(case, params)
+    ctx = _context(case, params, initial)
     if initial is not None:
         ctx["initial"] = {"source": initial.source, "data_file": INITIAL_DATA_NAME, "count": initial.count}
         ctx["count"] = initial.count
@@ -300,7 +301,7 @@ def _check_template_choices(case: Case) -> None:
                                   f"use one of: {', '.join(repr(a) for a in allowed)}")
 
 
-def _context(case: Case, params: CaseParameters) -> dict:
+def _context(case: Case, params: CaseParameters, initial: InitialState | None) -> dict:
     """The template variables every deck has (the filling or initial set adds its own)."""
     geo = params.geometry
     pair_columns, pair_format = _pair_dump_layout()

@@ -9,6 +9,7 @@ so that no value can ever add a LIGGGHTS command to a deck.
 from __future__ import annotations
 
 import math
+import re
 
 from contactnet.case.safe_text import argument_problem, comment_problem
 from contactnet.errors import ContactnetError
@@ -39,6 +40,25 @@ def comment_text(value: object) -> CommentText:
     return CommentText(text)
 
 
+class DeckExpression(str):
+    """A LIGGGHTS equal-style formula checked by `expression`: names, numbers, operators, parentheses."""
+
+
+# v_name, c_name, thermo keywords, numbers (1e-3), arithmetic, comparisons and && / || only: no
+# `$` (immediate expansion), `#`, quotes or a lone `&` (line continuation)
+_EXPRESSION = re.compile(r"^(?:[A-Za-z0-9_.+\-*/^<>=!() ]|&&|\|\|)+$")
+
+
+def expression(value: object) -> DeckExpression:
+    """`value` as the formula of a `variable NAME equal "..."` line (the settle criterion's
+    conditions, which physics writes): refused unless it is made of the formula's words alone."""
+    text = str(value)
+    if not _EXPRESSION.match(text):
+        raise refuse(text, "a deck formula may hold only names, numbers, arithmetic, comparisons, "
+                           "parentheses, && and ||")
+    return DeckExpression(text)
+
+
 def deck_value(value: object) -> str:
     """The finalize hook of the deck environment: every `{{ ... }}` a template renders passes here.
 
@@ -46,7 +66,7 @@ def deck_value(value: object) -> str:
     and must not contain a character that starts a new command, continues a line, expands a
     variable, starts a comment or closes a quote. A missing value (None) is refused too.
     """
-    if isinstance(value, CommentText):
+    if isinstance(value, (CommentText, DeckExpression)):
         return value
     if value is None:
         raise refuse(value, "the value is missing (a template names something the case does not have)")
