@@ -43,7 +43,7 @@ def lattice_analysis(tmp_path_factory):
 def test_maps_npz_has_the_documented_arrays_and_shapes(lattice_analysis):
     result, out = lattice_analysis
     with np.load(out / "maps.npz") as data:
-        assert set(data.files) == {"counts", "P", "density", "force_map", "theta_edges", "phi_edges"}
+        assert set(data.files) == {"counts", "P", "density", "force_map", "theta_edges", "phi_edges", "provenance"}
         for key in ("counts", "P", "density", "force_map"):
             assert data[key].shape == (90, 180)
         assert data["theta_edges"][0] == 0.0 and data["theta_edges"][-1] == pytest.approx(math.pi)
@@ -76,7 +76,7 @@ def test_summary_json_round_trip(lattice_analysis):
 def test_contacts_csv_has_one_row_per_contact(lattice_analysis):
     result, out = lattice_analysis
     with gzip.open(out / "contacts.csv.gz", "rt") as fh:
-        table = pd.read_csv(fh)
+        table = pd.read_csv(fh, comment="#")    # a provenance line comes first
     assert tuple(table.columns) == CONTACT_COLUMNS
     assert len(table) == result.contacts.n
     np.testing.assert_array_equal(table["id_i"].to_numpy(), result.contacts.id_i)

@@ -7,6 +7,7 @@ Isotropic random normals have no equator excess, no bands, no azimuthal period a
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -171,6 +172,11 @@ def test_force_density_correlation_of_a_force_following_density():
     assert abs(claims.force_density_correlation(random)) < 3 * claims.correlation_sigma(random)
 
 
+# What each paper case is, by content (the verdicts are routed by it, not by the names).
+KINDS = {f"{shape}_{method}": claims.CaseKind(shape, method)
+         for shape in ("cuboid", "cylinder") for method in ("centric", "in_volume", "dispersed")}
+
+
 def test_claims_table_verdicts_on_synthetic_cases(fcc, isotropic):
     lines = claims.measure_map(project(wall_line_normals(N_CONTACTS, 0.1, seed=11)), seed=12)
     table = claims.claims_table({
@@ -178,7 +184,7 @@ def test_claims_table_verdicts_on_synthetic_cases(fcc, isotropic):
         "cylinder_centric": [fcc[1]],
         "cuboid_in_volume": [lines],
         "cylinder_dispersed": [isotropic[1]],
-    })
+    }, KINDS)
     rows = {c.key: c for c in table.claims}
     assert rows["equator_excess"].cells["cuboid_centric"].verdict == claims.REPRODUCED
     assert rows["equator_excess"].cells["cylinder_dispersed"].verdict == claims.UNDECIDABLE
@@ -195,7 +201,7 @@ def test_claims_table_verdicts_on_synthetic_cases(fcc, isotropic):
 
 def test_two_seeds_use_their_spread(fcc):
     a, b = fcc[1], claims.measure_map(project(close_packed_normals("fcc", N_CONTACTS, 50.0, 1.0, 13)), seed=14)
-    table = claims.claims_table({"cylinder_centric": [a, b]})
+    table = claims.claims_table({"cylinder_centric": [a, b]}, KINDS)
     cell = {c.key: c for c in table.claims}["equator_excess"].cells["cylinder_centric"]
     vals = [a.values["equator_excess"], b.values["equator_excess"]]
     assert cell.mean == pytest.approx(np.mean(vals))
@@ -214,3 +220,33 @@ def test_order_divergence_sigma_matches_isotropic_realisations():
         sigma = claims.order_divergence_sigma(cmap)
     assert np.std(values, ddof=1) == pytest.approx(sigma, rel=0.35)
     assert abs(np.mean(values)) < 3 * sigma / math.sqrt(len(values))    # unbiased: mean 0
+
+
+def test_verdicts_follow_the_case_content_not_its_name(fcc):
+    # issue 11.5: a cuboid case renamed 'my_silo' was judged as a cylinder. The same wall-line
+    # measures are judged by the kind passed with them, whatever the column is called.
+    lines = claims.measure_map(project(wall_line_normals(N_CONTACTS, 0.1, seed=11)), seed=12)
+    as_cuboid = claims.claims_table({"my_silo": [lines]}, {"my_silo": claims.CaseKind("cuboid", "in_volume")})
+    as_cylinder = claims.claims_table({"cuboid_in_volume": [lines]},
+                                      {"cuboid_in_volume": claims.CaseKind("cylinder", "in_volume")})
+    walls = {c.key: c for c in as_cuboid.claims}["wall_lines"].cells["my_silo"]
+    assert walls.verdict == claims.REPRODUCED                        # lines claimed in a cuboid
+    walls = {c.key: c for c in as_cylinder.claims}["wall_lines"].cells["cuboid_in_volume"]
+    assert walls.verdict == claims.NOT_REPRODUCED                    # claimed absent in a cylinder
+    # the ring's expected period too: a hexagonal crystal is the cylinder-centric m = 6
+    ring = claims.claims_table({"cuboid_centric": [fcc[1]]},
+                               {"cuboid_centric": claims.CaseKind("cylinder", "centric")})
+    assert {c.key: c for c in ring.claims}["azimuthal_order"].cells["cuboid_centric"].verdict == claims.REPRODUCED
+    # and the fill ranking finds its cases by kind: renamed columns still rank
+    kinds = {"a": claims.CaseKind("cuboid", "centric"), "b": claims.CaseKind("cuboid", "in_volume"),
+             "c": claims.CaseKind("cuboid", "dispersed")}
+    table = claims.claims_table({"a": [fcc[1]], "b": [lines], "c": [lines]}, kinds)
+    assert "cuboid: centric" in {c.key: c for c in table.claims}["ordering"].summary
+
+
+def test_claims_table_round_trips_through_json(fcc, isotropic):
+    table = claims.claims_table({"cylinder_centric": [fcc[1]], "cylinder_dispersed": [isotropic[1]]}, KINDS)
+    text = json.dumps(table.to_json())
+    assert claims.ClaimsTable.from_json(json.loads(text)) == table
+    measures = fcc[1]
+    assert claims.RunMeasures.from_json(json.loads(json.dumps(measures.to_json()))) == measures

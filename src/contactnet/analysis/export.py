@@ -1,9 +1,12 @@
 """Files an analysis leaves in its output folder, each written to a temporary name and renamed.
 
     maps.npz          counts, P, density, force_map: each (n_theta, n_phi) indexed
-                      [θ-row, φ-column], θ = 0 in row 0; theta_edges, phi_edges [rad]
-    summary.json      the statistics (keys in analysis.SUMMARY_KEYS)
-    contacts.csv.gz   one row per contact: id_i, id_j, nx, ny, nz, phi, theta, overlap, normal_force
+                      [θ-row, φ-column], θ = 0 in row 0; theta_edges, phi_edges [rad];
+                      provenance: a 0-d string array holding the Provenance as JSON
+    summary.json      the statistics (keys in analysis.SUMMARY_KEYS), "provenance" among them
+    contacts.csv.gz   a first line "# <provenance line>" (read with pandas' comment="#", numpy's
+                      loadtxt skips it by default), then one row per contact: id_i, id_j, nx,
+                      ny, nz, phi, theta, overlap, normal_force
     particles.vtu     ParaView: particles as points (vertex cells), point data radius, velocity,
                       coordination
     contacts.vtu      ParaView: one line cell per contact between the two centres, cell data
@@ -13,6 +16,7 @@
 from __future__ import annotations
 
 import gzip
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -25,6 +29,7 @@ from contactnet.atomic import atomic_path
 from contactnet.analysis.contacts import ContactSet
 from contactnet.io.frames import AtomFrame
 from contactnet.analysis.projection import ContactMap
+from contactnet.analysis.provenance import Provenance
 from contactnet.engines.run_folder import write_json_atomic
 
 MAPS_FILE = "maps.npz"
@@ -36,13 +41,23 @@ CONTACT_COLUMNS = ("id_i", "id_j", "nx", "ny", "nz", "phi", "theta", "overlap", 
 
 
 
-def write_maps(path: Path, cmap: ContactMap) -> Path:
-    """maps.npz with counts, P, density, force_map and the cell edges (radians)."""
+def write_maps(path: Path, cmap: ContactMap, provenance: Provenance | None = None) -> Path:
+    """maps.npz with counts, P, density, force_map, the cell edges (radians) and, when given,
+    the provenance as a JSON string (a 0-d unicode array: np.load needs no pickle for it)."""
+    extra = {"provenance": np.array(json.dumps(provenance.to_json()))} if provenance is not None else {}
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, counts=cmap.counts, P=cmap.probability, density=cmap.density,
                  force_map=cmap.force_map, theta_edges=cmap.binning.theta_edges,
-                 phi_edges=cmap.binning.phi_edges)
+                 phi_edges=cmap.binning.phi_edges, **extra)
     return Path(path)
+
+
+def read_provenance(maps_path: Path) -> Provenance | None:
+    """The provenance stored in a maps.npz, or None for one written without it."""
+    with np.load(maps_path) as data:
+        if "provenance" not in data.files:
+            return None
+        return Provenance.from_json(json.loads(str(data["provenance"])))
 
 
 def json_ready(value: Any) -> Any:
@@ -67,14 +82,18 @@ def write_summary(path: Path, summary: dict) -> Path:
     return Path(path)
 
 
-def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta: np.ndarray) -> Path:
-    """contacts.csv.gz, one row per contact (φ, θ of n, the normal from i to j)."""
+def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta: np.ndarray,
+                       provenance: Provenance | None = None) -> Path:
+    """contacts.csv.gz, one row per contact (φ, θ of n, the normal from i to j), after a
+    '# ' provenance line when one is given."""
     table = pd.DataFrame({
         "id_i": contacts.id_i, "id_j": contacts.id_j,
         "nx": contacts.normal[:, 0], "ny": contacts.normal[:, 1], "nz": contacts.normal[:, 2],
         "phi": phi, "theta": theta, "overlap": contacts.overlap, "normal_force": contacts.normal_force,
     }, columns=list(CONTACT_COLUMNS))
     with atomic_path(path) as tmp, gzip.open(tmp, "wt", encoding="utf-8", newline="") as fh:
+        if provenance is not None:
+            fh.write(f"# {provenance.line()}\n")
         table.to_csv(fh, index=False, float_format="%.17g")
     return Path(path)
 

@@ -23,6 +23,7 @@ from contactnet.io.frames import AtomFrame, ContactFrame
 from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
+from contactnet.analysis.provenance import Provenance, of_dumps, of_run
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
 from contactnet.analysis.stats import (Container, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
                     bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
@@ -32,7 +33,7 @@ Progress = Callable[[str], None]
 SUMMARY_KEYS = ("n_particles", "n_contacts", "coordination_number", "coordination_number_without_rattlers",
                 "packing_fraction_core", "packing_profile", "fabric_tensor", "fabric_eigenvalues",
                 "fabric_anisotropy", "equator_fraction", "theta_profile", "noise", "timestep", "source",
-                "input_files")
+                "input_files", "provenance")
 # Lines scanned for an ITEM header when classifying a dump by content.
 SNIFF_LINES = 40
 # Forces from overlaps need a material; plain dumps (no run folder) are assumed to be the paper's.
@@ -60,6 +61,7 @@ class AnalysisResult:
     summary: dict[str, Any]
     files: dict[str, Path] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    provenance: Provenance | None = None
 
 
 # --------------------------------------------------------------------------- input files
@@ -229,6 +231,14 @@ def _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, not
     }
 
 
+def _provenance_of(provenance: Provenance | None, inputs: dict[str, list[str]] | None) -> Provenance:
+    """The given provenance, or that of plain dumps named by the inputs (engine unknown)."""
+    if provenance is not None:
+        return provenance
+    files = [p for kind in ("atoms", "pairs") for p in (inputs or {}).get(kind, [])]
+    return of_dumps(files or ["frames in memory"])
+
+
 def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | Path | None, *,
                    contacts_from: str = "auto", force_from: str = "auto", material: Material | None = None,
                    modulus_formula: str = DEFAULT_MODULUS_FORMULA, law: ContactLaw | None = None,
@@ -236,7 +246,7 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
                    relative_tolerance: float | str = DEFAULT_RELATIVE_TOLERANCE, bins_deg: float = 2.0,
                    bootstrap: int = 200, seed: int = 1, figures: bool = True,
                    inputs: dict[str, list[str]] | None = None, notes: list[str] | None = None,
-                   progress: Progress = _stderr) -> AnalysisResult:
+                   progress: Progress = _stderr, provenance: Provenance | None = None) -> AnalysisResult:
     """Contacts, maps, statistics, and (when out_dir is given) files and figures of one frame.
 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
@@ -284,7 +294,10 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     noise = bootstrap_noise(grid_cells, bootstrap, seed)
     summary = _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, notes,
                        inputs or {}, bins_deg)
-    result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes)
+    made_by = _provenance_of(provenance, inputs)
+    summary["provenance"] = made_by.to_json()
+    result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes,
+                            provenance=made_by)
     if out_dir is not None:
         result.files = write_outputs(result, Path(out_dir), phi, theta, figures)
     return result
@@ -294,9 +307,10 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
                   figures: bool = True) -> dict[str, Path]:
     """Every export and figure of one analysis into out_dir (created if needed)."""
     out_dir.mkdir(parents=True, exist_ok=True)
+    made_by = result.provenance
     files = {
-        "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map),
-        "contacts": export.write_contacts_csv(out_dir / export.CONTACTS_FILE, result.contacts, phi, theta),
+        "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map, made_by),
+        "contacts": export.write_contacts_csv(out_dir / export.CONTACTS_FILE, result.contacts, phi, theta, made_by),
     }
     files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
         out_dir, result.atoms, result.contacts, result.coordination.per_particle)
@@ -304,10 +318,11 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
         step = result.atoms.timestep
         title = (f"step {step}: {result.atoms.n} particles, {result.contacts.n} contacts "
                  f"({result.contacts.source}), Z = {result.coordination.mean:.2f}")
+        footer = made_by.line() if made_by is not None else None
         net = plots.network_figure(result.map, result.atoms.positions, result.atoms.radii, title,
-                                   out_dir / f"network_{step}")
+                                   out_dir / f"network_{step}", footer)
         den = plots.density_figure(result.map, result.theta_profile.density, result.noise.theta_profile_std,
-                                   title, out_dir / f"density_{step}")
+                                   title, out_dir / f"density_{step}", footer)
         files.update({"network_png": net[0], "network_pdf": net[1], "density_png": den[0], "density_pdf": den[1]})
     result.summary["output_files"] = {k: v.name for k, v in files.items()}
     files["summary"] = export.write_summary(out_dir / export.SUMMARY_FILE, result.summary)
@@ -380,6 +395,7 @@ def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: An
             half = geo.get("half_width") or geometry(case).half_width
             kw["container"] = Container.from_geometry(shape, float(half))
     kw["notes"] = list(kw.get("notes") or []) + notes
+    kw.setdefault("provenance", of_run(run_dir, record))
     kw.pop("out_dir", None)
     out = Path(out_dir) if out_dir is not None else run_dir / "analysis"
     return analyze(paths, out, **kw)

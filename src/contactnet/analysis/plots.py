@@ -107,6 +107,15 @@ def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
     fig.colorbar(points, ax=ax, label="height z [m]", shrink=0.6, pad=0.12)
 
 
+FOOTER_FONT_SIZE = 7
+
+
+def add_footer(fig, text: str) -> None:
+    """A provenance line along the bottom edge of a figure (engine, case and hash, version),
+    so that a figure separated from its folder still says what made it."""
+    fig.text(0.005, 0.003, text, fontsize=FOOTER_FONT_SIZE, color="0.35", ha="left", va="bottom")
+
+
 def save_figure(fig, stem: Path) -> list[Path]:
     """Save as stem.png and stem.pdf, each through a temporary name."""
     out = []
@@ -119,8 +128,10 @@ def save_figure(fig, stem: Path) -> list[Path]:
     return out
 
 
-def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, title: str, stem: Path) -> list[Path]:
-    """The paper's four panels (a)-(d) for one frame; returns the PNG and PDF paths."""
+def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, title: str, stem: Path,
+                   footer: str | None = None) -> list[Path]:
+    """The paper's four panels (a)-(d) for one frame, with an optional provenance footer line;
+    returns the PNG and PDF paths."""
     fig = plt.figure(figsize=(14, 10))
     fig.suptitle(title, fontsize=12)
     _map_panel(fig, fig.add_subplot(2, 2, 1), cmap.probability,
@@ -129,7 +140,9 @@ def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, t
     _bars_panel(fig.add_subplot(2, 2, 3, projection="3d"), cmap)
     _map_panel(fig, fig.add_subplot(2, 2, 4), cmap.force_map, "(d) mean normal force, normalised",
                "force / largest cell mean", cmap="inferno")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.02 if footer else 0.0, 1, 1))   # room for the footer line
+    if footer:
+        add_footer(fig, footer)
     return save_figure(fig, stem)
 
 
@@ -154,8 +167,9 @@ def _hemisphere_panel(fig, ax, cmap: ContactMap, upper: bool, vmax: float) -> No
 
 
 def density_figure(cmap: ContactMap, profile_density: np.ndarray, profile_std: np.ndarray,
-                   title: str, stem: Path) -> list[Path]:
-    """Density per steradian map, Lambert equal-area hemispheres and the θ profile with noise."""
+                   title: str, stem: Path, footer: str | None = None) -> list[Path]:
+    """Density per steradian map, Lambert equal-area hemispheres and the θ profile with noise,
+    with an optional provenance footer line."""
     fig = plt.figure(figsize=(14, 9))
     fig.suptitle(title, fontsize=12)
     _map_panel(fig, fig.add_subplot(2, 2, 1), cmap.density, "density per steradian P/ΔΩ",
@@ -175,5 +189,7 @@ def density_figure(cmap: ContactMap, profile_density: np.ndarray, profile_std: n
     ax.set_ylabel("density per steradian [1/sr]")
     ax.set_title(f"θ profile ({cmap.binning.bins_deg:g}° rows)", fontsize=10)
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.02 if footer else 0.0, 1, 1))   # room for the footer line
+    if footer:
+        add_footer(fig, footer)
     return save_figure(fig, stem)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from contactnet.engines import ENGINES
@@ -10,8 +11,9 @@ from contactnet.commands import at_least
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("-o", "--out", type=Path, default=Path("results/paper"),
-                        help="output folder: runs/, figures/, claims.json, report.html (default results/paper)")
+    parser.add_argument("-o", "--out", type=Path, default=Path("runs/paper"),
+                        help="output folder: runs/, figures/, claims.json, report.html (default runs/paper, "
+                             "which is not committed; give results/paper explicitly to update the committed report)")
     parser.add_argument("--cases", type=Path, default=Path("cases/paper"),
                         help="folder of case files (default cases/paper; cases/smoke for the small ones)")
     parser.add_argument("--seeds", type=at_least(1), default=3, help="seeds per case: case.seed + k, k = 0..N-1 (default 3)")
@@ -21,6 +23,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "--jobs 2 --np 1 keeps both cores of a 2-core machine busy)")
     parser.add_argument("--engine", choices=ENGINES, default="auto", help="simulation engine (default auto)")
     parser.add_argument("--rerun", action="store_true", help="rerun cases whose settled runs exist")
+    parser.add_argument("--no-rerun", action="store_true",
+                        help="refuse, instead of redoing, when an existing run does not match its case "
+                             "(case hash, engine or np differ)")
+    parser.add_argument("--force", action="store_true",
+                        help="write over a report in -o that was made from other cases or fingerprints")
     parser.add_argument("--only", default="", help="comma-separated case names to run (default: all)")
     parser.add_argument("--modulus-case", default="cuboid_in_volume",
                         help="case rerun with the 'standard' effective modulus for the modulus row "
@@ -39,12 +46,18 @@ def main(args: argparse.Namespace) -> int:
     options = PaperOptions(out_dir=args.out, cases_dir=args.cases, seeds=args.seeds, np=args.np,
                            engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
                            modulus_seeds=args.modulus_seeds, progress=not args.quiet,
-                           notes=tuple(args.note), jobs=args.jobs)
+                           notes=tuple(args.note), jobs=args.jobs, no_rerun=args.no_rerun, force=args.force)
     result = reproduce(options)
     table = result.table
     width = max(len(c.key) for c in table.claims)
     for claim in table.claims:
         print(f"{claim.key:<{width}}  {claim.verdict}")
+    if result.engine == "minidem":
+        print("NOTE: made by the built-in mini DEM, not LIGGGHTS (the report says so in its header)")
     print(f"claims.json and report.html in {args.out} ({result.wall_time:.0f} s)")
-    failed = [s for r in result.cases for s in r.runs if s.error]
-    return 1 if failed else 0
+    if result.failed:
+        print(f"{len(result.failed)} run(s) failed:", file=sys.stderr)
+        for line in result.failed:
+            print(f"  {line}", file=sys.stderr)
+        return 2
+    return 0

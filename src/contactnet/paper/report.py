@@ -22,9 +22,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from contactnet.atomic import atomic_path  # noqa: E402
-from contactnet.analysis.plots import PHI_TICKS, THETA_TICKS  # noqa: E402
+from contactnet.analysis.plots import PHI_TICKS, THETA_TICKS, add_footer  # noqa: E402
 from contactnet.analysis.projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
 from contactnet.analysis.stats import theta_profile  # noqa: E402
+from contactnet.case.fingerprint import case_hash  # noqa: E402
 from contactnet.paper.results import PAPER_FIGURE  # noqa: E402
 
 if TYPE_CHECKING:
@@ -46,7 +47,7 @@ def pooled_probability(maps: Sequence[ContactMap]) -> tuple[np.ndarray, int]:
     return (counts / total if total else np.zeros(maps[0].counts.shape)), total // 2
 
 
-def comparison_figure(maps: Mapping[str, Sequence[ContactMap]], path: Path) -> Path:
+def comparison_figure(maps: Mapping[str, Sequence[ContactMap]], path: Path, footer: str | None = None) -> Path:
     """The cases' P maps side by side on ONE colour scale, and their θ profiles per steradian.
 
     Each case's seeds are pooled (pooled_probability): three seeds hold three times the
@@ -91,6 +92,8 @@ def comparison_figure(maps: Mapping[str, Sequence[ContactMap]], path: Path) -> P
     ax.set_xlabel("θ [°] (grey: the paper's bands 30-35° and 145-150°)")
     ax.set_ylabel("density per steradian")
     ax.legend(ncol=7, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.01))  # above: inside it hid the dips
+    if footer:
+        add_footer(fig, footer)
     with atomic_path(Path(path)) as tmp:
         fig.savefig(tmp, format="png", dpi=80)
     plt.close(fig)
@@ -164,7 +167,8 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
             "nu": c.particles.material.poisson_ratio, "friction": c.particles.friction,
             "rayleigh_fraction": c.numerics.timestep_rayleigh_fraction,
             "runs": [{"k": s.seed_index, "seed": s.seed, "status": s.status, "reused": s.reused,
-                      "wall_time": _number(s.wall_time, 4), "error": s.error,
+                      "wall_time": _number(s.wall_time, 4), "error": s.error, "redone": s.redone_because,
+                      "provenance": s.provenance.line() if s.provenance else None,
                       "processes": s.processes,
                       "contacts": s.measures.n_contacts if s.measures else None} for s in r.runs],
             "stats": stats,
@@ -186,7 +190,13 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
     siblings = []
     for other in sorted(out_dir.glob("*/report.html")):
         siblings.append(rel(other))
+    from contactnet import __version__
+    groups = list(result.cases) + ([result.variant] if result.variant is not None else [])
     return {
+        "engine": result.engine, "minidem": result.engine == "minidem",
+        "engines_of_runs": sorted({s.provenance.engine_text for g in groups for s in g.runs if s.provenance}),
+        "contactnet_version": __version__,
+        "case_hashes": [(g.name, case_hash(g.case)) for g in groups],
         "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
         "command": command, "wall_time": result.wall_time, "machine": result.machine,
         "run_time": run_wall_time(result),

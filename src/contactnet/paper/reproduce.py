@@ -8,9 +8,16 @@ Layout of the output folder:
     claims.json                     the claims table, machine-readable
     report.html                     parameters, figures, statistics and the claims table
 
-A run whose run.json says "settled" is reused unless `rerun`; its analysis is reused when its
-maps.npz and summary.json exist. Seed k of a case is case.seed + 1000 k, so seed 0 is the
-case's own run.
+A run is reused only when the fingerprint its run.json records (case hash, engine, np; see
+analysis.provenance.reuse_verdict) matches the seed's case, and it ended in a run outcome
+(settled; a time limit or a run error is kept as that run's failure). Otherwise it is redone
+with one line saying why (`particles.friction 0.3 → 0.9`), or the reproduction is refused
+with `no_rerun`. A set-up failure (SetupError: no LIGGGHTS, a full disk) is never kept, so the
+next invocation retries it. Its analysis is reused when its maps.npz and summary.json exist.
+Seed k of a case is case.seed + 1000 k, so seed 0 is the case's own run.
+
+The output folder defaults to runs/paper (not committed). A folder holding a report made from
+other cases or fingerprints is written over only with `force`.
 """
 
 from __future__ import annotations
@@ -27,9 +34,12 @@ from typing import Any, Callable
 import numpy as np
 
 from contactnet.paper import claims as claims_mod
+from contactnet.analysis import provenance
 from contactnet.case import Case, load_case
-from contactnet.errors import ContactnetError
+from contactnet.case.fingerprint import case_hash
+from contactnet.errors import ContactnetError, RunError, SetupError
 from contactnet.analysis.projection import ContactMap
+from contactnet.engines import select_engine
 from contactnet.engines.run_folder import is_run_folder, read_record, write_json_atomic
 
 from contactnet.paper.results import (ANALYSIS_DIR, CASE_ORDER, MODULUS_VARIANT_SUFFIX,
@@ -99,19 +109,21 @@ def with_standard_modulus(case: Case) -> Case:
 
 # --------------------------------------------------------------------------- one seed
 
-def _settled(run_dir: Path, case: Case) -> bool:
-    """A run folder that can be reused: settled, and run with this very case and seed."""
-    if not is_run_folder(run_dir):
-        return False
-    try:
-        record = read_record(run_dir)
-    except ContactnetError:
-        return False
-    return record.status == SETTLED and record.seed == case.seed and record.case_name == case.name
+# A reproduction keeps every run outcome; only a settled one is measured.
+KEPT_OUTCOMES = provenance.RUN_OUTCOMES
 
 
-def _log(options: PaperOptions, text: str) -> None:
-    if options.progress:
+def reuse_of(run_dir: Path, case: Case, options: PaperOptions, engine: str) -> provenance.ReuseVerdict:
+    """May the run folder stand for this seed's case? (one place: the lead may swap the
+    verdict for the engines' fingerprint API)."""
+    if options.rerun:
+        return provenance.ReuseVerdict(False, ["--rerun"])
+    return provenance.reuse_verdict(run_dir, case, engine, options.np, KEPT_OUTCOMES)
+
+
+def _log(options: PaperOptions, text: str, always: bool = False) -> None:
+    """A progress line on stderr; `always` lines (failures, redone runs) show under --quiet too."""
+    if options.progress or always:
         print(f"[paper] {text}", file=sys.stderr, flush=True)
 
 
@@ -144,24 +156,46 @@ def _load_summary(analysis_dir: Path) -> dict[str, Any]:
         return {}
 
 
+def _run(seeded_case: Case, run_dir: Path, options: PaperOptions, engine: str,
+         run_case: Callable[..., Any]) -> None:
+    """Run one seed and stamp its fingerprint with the outcome; a run error is stamped too
+    (an outcome of the case), a set-up failure is not (it is retried next time)."""
+    # parallel runs would draw their progress bars over each other: log lines only
+    try:
+        run_case(seeded_case, run_dir, engine=engine, np=options.np, force=True,
+                 progress=options.progress and options.jobs <= 1)
+    except SetupError:
+        raise
+    except RunError:
+        if is_run_folder(run_dir):
+            provenance.stamp_fingerprint(run_dir, seeded_case, engine, options.np, "run_error")
+        raise
+    record = read_record(run_dir)
+    outcome = record.status if record.status in ("settled", "time_limit") else "run_error"
+    provenance.stamp_fingerprint(run_dir, seeded_case, engine, options.np, outcome)
+
+
 def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
-             run_case: Callable[..., Any], analyze_run: Callable[..., Any]) -> SeedRun:
+             run_case: Callable[..., Any], analyze_run: Callable[..., Any], engine: str = "") -> SeedRun:
     """Run (or reuse) and analyse seed k of a case; a failure is recorded, not raised."""
     from contactnet.analysis.export import MAPS_FILE, SUMMARY_FILE
+    engine = engine or options.engine
     seeded_case = seeded(case, k)
     run_dir = case_dir / f"seed{k}"
     analysis_dir = run_dir / ANALYSIS_DIR
-    reused = _settled(run_dir, seeded_case) and not options.rerun
+    verdict = reuse_of(run_dir, seeded_case, options, engine)
+    reused = verdict.reusable
+    redone = "" if reused or verdict.reasons == ["no run yet"] else verdict.why
     try:
         if not reused:
-            _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running")
-            # parallel runs would draw their progress bars over each other: log lines only
-            run_case(seeded_case, run_dir, engine=options.engine, np=options.np, force=True,
-                     progress=options.progress and options.jobs <= 1)
+            why = f" (earlier run not reused: {redone})" if redone else ""
+            _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running{why}", always=bool(redone))
+            _run(seeded_case, run_dir, options, engine, run_case)
         record = read_record(run_dir)
         if record.status != SETTLED:
-            raise ContactnetError(f"run ended '{record.status}', not settled: {record.message}", str(run_dir),
-                                  "raise numerics.max_time of the case, or look at log.liggghts")
+            kept = " (kept from an earlier invocation; --rerun retries it)" if reused else ""
+            raise RunError(f"run ended '{record.status}', not settled: {record.message}{kept}", str(run_dir),
+                           "raise numerics.max_time of the case, or look at log.liggghts")
         fresh = (analysis_dir / MAPS_FILE).is_file() and (analysis_dir / SUMMARY_FILE).is_file()
         if not (reused and fresh):
             _log(options, f"{case.name} seed{k}: analysing")
@@ -170,22 +204,27 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
         measures = claims_mod.measure_map(cmap, seed=seeded_case.seed)
         return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,
                        record.wall_time, reused, _load_summary(analysis_dir), measures,
-                       _figure_of(analysis_dir), processes=record.processes)
+                       _figure_of(analysis_dir), processes=record.processes,
+                       provenance=provenance.of_run(run_dir, record), redone_because=redone)
     except Exception as exc:    # noqa: BLE001 - one failed seed must not lose an hour of others
         # A ContactnetError is the user's to fix; anything else is a bug, recorded with its type
-        # so the report and the exit status (1) show it rather than hiding it.
+        # so the report and the exit status show it rather than hiding it.
         what = exc.what if isinstance(exc, ContactnetError) else f"internal error {type(exc).__name__}: {exc}"
-        _log(options, f"{case.name} seed{k}: FAILED: {what}")
+        setup = isinstance(exc, SetupError)
+        if setup:
+            what = f"set-up failure (retried next time): {what}"
+        _log(options, f"{case.name} seed{k}: FAILED: {what}", always=True)
         try:
             status = read_record(run_dir).status if is_run_folder(run_dir) else "failed"
         except ContactnetError:
             status = "failed"
         return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, status, None, reused,
-                       {}, None, None, error=what)
+                       {}, None, None, error=what, setup_failure=setup, redone_because=redone)
 
 
 def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: PaperOptions,
-                  run_case: Callable[..., Any], analyze_run: Callable[..., Any]) -> list[CaseResult]:
+                  run_case: Callable[..., Any], analyze_run: Callable[..., Any],
+                  engine: str = "") -> list[CaseResult]:
     """Every seed of every (case, number of seeds), one after another or `options.jobs` at once.
 
     Runs are independent, so N serial runs side by side keep N cores busy with no MPI traffic
@@ -197,14 +236,14 @@ def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: Paper
     done: dict[tuple[str, int], SeedRun] = {}
     if options.jobs <= 1 or len(tasks) <= 1:
         for case, k in tasks:
-            done[case.name, k] = run_seed(case, k, runs_dir / case.name, options, run_case, analyze_run)
+            done[case.name, k] = run_seed(case, k, runs_dir / case.name, options, run_case, analyze_run, engine)
     else:
         from concurrent.futures import ProcessPoolExecutor, as_completed
         # a centric fill drops one sphere at a time and takes ~10x longer than the others:
         # started first, it does not leave one core working alone at the end
         order = sorted(tasks, key=lambda t: t[0].filling.method != "centric")
         with ProcessPoolExecutor(max_workers=options.jobs) as pool:
-            futures = {pool.submit(run_seed, case, k, runs_dir / case.name, options, run_case, analyze_run):
+            futures = {pool.submit(run_seed, case, k, runs_dir / case.name, options, run_case, analyze_run, engine):
                        (case.name, k) for case, k in order}
             for future in as_completed(futures):
                 done[futures[future]] = future.result()
@@ -223,6 +262,60 @@ def _default_backends() -> tuple[Callable[..., Any], Callable[..., Any]]:
                               "update the checkout: contactnet paper needs engines.run_case and "
                               "analysis.analyze_run") from None
     return run_case, analyze_run
+
+
+def resolve_engine(options: PaperOptions) -> str:
+    """The engine of every run of the reproduction; a mini DEM stand-in for a missing LIGGGHTS
+    is said loudly (the report's header says it too)."""
+    engine = select_engine(options.engine)
+    if engine == "minidem":
+        why = "LIGGGHTS is not installed, so " if options.engine == "auto" else ""
+        print(f"[paper] WARNING: {why}this reproduction runs on the built-in mini DEM, not LIGGGHTS; "
+              "the report says so in its header", file=sys.stderr, flush=True)
+    return engine
+
+
+def report_cases(groups: list[tuple[Case, int]]) -> dict[str, str]:
+    """name -> case hash of every case (and variant) a report is made from."""
+    return {case.name: case_hash(case) for case, _ in groups}
+
+
+def check_report_folder(out: Path, cases: dict[str, str], force: bool) -> None:
+    """Refuse to write over a report made from other cases or fingerprints unless `force`.
+
+    The earlier report's claims.json names its cases and their hashes ("report_cases"); a
+    report without them (an older one, or a folder holding only report.html) counts as other.
+    """
+    claims_path, html = out / "claims.json", out / "report.html"
+    if force or not (claims_path.exists() or html.exists()):
+        return
+    try:
+        earlier = json.loads(claims_path.read_text(encoding="utf-8")).get("report_cases")
+    except (OSError, json.JSONDecodeError, AttributeError):
+        earlier = None
+    if earlier == cases:
+        return
+    if not isinstance(earlier, dict):
+        what = f"{out} holds a report whose cases and fingerprints are not recorded"
+    else:
+        changed = sorted(n for n in set(earlier) | set(cases) if earlier.get(n) != cases.get(n))
+        what = f"{out} holds a report made from other cases or fingerprints ({', '.join(changed)})"
+    raise ContactnetError(what, str(claims_path if claims_path.exists() else html),
+                          "give another -o folder, or pass --force to replace that report")
+
+
+def refuse_stale_runs(groups: list[tuple[Case, int]], runs_dir: Path, options: PaperOptions, engine: str) -> None:
+    """With no_rerun, refuse before running anything when an existing run would be redone."""
+    stale = []
+    for case, seeds in groups:
+        for k in range(seeds):
+            verdict = reuse_of(runs_dir / case.name / f"seed{k}", seeded(case, k), options, engine)
+            if not verdict.reusable and verdict.reasons != ["no run yet"]:
+                stale.append(f"{case.name} seed{k}: {verdict.why}")
+    if stale:
+        raise ContactnetError("--no-rerun: these runs do not match their cases and would be redone:\n  "
+                              + "\n  ".join(stale), str(runs_dir),
+                              "drop --no-rerun to redo them, or restore the cases they were run with")
 
 
 def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = None,
@@ -252,7 +345,12 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
         groups.append((with_standard_modulus(base), options.modulus_seeds))
     elif options.modulus_case:
         not_run.append(f"modulus variant of {options.modulus_case}: that case is not in this reproduction")
-    results = run_all_seeds(groups, runs_dir, options, run_case, analyze_run)
+    made_from = report_cases(groups)
+    check_report_folder(out, made_from, options.force)
+    engine = resolve_engine(options)
+    if options.no_rerun:
+        refuse_stale_runs(groups, runs_dir, options, engine)
+    results = run_all_seeds(groups, runs_dir, options, run_case, analyze_run, engine)
     variant = results.pop() if with_variant else None
 
     per_case = {r.name: r.measures() for r in results}
@@ -261,7 +359,7 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
             if s.error:
                 not_run.append(f"{r.name} seed{s.seed_index}: {s.error}")
     modulus = (base.name, variant.measures()) if variant is not None and base is not None else None
-    table = claims_mod.claims_table(per_case, modulus)
+    table = claims_mod.claims_table(per_case, {r.name: r.kind for r in results}, modulus)
 
     figures_dir = out / "figures"
     figures_dir.mkdir(parents=True, exist_ok=True)
@@ -274,44 +372,47 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
             target.unlink()     # a figure left by an earlier invocation would not be this run's
     maps = {r.name: [load_map(s.analysis_dir) for s in r.runs if s.measures is not None] for r in results}
     maps = {name: runs for name, runs in maps.items() if runs}
-    comparison = report.comparison_figure(maps, figures_dir / "comparison.png") if maps else None
+    footer = provenance_line(engine, made_from)
+    comparison = report.comparison_figure(maps, figures_dir / "comparison.png", footer) if maps else None
 
     result = PaperResult(options, results, variant, table, time.perf_counter() - start,
-                         machine_info(), comparison, not_run)
+                         machine_info(), comparison, not_run, engine)
     write_json_atomic(out / "claims.json", claims_json(result))
     report.write_report(result, out / "report.html")
     _log(options, f"done in {result.wall_time:.0f} s: {out / 'report.html'}")
     return result
 
 
+def provenance_line(engine: str, cases: dict[str, str]) -> str:
+    """The footer of the reproduction's own figures: engine, contactnet version, case hashes."""
+    from contactnet import __version__
+    hashes = ", ".join(f"{name} {digest}" for name, digest in cases.items())
+    return f"contactnet {__version__}: engine {engine}; cases (hash) {hashes}"
+
+
 def claims_json(result: PaperResult) -> dict[str, Any]:
     """claims.json: the claims table plus the runs, seeds, scales, machine and wall time.
 
     "cases" is the list of case names (the table's columns); "runs" holds per case its scale,
-    particles and, per seed, status, wall time and the measured values.
+    particles, kind, hash and, per seed, status, wall time, provenance and the measured values;
+    "report_cases" (name -> case hash) is what a later invocation compares before writing over
+    this report; "provenance" names the engine and the contactnet version.
     """
+    from contactnet import __version__
     from contactnet.paper import report
-    def case_entry(r: CaseResult) -> dict[str, Any]:
-        return {"name": r.name, "scale": r.scale, "particles": r.case.particles.count,
-                "source": str(r.case.source) if r.case.source else None,
-                "effective_modulus": r.case.contact.effective_modulus,
-                "runs": [{"seed_index": s.seed_index, "seed": s.seed, "status": s.status,
-                          "wall_time": s.wall_time, "processes": s.processes, "reused": s.reused,
-                          "error": s.error,
-                          "run_dir": str(s.run_dir),
-                          "measures": s.measures.values if s.measures else None,
-                          "bootstrap_sigma": s.measures.sigmas if s.measures else None,
-                          "ring_p_value": s.measures.ring_p_value if s.measures else None,
-                          "n_contacts": s.measures.n_contacts if s.measures else None}
-                         for s in r.runs]}
 
     o = result.options
+    groups = list(result.cases) + ([result.variant] if result.variant else [])
+    engines = sorted({s.provenance.engine_text for g in groups for s in g.runs if s.provenance})
     return {"command": {"cases_dir": str(o.cases_dir), "seeds": o.seeds, "np": o.np, "jobs": o.jobs,
                         "engine": o.engine,
                         "rerun": o.rerun, "only": list(o.only), "modulus_case": o.modulus_case,
                         "modulus_seeds": o.modulus_seeds},
+            "provenance": {"engine": result.engine, "engines_of_runs": engines,
+                           "contactnet_version": __version__},
+            "report_cases": {g.name: case_hash(g.case) for g in groups},
             "wall_time_s": result.wall_time, "run_wall_time_s": report.run_wall_time(result),
             "machine": result.machine,
-            "runs": [case_entry(r) for r in result.cases],
-            "modulus_variant": case_entry(result.variant) if result.variant else None,
-            "not_run": result.not_run, "notes": list(o.notes), **result.table.to_dict()}
+            "runs": [r.to_json() for r in result.cases],
+            "modulus_variant": result.variant.to_json() if result.variant else None,
+            "not_run": result.not_run, "failed": result.failed, "notes": list(o.notes), **result.table.to_dict()}
