@@ -192,7 +192,7 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
             _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running{why}", always=bool(redone))
             _run(seeded_case, run_dir, options, engine, run_case)
         record = read_record(run_dir)
-        if record.status != SETTLED:
+        if record.status != SETTLED or verdict.outcome == "run_error":
             kept = " (kept from an earlier invocation; --rerun retries it)" if reused else ""
             raise RunError(f"run ended '{record.status}', not settled: {record.message}{kept}", str(run_dir),
                            "raise numerics.max_time of the case, or look at log.liggghts")
@@ -280,25 +280,29 @@ def report_cases(groups: list[tuple[Case, int]]) -> dict[str, str]:
     return {case.name: case_hash(case) for case, _ in groups}
 
 
-def check_report_folder(out: Path, cases: dict[str, str], force: bool) -> None:
+def check_report_folder(out: Path, cases: dict[str, str], engine: str, force: bool) -> None:
     """Refuse to write over a report made from other cases or fingerprints unless `force`.
 
-    The earlier report's claims.json names its cases and their hashes ("report_cases"); a
-    report without them (an older one, or a folder holding only report.html) counts as other.
+    The earlier report's claims.json names its cases and their hashes ("report_cases") and its
+    engine ("provenance"."engine"); a report without them (an older one, or a folder holding
+    only report.html) counts as other.
     """
     claims_path, html = out / "claims.json", out / "report.html"
     if force or not (claims_path.exists() or html.exists()):
         return
     try:
-        earlier = json.loads(claims_path.read_text(encoding="utf-8")).get("report_cases")
+        data = json.loads(claims_path.read_text(encoding="utf-8"))
+        earlier, earlier_engine = data.get("report_cases"), (data.get("provenance") or {}).get("engine")
     except (OSError, json.JSONDecodeError, AttributeError):
-        earlier = None
-    if earlier == cases:
+        earlier, earlier_engine = None, None
+    if earlier == cases and earlier_engine == engine:
         return
     if not isinstance(earlier, dict):
         what = f"{out} holds a report whose cases and fingerprints are not recorded"
     else:
         changed = sorted(n for n in set(earlier) | set(cases) if earlier.get(n) != cases.get(n))
+        if earlier_engine != engine:
+            changed.append(f"engine {earlier_engine} → {engine}")
         what = f"{out} holds a report made from other cases or fingerprints ({', '.join(changed)})"
     raise ContactnetError(what, str(claims_path if claims_path.exists() else html),
                           "give another -o folder, or pass --force to replace that report")
@@ -346,8 +350,8 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
     elif options.modulus_case:
         not_run.append(f"modulus variant of {options.modulus_case}: that case is not in this reproduction")
     made_from = report_cases(groups)
-    check_report_folder(out, made_from, options.force)
     engine = resolve_engine(options)
+    check_report_folder(out, made_from, engine, options.force)
     if options.no_rerun:
         refuse_stale_runs(groups, runs_dir, options, engine)
     results = run_all_seeds(groups, runs_dir, options, run_case, analyze_run, engine)
