@@ -12,7 +12,7 @@ import pytest
 
 from contactnet.case import load_case
 from contactnet.engines.run_folder import write_json_atomic
-from contactnet.study.runner import RESULT_JSON, RESULT_VERSION, load_result, plan_tasks, run_study
+from contactnet.study.runner import RESULT_JSON, RESULT_VERSION, TaskResult, load_result, plan_tasks, run_study
 from contactnet.study.grid import build_axes, point_label
 from contactnet.study.report import pareto_front, write_outputs
 
@@ -30,7 +30,7 @@ def _sampled_map(rng, equator_weight: float, n: int = 8000) -> np.ndarray:
     return project(v).probability
 
 
-def _fake_results(study_dir: Path, case, axes, shift: dict[float, float], equator: dict[float, float]) -> list[dict]:
+def _fake_results(study_dir: Path, case, axes, shift: dict[float, float], equator: dict[float, float]) -> list[TaskResult]:
     """Results of a timestep study written as a finished study would leave them: packing
     fraction mean 0.6 + shift[dt] with seed scatter 0.005, maps with equator weight equator[dt]."""
     rng = np.random.default_rng(11)
@@ -56,7 +56,7 @@ def _fake_results(study_dir: Path, case, axes, shift: dict[float, float], equato
                               "restitution_error": dt, "peak_overlap": 1e-5, "exact_peak_overlap": 1e-5,
                               "peak_overlap_error": 0.0, "energy_error": dt ** 2}
         write_json_atomic(task.folder / RESULT_JSON, r)
-        out.append(r)
+        out.append(TaskResult.from_json(r))
     return out
 
 
@@ -105,7 +105,7 @@ def test_finished_points_are_reused_not_recomputed(finished_study):
     case, axes, study_dir, results = finished_study
     # every task has a complete result.json: the study returns them without starting a pool
     again = run_study(case, axes, study_dir, engine="liggghts", jobs=1, progress=False)
-    assert [r["key"] for r in again] == [r["key"] for r in results]
+    assert [r.key for r in again] == [r.key for r in results]
 
 
 def test_incomplete_or_foreign_result_is_not_reused(tmp_path):

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from contactnet.case import load_case
-from contactnet.study.runner import default_jobs, run_study
+from contactnet.study.runner import default_jobs, failed_tasks, run_study
 from contactnet.study.grid import PARAMETER_HELP, build_axes, expand_grid
 from contactnet.study.report import write_outputs
 from contactnet.commands import at_least
@@ -25,6 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=at_least(1), default=None,
                         help="points run in parallel (default: one per core)")
     parser.add_argument("--dry-run", action="store_true", help="list the points and stop")
+    parser.add_argument("--no-rerun", action="store_true",
+                        help="refuse, instead of redoing, when the study in -o was run with another case or engine")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -37,10 +39,16 @@ def main(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.output)
     results = run_study(case, axes, out, engine=args.engine, jobs=args.jobs or default_jobs(args.engine),
-                        progress=not args.quiet)
+                        progress=not args.quiet, no_rerun=args.no_rerun)
     paths = write_outputs(results, axes, out)
     if not args.quiet:
         for name, path in paths.items():
             print(f"{name}: {path}", file=sys.stderr)
     print(paths["md"].read_text(encoding="utf-8"))
+    failed = failed_tasks(results)
+    if failed:
+        print(f"{len(failed)} task(s) failed (set-up failures are retried by the next run):", file=sys.stderr)
+        for line in failed:
+            print(f"  {line}", file=sys.stderr)
+        return 2
     return 0

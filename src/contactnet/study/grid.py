@@ -144,10 +144,11 @@ def point_label(point: Point) -> str:
     return ", ".join(parts) or "case as given"
 
 
-def point_key(case_text: str, point: Point, engine: str, kind: str = "packing") -> str:
-    """Stable 16-hex-digit key of a point: the same case text, varied values, engine and task
-    kind always give the same key, so a rerun finds the folder of a finished point."""
-    blob = json.dumps({"case": case_text, "point": {k: point[k] for k in sorted(point)},
+def point_key(case_id: str, point: Point, engine: str, kind: str = "packing") -> str:
+    """Stable 16-hex-digit key of a point: the same case identity (the runner gives the case's
+    fingerprint, case_hash), varied values, engine and task kind always give the same key, so a
+    rerun finds the folder of a finished point and a changed case finds none."""
+    blob = json.dumps({"case": case_id, "point": {k: point[k] for k in sorted(point)},
                        "engine": engine, "kind": kind}, sort_keys=True)
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()[:16]
 

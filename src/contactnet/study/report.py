@@ -18,7 +18,8 @@ import pandas as pd
 
 from contactnet.atomic import atomic_path, write_text_atomic
 from contactnet.engines.run_folder import write_json_atomic
-from contactnet.study.runner import find_setting, point_value, results_of_kind
+from contactnet.study.results import FAILED, SETUP_FAILED, TaskResult
+from contactnet.study.runner import find_setting, results_of_kind
 from contactnet.study.grid import PARAMETERS, Axis, Point, point_label, reference_setting, setting_of
 from contactnet.study.metrics import (FREE_NOISE_FACTOR, Verdict, judge, map_l1, pooled_pair_distance, pooled_seed_std,
                             profile_rms, relative_error)
@@ -30,11 +31,11 @@ PACKING_SCALARS = (("packing_fraction_core", "packing_fraction_core", "packing f
 DISTANCES = (("theta_profile_rms", profile_rms, "P(θ) profile RMS"), ("map_l1", map_l1, "P map L1"))
 
 
-def _p_map(result: dict, study_dir: Path) -> np.ndarray | None:
-    rel = result.get("maps")
+def _p_map(result: TaskResult, study_dir: Path) -> np.ndarray | None:
+    rel = result.maps
     if not rel:
         return None
-    path = study_dir / "points" / result["key"] / rel
+    path = study_dir / "points" / result.key / rel
     try:
         with np.load(path) as z:
             return np.asarray(z["P"], float)
@@ -50,60 +51,76 @@ def _reference_point(point: Point, ref: Point) -> Point:
     return out
 
 
-def point_table(results: list[dict], axes: list[Axis], study_dir: Path) -> pd.DataFrame:
+def _summary_value(result: TaskResult | None, name: str) -> Any:
+    return getattr(result.summary, name) if result is not None and result.summary is not None else None
+
+
+def _collision_value(result: TaskResult | None, name: str) -> Any:
+    return getattr(result.collision, name) if result is not None and result.collision is not None else None
+
+
+FAILED_STATUSES = (FAILED, SETUP_FAILED)
+# What made each row (analysis.provenance): engine and version, case and hash, contactnet version.
+PROVENANCE_COLUMNS = (("engine", "engine"), ("engine_version", "engine_version"), ("case", "case_name"),
+                      ("case_hash", "case_hash"), ("contactnet_version", "contactnet_version"))
+
+
+def point_table(results: list[TaskResult], axes: list[Axis], study_dir: Path) -> pd.DataFrame:
     """One row per packing point: its settings, cost, collision accuracy and packing answer,
-    with differences from the reference point of the same seed."""
+    with differences from the reference point of the same seed, and its provenance."""
     ref = reference_setting(axes)
-    packing = [r for r in results_of_kind(results, "packing")]
-    by_point = {tuple(sorted(r["point"].items())): r for r in packing}
+    packing = results_of_kind(results, "packing")
+    by_point = {tuple(sorted(r.point.items())): r for r in packing}
     ref_collision = find_setting(results, ref)
     rows = []
     for r in packing:
-        row: dict[str, Any] = {"key": r["key"], "label": r["label"], "setting": point_label(setting_of(r["point"]))}
+        row: dict[str, Any] = {"key": r.key, "label": r.label, "setting": point_label(setting_of(r.point))}
         for a in axes:
-            row[a.name] = r["point"][a.name]
-        row.update(above_limit=r["above_limit"], status=r.get("status"), message=r.get("message", ""),
-                   timestep_tR=r["timestep_rayleigh_fraction"], timestep_limit_tR=r["timestep_limit_fraction"],
-                   timestep_s=r["timestep"], damping_factor=r["damping_factor"],
-                   wall_time_s=r.get("wall_time"), steps=r.get("steps"), n_particles=r.get("n_particles"),
-                   atom_steps_per_s=r.get("atom_steps_per_s"))
-        col = find_setting(results, setting_of(r["point"]))
+            row[a.name] = r.point[a.name]
+        row.update(above_limit=r.above_limit, status=r.status, message=r.message,
+                   timestep_tR=r.timestep_rayleigh_fraction, timestep_limit_tR=r.timestep_limit_fraction,
+                   timestep_s=r.timestep, damping_factor=r.damping_factor,
+                   wall_time_s=r.wall_time, steps=r.steps, n_particles=r.n_particles,
+                   atom_steps_per_s=r.atom_steps_per_s)
+        col = find_setting(results, setting_of(r.point))
         for name in ("restitution", "exact_restitution", "restitution_error", "peak_overlap",
                      "exact_peak_overlap", "peak_overlap_error", "energy_error"):
-            row[name] = point_value(col, "collision", name) if col else None
-        row["collision_wall_time_s"] = col.get("wall_time") if col else None
+            row[name] = _collision_value(col, name)
+        row["collision_wall_time_s"] = col.wall_time if col else None
         for name in ("restitution", "peak_overlap"):
-            ref_value = point_value(ref_collision, "collision", name) if ref_collision else None
-            row[f"{name}_vs_ref"] = relative_error(row[name], ref_value)
+            row[f"{name}_vs_ref"] = relative_error(row[name], _collision_value(ref_collision, name))
         for column, key, _ in PACKING_SCALARS:
-            row[column] = point_value(r, "summary", key)
-        row["n_contacts"] = point_value(r, "summary", "n_contacts")
-        rp = by_point.get(tuple(sorted(_reference_point(r["point"], ref).items())))
+            row[column] = _summary_value(r, key)
+        row["n_contacts"] = _summary_value(r, "n_contacts")
+        rp = by_point.get(tuple(sorted(_reference_point(r.point, ref).items())))
         p_map, p_ref = _p_map(r, study_dir), (_p_map(rp, study_dir) if rp else None)
         for column, distance, _ in DISTANCES:
             row[column] = distance(p_map, p_ref) if p_map is not None and p_ref is not None else None
         for column, key, _ in PACKING_SCALARS:
-            ref_value = point_value(rp, "summary", key) if rp else None
+            ref_value = _summary_value(rp, key)
             row[f"d_{column}"] = (row[column] - ref_value) if row[column] is not None and ref_value is not None else None
+        made_by = r.provenance or {}
+        for column, key in PROVENANCE_COLUMNS:
+            row[column] = made_by.get(key)
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def _setting_groups(results: list[dict]) -> dict[str, list[dict]]:
-    groups: dict[str, list[dict]] = {}
+def _setting_groups(results: list[TaskResult]) -> dict[str, list[TaskResult]]:
+    groups: dict[str, list[TaskResult]] = {}
     for r in results_of_kind(results, "packing"):
-        if r.get("status") in ("failed", None):
+        if r.status is None or r.failed:
             continue
-        groups.setdefault(point_label(setting_of(r["point"])), []).append(r)
+        groups.setdefault(point_label(setting_of(r.point)), []).append(r)
     return groups
 
 
-def noise_levels(results: list[dict], study_dir: Path) -> dict[str, float | None]:
+def noise_levels(results: list[TaskResult], study_dir: Path) -> dict[str, float | None]:
     """Seed-to-seed noise of every packing measure, pooled over the settings."""
     groups = _setting_groups(results)
     noise: dict[str, float | None] = {}
     for column, key, _ in PACKING_SCALARS:
-        noise[column] = pooled_seed_std({s: [point_value(r, "summary", key) for r in rs] for s, rs in groups.items()})
+        noise[column] = pooled_seed_std({s: [_summary_value(r, key) for r in rs] for s, rs in groups.items()})
     maps = {s: [m for m in (_p_map(r, study_dir) for r in rs) if m is not None] for s, rs in groups.items()}
     for column, distance, _ in DISTANCES:
         noise[column] = pooled_pair_distance(maps, distance)
@@ -119,16 +136,16 @@ def setting_table(points: pd.DataFrame, noise: dict[str, float | None], axes: li
     """One row per setting: mean cost, collision errors, packing differences from the reference
     setting in noise units, and the verdict (free / changes: measures)."""
     ref_label = point_label(reference_setting(axes))
-    ok = points[points["status"] != "failed"] if "status" in points else points
+    ok = points[~points["status"].isin(FAILED_STATUSES)] if "status" in points else points
     means = {s: g for s, g in ok.groupby("setting", sort=False)}
     ref = means.get(ref_label)
     ref_wall = _mean(ref["wall_time_s"]) if ref is not None else None
     rows = []
     ref_steps = _mean(ref["steps"]) if ref is not None else None
     for setting, g in points.groupby("setting", sort=False):
-        good = g[g["status"] != "failed"]
+        good = g[~g["status"].isin(FAILED_STATUSES)]
         row: dict[str, Any] = {"setting": setting, "seeds": len(g), "above_limit": bool(g["above_limit"].any()),
-                               "failed": int((g["status"] == "failed").sum()),
+                               "failed": int(g["status"].isin(FAILED_STATUSES).sum()),
                                "timestep_tR": g["timestep_tR"].iloc[0], "wall_time_s": _mean(good["wall_time_s"]),
                                "steps": _mean(good["steps"]), "atom_steps_per_s": _mean(good["atom_steps_per_s"])}
         row["speedup_vs_ref"] = (ref_wall / row["wall_time_s"]) if ref_wall and row["wall_time_s"] else None
@@ -216,8 +233,22 @@ def pareto_front(cost: list[float], error: list[float]) -> list[int]:
     return front
 
 
+def provenance_text(results: list[TaskResult]) -> str:
+    """One line naming what made a study's results: engine and version (from the packing runs'
+    records), case, the hash of the point cases (or their count), contactnet version."""
+    from contactnet import __version__
+    made = [r.provenance for r in results if r.provenance]
+    engines = sorted({f"{m['engine']} {m['engine_version']}" for m in made if m.get("engine_version")}
+                     or {str(m.get("engine")) for m in made})
+    cases = sorted({str(m.get("case_name")) for m in made})
+    hashes = sorted({str(m.get("case_hash")) for m in made})
+    hash_text = hashes[0] if len(hashes) == 1 else f"{len(hashes)} point case hashes"
+    return (f"contactnet {__version__}: engine {', '.join(engines) or 'unknown'}; "
+            f"case {', '.join(cases) or 'unknown'} ({hash_text})")
+
+
 def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Path,
-                  reference_label: str | None = None) -> None:
+                  reference_label: str | None = None, footer: str | None = None) -> None:
     """Error against wall time, one marker per point, labelled by setting; the Pareto front of
     each panel (setting means) drawn as a line and 2x the seed-to-seed noise as a dotted line
     where it is known. The reference setting is left out of the panels of distances to it."""
@@ -263,13 +294,16 @@ def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Pa
     axs[0].legend(fontsize=6, loc="best")
     fig.suptitle("What accuracy costs (one marker per run; x = above the time-step limit; dashed: Pareto front)",
                  fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.03 if footer else 0.0, 1, 1))
+    if footer:
+        from contactnet.analysis.plots import add_footer
+        add_footer(fig, footer)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=90)
     plt.close(fig)
 
 
-def write_outputs(results: list[dict], axes: list[Axis], study_dir: Path) -> dict[str, Path]:
+def write_outputs(results: list[TaskResult], axes: list[Axis], study_dir: Path) -> dict[str, Path]:
     """Write study.csv, study_settings.csv, study.md, pareto.png and noise.json; return their paths."""
     study_dir = Path(study_dir)
     points = point_table(results, axes, study_dir)
@@ -280,8 +314,9 @@ def write_outputs(results: list[dict], axes: list[Axis], study_dir: Path) -> dic
     for key, frame in (("csv", points), ("settings_csv", settings)):
         with atomic_path(paths[key]) as tmp:
             frame.to_csv(tmp, index=False)
-    pareto_figure(points, noise, paths["figure"], point_label(reference_setting(axes)))
-    write_text_atomic(paths["md"], markdown_table(settings, noise, paths["figure"].name))
+    made_by = provenance_text(results)
+    pareto_figure(points, noise, paths["figure"], point_label(reference_setting(axes)), made_by)
+    write_text_atomic(paths["md"], markdown_table(settings, noise, paths["figure"].name) + f"\nProvenance: {made_by}\n")
     write_json_atomic(paths["noise"], noise)
     return paths
 

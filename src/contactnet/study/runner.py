@@ -2,13 +2,18 @@
 resumable, and measure each point's cost and its error against the most accurate point.
 
 Layout of a study folder:
-    study.json                 the plan: case, axes, engine, reference setting
+    study.json                 the plan: case, its hash and normalised content, axes, engine, reference
     points/<key>/result.json   one finished packing point (run/ and analysis/ beside it)
     collisions/<key>/result.json  one finished collision probe (per setting, seeds aside)
     study.csv, study.md, pareto.png   the tables and the figure (study_report)
 
-A key hashes the case text, the varied values, the engine and the task kind, so a rerun
-reuses every folder whose result.json is complete and only computes what is missing.
+A key hashes the case's fingerprint (case_hash: its content, not its name or spelling), the
+varied values, the engine and the task kind, so a rerun reuses every folder whose result.json
+is complete and only computes what is missing. When the case changed since the last run in the
+folder, one line says what (`particles.friction 0.3 → 0.9`) and its points are redone, or the
+study is refused with `no_rerun`. Only run outcomes are kept (settled, time limit, a failed
+run); a set-up failure (SetupError: no LIGGGHTS, disk full) writes no result.json and is
+retried by the next run.
 """
 
 from __future__ import annotations
@@ -24,17 +29,23 @@ from typing import Any
 
 import numpy as np
 
+from contactnet.analysis.provenance import of_run
 from contactnet.case import Case
-from contactnet.errors import ContactnetError
+from contactnet.case.fingerprint import case_hash, differences, normalised_case
+from contactnet.errors import ContactnetError, SetupError
 from contactnet.engines.run_folder import write_json_atomic
 from contactnet.study.grid import (Axis, Point, apply_point, expand_grid, point_key, point_label, reference_setting,
-                         setting_of)
+                                  setting_of)
+from contactnet.study.results import (FAILED, RESULT_VERSION, SETUP_FAILED, CollisionErrors, PackingSummary,
+                                     TaskResult)
 
 RESULT_JSON = "result.json"
 STUDY_JSON = "study.json"
-RESULT_VERSION = 1
 # Bootstrap resamples of the analysis: its map noise is not used by the study (seeds are).
 ANALYSIS_BOOTSTRAP = 10
+
+__all__ = ["RESULT_JSON", "RESULT_VERSION", "STUDY_JSON", "Task", "TaskResult", "plan_tasks", "load_result",
+           "run_task", "run_study", "changed_since_last_run", "failed_tasks"]
 
 
 @dataclass(frozen=True)
@@ -49,45 +60,59 @@ class Task:
 
 def plan_tasks(case: Case, axes: list[Axis], out_dir: Path, engine: str) -> list[Task]:
     """Every packing point of the grid, plus one collision probe per setting (seeds share it)."""
-    text = case.text or repr(case)
+    fingerprint = case_hash(case)
     tasks: list[Task] = []
     settings: list[Point] = []
     for point in expand_grid(axes):
-        key = point_key(text, point, engine, "packing")
+        key = point_key(fingerprint, point, engine, "packing")
         tasks.append(Task("packing", point, key, out_dir / "points" / key))
         s = setting_of(point)
         if s not in settings:
             settings.append(s)
     for s in settings:
-        key = point_key(text, s, engine, "collision")
+        key = point_key(fingerprint, s, engine, "collision")
         tasks.append(Task("collision", s, key, out_dir / "collisions" / key))
     return tasks
 
 
-def load_result(task: Task) -> dict | None:
-    """The finished result of a task, or None when its folder holds no complete one."""
+def load_result(task: Task) -> TaskResult | None:
+    """The finished result of a task, or None when its folder holds no complete one (or one
+    of another fingerprint, or a set-up failure, which is retried)."""
     path = task.folder / RESULT_JSON
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, json.JSONDecodeError):
         return None
-    if data.get("key") != task.key or data.get("version") != RESULT_VERSION:
+    if not isinstance(data, dict) or data.get("key") != task.key or data.get("version") != RESULT_VERSION:
         return None
-    return data
+    if data.get("status") == SETUP_FAILED:
+        return None
+    try:
+        return TaskResult.from_json(data)
+    except TypeError:           # a result.json without the fields of a finished task
+        return None
 
 
-def _base_result(task: Task, case: Case) -> dict:
+def _base_result(task: Task, case: Case) -> tuple[TaskResult, Any]:
     pc = apply_point(case, task.point)
     params = pc.params
-    return {"version": RESULT_VERSION, "key": task.key, "kind": task.kind, "point": task.point,
-            "label": point_label(task.point), "above_limit": pc.above_limit, "notes": list(pc.notes),
-            "damping_factor": pc.damping_factor, "timestep": params.timestep,
-            "timestep_rayleigh_fraction": params.timestep_rayleigh_fraction,
-            "timestep_limit_fraction": params.timestep_limit.limit / params.rayleigh_time,
-            "rayleigh_time": params.rayleigh_time, "impact_speed": params.impact_speed}, pc
+    result = TaskResult(key=task.key, kind=task.kind, point=task.point, label=point_label(task.point),
+                        above_limit=pc.above_limit, notes=list(pc.notes), damping_factor=pc.damping_factor,
+                        timestep=params.timestep, timestep_rayleigh_fraction=params.timestep_rayleigh_fraction,
+                        timestep_limit_fraction=params.timestep_limit.limit / params.rayleigh_time,
+                        rayleigh_time=params.rayleigh_time, impact_speed=params.impact_speed)
+    return result, pc
 
 
-def _run_packing(task: Task, case: Case, engine: str) -> dict:
+def _failure(result: TaskResult, exc: ContactnetError, t0: float) -> TaskResult:
+    """A failed task: a set-up failure (retried next time) or a run outcome (kept)."""
+    result.status = SETUP_FAILED if isinstance(exc, SetupError) else FAILED
+    result.message = exc.what
+    result.wall_time = time.perf_counter() - t0
+    return result
+
+
+def _run_packing(task: Task, case: Case, engine: str) -> TaskResult:
     from contactnet.analysis.pipeline import analyze_run
     from contactnet.engines import run_case
 
@@ -98,15 +123,18 @@ def _run_packing(task: Task, case: Case, engine: str) -> dict:
         record = run_case(pc.case, run_dir, engine=engine, np=1, force=True, progress=False,
                           check_timestep=False)
     except ContactnetError as exc:
-        # a deterministic failure (an unstable step blowing up) is a result too: keep it
-        result.update(status="failed", message=exc.what, wall_time=time.perf_counter() - t0)
-        return result
+        # a deterministic failure (an unstable step blowing up) is a result too: keep it;
+        # a set-up failure is not (the next run retries it)
+        return _failure(result, exc, t0)
     wall = record.wall_time if record.wall_time is not None else time.perf_counter() - t0
     n = record.particles_final or 0
     steps = record.steps or 0
-    result.update(status=record.status, message=record.message, wall_time=wall, steps=steps,
-                  simulated_time=record.simulated_time, n_particles=n,
-                  atom_steps_per_s=n * steps / wall if wall > 0 else None)
+    result.status, result.message, result.wall_time, result.steps = record.status, record.message, wall, steps
+    result.simulated_time, result.n_particles = record.simulated_time, n
+    result.atom_steps_per_s = n * steps / wall if wall > 0 else None
+    made_by = of_run(run_dir, record)
+    # the hash of what this point ran (its scaled material, its seed), not of the case file
+    result.provenance = {**made_by.to_json(), "case_hash": case_hash(pc.case), "case_hash_from": "point case"}
     # The run records the case file's text, not this point's scaled material: hand the
     # analysis the law the point ran with. Figures and a large bootstrap are not needed here.
     analysis = analyze_run(run_dir, out_dir=analysis_dir, law=pc.params.pair,
@@ -114,15 +142,18 @@ def _run_packing(task: Task, case: Case, engine: str) -> dict:
                            progress=lambda _msg: None)
     summary = analysis.summary
     forces = np.asarray(analysis.contacts.normal_force, float)
-    result["summary"] = {k: summary.get(k) for k in ("n_particles", "n_contacts", "coordination_number",
-                                                     "packing_fraction_core", "equator_fraction")}
-    result["summary"]["mean_force"] = float(np.nanmean(forces)) if np.isfinite(forces).any() else None
-    result["summary"]["force_source"] = analysis.contacts.force_source
-    result["maps"] = str((analysis_dir / "maps.npz").relative_to(task.folder))
+    result.summary = PackingSummary(
+        n_particles=summary.get("n_particles"), n_contacts=summary.get("n_contacts"),
+        coordination_number=summary.get("coordination_number"),
+        packing_fraction_core=summary.get("packing_fraction_core"), equator_fraction=summary.get("equator_fraction"),
+        mean_force=float(np.nanmean(forces)) if np.isfinite(forces).any() else None,
+        force_source=analysis.contacts.force_source)
+    result.maps = str((analysis_dir / "maps.npz").relative_to(task.folder))
     return result
 
 
-def _run_collision(task: Task, case: Case, engine: str) -> dict:
+def _run_collision(task: Task, case: Case, engine: str) -> TaskResult:
+    from contactnet import __version__
     from contactnet.study.collision import measure_collision
 
     result, pc = _base_result(task, case)
@@ -130,18 +161,53 @@ def _run_collision(task: Task, case: Case, engine: str) -> dict:
     try:
         m = measure_collision(pc.case, task.folder, engine)
     except ContactnetError as exc:
-        result.update(status="failed", message=exc.what, wall_time=time.perf_counter() - t0)
-        return result
-    result.update(status="ok", wall_time=m.wall_time, collision=m.to_dict())
+        return _failure(result, exc, t0)
+    result.status, result.wall_time = "ok", m.wall_time
+    result.collision = CollisionErrors.from_json(m.to_dict())
+    result.provenance = {"source": str(task.folder), "engine": engine, "case_name": pc.case.name,
+                         "case_hash": case_hash(pc.case), "case_hash_from": "point case",
+                         "contactnet_version": __version__}
     return result
 
 
-def run_task(task: Task, case: Case, engine: str) -> dict:
-    """Compute one task and write its result.json atomically (the resume marker)."""
+def run_task(task: Task, case: Case, engine: str) -> TaskResult:
+    """Compute one task and write its result.json atomically (the resume marker). A set-up
+    failure writes it too, marked setup_failed, which load_result never takes as finished."""
     task.folder.mkdir(parents=True, exist_ok=True)
     result = (_run_packing if task.kind == "packing" else _run_collision)(task, case, engine)
-    write_json_atomic(task.folder / RESULT_JSON, result)
+    write_json_atomic(task.folder / RESULT_JSON, result.to_json())
     return result
+
+
+def _plan_record(case: Case, axes: list[Axis], engine: str, tasks: list[Task]) -> dict[str, Any]:
+    return {"case": case.name, "case_file": str(case.source) if case.source else None, "engine": engine,
+            "case_hash": case_hash(case), "case_content": normalised_case(case),
+            "axes": {a.name: list(a.values) for a in axes}, "reference": reference_setting(axes),
+            "tasks": [{"kind": t.kind, "point": t.point, "key": t.key} for t in tasks]}
+
+
+def changed_since_last_run(out_dir: Path, case: Case, engine: str) -> list[str]:
+    """What differs between this study's case and engine and those of the last run in the
+    folder (from its study.json), one line each; [] for a new folder or the same fingerprint."""
+    try:
+        last = json.loads((Path(out_dir) / STUDY_JSON).read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return []
+    if not isinstance(last, dict):
+        return []
+    lines: list[str] = []
+    if last.get("case_hash") != case_hash(case):
+        old = last.get("case_content")
+        lines = differences(old, normalised_case(case)) if isinstance(old, dict) else []
+        lines = lines or [f"case hash {last.get('case_hash') or '(not recorded)'} → {case_hash(case)}"]
+    if last.get("engine") != engine:
+        lines.append(f"engine {last.get('engine')} → {engine}")
+    return lines
+
+
+def failed_tasks(results: list[TaskResult]) -> list[str]:
+    """'kind label: message' of every task that failed (a run outcome or a set-up failure)."""
+    return [f"{r.kind} {r.label}: {r.status}: {r.message}" for r in results if r.failed]
 
 
 def default_jobs(engine: str) -> int:
@@ -150,20 +216,27 @@ def default_jobs(engine: str) -> int:
 
 
 def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "liggghts",
-              jobs: int | None = None, progress: bool = True) -> list[dict]:
+              jobs: int | None = None, progress: bool = True, no_rerun: bool = False) -> list[TaskResult]:
     """Run (or resume) a study and return every task's result, packing points first.
 
-    Finished tasks are loaded, the others run in a pool of `jobs` processes (one engine
-    each); the tables and the figure are then written by study_report.
+    Finished tasks of the same fingerprint are loaded, the others run in a pool of `jobs`
+    processes (one engine each); the tables and the figure are then written by study_report.
+    When the case or engine changed since the last run in the folder, a line says what and the
+    points are redone, or, with no_rerun, the study is refused before anything runs.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     tasks = plan_tasks(case, axes, out_dir, engine)
-    write_json_atomic(out_dir / STUDY_JSON, {
-        "case": case.name, "case_file": str(case.source) if case.source else None, "engine": engine,
-        "axes": {a.name: list(a.values) for a in axes}, "reference": reference_setting(axes),
-        "tasks": [{"kind": t.kind, "point": t.point, "key": t.key} for t in tasks]})
-    results: dict[str, dict] = {}
+    changed = changed_since_last_run(out_dir, case, engine)
+    if changed and no_rerun:
+        raise ContactnetError("--no-rerun: the study in this folder was run with another case or engine ("
+                              + "; ".join(changed) + ")", str(out_dir / STUDY_JSON),
+                              "drop --no-rerun to redo its points, or give another -o folder")
+    if changed:
+        print(f"study {case.name}: the points of the last run in {out_dir} are not reused: "
+              + "; ".join(changed), file=sys.stderr)
+    write_json_atomic(out_dir / STUDY_JSON, _plan_record(case, axes, engine, tasks))
+    results: dict[str, TaskResult] = {}
     todo = []
     for t in tasks:
         done = load_result(t)
@@ -185,28 +258,18 @@ def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "lig
             results[t.key] = fut.result()
             if progress:
                 r = results[t.key]
-                print(f"  [{i}/{len(todo)}] {t.kind} {point_label(t.point)}: {r.get('status')} "
-                      f"in {r.get('wall_time', 0):.1f} s", file=sys.stderr)
+                print(f"  [{i}/{len(todo)}] {t.kind} {point_label(t.point)}: {r.status} "
+                      f"in {r.wall_time or 0:.1f} s", file=sys.stderr)
     return [results[t.key] for t in tasks]
 
 
-def results_of_kind(results: list[dict], kind: str) -> list[dict]:
-    return [r for r in results if r.get("kind") == kind]
+def results_of_kind(results: list[TaskResult], kind: str) -> list[TaskResult]:
+    return [r for r in results if r.kind == kind]
 
 
-def find_setting(results: list[dict], setting: Point) -> dict | None:
+def find_setting(results: list[TaskResult], setting: Point) -> TaskResult | None:
     """The collision result of a setting (its point equals the setting)."""
     for r in results_of_kind(results, "collision"):
-        if r["point"] == setting:
+        if r.point == setting:
             return r
     return None
-
-
-def point_value(result: dict, *path: str) -> Any:
-    """A nested value of a result dict, or None when any part is missing."""
-    value: Any = result
-    for p in path:
-        if not isinstance(value, dict) or value.get(p) is None:
-            return None
-        value = value[p]
-    return value
