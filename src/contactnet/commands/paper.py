@@ -22,8 +22,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="runs at once, each its own LIGGGHTS process of --np ranks (default 1; "
                              "--jobs 2 --np 1 keeps both cores of a 2-core machine busy)")
     parser.add_argument("--engine", choices=ENGINES, default="auto", help="simulation engine (default auto)")
-    parser.add_argument("--rerun", action="store_true", help="rerun cases whose settled runs exist")
-    parser.add_argument("--no-rerun", action="store_true",
+    reuse = parser.add_mutually_exclusive_group()
+    reuse.add_argument("--rerun", action="store_true", help="rerun cases whose settled runs exist")
+    reuse.add_argument("--no-rerun", action="store_true",
                         help="refuse, instead of redoing, when an existing run does not match its case "
                              "(case hash, engine or np differ)")
     parser.add_argument("--force", action="store_true",
