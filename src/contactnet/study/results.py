@@ -20,8 +20,19 @@ def _known(cls: type, data: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in data.items() if k in names}
 
 
+class FlatRecord:
+    """to_json/from_json of a dataclass whose fields are plain JSON values."""
+
+    def to_json(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict[str, Any]):
+        return cls(**_known(cls, data))
+
+
 @dataclass
-class PackingSummary:
+class PackingSummary(FlatRecord):
     """The analysis numbers a study compares between settings (from summary.json)."""
 
     n_particles: int | None = None
@@ -32,16 +43,9 @@ class PackingSummary:
     mean_force: float | None = None
     force_source: str | None = None
 
-    def to_json(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_json(cls, data: dict[str, Any]) -> "PackingSummary":
-        return cls(**_known(cls, data))
-
 
 @dataclass
-class CollisionErrors:
+class CollisionErrors(FlatRecord):
     """A collision probe against the exact Kuwabara-Kono collision (study.collision)."""
 
     restitution: float | None = None
@@ -51,13 +55,6 @@ class CollisionErrors:
     exact_peak_overlap: float | None = None
     peak_overlap_error: float | None = None
     energy_error: float | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_json(cls, data: dict[str, Any]) -> "CollisionErrors":
-        return cls(**_known(cls, data))
 
 
 @dataclass
