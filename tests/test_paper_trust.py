@@ -223,3 +223,14 @@ def test_seed_run_round_trips_through_json(tmp_path):
     run = result.cases[0].runs[0]
     back = SeedRun.from_json(json.loads(json.dumps(run.to_json())), run.case_name)
     assert back == SeedRun(**{**run.__dict__, "summary": {}})     # the summary stays in its folder
+
+
+def test_liggghts_asked_for_and_missing_is_refused_before_any_run(tmp_path, monkeypatch, capsys):
+    # a set-up failure of the whole reproduction: one message, exit 2, nothing written
+    monkeypatch.setattr("contactnet.engines.liggghts.runner.find_liggghts", lambda: None)
+    out = tmp_path / "out"
+    with pytest.raises(SetupError, match="LIGGGHTS binary was not found"):
+        reproduce(_options(out, _cases(tmp_path), engine="liggghts"))
+    assert not out.exists()
+    code = cli_main(["paper", "--cases", str(tmp_path / "cases"), "-o", str(out), "--engine", "liggghts", "--quiet"])
+    assert code == 2 and "LIGGGHTS binary was not found" in capsys.readouterr().err

@@ -275,6 +275,20 @@ def resolve_engine(options: PaperOptions) -> str:
     return engine
 
 
+def require_engine(engine: str) -> None:
+    """Refuse before anything runs when the chosen engine cannot start (LIGGGHTS asked for and
+    not installed): a set-up failure of the whole reproduction, not one per run."""
+    if engine != "liggghts":
+        return
+    from contactnet.engines.liggghts import require_liggghts
+    try:
+        require_liggghts()
+    except SetupError:
+        raise
+    except ContactnetError as exc:
+        raise SetupError(exc.what, exc.where, exc.fix) from None
+
+
 def report_cases(groups: list[tuple[Case, int]]) -> dict[str, str]:
     """name -> case hash of every case (and variant) a report is made from."""
     return {case.name: case_hash(case) for case, _ in groups}
@@ -330,6 +344,7 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
     contactnet.analysis.pipeline.analyze_run (they are parameters so that a test can substitute them).
     """
     from contactnet.paper import report
+    uses_engine = run_case is None
     if run_case is None or analyze_run is None:
         default_run, default_analyze = _default_backends()
         run_case = run_case or default_run
@@ -351,6 +366,8 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
         not_run.append(f"modulus variant of {options.modulus_case}: that case is not in this reproduction")
     made_from = report_cases(groups)
     engine = resolve_engine(options)
+    if uses_engine:
+        require_engine(engine)
     check_report_folder(out, made_from, engine, options.force)
     if options.no_rerun:
         refuse_stale_runs(groups, runs_dir, options, engine)
