@@ -101,7 +101,8 @@ def of_run(run_dir: Path, record: RunRecord | None = None) -> Provenance:
             digest, origin = case_hash(replace(case, seed=record.seed)), "case text"
         except ContactnetError:
             pass
-    return Provenance(source=str(run_dir), engine=block.get("engine") or record.engine,
+    # the engine named by its own record (the stamp names the one asked for; they agree for real runs)
+    return Provenance(source=str(run_dir), engine=record.engine,
                       engine_version=record.engine_version, case_name=record.case_name,
                       case_hash=digest, case_hash_from=origin)
 
