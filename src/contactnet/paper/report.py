@@ -186,6 +186,7 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
     command = (f"contactnet paper -o {o.out_dir} --cases {o.cases_dir} --seeds {o.seeds} --np {o.np} "
                f"--jobs {o.jobs} --engine {o.engine} --modulus-case {o.modulus_case or 'none'} "
                f"--modulus-seeds {o.modulus_seeds}" + (" --rerun" if o.rerun else "") +
+               (" --no-rerun" if o.no_rerun else "") + (" --force" if o.force else "") +
                (f" --only {','.join(o.only)}" if o.only else ""))
     siblings = []
     for other in sorted(out_dir.glob("*/report.html")):

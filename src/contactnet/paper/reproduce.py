@@ -427,7 +427,8 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
     engines = sorted({s.provenance.engine_text for g in groups for s in g.runs if s.provenance})
     return {"command": {"cases_dir": str(o.cases_dir), "seeds": o.seeds, "np": o.np, "jobs": o.jobs,
                         "engine": o.engine,
-                        "rerun": o.rerun, "only": list(o.only), "modulus_case": o.modulus_case,
+                        "rerun": o.rerun, "no_rerun": o.no_rerun, "force": o.force,
+                        "only": list(o.only), "modulus_case": o.modulus_case,
                         "modulus_seeds": o.modulus_seeds},
             "provenance": {"engine": result.engine, "engines_of_runs": engines,
                            "contactnet_version": __version__},
