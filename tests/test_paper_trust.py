@@ -234,3 +234,21 @@ def test_liggghts_asked_for_and_missing_is_refused_before_any_run(tmp_path, monk
     assert not out.exists()
     code = cli_main(["paper", "--cases", str(tmp_path / "cases"), "-o", str(out), "--engine", "liggghts", "--quiet"])
     assert code == 2 and "LIGGGHTS binary was not found" in capsys.readouterr().err
+
+
+def test_a_run_without_fingerprint_is_judged_by_the_case_it_recorded(tmp_path):
+    # runs made before fingerprints: their recorded case text (with their seed) is the content
+    case = seeded(load_case(SMOKE / "cuboid_centric.toml"), 1)
+    write_record(tmp_path, RunRecord(case.name, None, case.text, "liggghts", "3.8.0", [], case.seed, {},
+                                     status="settled"))
+    assert reuse_verdict(tmp_path, case, "liggghts", 1).reusable
+    assert reuse_verdict(tmp_path, case, "minidem", 1).reasons == ["engine liggghts → minidem"]
+    edited = seeded(load_case(SMOKE / "cuboid_centric.toml"), 2)        # another seed
+    assert reuse_verdict(tmp_path, edited, "liggghts", 1).reasons == [f"seed {case.seed} → {edited.seed}"]
+    from contactnet.case import parse_case
+    friction = parse_case(case.text.replace("friction = 0.3", "friction = 0.9", 1), "x.toml")
+    verdict = reuse_verdict(tmp_path, seeded(friction, 1), "liggghts", 1)
+    assert verdict.reasons == ["particles.friction 0.3 → 0.9"]
+    write_record(tmp_path, RunRecord(case.name, None, "not toml [", "liggghts", "3.8.0", [], case.seed, {},
+                                     status="settled"))
+    assert not reuse_verdict(tmp_path, case, "liggghts", 1).reusable

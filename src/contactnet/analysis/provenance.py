@@ -21,6 +21,9 @@ and inside that block:
     "outcome"     "settled" | "time_limit" | "run_error"   (optional; set by stamp_fingerprint)
 
 and, outside it, run.json["seed"] (the seed the engine says it used), run.json["status"].
+A run.json without a fingerprint block (a run made before fingerprints) stands for a case
+when the case it recorded (run.json["case_text"] with run.json["seed"]) hashes equal, and
+its run.json["engine"] and np match; it is never reused on its name alone.
 """
 
 from __future__ import annotations
@@ -96,11 +99,9 @@ def of_run(run_dir: Path, record: RunRecord | None = None) -> Provenance:
     block = recorded_fingerprint(run_dir)
     digest, origin = (block.get("case_hash"), "fingerprint") if block.get("case_hash") else (None, None)
     if digest is None:
-        try:
-            case = parse_case(record.case_text, record.case_file or str(run_dir / RUN_JSON))
-            digest, origin = case_hash(replace(case, seed=record.seed)), "case text"
-        except ContactnetError:
-            pass
+        recorded = recorded_case(run_dir, record)
+        if recorded is not None:
+            digest, origin = case_hash(recorded), "case text"
     # the engine named by its own record (the stamp names the one asked for; they agree for real runs)
     return Provenance(source=str(run_dir), engine=record.engine,
                       engine_version=record.engine_version, case_name=record.case_name,
@@ -108,6 +109,16 @@ def of_run(run_dir: Path, record: RunRecord | None = None) -> Provenance:
 
 
 # --------------------------------------------------------------------------- fingerprints
+
+def recorded_case(run_dir: Path, record: RunRecord) -> Case | None:
+    """The case a run recorded (its case text, with the seed it ran), or None when the text
+    is not a readable case."""
+    try:
+        case = parse_case(record.case_text, record.case_file or str(Path(run_dir) / RUN_JSON))
+    except ContactnetError:
+        return None
+    return replace(case, seed=record.seed)
+
 
 def _raw_record(run_dir: Path) -> dict[str, Any]:
     try:
@@ -173,14 +184,18 @@ def reuse_verdict(run_dir: Path, case: Case, engine: str, np: int,
     except ContactnetError:
         return ReuseVerdict(False, ["its run.json is unreadable"])
     block = recorded_fingerprint(run_dir)
-    if not block.get("case_hash"):
-        return ReuseVerdict(False, ["its run.json records no fingerprint"])
+    if block.get("case_hash"):
+        recorded_hash, old = block["case_hash"], block.get("case")
+    else:
+        recorded = recorded_case(run_dir, record)
+        if recorded is None:
+            return ReuseVerdict(False, ["its run.json records no fingerprint and no readable case"])
+        recorded_hash, old = case_hash(recorded), normalised_case(recorded)
     reasons: list[str] = []
-    if block["case_hash"] != case_hash(case):
-        old = block.get("case")
+    if recorded_hash != case_hash(case):
         reasons += differences(old, normalised_case(case)) if isinstance(old, dict) else []
         if not reasons:
-            reasons.append(f"case hash {block['case_hash']} → {case_hash(case)}")
+            reasons.append(f"case hash {recorded_hash} → {case_hash(case)}")
     if record.seed != case.seed and not reasons:
         # the engine's own record of its seed disagrees with the stamp: trust the engine
         reasons.append(f"seed {record.seed} → {case.seed}")
