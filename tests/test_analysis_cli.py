@@ -205,7 +205,7 @@ def test_modulus_option_chooses_the_formula_for_plain_dumps_and_run_folders(tmp_
     for formula in ("standard", "paper"):
         out = tmp_path / f"plain_{formula}"
         assert main(["analyze", dumps, "-o", str(out), "--modulus", formula, "--bootstrap", "2", "--no-figures"]) == 0
-        table = pd.read_csv(out / "contacts.csv.gz")
+        table = pd.read_csv(out / "contacts.csv.gz", comment="#")
         np.testing.assert_allclose(table["normal_force"], k[formula] * table["overlap"] ** 1.5, rtol=1e-12)
     # a run folder follows its case ('paper') unless a formula is asked for
     for asked, expected in ((None, "paper"), ("standard", "standard")):
