@@ -98,9 +98,11 @@ def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta:
     return Path(path)
 
 
-def write_paraview(out_dir: Path, atoms: AtomFrame, contacts: ContactSet,
-                   coordination: np.ndarray) -> tuple[Path, Path]:
-    """particles.vtu (points with radius, velocity, coordination) and contacts.vtu (lines)."""
+def write_paraview(out_dir: Path, atoms: AtomFrame, contacts: ContactSet, coordination: np.ndarray,
+                   particle_arrays: dict[str, np.ndarray] | None = None,
+                   contact_arrays: dict[str, np.ndarray] | None = None) -> tuple[Path, Path]:
+    """particles.vtu (points with radius, velocity, coordination and `particle_arrays`) and
+    contacts.vtu (lines with force, overlap and `contact_arrays`)."""
     out_dir = Path(out_dir)
     n = atoms.n
     velocity = atoms.velocities if atoms.velocities is not None else np.zeros((n, 3))
@@ -109,11 +111,12 @@ def write_paraview(out_dir: Path, atoms: AtomFrame, contacts: ContactSet,
         [("vertex", np.arange(n, dtype=np.int64)[:, None])],
         point_data={"radius": np.asarray(atoms.radii, float), "velocity": np.asarray(velocity, float),
                     "coordination": np.asarray(coordination, dtype=np.int64),
-                    "id": np.asarray(atoms.ids, dtype=np.int64)})
+                    "id": np.asarray(atoms.ids, dtype=np.int64), **(particle_arrays or {})})
     lines = np.stack([contacts.index_i, contacts.index_j], axis=1).astype(np.int64)
     force = np.nan_to_num(contacts.normal_force, nan=0.0)
     network = meshio.Mesh(np.asarray(atoms.positions, dtype=np.float64), [("line", lines)],
-                          cell_data={"force": [force], "overlap": [np.asarray(contacts.overlap, float)]})
+                          cell_data={"force": [force], "overlap": [np.asarray(contacts.overlap, float)],
+                                     **{k: [v] for k, v in (contact_arrays or {}).items()}})
     written = []
     for name, mesh in ((PARTICLES_VTU, particles), (CONTACTS_VTU, network)):
         path = out_dir / name

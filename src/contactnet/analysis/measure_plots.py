@@ -21,6 +21,9 @@ from contactnet.analysis.order import CRYSTAL_Q6, LATTICE_Q4_Q6  # noqa: E402
 from contactnet.atomic import atomic_path  # noqa: E402
 
 
+MIN_CONTACTS_FOR_K = 20
+
+
 def _force_panel(ax, normal_force: np.ndarray, measures: NetworkMeasures) -> None:
     nets = measures.regions["whole"].networks
     f = np.asarray(normal_force, dtype=float)
@@ -59,14 +62,20 @@ def _stress_panel(ax, measures: NetworkMeasures) -> None:
     ax.plot([layer.stress[2, 2] for layer in layers], z, "o-", label="σ_zz")
     ax.plot([0.5 * (layer.stress[0, 0] + layer.stress[1, 1]) for layer in layers], z, "s-", label="(σ_xx + σ_yy)/2")
     ax.legend(fontsize=7, loc="upper right")
-    k_axis = ax.twiny()
-    k_axis.plot([layer.janssen_ratio for layer in layers], z, "^:", color="tab:green")
-    k_axis.set_xlabel("Janssen K (green)", color="tab:green", fontsize=8)
+    # K of a layer with a few contacts or no vertical load is noise: shown only where it means something
+    loaded = [(layer.janssen_ratio, zz) for layer, zz in zip(layers, z)
+              if layer.n_contacts >= MIN_CONTACTS_FOR_K and layer.stress[2, 2] > 0]
+    if loaded:
+        k_axis = ax.twiny()
+        k_axis.plot([k for k, _ in loaded], [zz for _, zz in loaded], "^:", color="tab:green")
+        k_axis.set_xlabel(f"Janssen K (green; layers of ≥ {MIN_CONTACTS_FOR_K} contacts)", color="tab:green",
+                          fontsize=8)
 
 
 def _spectrum_panel(ax, measures: NetworkMeasures) -> None:
     s = measures.spectrum
-    even = s.degrees % 2 == 0
+    # S_0 = 1 always and odd degrees vanish by symmetry: the even degrees from 2 carry the information
+    even = (s.degrees % 2 == 0) & (s.degrees >= 2)
     ax.bar(s.degrees[even], s.power[even], color="tab:purple")
     if np.isfinite(s.noise):
         ax.axhline(s.noise, color="k", ls="--", lw=0.8, label="isotropic noise 1/√N_c")
@@ -100,7 +109,8 @@ def measures_figure(measures: NetworkMeasures, normal_force: np.ndarray, out_dir
     _spectrum_panel(axes[1, 0], measures)
     _order_panel(axes[1, 1], measures)
     if footer:
-        fig.text(0.01, 0.002, footer, fontsize=6, color="0.4", ha="left", va="bottom")
+        fig.get_layout_engine().set(rect=(0, 0.025, 1, 0.975))
+        fig.text(0.01, 0.004, footer, fontsize=6, color="0.4", ha="left", va="bottom")
     written = []
     for suffix in (".png", ".pdf"):
         path = Path(out_dir) / f"{stem}{suffix}"

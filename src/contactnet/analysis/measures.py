@@ -59,6 +59,7 @@ class NetworkMeasures:
 
     wall_layer: float
     regions: dict[str, RegionMeasures]
+    bulk_contacts: np.ndarray        # (M,) bool: the contact's midpoint lies in the bulk
     stress_layers: list[StressLayer]
     order: BondOrder
     spectrum: PowerSpectrum
@@ -121,4 +122,5 @@ def network_measures(*, positions: np.ndarray, normals: np.ndarray,
     positions = np.asarray(positions, dtype=float).reshape(-1, 3)
     order = bond_order(len(positions), *neighbours_within(positions, cutoff),
                        f"neighbours within {NEIGHBOUR_CUTOFF_IN_DIAMETERS:g} d")
-    return NetworkMeasures(layer, per_region, layers, order, normal_power_spectrum(normals), notes)
+    return NetworkMeasures(layer, per_region, regions["bulk"].inside, layers, order,
+                           normal_power_spectrum(normals), notes)

@@ -23,6 +23,8 @@ from contactnet.io.frames import AtomFrame, ContactFrame
 from contactnet.io.series import frame_choice
 from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
+from contactnet.analysis.measure_plots import measures_figure
+from contactnet.analysis.measures import NetworkMeasures, network_measures
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
@@ -64,6 +66,7 @@ class AnalysisResult:
     files: dict[str, Path] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     provenance: Provenance | None = None
+    measures: NetworkMeasures | None = None
 
 
 # --------------------------------------------------------------------------- input files
@@ -249,15 +252,53 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     eq = equator_fraction(theta)
     progress(f"bootstrap: {bootstrap} resamples")
     noise = bootstrap_noise(grid_cells, bootstrap, seed)
+    measures = frame_measures(atoms, pairs, contacts, container)
     summary = _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, notes,
                        inputs or {}, bins_deg)
     made_by = _provenance_of(provenance, inputs)
     summary["provenance"] = made_by.to_json()
+    if measures is not None:
+        summary["network_measures"] = measures.to_json()
     result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes,
-                            provenance=made_by)
+                            provenance=made_by, measures=measures)
     if out_dir is not None:
         result.files = write_outputs(result, Path(out_dir), phi, theta, figures)
     return result
+
+
+def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: ContactSet,
+                   container: ContainerGeometry | None) -> NetworkMeasures | None:
+    """The network measures of one frame (analysis.measures), with the solver's force vectors
+    where the pair dump has them. None without particles or container."""
+    if atoms.n == 0 or container is None:
+        return None
+    positions = np.asarray(atoms.positions, dtype=float)
+    i, j = contacts.index_i, contacts.index_j
+    branch = positions[j] - positions[i]
+    force_on_j = None
+    if contacts.source == "pairs" and pairs is not None and pairs.force is not None:
+        # pair/gran/local's `force` acts on particle i; j feels its opposite
+        force_on_j = -np.asarray(pairs.force, dtype=float)
+    normal_force = contacts.normal_force if contacts.force_source != "none" else np.zeros(contacts.n)
+    return network_measures(positions=positions, normals=contacts.normal, branch=branch,
+                            midpoints=0.5 * (positions[i] + positions[j]), force_on_j=force_on_j,
+                            normal_force=normal_force, container=container,
+                            bed_top=float(np.max(positions[:, 2] + atoms.radii)),
+                            diameter=2.0 * float(np.mean(atoms.radii)))
+
+
+def _measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Per-particle and per-contact ParaView arrays of the network measures."""
+    m = result.measures
+    if m is None:
+        return {}, {}
+    kinds = {"none": -1, "disordered": 0, "fcc": 1, "hcp": 2}
+    particle = {"q4": np.nan_to_num(m.order.q4), "q6": np.nan_to_num(m.order.q6),
+                "w6": np.nan_to_num(m.order.w6), "neighbours": m.order.neighbours,
+                "order_kind": np.array([kinds[k] for k in m.order.kind], dtype=np.int64)}
+    contact = {"strong": m.regions["whole"].networks.strong.astype(np.int64),
+               "bulk": m.bulk_contacts.astype(np.int64)}
+    return particle, contact
 
 
 def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.ndarray,
@@ -269,8 +310,9 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
         "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map, made_by),
         "contacts": export.write_contacts_csv(out_dir / export.CONTACTS_FILE, result.contacts, phi, theta, made_by),
     }
+    particle_arrays, contact_arrays = _measure_arrays(result)
     files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
-        out_dir, result.atoms, result.contacts, result.coordination.per_particle)
+        out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
     if figures:
         step = result.atoms.timestep
         title = (f"step {step}: {result.atoms.n} particles, {result.contacts.n} contacts "
@@ -281,6 +323,10 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
         den = plots.density_figure(result.map, result.theta_profile.density, result.noise.theta_profile_std,
                                    title, out_dir / f"density_{step}", footer)
         files.update({"network_png": net[0], "network_pdf": net[1], "density_png": den[0], "density_pdf": den[1]})
+        if result.measures is not None:
+            mea = measures_figure(result.measures, result.contacts.normal_force, out_dir, footer or "",
+                                  f"measures_{step}")
+            files.update({"measures_png": mea[0], "measures_pdf": mea[1]})
     result.summary["output_files"] = {k: v.name for k, v in files.items()}
     files["summary"] = export.write_summary(out_dir / export.SUMMARY_FILE, result.summary)
     return files
