@@ -8,7 +8,8 @@ columns, ~8000 entries a frame). Prints ms per frame for:
 - loadtxt: numpy.loadtxt on each frame's rows (header lines read with readline);
 - lpp: a pure-Python readline/split/float reader in the manner of LPP/Pizza.py's dump.py;
 and the ratios loadtxt/ours (goal >= 5) and lpp/ours (goal > 1). CPU time per frame, best of
-REPEAT interleaved runs.
+REPEAT interleaved runs. Last, the cost of learning the timesteps: DumpSeries.timesteps (a
+header scan) against parsing every frame, as the analysis did before it asked the series.
 
 Run: .venv/bin/python benchmarks/bench_readers.py
 """
@@ -22,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from contactnet.io import iter_atom_frames, iter_contact_frames, read_atoms
+from contactnet.io import DumpSeries, iter_atom_frames, iter_contact_frames, read_atoms
 
 N_ATOMS, N_FRAMES, N_CONTACTS, REPEAT = 3000, 100, 8000, 3
 DISTINCT_FRAMES = 5  # frames cycle through this many different bodies: enough to defeat caching
@@ -123,6 +124,20 @@ def main() -> None:
         last = read_atoms(g_dump, frame="last")
         print(f"read_atoms(frame='last') of the %g file: {1e3 * (time.process_time() - start):.1f} ms CPU "
               f"(timestep {last.timestep}, {last.n} atoms; 99 frames scanned, one parsed)")
+        _compare_timesteps(g_dump)
+
+
+def _compare_timesteps(path: Path) -> None:
+    """Timesteps of every frame: from a header scan (DumpSeries) and by parsing each frame."""
+    start = time.process_time()
+    scanned = DumpSeries(path).timesteps
+    t_scan = time.process_time() - start
+    start = time.process_time()
+    parsed = [frame.timestep for frame in iter_atom_frames(path)]
+    t_parse = time.process_time() - start
+    assert scanned == parsed, (scanned[:3], parsed[:3])
+    print(f"timesteps of {len(scanned)} frames: DumpSeries.timesteps {1e3 * t_scan:.0f} ms CPU | parsing every "
+          f"frame {1e3 * t_parse:.0f} ms | ratio {t_parse / t_scan:.1f}")
 
 
 if __name__ == "__main__":
