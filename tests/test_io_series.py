@@ -136,3 +136,19 @@ def test_a_contact_series(tmp_path):
         DumpSeries(tmp_path / "pairs.dump", "pairs")
     with pytest.raises(ContactnetError, match=r"dump local \(contacts\)"):
         DumpSeries(tmp_path / "pairs.dump", ATOMS)[0]
+
+
+def test_sort_by_kind_sniffs_each_file_once(tmp_path, monkeypatch):
+    from contactnet.io import series as series_module, sort_by_kind
+    write(tmp_path / "b_100.dump", _frame(100))
+    write(tmp_path / "a_100.dump", frame_text(100, compute_header(1), [[0.5]], section="ENTRIES"))
+    write(tmp_path / "b_200.dump", _frame(200))
+    dumps = sort_by_kind(str(tmp_path / "*.dump"))
+    assert [p.name for p in dumps.atoms] == ["b_100.dump", "b_200.dump"]
+    assert [p.name for p in dumps.contacts] == ["a_100.dump"]
+    assert {f.name for f in dumps.formats.values()} == {"dump-atoms", "dump-local"}
+
+    def no_second_sniff(*args, **kwargs):
+        raise AssertionError("sniffed again")
+    monkeypatch.setattr(series_module, "detect", no_second_sniff)
+    assert DumpSeries(dumps.atoms, detected=dumps.formats).last().timestep == 200

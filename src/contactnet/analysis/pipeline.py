@@ -11,14 +11,15 @@ from __future__ import annotations
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from contactnet.analysis import export, plots
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
 from contactnet.errors import ContactnetError
-from contactnet.io import ATOMS, CONTACTS, DumpSeries, check_consistent, expand_paths, kind_of, names_compute_columns
+from contactnet.io import (ATOMS, CONTACTS, DumpSeries, Format, check_consistent, names_compute_columns,
+                           sort_by_kind)
 from contactnet.io.frames import AtomFrame, ContactFrame
 from contactnet.io.series import frame_choice
 from contactnet.case.materials import RAPESEED, Material
@@ -72,37 +73,30 @@ def default_pair_keywords(pair_files: list[Path]) -> list[str] | None:
     return list(PAIR_KEYWORDS) if names_compute_columns(pair_files[0]) else None
 
 
-def split_inputs(paths: Sequence[str | Path]) -> tuple[list[Path], list[Path]]:
-    """Expand files and patterns and sort them into atom dumps and pair dumps by content (io
-    tells what each file holds)."""
-    files = expand_paths(list(paths))
-    kinds = {path: kind_of(path) for path in files}
-    return [p for p in files if kinds[p] == ATOMS], [p for p in files if kinds[p] == CONTACTS]
-
-
 def read_frames(atom_files: list[Path], pair_files: list[Path], *, frame: str | int = "last",
                 pair_keywords: Sequence[str] | None = None, radius: float | None = None,
-                skip_incomplete: bool = False, progress: Progress = _stderr
-                ) -> tuple[AtomFrame, ContactFrame | None, list[str]]:
+                skip_incomplete: bool = False, progress: Progress = _stderr,
+                detected: Mapping[Path, Format] | None = None) -> tuple[AtomFrame, ContactFrame | None, list[str]]:
     """The atom frame and the pair frame of the same timestep, with notes on what was chosen.
 
     frame='last' takes the last frame of each; if those timesteps differ, the latest timestep
     both have is taken and a note says so (no common one is an error). An integer frame is a
     timestep both must have. Timesteps come from the series (file names or frame headers):
-    no frame is parsed to learn them.
+    no frame is parsed to learn them. detected: the files' formats, if io sorted them already.
     """
     if not atom_files:
         raise ContactnetError("no atom dump among the inputs", ", ".join(map(str, pair_files)) or "<none>",
                               "give a dump custom file (id x y z radius ...) as well")
     notes: list[str] = []
-    atom_series = DumpSeries(atom_files, ATOMS, radius=radius, skip_incomplete=skip_incomplete)
+    atom_series = DumpSeries(atom_files, ATOMS, radius=radius, skip_incomplete=skip_incomplete, detected=detected)
     progress(f"reading atoms from {len(atom_files)} file(s), frame {frame}")
     atoms = atom_series.select(frame)
     progress(f"  atoms: step {atoms.timestep}, {atoms.n} particles")
     if not pair_files:
         return atoms, None, notes
     keywords = list(pair_keywords) if pair_keywords else default_pair_keywords(pair_files)
-    pair_series = DumpSeries(pair_files, CONTACTS, keywords=keywords, skip_incomplete=skip_incomplete)
+    pair_series = DumpSeries(pair_files, CONTACTS, keywords=keywords, skip_incomplete=skip_incomplete,
+                             detected=detected)
     progress(f"reading contacts from {len(pair_files)} file(s), frame {frame}")
     pairs = pair_series.select(frame)
     progress(f"  contacts: step {pairs.timestep}, {pairs.n} pairs")
@@ -287,14 +281,12 @@ def analyze(paths: Sequence[str | Path], out_dir: str | Path | None, *, frame: s
                                   "give the dump files (or a pattern such as 'post/*.dump'), "
                                   "or a run folder alone")
     progress = kw.get("progress", _stderr)
-    atom_files, pair_files = split_inputs(paths)
-    if contacts_from == "positions":
-        pair_files_used: list[Path] = []
-    else:
-        pair_files_used = pair_files
-    atoms, pairs, notes = read_frames(atom_files, pair_files_used, frame=frame, pair_keywords=pair_keywords,
-                                      radius=radius, skip_incomplete=skip_incomplete, progress=progress)
-    inputs = {"atoms": [str(p) for p in atom_files], "pairs": [str(p) for p in pair_files_used]}
+    dumps = sort_by_kind(paths)
+    pair_files_used = [] if contacts_from == "positions" else dumps.contacts
+    atoms, pairs, notes = read_frames(dumps.atoms, pair_files_used, frame=frame, pair_keywords=pair_keywords,
+                                      radius=radius, skip_incomplete=skip_incomplete, progress=progress,
+                                      detected=dumps.formats)
+    inputs = {"atoms": [str(p) for p in dumps.atoms], "pairs": [str(p) for p in pair_files_used]}
     kw["notes"] = list(kw.get("notes") or []) + notes
     return analyze_frames(atoms, pairs, out_dir, contacts_from=contacts_from, force_from=force_from,
                           material=material, bins_deg=bins_deg, bootstrap=bootstrap, seed=seed,

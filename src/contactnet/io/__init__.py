@@ -29,14 +29,14 @@ from contactnet.io.formats import FORMATS, Format, Probe, detect, known_formats
 from contactnet.io.frames import ATOMS, CONTACTS, AtomFrame, ContactFrame
 from contactnet.io.pair_keywords import PAIR_KEYWORD_COLUMNS, pair_columns
 from contactnet.io.paths import PathsLike, expand_paths
-from contactnet.io.series import DumpSeries
+from contactnet.io.series import DumpSeries, SortedDumps, sort_by_kind
 from contactnet.io.writers import write_atom_dump, write_contact_dump
 from contactnet.io import dump_text
 
 __all__ = ["ATOMS", "CONTACTS", "FORMATS", "AtomFrame", "ContactFrame", "DumpSeries", "Format",
            "PAIR_KEYWORD_COLUMNS", "check_consistent", "detect", "expand_paths", "iter_atom_frames",
            "iter_contact_frames", "kind_of", "known_formats", "names_compute_columns", "pair_columns",
-           "read_atoms", "read_contacts", "write_atom_dump", "write_contact_dump"]
+           "read_atoms", "read_contacts", "SortedDumps", "sort_by_kind", "write_atom_dump", "write_contact_dump"]
 
 
 # ---------------------------------------------------------------- what a file is

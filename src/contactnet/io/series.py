@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -48,11 +49,13 @@ class DumpSeries(Sequence):
     for dumps that name their columns, and VTK). skip_incomplete drops, with a warning, a
     truncated last frame of the last file; any other truncated frame is an error.
     steps_from: 'names', 'content' or 'auto' (names for several distinctly numbered files).
+    detected: formats already detected by file (sort_by_kind's), so no file is sniffed twice.
     """
 
     def __init__(self, paths: PathsLike, kind: str = ATOMS, *, format: str | None = None,
                  radius: float | None = None, keywords: Sequence[str] | str | None = None,
-                 skip_incomplete: bool = False, steps_from: str = "auto"):
+                 skip_incomplete: bool = False, steps_from: str = "auto",
+                 detected: Mapping[Path, Format] | None = None):
         if kind not in (ATOMS, CONTACTS):
             raise ContactnetError(f"a dump series holds '{ATOMS}' or '{CONTACTS}', not {kind!r}", "kind=")
         if steps_from not in STEPS_FROM:
@@ -64,7 +67,8 @@ class DumpSeries(Sequence):
         self._format = None if format is None else named(format, kind)
         self._option = check_radius(radius) if kind == ATOMS else keywords
         self._names = self._steps_in_names(steps_from)
-        self._formats: dict[int, Format] = {}
+        self._formats: dict[int, Format] = {k: detected[path] for k, path in enumerate(self.files)
+                                             if path in (detected or {}) and detected[path].kind == kind}
         self._index: list[_Entry] | None = None
 
     def __repr__(self) -> str:
@@ -250,3 +254,19 @@ def check_radius(radius: float | None) -> float | None:
     if not (math.isfinite(value) and value > 0):
         raise ContactnetError(f"radius={radius!r} must be a positive number of metres", fix="e.g. radius=0.001")
     return value
+
+
+@dataclass(frozen=True)
+class SortedDumps:
+    """Dump files sorted by what they hold, each with the format its content showed."""
+
+    atoms: list[Path]
+    contacts: list[Path]
+    formats: dict[Path, Format]
+
+
+def sort_by_kind(paths: PathsLike) -> SortedDumps:
+    """Expand files and patterns and sort them into atom and contact dumps by their content."""
+    formats = {path: detect(path) for path in expand_paths(paths)}
+    return SortedDumps([p for p, f in formats.items() if f.kind == ATOMS],
+                       [p for p, f in formats.items() if f.kind == CONTACTS], formats)
