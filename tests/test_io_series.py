@@ -152,3 +152,13 @@ def test_sort_by_kind_sniffs_each_file_once(tmp_path, monkeypatch):
         raise AssertionError("sniffed again")
     monkeypatch.setattr(series_module, "detect", no_second_sniff)
     assert DumpSeries(dumps.atoms, detected=dumps.formats).last().timestep == 200
+
+
+def test_a_truncated_last_vtk_file_leaves_the_index_when_it_may(tmp_path):
+    from test_io_support import legacy_vtk_atoms
+    rng = np.random.default_rng(5)
+    text = legacy_vtk_atoms(rng.uniform(-1, 1, (3, 3)), [1, 2, 3], [0.1] * 3, np.zeros((3, 3)))
+    write(tmp_path / "only_7.vtk", text[: len(text) // 2])
+    with pytest.warns(UserWarning, match=r"only_7\.vtk"):
+        assert DumpSeries(tmp_path / "only_7.vtk", skip_incomplete=True).timesteps == []
+    assert DumpSeries(tmp_path / "only_7.vtk").timesteps == [7]   # from its name; reading it is the error

@@ -115,7 +115,12 @@ class DumpSeries(Sequence):
 
     def _entries(self) -> list[_Entry]:
         if self._index is None:
-            self._index = self._index_from_names() if self._names else self._index_from_content()
+            entries = self._index_from_names() if self._names else self._index_from_content()
+            # A killed run's last frame may look whole to a scan (a name, a VTK file's name):
+            # where it may be skipped, it is read once to know.
+            if self.skip_incomplete and entries and self._read(entries[-1]) is None:
+                entries.pop()
+            self._index = entries
         return self._index
 
     def _steps_in_names(self, steps_from: str) -> bool:
@@ -129,10 +134,7 @@ class DumpSeries(Sequence):
         return usable and (steps_from == "names" or len(self.files) > 1)
 
     def _index_from_names(self) -> list[_Entry]:
-        entries = [_Entry(timestep_from_name(path), k, None) for k, path in enumerate(self.files)]
-        if self.skip_incomplete and self._read(entries[-1]) is None:  # a killed run's last file
-            entries.pop()
-        return entries
+        return [_Entry(timestep_from_name(path), k, None) for k, path in enumerate(self.files)]
 
     def _index_from_content(self) -> list[_Entry]:
         # Only each frame's way back is kept (a place in its file), not the rows the scan read.
