@@ -231,3 +231,16 @@ def test_frame_zero_is_analysed_and_an_absent_frame_lists_the_steps(tmp_path, ca
     err = capsys.readouterr().err
     assert "no frame with timestep 7; available: 0 100" in err and "atoms_0.dump" in err
     assert "Traceback" not in err
+
+
+def test_the_latest_of_several_common_steps_is_analysed(tmp_path):
+    # atoms at 0, 100, 200 and pairs at 0, 100 (the pair dump of the last step missing): the
+    # common steps are 0 and 100, and 100 is the latest
+    for step in (0, 100, 200):
+        atoms = simple_cubic(3, spacing=D * (1 - 1e-4 * (1 + step / 100)), timestep=step)
+        write_atom_dump(tmp_path / f"atoms_{step}.dump", atoms, columns=ATOM_COLUMNS)
+        if step < 200:
+            write_contact_dump(tmp_path / f"pairs_{step}.dump", _pair_frame(atoms, step))
+    result = analyze([str(tmp_path / "*.dump")], None, bootstrap=2, figures=False, progress=_quiet)
+    assert result.atoms.timestep == 100 and result.contacts.source == "pairs"
+    assert "latest common step 100" in " ".join(result.notes)

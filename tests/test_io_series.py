@@ -162,3 +162,9 @@ def test_a_truncated_last_vtk_file_leaves_the_index_when_it_may(tmp_path):
     with pytest.warns(UserWarning, match=r"only_7\.vtk"):
         assert DumpSeries(tmp_path / "only_7.vtk", skip_incomplete=True).timesteps == []
     assert DumpSeries(tmp_path / "only_7.vtk").timesteps == [7]   # from its name; reading it is the error
+
+
+def test_a_single_numbered_file_is_indexed_by_its_content(tmp_path):
+    # one file's number may be anything (a year, a run): only a series of numbered files has steps in names
+    path = write(tmp_path / "run_2013.dump", _frame(0) + _frame(10))
+    assert DumpSeries(path).timesteps == [0, 10] and DumpSeries(path).frame_at(10).timestep == 10
