@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from contactnet.analysis.pipeline import DEFAULT_MODULUS_FORMULA, analyze, analyze_run
+from contactnet.analysis.pipeline import DEFAULT_MODULUS_FORMULA, analyze, analyze_run, read_frames
 from contactnet.case import load_case, parse_case
 from contactnet.case.materials import RAPESEED
 from contactnet.physics import contact_law
@@ -244,3 +244,28 @@ def test_the_latest_of_several_common_steps_is_analysed(tmp_path):
     result = analyze([str(tmp_path / "*.dump")], None, bootstrap=2, figures=False, progress=_quiet)
     assert result.atoms.timestep == 100 and result.contacts.source == "pairs"
     assert "latest common step 100" in " ".join(result.notes)
+
+
+# What LIGGGHTS 3.8.0 writes at step 0 of a run that inserts its particles later (copied from
+# a smoke run with output.every): no atoms, no entries.
+LIGGGHTS_STEP_ZERO = {
+    "atoms": "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n0\nITEM: BOX BOUNDS ff ff ff\n-0.0105 0.0105\n-0.0105 0.0105\n"
+             "-0.002 0.026\nITEM: ATOMS id type x y z vx vy vz fx fy fz omegax omegay omegaz radius \n",
+    "pairs": "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ENTRIES\n0\nITEM: BOX BOUNDS ff ff ff\n-0.0105 0.0105\n"
+             "-0.0105 0.0105\n-0.002 0.026\nITEM: ENTRIES " + " ".join(f"c_pairs[{k}]" for k in range(1, 17)) + " \n",
+}
+
+
+def test_step_zero_of_a_liggghts_series_is_selected(tmp_path):
+    # the frame exists (it is listed as available), so it is read; what the analysis makes of
+    # an empty frame is the statistics' business
+    for kind, text in LIGGGHTS_STEP_ZERO.items():
+        (tmp_path / f"{kind}_0.dump").write_text(text)
+    atoms = simple_cubic(3, spacing=D * (1 - 1e-4), timestep=5710)
+    write_atom_dump(tmp_path / "atoms_5710.dump", atoms, columns=ATOM_COLUMNS)
+    write_contact_dump(tmp_path / "pairs_5710.dump", _pair_frame(atoms, 5710))
+    files = sorted(tmp_path.glob("*.dump"))
+    atom_files, pair_files = [f for f in files if "atoms" in f.name], [f for f in files if "pairs" in f.name]
+    read_zero = read_frames(atom_files, pair_files, frame=0, progress=_quiet)
+    assert (read_zero[0].timestep, read_zero[0].n, read_zero[1].timestep, read_zero[1].n) == (0, 0, 0, 0)
+    assert read_frames(atom_files, pair_files, frame="last", progress=_quiet)[0].timestep == 5710
