@@ -62,7 +62,7 @@ class Format:
     and how to scan a file of it into pending frames.
 
     suffixes () means any name (LIGGGHTS text dumps are named freely). steps_in_names: the
-    file holds one frame whose timestep only its name gives (VTK).
+    file holds one frame whose timestep only its name gives (VTK). gzipped: read gzipped too.
     """
 
     name: str
@@ -72,6 +72,7 @@ class Format:
     sniff: Callable[[Probe], bool]
     scan: Scanner
     steps_in_names: bool = False
+    gzipped: bool = True
 
 
 FORMATS: dict[str, Format] = {}
@@ -93,7 +94,7 @@ def _vtk_format(container: str, kind: str, description: str) -> Format:
     scan = partial(vtk.scan_atom_frames if kind == ATOMS else vtk.scan_contact_frames, container=container)
     return Format(f"{container}-{kind}", kind, (f".{container}",), description,
                   lambda probe: probe.vtk_container == container and probe.vtk_kind == kind, scan,
-                  steps_in_names=True)
+                  steps_in_names=True, gzipped=container != vtk.VTU)  # meshio reads .vtu from a path
 
 
 register(_text_format("dump-atoms", dump_text.ATOMS_SECTION, ATOMS,
@@ -109,10 +110,10 @@ register(_vtk_format(vtk.VTP, CONTACTS, "an XML VTK PolyData (.vtp) that holds c
 
 
 def known_formats(kind: str | None = None) -> str:
-    """The registered formats (of one kind) for messages: 'dump-atoms, vtk-atoms, ... (each
-    may be gzipped, .gz)'."""
-    names = [f.name for f in FORMATS.values() if kind is None or f.kind == kind]
-    return ", ".join(names) + f" (each may be gzipped, {GZIP_SUFFIX})"
+    """The registered formats (of one kind) for messages: 'dump-atoms[.gz], ..., vtu-atoms, ...'
+    ([.gz]: also read gzipped)."""
+    return ", ".join(f.name + (f"[{GZIP_SUFFIX}]" if f.gzipped else "")
+                     for f in FORMATS.values() if kind is None or f.kind == kind)
 
 
 def named(name: str, kind: str | None = None) -> Format:
