@@ -196,3 +196,15 @@ def test_binary_legacy_and_appended_xml_are_refused_clearly(tmp_path):
     text = vtp_contacts(pos_i, pos_j, arrays).replace('format="ascii"', 'format="binary"')
     with pytest.raises(ContactnetError, match="only ASCII .vtp"):
         read_contacts(write(tmp_path / "b_1.vtp", text), keywords=None)
+
+
+def test_vtu_without_points_is_an_empty_frame(tmp_path):
+    # custom/vtk at step 0, before LIGGGHTS inserts the particles: meshio cannot read it
+    points, ids, radius, v = _atoms(n=0)
+    path = write(tmp_path / "atoms_0.vtu", vtu_atoms(points.reshape(0, 3), ids, radius, v.reshape(0, 3)))
+    frame = read_atoms(path)
+    assert frame.timestep == 0 and frame.n == 0 and frame.positions.shape == (0, 3)
+    assert frame.velocities.shape == (0, 3)
+    text = path.read_text().replace('NumberOfPoints="0"', 'NumberOfPoints="1"')
+    with pytest.raises(ContactnetError, match=r"meshio cannot read[\s\S]*atoms_1\.vtu"):
+        read_atoms(write(tmp_path / "atoms_1.vtu", text))

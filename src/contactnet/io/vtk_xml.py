@@ -32,6 +32,8 @@ def read_vtu(path: Path) -> VtkData:
     try:
         mesh = meshio.vtu.read(str(path))
     except Exception as exc:  # meshio raises many types (ReadError, KeyError, ValueError) on bad input
+        if (empty := _empty_vtu(path)) is not None:  # meshio fails on a file without points
+            return empty
         if not _ends_like_vtk_xml(path):  # meshio hides the XML error, so look at the end ourselves
             raise TruncatedFrame("the XML ends early (no closing </VTKFile>)", str(path), at_end=True) from exc
         raise ContactnetError(f"meshio cannot read the file: {exc or type(exc).__name__}", str(path),
@@ -44,6 +46,22 @@ def read_vtu(path: Path) -> VtkData:
         data.cell_data = {k: np.concatenate([np.asarray(v[i]) for i in blocks]) for k, v in mesh.cell_data.items()}
     _check_finite(data)
     return data
+
+
+def _empty_vtu(path: Path) -> VtkData | None:
+    """The frame of a .vtu without points (custom/vtk before the particles are inserted, local/gran/vtk
+    without contacts): its arrays, each with no rows; None for any other file."""
+    try:
+        piece = ET.parse(path).getroot().find("UnstructuredGrid/Piece")
+    except (ET.ParseError, OSError):
+        return None
+    if piece is None or piece.get("NumberOfPoints") != "0" or piece.get("NumberOfCells", "0") != "0":
+        return None
+    try:  # arrays of no rows, read as the .vtp reader reads its arrays
+        return VtkData(path, points=np.empty((0, 3)), point_data=_xml_arrays(piece.findall("PointData/DataArray"), path, 0),
+                       cell_data=_xml_arrays(piece.findall("CellData/DataArray"), path, 0))
+    except ContactnetError:  # binary or damaged arrays: meshio's error stands
+        return None
 
 
 def _is_gzipped(path: Path) -> bool:
