@@ -269,3 +269,20 @@ def test_step_zero_of_a_liggghts_series_is_selected(tmp_path):
     read_zero = read_frames(atom_files, pair_files, frame=0, progress=_quiet)
     assert (read_zero[0].timestep, read_zero[0].n, read_zero[1].timestep, read_zero[1].n) == (0, 0, 0, 0)
     assert read_frames(atom_files, pair_files, frame="last", progress=_quiet)[0].timestep == 5710
+
+
+def test_the_common_step_is_found_without_parsing_every_frame(tmp_path, monkeypatch):
+    from contactnet.io import dump_text
+    atoms_file, pairs_file = tmp_path / "atoms.dump", tmp_path / "pairs.dump"
+    for k, step in enumerate((100, 200, 300, 400)):   # atoms at four steps in one file, pairs at the first two
+        atoms = simple_cubic(3, spacing=D * (1 - 1e-4), timestep=step)
+        write_atom_dump(atoms_file, atoms, columns=ATOM_COLUMNS, append=k > 0)
+        if step <= 200:
+            write_contact_dump(pairs_file, _pair_frame(atoms, step), append=k > 0)
+    parsed: list[int] = []
+    original = dump_text.parse_table
+    monkeypatch.setattr(dump_text, "parse_table", lambda frame: parsed.append(frame.timestep) or original(frame))
+    atoms, pairs, _ = read_frames([atoms_file], [pairs_file], progress=_quiet)
+    assert atoms.timestep == pairs.timestep == 200
+    # the two last frames (400, 200), then the common step of each: the other frames are only scanned
+    assert sorted(parsed) == [200, 200, 200, 400]
