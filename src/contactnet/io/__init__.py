@@ -50,7 +50,7 @@ def names_compute_columns(path: str | Path, *, format: str | None = None) -> boo
     """Whether a contact dump's columns are compute references (c_ID[k]) that only the compute's
     keywords explain; False for dumps that name their columns (our writer) and for VTK."""
     path = Path(path)
-    return detect(path, CONTACTS, format).name == "dump-local" and dump_text.compute_columns(Probe(path).head.data)
+    return detect(path, CONTACTS, format).name == "dump-local" and dump_text.compute_columns(Probe(path).head)
 
 
 # ---------------------------------------------------------------- public readers

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import gzip
 import zlib
-from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
@@ -44,33 +43,21 @@ def open_binary(path: Path) -> BinaryIO:
     return stream
 
 
-def unreadable(path: Path, exc: BaseException, where: str | None = None) -> ContactnetError:
+def unreadable(path: Path, exc: BaseException) -> ContactnetError:
     """The error for a read that failed inside a (possibly compressed) file."""
     compressed = isinstance(exc, (zlib.error, gzip.BadGzipFile))
     return ContactnetError(f"cannot read the file: {'gzip data corrupt: ' if compressed else ''}{exc}",
-                           where or str(path), fix=_FIX_GZIP if compressed else "check the file")
+                           str(path), fix=_FIX_GZIP if compressed else "check the file")
 
 
-@dataclass(frozen=True)
-class Head:
-    """The first bytes of a file's content (decompressed), for sniffing its format.
-
-    cut is True when a gzip stream ended early inside these bytes: what came before the cut is
-    kept, and the reader then reports the truncation where it meets it.
-    """
-
-    data: bytes
-    compressed: bool
-    cut: bool = False
-
-
-def read_head(path: Path, size: int) -> Head:
-    """Up to size bytes of the file's (decompressed) content; a ContactnetError naming the file
-    when it cannot be opened or its gzip stream is corrupt."""
+def read_head(path: Path, size: int) -> bytes:
+    """Up to size bytes of the file's (decompressed) content, for sniffing its format; a
+    ContactnetError naming the file when it cannot be opened or its gzip stream is corrupt. A
+    gzip stream cut short gives the bytes before the cut: the reader reports the cut where
+    it meets it."""
+    pieces: list[bytes] = []
+    got = 0
     with open_binary(path) as stream:
-        compressed = isinstance(stream, gzip.GzipFile)
-        pieces: list[bytes] = []
-        got = 0
         while got < size:
             try:
                 piece = stream.read(min(_SNIFF_CHUNK, size - got))
@@ -78,14 +65,14 @@ def read_head(path: Path, size: int) -> Head:
                 if not pieces:
                     raise TruncatedFrame("the compressed file ends before its first frame", str(path),
                                          at_end=True) from None
-                return Head(b"".join(pieces), compressed, cut=True)
+                break
             except DECOMPRESSION_ERRORS as exc:
                 raise unreadable(path, exc) from exc
             if not piece:
                 break
             pieces.append(piece)
             got += len(piece)
-    return Head(b"".join(pieces), compressed)
+    return b"".join(pieces)
 
 
 def strip_gzip_suffix(name: str) -> str:

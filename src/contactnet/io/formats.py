@@ -2,8 +2,8 @@
 once with its suffixes and a content sniffer, and every reader asks `detect` which one a file is.
 
 A file's suffix only narrows the candidates (LIGGGHTS dump names are free, and `.vtk` holds
-particles or contacts); the content decides. gzip is a layer under every format, told by
-its magic bytes (compression.py), so each format is also read gzipped. An explicit
+particles or contacts); the content decides. gzip is a layer under the formats, told by
+its magic bytes (compression.py), so each is also read gzipped (but .vtu). An explicit
 format= overrides the detection. A file that no format claims is a ContactnetError naming
 the file and the known formats.
 """
@@ -18,7 +18,7 @@ from typing import Any
 
 from contactnet.errors import ContactnetError
 from contactnet.io import dump_text, vtk
-from contactnet.io.compression import GZIP_SUFFIX, Head, read_head, strip_gzip_suffix
+from contactnet.io.compression import GZIP_SUFFIX, read_head, strip_gzip_suffix
 from contactnet.io.frames import ATOMS, CONTACTS, PendingFrame
 from contactnet.io.problems import TruncatedFrame
 
@@ -37,12 +37,12 @@ class Probe:
         self.path = path
 
     @cached_property
-    def head(self) -> Head:
+    def head(self) -> bytes:
         return read_head(self.path, HEAD_BYTES)
 
     @cached_property
     def vtk_container(self) -> str | None:
-        return vtk.container_of(self.head.data)
+        return vtk.container_of(self.head)
 
     @cached_property
     def vtk_kind(self) -> str | None:
@@ -50,7 +50,7 @@ class Probe:
 
     @cached_property
     def text_section(self) -> str | None:
-        return dump_text.section_of(self.head.data) if dump_text.is_text_dump(self.head.data) else None
+        return dump_text.section_of(self.head) if dump_text.is_text_dump(self.head) else None
 
 
 Scanner = Callable[[Path, Any], Iterator[PendingFrame]]
@@ -153,7 +153,7 @@ def detect(path: Path, kind: str | None = None, format: str | None = None) -> Fo
         _raise_what_the_reader_finds(fallback[0], path)
         if kind is not None and len(fallback) == 1:
             return fallback[0]
-    start = probe.head.data.lstrip()[:40].decode("latin-1")
+    start = probe.head.lstrip()[:40].decode("latin-1")
     shown = f"it starts {start.splitlines()[0]!r}" if start else "it is empty"
     raise ContactnetError(f"not a dump format contactnet reads ({shown})", str(path),
                           fix=f"give a file of one of: {known_formats(kind)}; or name its format with format=")
