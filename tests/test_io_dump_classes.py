@@ -209,3 +209,20 @@ def test_a_gz_cut_in_the_last_file_is_skipped_only_when_asked(tmp_path):
         DumpSeries(pattern).last()
     with pytest.warns(UserWarning, match=r"atoms_2\.dump\.gz"):
         assert DumpSeries(pattern, skip_incomplete=True).last().timestep == 1
+
+
+@pytest.mark.parametrize("suffix", [".vtk.gz", ".vtp.gz"])
+def test_a_cut_gzipped_vtk_file_is_a_truncation(tmp_path, suffix):
+    # 3000 contacts: far more than the sniffer's first 64 KiB, so the cut is met by the reader
+    rng = np.random.default_rng(2)
+    m = 3000
+    pos_i, pos_j, arrays = rng.uniform(-1, 1, (m, 3)), rng.uniform(-1, 1, (m, 3)), {"delta": rng.uniform(0, 1e-4, m)}
+    text = (legacy_vtk_contacts if suffix == ".vtk.gz" else vtp_contacts)(pos_i, pos_j, arrays).encode()
+    assert len(text) > 4 << 16
+    (tmp_path / f"pairs_1{suffix}").write_bytes(gzip.compress(text))
+    (tmp_path / f"pairs_2{suffix}").write_bytes(gzip.compress(text)[:-30])   # the gzip trailer and more cut
+    pattern = str(tmp_path / f"pairs_*{suffix}")
+    with pytest.raises(ContactnetError, match=rf"compressed file ends early[\s\S]*pairs_2{suffix}"):
+        DumpSeries(pattern, CONTACTS).last()
+    with pytest.warns(UserWarning, match=f"pairs_2{suffix}"):
+        assert DumpSeries(pattern, CONTACTS, skip_incomplete=True).last().timestep == 1

@@ -43,11 +43,11 @@ def open_binary(path: Path) -> BinaryIO:
     return stream
 
 
-def unreadable(path: Path, exc: BaseException) -> ContactnetError:
-    """The error for a read that failed inside a (possibly compressed) file."""
+def unreadable(path: Path, exc: BaseException, where: str | None = None) -> ContactnetError:
+    """The error for a read that failed inside a (possibly compressed) file; where defaults to the file."""
     compressed = isinstance(exc, (zlib.error, gzip.BadGzipFile))
     return ContactnetError(f"cannot read the file: {'gzip data corrupt: ' if compressed else ''}{exc}",
-                           str(path), fix=_FIX_GZIP if compressed else "check the file")
+                           where or str(path), fix=_FIX_GZIP if compressed else "check the file")
 
 
 def read_head(path: Path, size: int) -> bytes:
@@ -73,6 +73,18 @@ def read_head(path: Path, size: int) -> bytes:
             pieces.append(piece)
             got += len(piece)
     return b"".join(pieces)
+
+
+def read_all(path: Path) -> bytes:
+    """The whole (decompressed) content of a file; a gzip stream cut short is a TruncatedFrame
+    at the end (skip_incomplete may skip it), any other failure a ContactnetError."""
+    with open_binary(path) as stream:
+        try:
+            return stream.read()
+        except EOFError as exc:
+            raise TruncatedFrame(f"the compressed file ends early ({exc})", str(path), at_end=True) from exc
+        except DECOMPRESSION_ERRORS as exc:
+            raise unreadable(path, exc) from exc
 
 
 def strip_gzip_suffix(name: str) -> str:

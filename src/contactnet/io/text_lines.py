@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import zlib
 from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
 
 from contactnet.errors import ContactnetError, locate
+from contactnet.io.compression import DECOMPRESSION_ERRORS, unreadable
 from contactnet.io.fast_path import fastparse_module
 from contactnet.io.problems import FIX_CORRUPT, TruncatedFrame
 
@@ -116,7 +116,6 @@ class LineReader:
             return self._stream.readinto(into) or 0
         except EOFError as exc:  # gzip stream cut short: the frames before the cut are whole
             raise TruncatedFrame(f"the compressed file ends early ({exc})", where, at_end=True) from exc
-        except (OSError, zlib.error) as exc:
-            raise ContactnetError(f"cannot read the file: {exc}", where,
-                                  fix="check the file; if it is gzipped, compress it again") from exc
+        except DECOMPRESSION_ERRORS as exc:
+            raise unreadable(self._path, exc, where) from exc
 

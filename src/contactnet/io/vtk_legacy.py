@@ -3,13 +3,12 @@ meshio refuses POLYDATA. VTK 5.1 OFFSETS/CONNECTIVITY cell lists and the older o
 
 from __future__ import annotations
 
-import zlib
 from pathlib import Path
 
 import numpy as np
 
 from contactnet.errors import ContactnetError, locate
-from contactnet.io.compression import open_binary
+from contactnet.io.compression import read_all
 from contactnet.io.problems import TruncatedFrame
 from contactnet.io.vtk_data import FIX_VTK, VtkData, parse_numbers, split_cells
 
@@ -68,11 +67,7 @@ def _int_word(words: list[str], k: int, cur: _Cursor) -> int:
 
 def read_legacy(path: Path) -> VtkData:
     """Parse an ASCII legacy VTK POLYDATA file (VTK 5.1 OFFSETS/CONNECTIVITY or older cell lists)."""
-    with open_binary(path) as stream:
-        try:
-            content = stream.read()
-        except (OSError, EOFError, zlib.error) as exc:
-            raise ContactnetError(f"cannot read the file: {exc}", str(path), fix=FIX_VTK) from exc
+    content = read_all(path)
     if not content.strip():
         raise TruncatedFrame("empty file: no frame in it", str(path), at_end=True)
     cur = _Cursor(path, content.split(b"\n"))

@@ -5,13 +5,12 @@ ElementTree reader, ASCII only."""
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-import zlib
 from pathlib import Path
 
 import numpy as np
 
 from contactnet.errors import ContactnetError
-from contactnet.io.compression import is_gzip, open_binary
+from contactnet.io.compression import is_gzip, read_all
 from contactnet.io.problems import TruncatedFrame
 from contactnet.io.vtk_data import FIX_VTK, VtkData, as_rows, parse_numbers, split_cells
 
@@ -87,13 +86,11 @@ def _check_finite(data: VtkData) -> None:
 
 def read_vtp(path: Path) -> VtkData:
     """Read an ASCII XML PolyData file (LIGGGHTS local/gran/vtk or custom/vtk with .vtp)."""
-    with open_binary(path) as stream:
-        try:
-            root = ET.parse(stream).getroot()
-        except ET.ParseError as exc:
-            raise _xml_error(exc, path) from exc
-        except (OSError, EOFError, zlib.error) as exc:
-            raise ContactnetError(f"cannot read the file: {exc}", str(path), fix=FIX_VTK) from exc
+    content = read_all(path)
+    try:
+        root = ET.fromstring(content)
+    except ET.ParseError as exc:
+        raise _xml_error(exc, path) from exc
     piece = root.find("PolyData/Piece")
     if root.tag != "VTKFile" or root.get("type") != "PolyData" or piece is None:
         raise ContactnetError("not a VTK PolyData (.vtp) file", str(path), fix=FIX_VTK)
