@@ -208,3 +208,13 @@ def test_vtu_without_points_is_an_empty_frame(tmp_path):
     text = path.read_text().replace('NumberOfPoints="0"', 'NumberOfPoints="1"')
     with pytest.raises(ContactnetError, match=r"meshio cannot read[\s\S]*atoms_1\.vtu"):
         read_atoms(write(tmp_path / "atoms_1.vtu", text))
+
+
+def test_vtu_array_that_does_not_fit_its_components_is_refused(tmp_path):
+    # meshio only warns and drops such a point-data array: the frame would silently lack it
+    points, ids, radius, v = _atoms()
+    text = vtu_atoms(points, ids, radius, v)
+    values = repr(float(v.ravel()[0])) + " "
+    assert values in text
+    with pytest.raises(ContactnetError, match=r"point data array 'v' does not fit[\s\S]*atoms_4\.vtu"):
+        read_atoms(write(tmp_path / "atoms_4.vtu", text.replace(values, "", 1)))

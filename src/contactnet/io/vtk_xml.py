@@ -4,6 +4,7 @@ ElementTree reader, ASCII only."""
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -13,6 +14,10 @@ from contactnet.errors import ContactnetError
 from contactnet.io.compression import is_gzip, read_all
 from contactnet.io.problems import TruncatedFrame
 from contactnet.io.vtk_data import FIX_VTK, VtkData, as_rows, parse_numbers, split_cells
+
+
+_POINT_DATA_BLOCK = re.compile(rb"<PointData\b[^>]*>(.*?)</PointData>", re.DOTALL)
+_ARRAY_NAME = re.compile(rb"<DataArray\b[^>]*\bName=\"([^\"]*)\"")
 
 
 def _xml_error(exc: Exception, path: Path) -> ContactnetError:
@@ -37,6 +42,10 @@ def read_vtu(path: Path) -> VtkData:
             raise TruncatedFrame("the XML ends early (no closing </VTKFile>)", str(path), at_end=True) from exc
         raise ContactnetError(f"meshio cannot read the file: {exc or type(exc).__name__}", str(path),
                               fix=FIX_VTK) from exc
+    skipped = [name for name in _point_array_names(path) if name not in mesh.point_data]
+    if skipped:  # meshio only warns about a point-data array that does not fit, and drops it
+        raise ContactnetError(f"point data array '{skipped[0]}' does not fit its NumberOfComponents", str(path),
+                              fix=FIX_VTK)
     data = VtkData(path, points=np.asarray(mesh.points, dtype=np.float64).reshape(-1, 3),
                    point_data={k: np.asarray(v) for k, v in mesh.point_data.items()})
     blocks = [i for i, block in enumerate(mesh.cells) if block.type == "line"]
@@ -45,6 +54,14 @@ def read_vtu(path: Path) -> VtkData:
         data.cell_data = {k: np.concatenate([np.asarray(v[i]) for i in blocks]) for k, v in mesh.cell_data.items()}
     _check_finite(data)
     return data
+
+
+def _point_array_names(path: Path) -> list[str]:
+    """The names of the DataArrays inside the PointData sections, found in the raw text."""
+    with open(path, "rb") as stream:
+        content = stream.read()
+    return [name.group(1).decode("latin-1") for block in _POINT_DATA_BLOCK.finditer(content)
+            for name in _ARRAY_NAME.finditer(block.group(1))]
 
 
 def _empty_vtu(path: Path) -> VtkData | None:
