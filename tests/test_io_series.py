@@ -136,3 +136,35 @@ def test_a_contact_series(tmp_path):
         DumpSeries(tmp_path / "pairs.dump", "pairs")
     with pytest.raises(ContactnetError, match=r"dump local \(contacts\)"):
         DumpSeries(tmp_path / "pairs.dump", ATOMS)[0]
+
+
+def test_sort_by_kind_sniffs_each_file_once(tmp_path, monkeypatch):
+    from contactnet.io import series as series_module, sort_by_kind
+    write(tmp_path / "b_100.dump", _frame(100))
+    write(tmp_path / "a_100.dump", frame_text(100, compute_header(1), [[0.5]], section="ENTRIES"))
+    write(tmp_path / "b_200.dump", _frame(200))
+    dumps = sort_by_kind(str(tmp_path / "*.dump"))
+    assert [p.name for p in dumps.atoms] == ["b_100.dump", "b_200.dump"]
+    assert [p.name for p in dumps.contacts] == ["a_100.dump"]
+    assert {f.name for f in dumps.formats.values()} == {"dump-atoms", "dump-local"}
+
+    def no_second_sniff(*args, **kwargs):
+        raise AssertionError("sniffed again")
+    monkeypatch.setattr(series_module, "detect", no_second_sniff)
+    assert DumpSeries(dumps.atoms, detected=dumps.formats).last().timestep == 200
+
+
+def test_a_truncated_last_vtk_file_leaves_the_index_when_it_may(tmp_path):
+    from test_io_support import legacy_vtk_atoms
+    rng = np.random.default_rng(5)
+    text = legacy_vtk_atoms(rng.uniform(-1, 1, (3, 3)), [1, 2, 3], [0.1] * 3, np.zeros((3, 3)))
+    write(tmp_path / "only_7.vtk", text[: len(text) // 2])
+    with pytest.warns(UserWarning, match=r"only_7\.vtk"):
+        assert DumpSeries(tmp_path / "only_7.vtk", skip_incomplete=True).timesteps == []
+    assert DumpSeries(tmp_path / "only_7.vtk").timesteps == [7]   # from its name; reading it is the error
+
+
+def test_a_single_numbered_file_is_indexed_by_its_content(tmp_path):
+    # one file's number may be anything (a year, a run): only a series of numbered files has steps in names
+    path = write(tmp_path / "run_2013.dump", _frame(0) + _frame(10))
+    assert DumpSeries(path).timesteps == [0, 10] and DumpSeries(path).frame_at(10).timestep == 10

@@ -196,3 +196,25 @@ def test_binary_legacy_and_appended_xml_are_refused_clearly(tmp_path):
     text = vtp_contacts(pos_i, pos_j, arrays).replace('format="ascii"', 'format="binary"')
     with pytest.raises(ContactnetError, match="only ASCII .vtp"):
         read_contacts(write(tmp_path / "b_1.vtp", text), keywords=None)
+
+
+def test_vtu_without_points_is_an_empty_frame(tmp_path):
+    # custom/vtk at step 0, before LIGGGHTS inserts the particles: meshio cannot read it
+    points, ids, radius, v = _atoms(n=0)
+    path = write(tmp_path / "atoms_0.vtu", vtu_atoms(points.reshape(0, 3), ids, radius, v.reshape(0, 3)))
+    frame = read_atoms(path)
+    assert frame.timestep == 0 and frame.n == 0 and frame.positions.shape == (0, 3)
+    assert frame.velocities.shape == (0, 3)
+    text = path.read_text().replace('NumberOfPoints="0"', 'NumberOfPoints="1"')
+    with pytest.raises(ContactnetError, match=r"meshio cannot read[\s\S]*atoms_1\.vtu"):
+        read_atoms(write(tmp_path / "atoms_1.vtu", text))
+
+
+def test_vtu_array_that_does_not_fit_its_components_is_refused(tmp_path):
+    # meshio only warns and drops such a point-data array: the frame would silently lack it
+    points, ids, radius, v = _atoms()
+    text = vtu_atoms(points, ids, radius, v)
+    values = repr(float(v.ravel()[0])) + " "
+    assert values in text
+    with pytest.raises(ContactnetError, match=r"point data array 'v' does not fit[\s\S]*atoms_4\.vtu"):
+        read_atoms(write(tmp_path / "atoms_4.vtu", text.replace(values, "", 1)))

@@ -2,8 +2,8 @@
 once with its suffixes and a content sniffer, and every reader asks `detect` which one a file is.
 
 A file's suffix only narrows the candidates (LIGGGHTS dump names are free, and `.vtk` holds
-particles or contacts); the content decides. gzip is a layer under every format, told by
-its magic bytes (compression.py), so each format is also read gzipped. An explicit
+particles or contacts); the content decides. gzip is a layer under the formats, told by
+its magic bytes (compression.py), so each is also read gzipped (but .vtu). An explicit
 format= overrides the detection. A file that no format claims is a ContactnetError naming
 the file and the known formats.
 """
@@ -18,7 +18,7 @@ from typing import Any
 
 from contactnet.errors import ContactnetError
 from contactnet.io import dump_text, vtk
-from contactnet.io.compression import GZIP_SUFFIX, Head, read_head, strip_gzip_suffix
+from contactnet.io.compression import GZIP_SUFFIX, read_head, strip_gzip_suffix
 from contactnet.io.frames import ATOMS, CONTACTS, PendingFrame
 from contactnet.io.problems import TruncatedFrame
 
@@ -37,12 +37,12 @@ class Probe:
         self.path = path
 
     @cached_property
-    def head(self) -> Head:
+    def head(self) -> bytes:
         return read_head(self.path, HEAD_BYTES)
 
     @cached_property
     def vtk_container(self) -> str | None:
-        return vtk.container_of(self.head.data)
+        return vtk.container_of(self.head)
 
     @cached_property
     def vtk_kind(self) -> str | None:
@@ -50,7 +50,7 @@ class Probe:
 
     @cached_property
     def text_section(self) -> str | None:
-        return dump_text.section_of(self.head.data) if dump_text.is_text_dump(self.head.data) else None
+        return dump_text.section_of(self.head) if dump_text.is_text_dump(self.head) else None
 
 
 Scanner = Callable[[Path, Any], Iterator[PendingFrame]]
@@ -62,7 +62,7 @@ class Format:
     and how to scan a file of it into pending frames.
 
     suffixes () means any name (LIGGGHTS text dumps are named freely). steps_in_names: the
-    file holds one frame whose timestep only its name gives (VTK).
+    file holds one frame whose timestep only its name gives (VTK). gzipped: read gzipped too.
     """
 
     name: str
@@ -72,6 +72,7 @@ class Format:
     sniff: Callable[[Probe], bool]
     scan: Scanner
     steps_in_names: bool = False
+    gzipped: bool = True
 
 
 FORMATS: dict[str, Format] = {}
@@ -93,7 +94,7 @@ def _vtk_format(container: str, kind: str, description: str) -> Format:
     scan = partial(vtk.scan_atom_frames if kind == ATOMS else vtk.scan_contact_frames, container=container)
     return Format(f"{container}-{kind}", kind, (f".{container}",), description,
                   lambda probe: probe.vtk_container == container and probe.vtk_kind == kind, scan,
-                  steps_in_names=True)
+                  steps_in_names=True, gzipped=container != vtk.VTU)  # meshio reads .vtu from a path
 
 
 register(_text_format("dump-atoms", dump_text.ATOMS_SECTION, ATOMS,
@@ -109,10 +110,10 @@ register(_vtk_format(vtk.VTP, CONTACTS, "an XML VTK PolyData (.vtp) that holds c
 
 
 def known_formats(kind: str | None = None) -> str:
-    """The registered formats (of one kind) for messages: 'dump-atoms, vtk-atoms, ... (each
-    may be gzipped, .gz)'."""
-    names = [f.name for f in FORMATS.values() if kind is None or f.kind == kind]
-    return ", ".join(names) + f" (each may be gzipped, {GZIP_SUFFIX})"
+    """The registered formats (of one kind) for messages: 'dump-atoms[.gz], ..., vtu-atoms, ...'
+    ([.gz]: also read gzipped)."""
+    return ", ".join(f.name + (f"[{GZIP_SUFFIX}]" if f.gzipped else "")
+                     for f in FORMATS.values() if kind is None or f.kind == kind)
 
 
 def named(name: str, kind: str | None = None) -> Format:
@@ -152,7 +153,7 @@ def detect(path: Path, kind: str | None = None, format: str | None = None) -> Fo
         _raise_what_the_reader_finds(fallback[0], path)
         if kind is not None and len(fallback) == 1:
             return fallback[0]
-    start = probe.head.data.lstrip()[:40].decode("latin-1")
+    start = probe.head.lstrip()[:40].decode("latin-1")
     shown = f"it starts {start.splitlines()[0]!r}" if start else "it is empty"
     raise ContactnetError(f"not a dump format contactnet reads ({shown})", str(path),
                           fix=f"give a file of one of: {known_formats(kind)}; or name its format with format=")
