@@ -44,7 +44,7 @@ def smoke(name: str, **replace: str):
 def guard_for(case):
     params = derive(case, check_timestep=False)
     limits = run_limits(case, params)
-    return RunawayGuard(limits.runaway, G, "test.toml"), limits.runaway, params
+    return RunawayGuard(limits.runaway, limits.energy, G, "test.toml"), limits.runaway, params
 
 
 def test_speed_bound_is_three_free_fall_speeds_from_the_release_height():
@@ -63,20 +63,32 @@ def test_deck_stops_on_the_same_speed_bound_and_on_lost_particles(tmp_path):
     h = case.filling.fill_height_in_diameters * D
     bound = 3.0 * math.sqrt(2 * G * h)
     line = next(l for l in text.splitlines() if l.startswith("variable        runaway equal"))
-    assert line.endswith('|| v_atoms < v_inserted"')
+    assert "|| v_atoms < v_inserted" in line
     assert float(line.split('"')[1].split()[2]) == pytest.approx(bound, rel=1e-11)    # printed with 12 digits
     assert 'if              "${runaway} == 1" then "jump SELF settle_runaway"' in text
+    # the energy limit: 300 spheres released at rest from the fill height, each m g h, plus the tolerance
+    m = math.pi / 6 * D ** 3 * RHO
+    per = (1 + ENERGY_GROWTH_TOLERANCE) * m * G * h
+    limit = next(l for l in text.splitlines() if l.startswith("variable        energy_limit equal"))
+    assert float(limit.split('"')[1].split()[-1]) == pytest.approx(per, rel=1e-11)
+    assert "v_energy > v_energy_limit" in line
 
 
 def test_runner_reports_the_runaway_marker_naming_the_particle(tmp_path):
     scan = LogScan({})
-    scan.feed("CONTACTNET_RUNAWAY step 686 atoms 300 inserted 300 vmax 7.25 fastest 142 bound 2.01\n")
+    scan.feed("CONTACTNET_RUNAWAY step 686 atoms 300 inserted 300 vmax 7.25 fastest 142 bound 2.01 "
+              "energy 1e-3 energy_limit 2e-3\n")
     err = _check_outcome(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
     assert isinstance(err, RunError)
     assert "particle id 142" in err.what and "7.25 m/s" in err.what and "2.01" in err.what and err.fix
-    scan.feed("CONTACTNET_RUNAWAY step 686 atoms 76 inserted 300 vmax 1.5 fastest 3 bound 2.01\n")
+    scan.feed("CONTACTNET_RUNAWAY step 686 atoms 76 inserted 300 vmax 1.5 fastest 3 bound 2.01 "
+              "energy 1e-3 energy_limit 2e-3\n")
     err = _check_outcome(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
     assert "224 of 300 particles left the simulation box" in err.what
+    scan.feed("CONTACTNET_RUNAWAY step 686 atoms 300 inserted 300 vmax 1.5 fastest 3 bound 2.01 "
+              "energy 0.0031 energy_limit 0.002\n")
+    err = _check_outcome(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
+    assert "mechanical energy grew to 0.0031 J" in err.what and "at most 0.002 J" in err.what
 
 
 def _resting(n: int, z: float = 5 * R) -> State:
@@ -89,7 +101,6 @@ def test_guard_names_particles_outside_the_box_through_walls_too_fast_or_nan():
     guard, bounds, params = guard_for(case)
     top = params.geometry.box[2][1]
     s = _resting(4)
-    guard.admit(s)
     guard.check_motion(s)                      # nothing wrong: no error
     s.x[2, 2] = top + 0.1 * R                  # above the box (LIGGGHTS would lose it): id 3
     with pytest.raises(RunError, match=r"1 of 4 particles left the simulation box.*id\(s\) 3"):
@@ -113,17 +124,21 @@ def test_guard_sees_mechanical_energy_grow_with_no_source():
     case = smoke("cuboid_centric")
     guard, bounds, _ = guard_for(case)
     s = _resting(5)
-    guard.admit(s)
     guard.check_energy(s)
-    # lift every sphere: gravitational energy from nowhere, just past the tolerance
-    v_ref = bounds.release_speed
-    scale = 5 * 0.5 * s.mass[0] * v_ref ** 2
-    lift = 1.05 * ENERGY_GROWTH_TOLERANCE * scale / (5 * s.mass[0] * G)
-    s.x[:, 2] += 0.9 * lift
-    guard.check_energy(s)                      # below the tolerance: no error
-    s.x[:, 2] += 0.2 * lift
-    with pytest.raises(RunError, match="mechanical energy grew"):
-        guard.check_energy(s)
+    # a filling's sphere brings at most m v0^2/2 + m g h (released at the drop height h with the
+    # inlet speed v0); the limit allows ENERGY_GROWTH_TOLERANCE of that on top
+    h, v0 = case.filling.drop_height_in_diameters * D, case.filling.initial_speed
+    per_mass = (1 + ENERGY_GROWTH_TOLERANCE) * (0.5 * v0 ** 2 + G * h)
+    # the speed at which spheres resting at z = 5 R hold just that much (below the speed bound)
+    critical = math.sqrt(2 * (per_mass - G * 5 * R))
+    assert critical < bounds.speed
+    s.v[:, 0] = 0.99 * critical
+    guard.check_motion(s)
+    guard.check_energy(s)                      # within the budget: no error
+    s.v[:, 0] = 1.01 * critical
+    guard.check_motion(s)                      # not a speed runaway ...
+    with pytest.raises(RunError, match=r"mechanical energy grew.*id\(s\) 1, 2, 3, 4, 5"):
+        guard.check_energy(s)                  # ... but energy from nowhere
 
 
 def test_stored_elastic_energy_of_an_overlap():

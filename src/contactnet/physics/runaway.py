@@ -14,9 +14,11 @@ whole of eight others', which damped contacts (e < 1) do not gather. An instabil
 above the limit, a sphere started inside a wall) grows speeds exponentially, so it passes
 the bound within a few steps of starting.
 
-The energy bound. Kinetic plus gravitational energy, sum_i (m v^2/2 + I w^2/2 + m g z), can
-only fall below what the particles brought in (their start values plus the initial elastic
-energy); ENERGY_GROWTH_TOLERANCE of the release energy is allowed for the integrator.
+The energy bound (EnergyBudget). Kinetic plus gravitational energy, sum_i (m v^2/2 + I w^2/2 +
+m g z), can only fall below what the particles brought in: for a filling, at most
+m v0^2/2 + m g h each (h the top of the release), for an initial set its own start values plus
+its initial elastic energy; ENERGY_GROWTH_TOLERANCE of the release energy is allowed for the
+integrator. Both engines compare the same sum with the same limit.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ import numpy as np
 from contactnet.case import Case
 from contactnet.physics.contact_law import ContactLaw
 from contactnet.physics.parameters import CaseParameters
-from contactnet.physics.bodies import free_fall_speed, sphere_mass
+from contactnet.physics.bodies import free_fall_speed, sphere_inertia, sphere_mass
 from contactnet.physics.settle import Release, SettleCriterion, filling_release, initial_release, settle_criterion
 
 RUNAWAY_SPEED_FACTOR = 3.0
@@ -131,26 +133,61 @@ def mechanical_energy(mass: np.ndarray, inertia: np.ndarray, x: np.ndarray, v: n
 
 
 @dataclass(frozen=True)
+class EnergyBudget:
+    """The most mechanical energy [J] (kinetic, rotational, m g z above the floor z = 0) the
+    particles of a run may hold: what an initial set holds at the start (with its stored elastic
+    energy), `initial`, plus for each inserted particle the most one brings in, `per_inserted`
+    (m v0^2 / 2 + m g h at the top of the release), each with ENERGY_GROWTH_TOLERANCE of the
+    release energy (`tolerance_initial`, `tolerance_per_inserted`) for the integrator."""
+
+    initial: float
+    per_inserted: float
+    tolerance_initial: float
+    tolerance_per_inserted: float
+
+    def limit(self, inserted: int) -> float:
+        """The energy the run may hold with `inserted` particles in."""
+        return self.initial + self.tolerance_initial + inserted * (self.per_inserted + self.tolerance_per_inserted)
+
+    def liggghts_limit(self, number) -> str:
+        """limit() over the deck's variable v_inserted, numbers formatted by `number`."""
+        return (f"{number(self.initial + self.tolerance_initial)} + v_inserted * "
+                f"{number(self.per_inserted + self.tolerance_per_inserted)}")
+
+
+@dataclass(frozen=True)
 class RunLimits:
     """What both engines check during a run: when it has settled, what counts as a runaway,
-    and the elastic energy [J] an initial set starts with (a source of motion)."""
+    the energy the particles may hold, and the elastic energy [J] an initial set starts with."""
 
     settle: SettleCriterion
     runaway: RunawayBounds
+    energy: EnergyBudget
     stored_energy: float
 
 
 def run_limits(case: Case, params: CaseParameters, initial_positions=None, initial_velocities=None,
-               initial_radii=None) -> RunLimits:
+               initial_radii=None, initial_omegas=None) -> RunLimits:
     """The limits of a run of `case`: from its filling, or from an initial particle set given by
-    its positions (N, 3), velocities (N, 3) and radii (N,)."""
+    its positions (N, 3), velocities (N, 3), radii (N,) and spins (N, 3)."""
+    g = case.gravity if case.has("gravity") else 0.0
+    rho = case.particles.material.density
     if initial_positions is None:
-        release, stored, lightest = filling_release(case), 0.0, None
-    else:
-        radii = np.asarray(initial_radii, float)
-        release = initial_release(initial_positions, initial_velocities, len(radii))
-        stored = stored_elastic_energy(initial_positions, radii, params.pair,
-                                       params.wall if case.has("walls") else None)
-        lightest = float(sphere_mass(radii.min(), case.particles.material.density)) if len(radii) else None
-    return RunLimits(settle_criterion(case, params, release),
-                     runaway_bounds(case, params, release, stored, lightest), stored)
+        release = filling_release(case)
+        bounds = runaway_bounds(case, params, release)
+        m = case.particles.mass
+        per = 0.5 * m * release.speed ** 2 + m * g * release.height
+        energy = EnergyBudget(0.0, per, 0.0, ENERGY_GROWTH_TOLERANCE * 0.5 * m * bounds.release_speed ** 2)
+        return RunLimits(settle_criterion(case, params, release), bounds, energy, 0.0)
+    radii = np.asarray(initial_radii, float).reshape(-1)
+    x = np.asarray(initial_positions, float).reshape(-1, 3)
+    v = np.zeros_like(x) if initial_velocities is None else np.asarray(initial_velocities, float).reshape(-1, 3)
+    w = np.zeros_like(x) if initial_omegas is None else np.asarray(initial_omegas, float).reshape(-1, 3)
+    release = initial_release(x, v, len(radii))
+    stored = stored_elastic_energy(x, radii, params.pair, params.wall if case.has("walls") else None)
+    mass = sphere_mass(radii, rho)
+    bounds = runaway_bounds(case, params, release, stored, float(mass.min()) if len(mass) else None)
+    held = float(np.sum(mechanical_energy(mass, sphere_inertia(mass, radii), x, v, w, g))) + stored
+    reference = bounds.release_speed + bounds.elastic_speed
+    energy = EnergyBudget(held, 0.0, ENERGY_GROWTH_TOLERANCE * 0.5 * float(mass.sum()) * reference ** 2, 0.0)
+    return RunLimits(settle_criterion(case, params, release), bounds, energy, stored)

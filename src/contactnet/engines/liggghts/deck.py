@@ -239,9 +239,10 @@ def _settle_context(case: Case, params: CaseParameters, initial: InitialState | 
     """The settle criterion and runaway bounds of physics, as settle.j2 renders them: the same
     definitions the mini DEM evaluates."""
     limits = (run_limits(case, params) if initial is None else
-              run_limits(case, params, initial.positions, initial.velocities, initial.radii))
+              run_limits(case, params, initial.positions, initial.velocities, initial.radii, initial.omegas))
     insertion_end = 0.0 if initial is not None else params.insertion_steps * params.timestep
-    return {"settle": limits.settle, "runaway": limits.runaway,
+    return {"settle": limits.settle, "runaway": limits.runaway, "energy": limits.energy,
+            "gravity": case.gravity if case.has("gravity") else 0.0,
             "settle_explanation": limits.settle.explain(insertion_end), "number": _g}
 
 

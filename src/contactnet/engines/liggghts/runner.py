@@ -34,7 +34,8 @@ _ERROR = re.compile(r"^ERROR(?: on proc \d+)?: (.*?)(?: \(\S+:\d+\))?\s*$")
 _MARKER = re.compile(r"^CONTACTNET_(PROGRESS|SETTLED|TIME_LIMIT) step (\d+) atoms (\d+) inserted (\S+) "
                      r"vmax (\S+) ke_per_particle (\S+)")
 # written by settle.j2 when the physical speed bound (physics.runaway) is passed or particles are lost
-_RUNAWAY = re.compile(r"^CONTACTNET_RUNAWAY step (\d+) atoms (\d+) inserted (\S+) vmax (\S+) fastest (\S+) bound (\S+)")
+_RUNAWAY = re.compile(r"^CONTACTNET_RUNAWAY step (\d+) atoms (\d+) inserted (\S+) vmax (\S+) fastest (\S+) bound (\S+)"
+                      r" energy (\S+) energy_limit (\S+)")
 
 
 def find_liggghts() -> str | None:
@@ -229,12 +230,14 @@ def _check_outcome(case: Case, scan: LogScan, exit_code: int | None, requested: 
                    deck: Path, log: Path, out_dir: Path) -> ContactnetError | None:
     """The reason a finished run is not a usable packing, or None."""
     if scan.runaway is not None:
-        step, atoms, inserted, vmax, fastest, bound = scan.runaway
+        step, atoms, inserted, vmax, fastest, bound, energy, limit = scan.runaway
         lost = int(float(inserted)) - int(atoms)
         return RunError((
             f"{lost} of {int(float(inserted))} particles left the simulation box and were lost (final count {atoms})"
             if lost > 0 else f"particle id {int(float(fastest))} moves at {float(vmax):.3g} m/s, above the physical "
-            f"bound {bound} m/s") + f": the run was stopped at step {step}",
+            f"bound {bound} m/s" if float(vmax) > float(bound) else f"the mechanical energy grew to {float(energy):.4g} "
+            f"J with no source (the particles can have brought at most {float(limit):.4g} J)")
+            + f": the run was stopped at step {step}",
             f"log: {log}", "lower the time step (numerics.timestep_rayleigh_fraction), start the filling above the floor, "
             "or raise container.height_in_diameters if spheres bounce out over the open top")
     if exit_code != 0 or scan.error is not None or scan.outcome is None or not scan.done:

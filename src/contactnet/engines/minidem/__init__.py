@@ -45,9 +45,9 @@ def _ke_per_particle(state: State) -> float:
 def settle_and_guard(case: Case, params: CaseParameters, initial: State | None) -> tuple[SettleCriterion, RunawayGuard]:
     """The settle criterion and the runaway guard of a run, from the filling or the initial set."""
     limits = (run_limits(case, params) if initial is None else
-              run_limits(case, params, initial.x, initial.v, initial.radius))
+              run_limits(case, params, initial.x, initial.v, initial.radius, initial.omega))
     g = case.gravity if case.has("gravity") else 0.0
-    return limits.settle, RunawayGuard(limits.runaway, g, str(case.source or case.name), limits.stored_energy)
+    return limits.settle, RunawayGuard(limits.runaway, limits.energy, g, str(case.source or case.name))
 
 
 def run(case: Case, params: CaseParameters, out_dir: str | Path,

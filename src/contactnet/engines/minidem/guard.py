@@ -14,7 +14,7 @@ import numpy as np
 from contactnet.engines.initial_set import ids_text
 from contactnet.engines.minidem.state import State
 from contactnet.errors import RunError, locate
-from contactnet.physics.runaway import ENERGY_GROWTH_TOLERANCE, RunawayBounds, mechanical_energy
+from contactnet.physics.runaway import ENERGY_GROWTH_TOLERANCE, EnergyBudget, RunawayBounds, mechanical_energy
 
 # How many of the most energetic particles an energy-growth message names.
 _NAMED = 10
@@ -25,26 +25,13 @@ _FIX = ("lower the time step (numerics.timestep_rayleigh_fraction), check that t
 
 
 class RunawayGuard:
-    """Checks a State against RunawayBounds; `admit` records the energy each particle brings."""
+    """Checks a State against the RunawayBounds and EnergyBudget of physics.runaway."""
 
-    def __init__(self, bounds: RunawayBounds, gravity: float, where: str, stored_energy: float = 0.0):
+    def __init__(self, bounds: RunawayBounds, energy: EnergyBudget, gravity: float, where: str):
         self.bounds = bounds
+        self.energy = energy
         self.gravity = gravity
         self.where = where
-        self.energy_in = stored_energy
-        # the energy scale the tolerance is a fraction of: each particle at the reference speed
-        self.energy_scale = 0.0
-
-    def admit(self, particles: State) -> None:
-        """Count the mechanical energy of newly inserted (or initial) particles as a source."""
-        if particles.n == 0:
-            return
-        self.energy_in += float(np.sum(self._energy(particles)))
-        v_ref = self.bounds.release_speed + self.bounds.elastic_speed
-        self.energy_scale += float(np.sum(0.5 * particles.mass)) * max(v_ref, 1e-3) ** 2
-
-    def _energy(self, s: State) -> np.ndarray:
-        return mechanical_energy(s.mass, s.inertia, s.x, s.v, s.omega, self.gravity)
 
     def _fail(self, what: str, s: State) -> RunError:
         return RunError(what, locate(self.where, timestep=s.step) + f" (t = {s.time:.4g} s)", _FIX)
@@ -74,13 +61,13 @@ class RunawayGuard:
                              f"{ids_text(s.ids[fast])}; the bound is {self.bounds.reason()}", s)
 
     def check_energy(self, s: State) -> None:
-        """Raise RunError if the mechanical energy exceeds what came in by more than the tolerance."""
+        """Raise RunError if the mechanical energy exceeds what the particles can have brought in."""
         if s.n == 0:
             return
-        energy = self._energy(s)
-        excess = float(energy.sum()) - self.energy_in
-        if excess > ENERGY_GROWTH_TOLERANCE * self.energy_scale:
+        energy = mechanical_energy(s.mass, s.inertia, s.x, s.v, s.omega, self.gravity)
+        total, limit = float(energy.sum()), self.energy.limit(s.n)
+        if total > limit:
             top = s.ids[np.argsort(energy)[::-1][:_NAMED]]
-            raise self._fail(f"the mechanical energy grew by {excess:.3g} J with no source (the particles brought "
-                             f"{self.energy_in:.3g} J, tolerance {ENERGY_GROWTH_TOLERANCE:g} x {self.energy_scale:.3g} J); "
-                             f"the most energetic particle(s): id(s) {ids_text(top)}", s)
+            raise self._fail(f"the mechanical energy grew to {total:.4g} J with no source: {s.n} particles can have "
+                             f"brought at most {limit:.4g} J (their release energy, {ENERGY_GROWTH_TOLERANCE:g} of it "
+                             f"for the integrator); the most energetic: id(s) {ids_text(top)}", s)

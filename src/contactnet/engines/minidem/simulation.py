@@ -14,7 +14,7 @@ class Simulation:
     """A scene and its particles, advanced step by step like LIGGGHTS's Verlet run: forces are
     computed once at set-up, then each step half-kicks, drifts, inserts, updates the neighbour
     list, computes forces and half-kicks again. A RunawayGuard, when given, checks the motion
-    at set-up and before every neighbour-list rebuild, and counts the energy of insertions."""
+    at set-up and before every neighbour-list rebuild."""
 
     def __init__(self, scene: Scene, state: State | None = None, guard: RunawayGuard | None = None):
         self.scene = scene
@@ -33,7 +33,6 @@ class Simulation:
     def set_up(self) -> None:
         """Build the neighbour list and compute the forces of the initial state."""
         if self.guard is not None:
-            self.guard.admit(self.state)
             self.guard.check_motion(self.state)
         self.neighbors.update(self.state.x, self.state.radius, self.state.ids, force=True)
         self.forces(self.state, self.scene.dt)
@@ -49,8 +48,6 @@ class Simulation:
         inserted = new_particles is not None and new_particles.n > 0
         if inserted:
             s.append(new_particles)
-            if self.guard is not None:
-                self.guard.admit(new_particles)
         if inserted or self.neighbors.needs_rebuild(s.x):
             # a particle has moved by half the skin: the moment to see whether it is running away,
             # before the rebuild spans a cell grid over wherever it went
