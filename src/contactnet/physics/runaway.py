@@ -35,6 +35,10 @@ from contactnet.physics.bodies import free_fall_speed, sphere_inertia, sphere_ma
 from contactnet.physics.settle import Release, SettleCriterion, filling_release, initial_release, settle_criterion
 
 RUNAWAY_SPEED_FACTOR = 3.0
+# What a user can change when a run runs away, for both engines' messages.
+RUNAWAY_FIX = ("lower the time step (numerics.timestep_rayleigh_fraction), check that the filling starts above "
+               "the floor (filling.drop_height_in_diameters >= 1) and inside the container, or raise "
+               "container.height_in_diameters if spheres bounce out over the open top")
 # The smallest speed bound: a case with neither gravity nor start speeds would otherwise flag
 # the numerical noise of particles at rest (the same floor as parameters.largest_impact_speed).
 MIN_SPEED_BOUND = 0.1

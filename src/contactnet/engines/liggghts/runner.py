@@ -20,6 +20,7 @@ from contactnet.case import Case
 from contactnet.engines.liggghts.deck import render_deck
 from contactnet.errors import ContactnetError, RunError, locate
 from contactnet.physics.parameters import CaseParameters
+from contactnet.physics.runaway import RUNAWAY_FIX
 from contactnet.engines.progress import RunProgress, estimated_steps
 from contactnet.engines.run_folder import POST_DIR, RunRecord, write_record
 
@@ -238,8 +239,7 @@ def _check_outcome(case: Case, scan: LogScan, exit_code: int | None, requested: 
             f"bound {bound} m/s" if float(vmax) > float(bound) else f"the mechanical energy grew to {float(energy):.4g} "
             f"J with no source (the particles can have brought at most {float(limit):.4g} J)")
             + f": the run was stopped at step {step}",
-            f"log: {log}", "lower the time step (numerics.timestep_rayleigh_fraction), start the filling above the floor, "
-            "or raise container.height_in_diameters if spheres bounce out over the open top")
+            f"log: {log}", RUNAWAY_FIX)
     if exit_code != 0 or scan.error is not None or scan.outcome is None or not scan.done:
         return _failure(scan, deck, log, exit_code)
     if scan.inserted < requested:

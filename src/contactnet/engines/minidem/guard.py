@@ -14,14 +14,11 @@ import numpy as np
 from contactnet.engines.initial_set import ids_text
 from contactnet.engines.minidem.state import State
 from contactnet.errors import RunError, locate
-from contactnet.physics.runaway import ENERGY_GROWTH_TOLERANCE, EnergyBudget, RunawayBounds, mechanical_energy
+from contactnet.physics.runaway import (ENERGY_GROWTH_TOLERANCE, RUNAWAY_FIX, EnergyBudget, RunawayBounds,
+                                        mechanical_energy)
 
 # How many of the most energetic particles an energy-growth message names.
 _NAMED = 10
-
-_FIX = ("lower the time step (numerics.timestep_rayleigh_fraction), check that the filling starts above "
-        "the floor (filling.drop_height_in_diameters >= 1) and inside the container, or raise "
-        "container.height_in_diameters if spheres bounce out over the open top")
 
 
 class RunawayGuard:
@@ -34,7 +31,7 @@ class RunawayGuard:
         self.where = where
 
     def _fail(self, what: str, s: State) -> RunError:
-        return RunError(what, locate(self.where, timestep=s.step) + f" (t = {s.time:.4g} s)", _FIX)
+        return RunError(what, locate(self.where, timestep=s.step) + f" (t = {s.time:.4g} s)", RUNAWAY_FIX)
 
     def check_motion(self, s: State) -> None:
         """Raise RunError if a particle is NaN, outside the box, through a wall or too fast."""
