@@ -141,7 +141,7 @@ class ContactLaw:
 
     def elastic_force(self, overlap):
         """The elastic part k x^1.5 only, as the paper computed forces from overlaps."""
-        return self.k * np.maximum(overlap, 0.0) ** 1.5
+        return kk_normal_force(self.k, 0.0, overlap, 0.0, False)
 
 
 def contact_law(kind: str, particle: Material, other: Material, radius: float,
