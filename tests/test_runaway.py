@@ -6,6 +6,7 @@ in both engines that used to end "settled" or in a MemoryError.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from pathlib import Path
@@ -162,6 +163,8 @@ def test_time_step_far_above_the_limit_is_stopped_within_seconds(engine, tmp_pat
     what = info.value.what
     assert ("faster than the physical bound" in what and "id(s)" in what) or "left the simulation box" in what
     assert info.value.fix
+    record = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert record["status"] == "failed"
 
 
 def test_fast_dispersed_fill_thrown_out_of_the_box_is_an_error_in_the_minidem(tmp_path):
