@@ -180,7 +180,8 @@ def test_minidem_fill_runs_to_a_settled_end(method, tmp_path):
     assert rec.status == "settled" and rec.particles_final == count
     # the last sphere goes in at count/rate and then needs its fall from the drop height
     h = case.filling.drop_height_in_diameters * case.particles.diameter
-    fall = physics.free_fall_time(h, case.filling.initial_speed, G)
+    v0 = case.filling.initial_speed
+    fall = (math.sqrt(v0 ** 2 + 2 * G * h) - v0) / G          # h = v0 t + g t^2 / 2
     assert rec.simulated_time >= (count - 1) / case.filling.rate + fall
     frame = _final_atoms(tmp_path / "run")
     assert frame.n == count
