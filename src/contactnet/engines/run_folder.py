@@ -56,6 +56,7 @@ class RunRecord:
     kinetic_energy: float | None = None
     message: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
+    fingerprint: dict[str, Any] | None = None   # engines.fingerprint.RunFingerprint.to_json()
 
     @property
     def processes(self) -> int:

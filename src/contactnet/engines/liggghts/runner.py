@@ -20,6 +20,7 @@ from contactnet.case import Case
 from contactnet.engines.liggghts.deck import render_deck
 from contactnet.errors import ContactnetError, locate
 from contactnet.physics.parameters import CaseParameters
+from contactnet.engines.fingerprint import run_fingerprint
 from contactnet.engines.progress import RunProgress, estimated_steps
 from contactnet.engines.run_folder import POST_DIR, RunRecord, write_record
 
@@ -165,7 +166,8 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path, *, np: int = 1,
                        seed=case.seed, parameters=params.to_dict(), particles_requested=requested,
                        extra={"np": np, "deck": rendered.path.name, "log": LOG_NAME,
                               "initial": str(initial) if initial is not None else None,
-                              "files": [p.name for p in rendered.files]})
+                              "files": [p.name for p in rendered.files]},
+                       fingerprint=run_fingerprint(case, "liggghts", np, initial=initial, engine_version="unknown").to_json())
     write_record(out_dir, record)
     scan = LogScan(deck_line_numbers(rendered.text))
     log_path = out_dir / LOG_NAME
@@ -195,6 +197,7 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path, *, np: int = 1,
     record.wall_time = time.perf_counter() - started
     record.exit_code = exit_code
     record.engine_version = scan.version
+    record.fingerprint = run_fingerprint(case, "liggghts", np, initial=initial, engine_version=scan.version).to_json()
     record.engine_time = scan.loop_time
     record.steps = scan.step
     record.simulated_time = scan.step * params.timestep

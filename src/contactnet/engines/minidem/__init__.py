@@ -17,6 +17,7 @@ from contactnet import __version__
 from contactnet.case import Case
 from contactnet.io.frames import AtomFrame
 from contactnet.physics.parameters import CaseParameters, output_every_steps
+from contactnet.engines.fingerprint import run_fingerprint
 from contactnet.engines.progress import RunProgress, estimated_steps
 from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
 from contactnet.engines.minidem.initial_state import OVERLAP_LIMIT_FRACTION, initial_state
@@ -75,6 +76,7 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
         particles_requested=state.n if inserter is None else case.particles.count,
         extra={"log": LOG_NAME, "scene": SCENE_JSON, "initial": None if initial is None else str(initial)
                if not isinstance(initial, AtomFrame) else "<AtomFrame>"},
+        fingerprint=run_fingerprint(case, "minidem", initial=initial).to_json(),
     )
     write_json_atomic(out / SCENE_JSON, scene.describe())
     write_record(out, record)
