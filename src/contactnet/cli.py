@@ -1,7 +1,8 @@
 """The `contactnet` command line: check, generate, run, analyze, study, paper.
 
-Each subcommand is a thin layer over a module; user errors (ContactnetError) are printed
-without a traceback and give exit status 2.
+Each subcommand is a thin layer over a module; user errors (ContactnetError), operating-system
+failures (a full disk, a read-only folder) and interruptions (Ctrl-C, SIGTERM, SIGHUP) are
+printed without a traceback, as what happened, where and how to go on, and give exit status 2.
 """
 
 from __future__ import annotations
@@ -10,6 +11,8 @@ import argparse
 import sys
 from typing import Sequence
 
+from contactnet.engines.faults import setup_error
+from contactnet.engines.interrupt import Interrupted, signals_interrupt
 from contactnet.errors import ContactnetError
 
 # The subcommands: name -> (module, help). Each module provides `add_arguments(parser)` and
@@ -42,17 +45,32 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def interrupted_message(exc: KeyboardInterrupt) -> str:
+    """What an interruption stopped, where, and how to go on."""
+    stopped = exc if isinstance(exc, Interrupted) else Interrupted()
+    lines = [stopped.describe()]
+    if stopped.where:
+        lines.append(f"  where: {stopped.where} (run.json says interrupted)")
+    lines.append("  fix:   run the command again (with --force to replace the interrupted run)")
+    return "\n".join(lines)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args._main(args) or 0)
+        with signals_interrupt():
+            return int(args._main(args) or 0)
     except ContactnetError as exc:
         print(f"contactnet {args.command}: error: {exc.message}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"contactnet {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except OSError as exc:
+        # a failure of the file system the command's own code did not expect: still no traceback
+        print(f"contactnet {args.command}: error: {setup_error(exc, 'write or read a file').message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as exc:
+        print(f"contactnet {args.command}: {interrupted_message(exc)}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

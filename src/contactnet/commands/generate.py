@@ -5,8 +5,9 @@ from __future__ import annotations
 import argparse
 
 from contactnet.case import load_case
+from contactnet.engines.faults import setup_error
 from contactnet.engines.liggghts.deck import render_deck
-from contactnet.engines import prepare_run_dir
+from contactnet.engines.run_folder import claim_run_folder
 from contactnet.physics.parameters import derive
 
 
@@ -21,8 +22,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
     params = derive(case)
-    out = prepare_run_dir(args.output, args.force)
-    rendered = render_deck(case, params, out, initial=args.initial)
+    # the folder is locked while the deck is written: a run into it cannot interleave
+    with claim_run_folder(args.output, args.force) as out:
+        try:
+            rendered = render_deck(case, params, out, initial=args.initial)
+        except OSError as exc:
+            raise setup_error(exc, "write the deck", out) from None
     for path in rendered.files:
         print(path)
     print(f"run it with: cd {out} && liggghts -in {rendered.path.name}")

@@ -1,26 +1,29 @@
-"""Engine selection: run a Case with LIGGGHTS or the mini DEM into a run folder.
+"""The engines: run a Case with LIGGGHTS or the mini DEM into a run folder.
 
-Both engines take the same Case and CaseParameters and leave the same kind of run folder
-(runrecord.py). `engine="auto"` prefers LIGGGHTS and falls back to the mini DEM.
+Both engines implement one protocol (base.Engine: check, write input, execute, read results)
+and share one life cycle (lifecycle.execute_run: the folder, its lock, run.json from
+"running" to a final state on every exit path) and one run-folder contract (run_folder).
+`engine="auto"` prefers LIGGGHTS and falls back to the mini DEM.
 """
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 from contactnet.case import Case
-from contactnet.errors import ContactnetError
+from contactnet.engines.base import Engine
+from contactnet.engines.launch import LaunchProfile
+from contactnet.engines.lifecycle import execute_run
+from contactnet.engines.liggghts.binary import INSTALL_HINT, find_liggghts
+from contactnet.engines.run_folder import RunRecord, prepare_run_dir
+from contactnet.errors import ContactnetError, SetupError
 from contactnet.physics.parameters import derive
-from contactnet.engines.run_folder import RunRecord
-from contactnet.engines.liggghts import INSTALL_HINT, find_liggghts
 
 ENGINES = ("auto", "liggghts", "minidem")
-# Files and dump patterns a run writes; --force replaces these and deletes nothing else.
-RUN_OUTPUTS = ("run.json", "in.deck", "log.liggghts", "initial.data", "insertion_face.stl", "scene.json",
-               "post/atoms_*.dump", "post/pairs_*.dump", "post/final.restart")
 
-__all__ = ["ENGINES", "find_liggghts", "run_case", "prepare_run_dir", "select_engine"]
+__all__ = ["ENGINES", "engine_named", "find_liggghts", "run_case", "prepare_run_dir", "select_engine"]
 
 
 def select_engine(engine: str) -> str:
@@ -36,57 +39,35 @@ def select_engine(engine: str) -> str:
     return engine
 
 
-def prepare_run_dir(out_dir: str | Path, force: bool) -> Path:
-    """Create the run folder; a non-empty one is reused only with force, and then only the
-    outputs of a previous run (RUN_OUTPUTS) are removed, so stale frames cannot mix in."""
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ContactnetError(f"the output path {out_dir} exists and is not a folder", str(out_dir),
-                              "choose another -o folder")
-    if out_dir.is_dir() and any(out_dir.iterdir()):
-        if not force:
-            raise ContactnetError(f"the output folder {out_dir} is not empty", str(out_dir),
-                                  "choose another -o folder, or pass --force to overwrite the previous run in it")
-        for pattern in RUN_OUTPUTS:
-            for old in out_dir.glob(pattern):
-                if old.is_file():
-                    old.unlink()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    return out_dir
-
-
-def _minidem_run(engine: str):
-    """The mini DEM's run(), imported only when it is used."""
+def engine_named(chosen: str, requested: str = "", profile: LaunchProfile | None = None) -> Engine:
+    """The Engine object of 'liggghts' or 'minidem' (the mini DEM imported only when used);
+    `profile` is LIGGGHTS's launch profile (default: serial, or mpirun for np > 1)."""
+    if chosen == "liggghts":
+        from contactnet.engines.liggghts.runner import LiggghtsEngine
+        return LiggghtsEngine(profile)
     try:
-        from contactnet.engines.minidem import run
+        from contactnet.engines.minidem import MiniDemEngine
     except ImportError:
-        if engine == "auto":
-            raise ContactnetError("LIGGGHTS is not installed and the mini DEM engine is not available",
-                                  "engine 'auto'", INSTALL_HINT) from None
-        raise ContactnetError("the mini DEM engine is not available in this installation",
-                              "--engine minidem", "use --engine liggghts") from None
-    return run
+        if requested == "auto":
+            raise SetupError("LIGGGHTS is not installed and the mini DEM engine is not available",
+                             "engine 'auto'", INSTALL_HINT) from None
+        raise SetupError("the mini DEM engine is not available in this installation",
+                         "--engine minidem", "use --engine liggghts") from None
+    return MiniDemEngine()
 
 
 def run_case(case: Case, out_dir: str | Path, *, engine: str = "auto", np: int = 1,
-             initial: str | Path | None = None, force: bool = False, progress: bool = True,
-             check_timestep: bool = True) -> RunRecord:
+             initial: Any = None, force: bool = False, progress: bool = True,
+             check_timestep: bool = True, profile: LaunchProfile | None = None) -> RunRecord:
     """Run `case` to a settled packing in out_dir with the chosen engine and return its RunRecord.
 
-    The case is derived (and its time step checked unless check_timestep is False) before the
-    folder is touched. `initial` is a LIGGGHTS dump custom file whose particles replace the
-    filling; np > 1 runs LIGGGHTS under mpirun. A time-limited run is returned with status
-    'time_limit'; failures raise ContactnetError with run.json left saying 'failed'.
+    The case is derived (and its time step checked unless check_timestep is False) and the
+    engine's own checks are made before the folder is touched. `initial` is a LIGGGHTS dump
+    custom file whose particles replace the filling; np > 1 runs LIGGGHTS under mpirun, or under
+    the given launch `profile`. A time-limited run is returned with status 'time_limit';
+    failures raise SetupError or RunError with run.json left 'failed' (or 'interrupted').
     """
     params = derive(case, check_timestep=check_timestep)
     chosen = select_engine(engine)
-    if chosen == "liggghts":
-        from contactnet.engines import liggghts
-        liggghts.require_liggghts()
-        out = prepare_run_dir(out_dir, force)
-        return liggghts.run(case, params, out, np=np, initial=initial, progress=progress)
-    minidem_run = _minidem_run(engine)
-    from contactnet.engines.minidem.scene import refuse_unsupported
-    refuse_unsupported(case)      # before the folder is touched, so a refusal leaves nothing behind
-    out = prepare_run_dir(out_dir, force)
-    return minidem_run(case, params, out, initial=initial, progress=progress)
+    return execute_run(engine_named(chosen, engine, profile), case, params, out_dir, np=np, initial=initial,
+                       force=force, progress=progress)

@@ -1,30 +1,71 @@
-"""The run folder both engines leave behind, and its machine-readable record `run.json`.
+"""The run folder both engines leave behind (its contract, defined here once), its machine-readable
+record `run.json`, and taking a folder for a run (lock, refusal of a used folder, --force).
 
-Layout (the analysis relies on nothing else):
+What a run folder holds (RUN_FOLDER_CONTRACT; the analysis relies on nothing else):
     run.json            RunRecord below
     in.deck | scene.json  the LIGGGHTS deck, or the mini DEM's scene description
-    log.liggghts        the engine's log
-    post/atoms_<step>.dump   dump custom frames (id type x y z vx vy vz fx fy fz omegax omegay omegaz radius)
-    post/pairs_<step>.dump   dump local frames of compute pair/gran/local (keywords in run.json)
+    initial.data, insertion_face.stl   the deck's data file (--initial) and insertion mesh (dispersed)
+    log.liggghts | log.minidem          the engine's log
+    post/               everything the engine dumps:
+        atoms_<step>.dump   dump custom frames (id type x y z vx vy vz fx fy fz omegax omegay omegaz radius)
+        pairs_<step>.dump   dump local frames of compute pair/gran/local (keywords in run.json)
+        atoms_<step>.vtu    VTK frames (output.vtk), final.restart (LIGGGHTS)
+    analysis/           what `contactnet analyze` / `run` made of the dumps: tables, maps, figures
+`run --force` removes all of these (post/ and analysis/ whole), and the temporary files of
+interrupted writes, before the new run starts, so nothing of the previous run can mix in;
+files outside the contract (a user's notes) are kept.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import shutil
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 from contactnet.atomic import write_text_atomic
-from contactnet.errors import ContactnetError
+from contactnet.engines.faults import setup_error
+from contactnet.engines.lock import LOCK_NAME, RunFolderLock
+from contactnet.errors import ContactnetError, SetupError
 
 RUN_JSON = "run.json"
 POST_DIR = "post"
+ANALYSIS_DIR = "analysis"
 ATOMS_PATTERN = "post/atoms_*.dump"
 PAIRS_PATTERN = "post/pairs_*.dump"
 PAIR_KEYWORDS = ("pos", "id", "force", "force_normal", "delta")
 ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz",
                 "omegax", "omegay", "omegaz", "radius")
+
+
+
+@dataclass(frozen=True)
+class RunFile:
+    """One entry of the run-folder contract: a file name or glob pattern (relative to the run
+    folder; a folder entry covers everything in it), who writes it and what it is."""
+
+    pattern: str
+    writer: str          # "both", "liggghts", "minidem" or "analysis"
+    what: str
+    folder: bool = False
+
+
+RUN_FOLDER_CONTRACT: tuple[RunFile, ...] = (
+    RunFile(RUN_JSON, "both", "the run record (RunRecord): case, parameters, fingerprint, outcome"),
+    RunFile("in.deck", "liggghts", "the LIGGGHTS deck"),
+    RunFile("initial.data", "liggghts", "the read_data file of an --initial particle set"),
+    RunFile("insertion_face.stl", "liggghts", "the insertion face of a dispersed fill"),
+    RunFile("log.liggghts", "liggghts", "LIGGGHTS's output, as it printed it"),
+    RunFile("scene.json", "minidem", "the mini DEM's scene: walls, terms, time step"),
+    RunFile("log.minidem", "minidem", "the mini DEM's log: one line per settling check"),
+    RunFile(POST_DIR, "both", "the dumps: atoms_<step>.dump, pairs_<step>.dump, atoms_<step>.vtu, final.restart",
+            folder=True),
+    RunFile(ANALYSIS_DIR, "analysis", "the analysis of the dumps: maps, tables, summary, figures", folder=True),
+    # atomic.atomic_path's temporary siblings, left only by a write that was killed
+    RunFile(".*.tmp*", "both", "half-written files of an interrupted write"),
+)
 
 
 @dataclass
@@ -43,7 +84,7 @@ class RunRecord:
     pairs_pattern: str | None = PAIRS_PATTERN
     pair_keywords: list[str] = field(default_factory=lambda: list(PAIR_KEYWORDS))
     atom_columns: list[str] = field(default_factory=lambda: list(ATOM_COLUMNS))
-    status: str = "running"           # running | settled | time_limit | failed
+    status: str = "running"           # running | settled | time_limit | failed | interrupted
     exit_code: int | None = None
     wall_time: float | None = None
     engine_time: float | None = None  # seconds inside the engine's own loop, when it says
@@ -60,7 +101,10 @@ class RunRecord:
 
     @property
     def processes(self) -> int:
-        """MPI processes of the run: the N of `mpirun -np N` in its command, else 1."""
+        """MPI processes of the run: its fingerprint's np, else the N of `mpirun -np N` in its
+        command (records made before fingerprints), else 1."""
+        if isinstance(self.fingerprint, dict) and isinstance(self.fingerprint.get("np"), int):
+            return self.fingerprint["np"]
         if "-np" in self.command[:-1]:
             return int(self.command[self.command.index("-np") + 1])
         return 1
@@ -83,8 +127,43 @@ def _jsonable(obj: Any) -> Any:
     raise TypeError(f"cannot write {type(obj).__name__} to JSON")
 
 
+# what run.json keeps when the disk is too full for the whole record
+ESSENTIAL_FIELDS = ("case_name", "engine", "engine_version", "seed", "status", "exit_code", "wall_time", "steps",
+                    "message")
+
+
 def write_record(run_dir: Path, record: RunRecord) -> None:
-    write_json_atomic(Path(run_dir) / RUN_JSON, asdict(record))
+    """Write run.json atomically; an OSError (full disk, read-only folder) is a SetupError."""
+    try:
+        write_json_atomic(Path(run_dir) / RUN_JSON, asdict(record))
+    except OSError as exc:
+        raise setup_error(exc, f"write {RUN_JSON}", Path(run_dir) / RUN_JSON) from None
+
+
+def write_final_record(run_dir: Path, record: RunRecord) -> SetupError | None:
+    """Write the final run.json of a run, even on a full disk, so it never stays 'running'.
+
+    The atomic write needs room for a second copy; when it fails, the record is written in
+    place over the old one (whose blocks the truncation frees), and when even that fails, a
+    record of the essentials, smaller than the running one. Returns None when the whole record
+    was written, else the SetupError of the failed atomic write, for the caller to report.
+    """
+    path = Path(run_dir) / RUN_JSON
+    try:
+        write_record(run_dir, record)
+        return None
+    except SetupError as exc:
+        failure = exc
+    full = asdict(record)
+    essentials = {k: full[k] for k in ESSENTIAL_FIELDS}
+    for data in (full, essentials):
+        try:
+            with open(path, "w", encoding="utf-8") as f:
+                f.write(json.dumps(data, default=_jsonable) + "\n")
+        except OSError:
+            continue
+        return None if data is full else failure
+    return failure
 
 
 def read_record(run_dir: Path) -> RunRecord:
@@ -104,3 +183,90 @@ def read_record(run_dir: Path) -> RunRecord:
 
 def is_run_folder(path: Path) -> bool:
     return Path(path).is_dir() and (Path(path) / RUN_JSON).is_file()
+
+
+def previous_run_files(run_dir: Path) -> list[Path]:
+    """Everything in run_dir that the contract says a run (or its analysis) wrote."""
+    run_dir = Path(run_dir)
+    found: dict[Path, None] = {}
+    for entry in RUN_FOLDER_CONTRACT:
+        for path in sorted(run_dir.glob(entry.pattern)):
+            if path.name != LOCK_NAME:
+                found[path] = None
+    return list(found)
+
+
+def clear_previous_run(run_dir: Path) -> list[Path]:
+    """Remove every file and folder of a previous run (previous_run_files) and return them."""
+    removed = previous_run_files(run_dir)
+    for path in removed:
+        try:
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink(missing_ok=True)
+        except OSError as exc:
+            raise setup_error(exc, "remove the previous run's files (--force)", path) from None
+    return removed
+
+
+def _check_output_path(out_dir: Path) -> None:
+    if out_dir.exists() and not out_dir.is_dir():
+        raise SetupError(f"the output path {out_dir} exists and is not a folder", str(out_dir),
+                         "choose another -o folder")
+
+
+def _make_folder(out_dir: Path) -> None:
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise setup_error(exc, "create the run folder", out_dir) from None
+
+
+def _refuse_or_clear(out_dir: Path, force: bool) -> None:
+    if not any(p.name != LOCK_NAME for p in out_dir.iterdir()):
+        return
+    if not force:
+        raise SetupError(f"the output folder {out_dir} is not empty", str(out_dir),
+                         "choose another -o folder, or pass --force to overwrite the previous run in it")
+    clear_previous_run(out_dir)
+
+
+@contextlib.contextmanager
+def claim_run_folder(out_dir: str | Path, force: bool) -> Iterator[Path]:
+    """Take out_dir for a run: create it, lock it against other runs (held until the block
+    ends), refuse it when it holds anything unless `force`, and then clear the previous run
+    (clear_previous_run). Every failure is a SetupError; a refusal leaves a new folder absent."""
+    out_dir = Path(out_dir)
+    _check_output_path(out_dir)
+    created = not out_dir.exists()
+    _make_folder(out_dir)
+    lock = RunFolderLock(out_dir)
+    try:
+        lock.acquire()
+        try:
+            _refuse_or_clear(out_dir, force)
+        except BaseException:
+            lock.release()
+            raise
+    except SetupError:
+        if created:
+            _remove_if_empty(out_dir)
+        raise
+    try:
+        yield out_dir
+    finally:
+        lock.release()
+
+
+def _remove_if_empty(folder: Path) -> None:
+    with contextlib.suppress(OSError):
+        folder.rmdir()
+
+
+def prepare_run_dir(out_dir: str | Path, force: bool) -> Path:
+    """Create the run folder; a non-empty one is taken only with force, and then the previous
+    run's files (RUN_FOLDER_CONTRACT) are removed, so stale frames cannot mix in. No lock is
+    kept: for writing a deck; a run takes the folder with claim_run_folder."""
+    with claim_run_folder(out_dir, force) as folder:
+        return folder

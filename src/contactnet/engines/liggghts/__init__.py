@@ -1,7 +1,10 @@
 """The LIGGGHTS engine: deck rendering (deck.py; the templates stay in the top-level
 liggghts_templates/ and are installed into the wheel), meshes for insertion faces (meshes.py),
-and the runner that launches the binary and watches it (runner.py)."""
+the binary and its version (binary.py), the reading of its output (log_scan.py), and the
+engine that launches and watches it (runner.py)."""
 
-from contactnet.engines.liggghts.runner import INSTALL_HINT, find_liggghts, require_liggghts, run
+from contactnet.engines.liggghts.binary import INSTALL_HINT, find_liggghts, liggghts_version, require_liggghts
+from contactnet.engines.liggghts.runner import LiggghtsEngine, liggghts_command, run
 
-__all__ = ["INSTALL_HINT", "find_liggghts", "require_liggghts", "run"]
+__all__ = ["INSTALL_HINT", "LiggghtsEngine", "find_liggghts", "liggghts_command", "liggghts_version",
+           "require_liggghts", "run"]

@@ -8,7 +8,7 @@ so the analysis cannot tell the two apart. Entry point: `run(case, params, out_d
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,9 +17,10 @@ from contactnet import __version__
 from contactnet.case import Case
 from contactnet.io.frames import AtomFrame
 from contactnet.physics.parameters import CaseParameters, output_every_steps
-from contactnet.engines.fingerprint import run_fingerprint
+from contactnet.engines.base import Engine, Outcome, RunContext
+from contactnet.engines.lifecycle import execute_run
 from contactnet.engines.progress import RunProgress, estimated_steps
-from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic, write_record
+from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic
 from contactnet.engines.minidem.initial_state import OVERLAP_LIMIT_FRACTION, initial_state
 from contactnet.engines.minidem.insertion import Inserter
 from contactnet.engines.minidem.output import LOG_NAME, RunLog, write_frame
@@ -27,7 +28,7 @@ from contactnet.engines.minidem.scene import Scene, refuse_unsupported, scene_fr
 from contactnet.engines.minidem.simulation import Simulation
 from contactnet.engines.minidem.state import State
 
-__all__ = ["run", "Scene", "Simulation", "State", "scene_from_case", "refuse_unsupported",
+__all__ = ["run", "MiniDemEngine", "simulate", "Scene", "Simulation", "State", "scene_from_case", "refuse_unsupported",
            "OVERLAP_LIMIT_FRACTION", "SCENE_JSON"]
 
 SCENE_JSON = "scene.json"
@@ -46,54 +47,92 @@ def _settled(state: State, case: Case, all_inserted: bool) -> tuple[bool, float]
     return ok, ke
 
 
-def run(case: Case, params: CaseParameters, out_dir: str | Path,
-        initial: str | Path | AtomFrame | None = None, progress: bool = True) -> RunRecord:
-    """Run a case to a settled packing (or max_time) and leave a run folder in `out_dir`.
+class MiniDemEngine(Engine):
+    """The mini DEM as an Engine: refuse what it does not implement, write scene.json, run the
+    time loop (simulate), and read the final state into the record."""
 
-    Features the engine does not implement are refused before anything runs. With `initial`
-    (an atoms dump path or an AtomFrame) those particles replace the filling, after checks
-    for NaN, spheres outside the container and overlaps beyond OVERLAP_LIMIT_FRACTION.
-    Frames are written every output.every seconds of simulated time and always at the end.
-    """
-    scene = scene_from_case(case, params)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    state = State.empty()
-    inserter: Inserter | None = None
-    if initial is not None:
-        state = initial_state(initial, case, params.geometry)
-    else:
-        inserter = Inserter(case, params)
+    name = "minidem"
+    log_name = LOG_NAME
+
+    def check(self, case: Case, params: CaseParameters, np: int) -> None:
+        refuse_unsupported(case)
+
+    def describe(self, run: RunContext) -> None:
+        initial, record = run.initial, run.record
+        record.engine_version = __version__
+        record.command = (["contactnet.engines.minidem.run", str(run.case.source or run.case.name)]
+                          + (["--initial", str(initial)] if initial is not None and not isinstance(initial, AtomFrame)
+                             else []))
+        record.pairs_pattern = PAIRS_PATTERN if "pairs" in run.case.output.dumps else None
+        record.pair_keywords, record.atom_columns = list(PAIR_KEYWORDS), list(ATOM_COLUMNS)
+        record.extra = {"log": LOG_NAME, "scene": SCENE_JSON, "initial": None if initial is None else str(initial)
+                        if not isinstance(initial, AtomFrame) else "<AtomFrame>"}
+
+    def write_input(self, run: RunContext) -> None:
+        case, params = run.case, run.params
+        scene = scene_from_case(case, params)
+        state = State.empty()
+        inserter: Inserter | None = None
+        if run.initial is not None:
+            state = initial_state(run.initial, case, params.geometry)
+        else:
+            inserter = Inserter(case, params)
+        run.record.particles_requested = state.n if inserter is None else case.particles.count
+        write_json_atomic(run.folder / SCENE_JSON, scene.describe())
+        run.state.update(scene=scene, initial_state=state, inserter=inserter)
+
+    def execute(self, run: RunContext) -> None:
+        run.state["result"] = simulate(run.case, run.params, run.folder, run.state["scene"],
+                                       run.state["initial_state"], run.state["inserter"],
+                                       run.record.particles_requested or 0, run.progress)
+
+    def read_results(self, run: RunContext) -> Outcome:
+        result: SimulationResult = run.state["result"]
+        s, case, inserter = result.sim.state, run.case, run.state["inserter"]
+        record = run.record
+        record.exit_code, record.engine_time, record.steps = 0, result.engine_time, s.step
+        record.simulated_time, record.particles_inserted, record.particles_final = s.time, s.n, s.n
+        record.max_speed, record.kinetic_energy = s.max_speed(), result.kinetic_energy
+        record.extra.update(neighbor_builds=result.sim.neighbors.builds,
+                            insertion_shortfall=0 if inserter is None else inserter.requested - inserter.inserted)
+        if result.status == "settled":
+            return Outcome("settled", f"settled after {s.time:.4g} s")
+        return Outcome("time_limit", f"max_time {case.numerics.max_time} s reached before settling")
+
+
+@dataclass
+class SimulationResult:
+    """The end of the time loop: how it ended, the simulation, its final KE per particle, its seconds."""
+
+    status: str
+    sim: Simulation
+    kinetic_energy: float
+    engine_time: float
+
+
+def simulate(case: Case, params: CaseParameters, out: Path, scene: Scene, state: State,
+             inserter: Inserter | None, requested: int, progress: bool = True) -> SimulationResult:
+    """The mini DEM's time loop: insert, step, write frames every output.every seconds of
+    simulated time (and always at the end), check the settling criterion, log and show progress."""
+    with RunLog(out / LOG_NAME) as log:
+        log.header([f"# contactnet mini DEM {__version__}: case {case.name}, seed {case.seed}",
+                    f"# dt = {scene.dt:.6g} s, terms: {', '.join(scene.term_names())}, "
+                    f"tangential: {'history' if scene.friction else 'off'}",
+                    f"# max_steps = {params.max_steps}, check every {params.check_every_steps} steps"])
+        return _time_loop(case, params, out, scene, state, inserter, requested, progress, log)
+
+
+def _time_loop(case: Case, params: CaseParameters, out: Path, scene: Scene, state: State,
+               inserter: Inserter | None, requested: int, progress: bool, log: RunLog) -> SimulationResult:
     dumps = case.output.dumps
-    record = RunRecord(
-        case_name=case.name, case_file=str(case.source) if case.source else None, case_text=case.text,
-        engine="minidem", engine_version=__version__,
-        command=["contactnet.engines.minidem.run", str(case.source or case.name)]
-        + (["--initial", str(initial)] if initial is not None and not isinstance(initial, AtomFrame) else []),
-        seed=case.seed, parameters=params.to_dict(),
-        pairs_pattern=PAIRS_PATTERN if "pairs" in dumps else None,
-        pair_keywords=list(PAIR_KEYWORDS), atom_columns=list(ATOM_COLUMNS),
-        particles_requested=state.n if inserter is None else case.particles.count,
-        extra={"log": LOG_NAME, "scene": SCENE_JSON, "initial": None if initial is None else str(initial)
-               if not isinstance(initial, AtomFrame) else "<AtomFrame>"},
-        fingerprint=run_fingerprint(case, "minidem", initial=initial).to_json(),
-    )
-    write_json_atomic(out / SCENE_JSON, scene.describe())
-    write_record(out, record)
     box = np.array(params.geometry.box, dtype=float)
-    log = RunLog(out / LOG_NAME)
-    log.header([f"# contactnet mini DEM {__version__}: case {case.name}, seed {case.seed}",
-                f"# dt = {scene.dt:.6g} s, terms: {', '.join(scene.term_names())}, "
-                f"tangential: {'history' if scene.friction else 'off'}",
-                f"# max_steps = {params.max_steps}, check every {params.check_every_steps} steps"])
-
     sim = Simulation(scene, state)
     every = output_every_steps(case, params)
     check = params.check_every_steps
     started = time.perf_counter()
     status, ke = "time_limit", 0.0
     last_written = -1
-    bar = RunProgress(estimated_steps(case, params), record.particles_requested, f"minidem {case.name}",
+    bar = RunProgress(estimated_steps(case, params), requested, f"minidem {case.name}",
                       enabled=progress)
     try:
         if inserter is not None:
@@ -121,11 +160,6 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
                 if settled:
                     status = "settled"
                     break
-    except BaseException as exc:
-        record = replace(record, status="failed", message=f"{type(exc).__name__}: {exc}",
-                         wall_time=time.perf_counter() - started)
-        write_record(out, record)
-        raise
     finally:
         bar.close()
     s = sim.state
@@ -135,15 +169,17 @@ def run(case: Case, params: CaseParameters, out_dir: str | Path,
     engine_time = time.perf_counter() - started
     log.line(f"# {status} at step {s.step} (t = {s.time:.6g} s), {s.n} particles, "
              f"{engine_time:.3f} s, {s.n * s.step / max(engine_time, 1e-9):.4g} atom-steps/s")
-    log.close()
-    record = replace(
-        record, status=status, exit_code=0, wall_time=engine_time, engine_time=engine_time, steps=s.step,
-        simulated_time=s.time, particles_inserted=s.n, particles_final=s.n, max_speed=s.max_speed(),
-        kinetic_energy=ke,
-        message=(f"settled after {s.time:.4g} s" if status == "settled" else
-                 f"max_time {case.numerics.max_time} s reached before settling"),
-        extra={**record.extra, "neighbor_builds": sim.neighbors.builds,
-               "insertion_shortfall": 0 if inserter is None else inserter.requested - inserter.inserted},
-    )
-    write_record(out, record)
-    return record
+    return SimulationResult(status, sim, ke, engine_time)
+
+
+def run(case: Case, params: CaseParameters, out_dir: str | Path,
+        initial: str | Path | AtomFrame | None = None, progress: bool = True, force: bool = False) -> RunRecord:
+    """Run a case to a settled packing (or max_time) and leave a run folder in `out_dir`,
+    through the shared life cycle (engines.lifecycle).
+
+    Features the engine does not implement are refused before anything runs. With `initial`
+    (an atoms dump path or an AtomFrame) those particles replace the filling, after checks
+    for NaN, spheres outside the container and overlaps beyond OVERLAP_LIMIT_FRACTION.
+    Frames are written every output.every seconds of simulated time and always at the end.
+    """
+    return execute_run(MiniDemEngine(), case, params, out_dir, initial=initial, force=force, progress=progress)

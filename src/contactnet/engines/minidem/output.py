@@ -74,3 +74,9 @@ class RunLog:
 
     def close(self) -> None:
         self._file.close()
+
+    def __enter__(self) -> "RunLog":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

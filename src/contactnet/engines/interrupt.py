@@ -1,0 +1,64 @@
+"""Signals that end a run: Ctrl-C (SIGINT), SIGTERM and SIGHUP all become one exception,
+`Interrupted`, so that every exit path records the run as interrupted and stops its engine.
+
+`Interrupted` is a KeyboardInterrupt, so code that stops on Ctrl-C (a study's loop, a worker
+pool) stops on SIGTERM and SIGHUP in the same way instead of treating them as a failed point.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import threading
+from typing import Iterator
+
+HANDLED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def signal_name(signum: int) -> str:
+    """'SIGTERM' for 15; 'signal N' for a number Python does not name."""
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+class Interrupted(KeyboardInterrupt):
+    """The process was asked to stop by a signal (`signum`); `where` is the run folder whose
+    run was stopped, once known."""
+
+    def __init__(self, signum: int = signal.SIGINT, where: str | None = None):
+        self.signum = signum
+        self.where = where
+        super().__init__(self.describe())
+
+    def describe(self) -> str:
+        label = "Ctrl-C (SIGINT)" if self.signum == signal.SIGINT else signal_name(self.signum)
+        return f"interrupted by {label}"
+
+
+@contextlib.contextmanager
+def signals_interrupt() -> Iterator[None]:
+    """Within the block, SIGINT, SIGTERM and SIGHUP raise Interrupted in the main thread. Only
+    the first raises: later ones arrive while the run is being stopped and recorded, and must
+    not cut that short (the engine's process group would be left running). Outside the main
+    thread (where Python cannot install handlers) the block runs unchanged."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    raised = False
+
+    def handler(signum, frame):
+        nonlocal raised
+        if raised:
+            return
+        raised = True
+        raise Interrupted(signum)
+
+    # a signal ignored on purpose (nohup's SIGHUP) stays ignored
+    previous = {s: signal.signal(s, handler) for s in HANDLED_SIGNALS if signal.getsignal(s) is not signal.SIG_IGN}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)

@@ -1,0 +1,117 @@
+"""Reading LIGGGHTS's output line by line: its version, the deck command being run, every
+ERROR, lost atoms, the CONTACTNET_* markers of settle.j2, and mpirun's report of a rank killed
+by a signal."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+from contactnet.engines.liggghts.binary import VERSION_LINE
+
+_LOOP = re.compile(r"^Loop time of (\S+) on")
+_ERROR = re.compile(r"^ERROR(?: on proc \d+)?: (.*?)(?: \(\S+:\d+\))?\s*$")
+# thermo_modify lost warn (output.j2): "WARNING: Lost atoms: original 300 current 291 (../thermo.cpp:...)"
+_LOST = re.compile(r"^WARNING: Lost atoms: original (\d+) current (\d+)")
+# mpirun: "mpirun noticed that process rank 0 with PID 0 on node vm exited on signal 9 (Killed)."
+_RANK_SIGNAL = re.compile(r"exited on signal (\d+)")
+# written by settle.j2: CONTACTNET_<KIND> step S atoms N inserted I vmax V ke_per_particle K
+_MARKER = re.compile(r"^CONTACTNET_(PROGRESS|SETTLED|TIME_LIMIT) step (\d+) atoms (\d+) inserted (\S+) "
+                     r"vmax (\S+) ke_per_particle (\S+)")
+MAX_WARNINGS = 20
+
+
+def deck_line_numbers(text: str) -> dict[str, int]:
+    """Map each command of a deck (continuation lines joined, as LIGGGHTS echoes them) to the
+    line it starts on; a command that occurs twice keeps its first line."""
+    out: dict[str, int] = {}
+    pending, start = "", 0
+    for number, raw in enumerate(text.splitlines(), start=1):
+        if not pending:
+            start = number
+        line = raw.rstrip()
+        if line.endswith("&"):
+            pending += line[:-1]
+            continue
+        command = (pending + line).strip()
+        pending = ""
+        if command and not command.startswith("#"):
+            out.setdefault(command, start)
+    return out
+
+
+@dataclass
+class LogScan:
+    """What the runner learns from LIGGGHTS's output, line by line."""
+
+    commands: dict[str, int]
+    version: str = "unknown"
+    loop_time: float = 0.0
+    last_command: tuple[int, str] | None = None
+    errors: list[str] = field(default_factory=list)      # every distinct ERROR message, in order
+    error_command: tuple[int, str] | None = None          # the deck command running at the first one
+    outcome: str | None = None            # "settled" | "time_limit" once the loop has ended
+    step: int = 0
+    atoms: int = 0
+    inserted: int = 0
+    max_speed: float | None = None
+    ke_per_particle: float | None = None
+    lost: tuple[int, int] | None = None   # (atoms before, atoms after) of the last "Lost atoms" warning
+    rank_signal: int | None = None        # the signal that killed an MPI rank, as mpirun reports it
+    done: bool = False
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def error(self) -> str | None:
+        """The first ERROR message, or None."""
+        return self.errors[0] if self.errors else None
+
+    def feed(self, line: str) -> bool:
+        """Take one output line; True when it moved the progress (a marker line)."""
+        text = line.strip()
+        if text in self.commands:
+            self.last_command = (self.commands[text], text)
+            return False
+        if m := _MARKER.match(text):
+            kind, step, atoms, inserted, vmax, ke = m.groups()
+            self.step, self.atoms, self.inserted = int(step), int(atoms), int(float(inserted))
+            self.max_speed, self.ke_per_particle = float(vmax), float(ke)
+            if kind != "PROGRESS":
+                self.outcome = "settled" if kind == "SETTLED" else "time_limit"
+            return True
+        if text == "CONTACTNET_DONE":
+            self.done = True
+        elif m := _LOOP.match(text):
+            self.loop_time += float(m.group(1))
+        elif m := _ERROR.match(text):
+            self._error(m.group(1))
+        elif m := _LOST.match(text):
+            self.lost = (int(m.group(1)), int(m.group(2)))
+            self._warning(text)
+        elif text.startswith("WARNING"):
+            self._warning(text)
+        elif m := _RANK_SIGNAL.search(text):
+            self.rank_signal = int(m.group(1))
+        elif self.version == "unknown" and (m := VERSION_LINE.match(text)):
+            self.version = m.group(1)
+        return False
+
+    def _error(self, message: str) -> None:
+        if not self.errors:
+            self.error_command = self.last_command
+        if message not in self.errors:
+            self.errors.append(message)
+
+    def _warning(self, text: str) -> None:
+        if len(self.warnings) < MAX_WARNINGS and text not in self.warnings:
+            self.warnings.append(text)
+
+    def particles_lost(self) -> tuple[int, int] | None:
+        """(particles that were in, particles left) when the run lost any: from the last
+        progress marker, or from LIGGGHTS's "Lost atoms" warning when the loss came between
+        markers (a run whose every particle left dies before its next marker)."""
+        if self.inserted and self.atoms < self.inserted:
+            return self.inserted, self.atoms
+        if self.lost is not None and self.lost[1] < self.lost[0]:
+            return self.lost
+        return None
