@@ -18,6 +18,10 @@ _RANK_SIGNAL = re.compile(r"exited on signal (\d+)")
 # written by settle.j2: CONTACTNET_<KIND> step S atoms N inserted I vmax V ke_per_particle K
 _MARKER = re.compile(r"^CONTACTNET_(PROGRESS|SETTLED|TIME_LIMIT) step (\d+) atoms (\d+) inserted (\S+) "
                      r"vmax (\S+) ke_per_particle (\S+)")
+# the thermo header of output.j2 (thermo_style custom step atoms ...), then rows of numbers
+_THERMO_HEADER = re.compile(r"^Step\s+Atoms\b")
+# LIGGGHTS's error when a run goes on with no atom left (properties.cpp: the largest type of no atoms is 0)
+NO_ATOMS_LEFT_ERROR = "Atom types must start from 1"
 MAX_WARNINGS = 20
 
 
@@ -58,6 +62,8 @@ class LogScan:
     ke_per_particle: float | None = None
     lost: tuple[int, int] | None = None   # (atoms before, atoms after) of the last "Lost atoms" warning
     rank_signal: int | None = None        # the signal that killed an MPI rank, as mpirun reports it
+    most_atoms: int = 0                   # the largest atom count a thermo row or marker showed
+    in_thermo: bool = False
     done: bool = False
     warnings: list[str] = field(default_factory=list)
 
@@ -72,9 +78,12 @@ class LogScan:
         if text in self.commands:
             self.last_command = (self.commands[text], text)
             return False
+        if self.in_thermo and self._thermo_row(text):
+            return False
         if m := _MARKER.match(text):
             kind, step, atoms, inserted, vmax, ke = m.groups()
             self.step, self.atoms, self.inserted = int(step), int(atoms), int(float(inserted))
+            self.most_atoms = max(self.most_atoms, self.atoms)
             self.max_speed, self.ke_per_particle = float(vmax), float(ke)
             if kind != "PROGRESS":
                 self.outcome = "settled" if kind == "SETTLED" else "time_limit"
@@ -90,11 +99,25 @@ class LogScan:
             self._warning(text)
         elif text.startswith("WARNING"):
             self._warning(text)
+        elif _THERMO_HEADER.match(text):
+            self.in_thermo = True
         elif m := _RANK_SIGNAL.search(text):
             self.rank_signal = int(m.group(1))
         elif self.version == "unknown" and (m := VERSION_LINE.match(text)):
             self.version = m.group(1)
         return False
+
+    def _thermo_row(self, text: str) -> bool:
+        """Take a thermo row (step atoms ...); False, ending the table, for any other line."""
+        fields = text.split()
+        try:
+            atoms = int(float(fields[1]))
+            int(fields[0])
+        except (IndexError, ValueError):
+            self.in_thermo = False
+            return False
+        self.most_atoms = max(self.most_atoms, atoms)
+        return True
 
     def _error(self, message: str) -> None:
         if not self.errors:
@@ -106,10 +129,14 @@ class LogScan:
         if len(self.warnings) < MAX_WARNINGS and text not in self.warnings:
             self.warnings.append(text)
 
-    def particles_lost(self) -> tuple[int, int] | None:
+    def particles_lost(self, requested: int = 0) -> tuple[int, int] | None:
         """(particles that were in, particles left) when the run lost any: from the last
-        progress marker, or from LIGGGHTS's "Lost atoms" warning when the loss came between
-        markers (a run whose every particle left dies before its next marker)."""
+        progress marker, from LIGGGHTS's "Lost atoms" warning when the loss came between
+        markers, or from the error LIGGGHTS stops with once no atom is left, which comes
+        before any marker or warning could tell (then all were lost, `requested` if no count
+        was seen)."""
+        if self.error is not None and self.error.startswith(NO_ATOMS_LEFT_ERROR):
+            return max(self.most_atoms, self.inserted) or requested, 0
         if self.inserted and self.atoms < self.inserted:
             return self.inserted, self.atoms
         if self.lost is not None and self.lost[1] < self.lost[0]:

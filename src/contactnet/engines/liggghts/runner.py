@@ -129,7 +129,8 @@ def _record_scan(record: RunRecord, scan: LogScan, params: CaseParameters) -> No
     record.engine_time = scan.loop_time
     record.steps = scan.step
     record.simulated_time = scan.step * params.timestep
-    record.particles_inserted = scan.inserted
+    # a run that lost every particle dies before its next marker: the thermo rows saw them
+    record.particles_inserted = max(scan.inserted, scan.most_atoms)
     record.particles_final = scan.atoms
     record.max_speed = scan.max_speed
     if scan.ke_per_particle is not None:
@@ -160,8 +161,8 @@ def _crashed(scan: LogScan, exit_code: int | None, log: Path) -> RunError | None
                     "set; otherwise lower numerics.timestep_rayleigh_fraction")
 
 
-def _lost(scan: LogScan, log: Path, detail: str | None = None) -> RunError | None:
-    lost = scan.particles_lost()
+def _lost(scan: LogScan, log: Path, requested: int, detail: str | None = None) -> RunError | None:
+    lost = scan.particles_lost(requested)
     if lost is None:
         return None
     before, after = lost
@@ -198,7 +199,7 @@ def outcome_problem(case: Case, scan: LogScan, exit_code: int | None, requested:
         killed = _killed(scan, exit_code, log)
         if killed is not None:
             return killed
-        lost = _lost(scan, log, f"  LIGGGHTS then stopped: {scan.error}" if scan.error else None)
+        lost = _lost(scan, log, requested, f"  LIGGGHTS then stopped: {scan.error}" if scan.error else None)
         if lost is not None:
             return lost
         if scan.error is not None:
@@ -211,7 +212,7 @@ def outcome_problem(case: Case, scan: LogScan, exit_code: int | None, requested:
             "the insertion region is too crowded: lower filling.rate, raise filling.initial_speed or "
             "enlarge the region (fill/drop height); or raise numerics.max_time if insertion was cut short",
             "\n".join(scan.warnings[:5]) or None)
-    lost = _lost(scan, log)
+    lost = _lost(scan, log, requested)
     if lost is not None:
         return lost
     for kind in ("atoms", "pairs"):
