@@ -94,7 +94,8 @@ class LiggghtsEngine(Engine):
         bar = RunProgress(estimated_steps(run.case, run.params), rendered.particles, f"liggghts {run.case.name}",
                           enabled=run.progress)
         try:
-            with open(log_path, "w", encoding="utf-8") as log:
+            # line-buffered: the log can be followed (tail -f) while LIGGGHTS runs
+            with open(log_path, "w", encoding="utf-8", buffering=1) as log:
                 run.record.exit_code = run_streaming(run.record.command, run.folder,
                                                      lambda line: _take_line(line, log, scan, bar),
                                                      f"LIGGGHTS ({run.record.command[0]})")
