@@ -10,6 +10,7 @@ import sys
 
 from contactnet.case import load_case
 from contactnet.engines import ENGINES, run_case
+from contactnet.engines.launch import LAUNCHERS
 from contactnet.commands import at_least
 
 
@@ -17,6 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
     parser.add_argument("-o", "--output", metavar="DIR", required=True, help="the run folder")
     parser.add_argument("--np", type=at_least(1), default=1, metavar="N", help="MPI processes for LIGGGHTS (default 1)")
+    parser.add_argument("--launcher", choices=sorted(LAUNCHERS), default=None,
+                        help="how LIGGGHTS is started on --np processes: mpirun (default for np > 1) or srun "
+                             "(inside a Slurm allocation)")
     parser.add_argument("--engine", choices=ENGINES, default="auto",
                         help="liggghts, minidem, or auto: LIGGGHTS when installed (default)")
     parser.add_argument("--initial", metavar="FILE", default=None,
@@ -28,8 +32,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
+    profile = LAUNCHERS[args.launcher]() if args.launcher else None
     record = run_case(case, args.output, engine=args.engine, np=args.np, initial=args.initial,
-                      force=args.force, progress=not args.no_progress)
+                      force=args.force, progress=not args.no_progress, profile=profile)
     print(f"{record.engine} {record.engine_version}: {record.status} after {record.steps} steps "
           f"({record.simulated_time:.4g} s simulated, {record.wall_time:.1f} s wall), "
           f"{record.particles_final} particles, max speed {record.max_speed:.3g} m/s -> {args.output}")

@@ -106,6 +106,10 @@ class Srun:
         _find(self.executable, np, "run inside a Slurm allocation, or use the mpirun profile")
 
 
+# the profiles `contactnet run --launcher NAME` offers
+LAUNCHERS: dict[str, type] = {"mpirun": Mpirun, "srun": Srun}
+
+
 def default_profile(np: int) -> LaunchProfile:
     """Serial for one process, mpirun for more: what `contactnet run --np N` has always done."""
     return Serial() if np <= 1 else Mpirun()

@@ -11,6 +11,7 @@ is a SetupError.
 
 from __future__ import annotations
 
+import os
 import signal
 from pathlib import Path
 from typing import TextIO
@@ -107,6 +108,7 @@ class LiggghtsEngine(Engine):
     def read_results(self, run: RunContext) -> Outcome:
         scan: LogScan = run.state["scan"]
         _record_scan(run.record, scan, run.params)
+        refuse_full_disk(run.folder)
         problem = outcome_problem(run.case, scan, run.record.exit_code, run.record.particles_requested or 0,
                                   run.state["rendered"].path, run.folder / LOG_NAME, run.folder)
         if problem is not None:
@@ -140,6 +142,21 @@ def _record_scan(record: RunRecord, scan: LogScan, params: CaseParameters) -> No
     record.extra["warnings"] = scan.warnings
     if len(scan.errors) > 1:
         record.extra["errors"] = scan.errors
+
+
+def refuse_full_disk(folder: Path) -> None:
+    """A SetupError when the run folder's disk has no block left for this user: LIGGGHTS does
+    not check its writes, so a disk that filled up during the run leaves truncated dumps that
+    look finished. (Root may write into the blocks reserved for it; others may not.)"""
+    try:
+        fs = os.statvfs(folder)
+    except OSError:
+        return
+    free = fs.f_bfree if os.geteuid() == 0 else fs.f_bavail
+    if free == 0:
+        raise SetupError("the disk filled up during the run: LIGGGHTS's dumps may be truncated", str(folder),
+                         f"free space on the disk that holds {folder} (or choose an -o folder on another disk), "
+                         "then run again with --force")
 
 
 def _killed(scan: LogScan, exit_code: int | None, log: Path) -> KilledError | None:
