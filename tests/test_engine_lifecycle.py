@@ -192,3 +192,27 @@ def test_the_cli_takes_another_launcher(tmp_path, monkeypatch, capsys):
                      "--np", "2", "--launcher", "srun"]) == 2
     err = capsys.readouterr().err
     assert "--np 2 needs srun, which was not found" in err and "Slurm" in err and not out.exists()
+
+
+def test_signals_become_interrupted_once_per_grace(monkeypatch):
+    import signal as sig
+
+    from contactnet.engines import interrupt
+
+    with interrupt.signals_interrupt():
+        with pytest.raises(Interrupted) as info:
+            os.kill(os.getpid(), sig.SIGTERM)
+            for _ in range(1000):       # the handler runs between bytecodes
+                pass
+        assert info.value.signum == sig.SIGTERM
+        os.kill(os.getpid(), sig.SIGHUP)      # within the grace: ignored, the clean-up goes on
+        for _ in range(1000):
+            pass
+        monkeypatch.setattr(interrupt, "CLEANUP_GRACE", 0.0)
+        with pytest.raises(Interrupted) as info:
+            os.kill(os.getpid(), sig.SIGHUP)
+            for _ in range(1000):
+                pass
+        assert info.value.signum == sig.SIGHUP
+    # outside the block the previous handlers are back
+    assert sig.getsignal(sig.SIGTERM) == sig.SIG_DFL

@@ -35,6 +35,15 @@ def test_smoke_case_settles_in_its_container(tmp_path, path):
     assert saved.particles_requested == saved.particles_inserted == saved.particles_final == case.particles.count
     assert saved.steps > 0 and saved.simulated_time == pytest.approx(saved.steps * params.timestep)
     assert saved.parameters["timestep"] == params.timestep and saved.case_text == case.text
+    # the fingerprint names the version LIGGGHTS printed (the same the binary gives when asked),
+    # the templates and the case, so the run is reusable for this case and no other engine
+    from contactnet.case.fingerprint import case_hash
+    from contactnet.engines.fingerprint import reuse_verdict, templates_hash
+    from contactnet.engines.liggghts import liggghts_version
+    assert saved.fingerprint["engine_version"] == saved.engine_version == liggghts_version()
+    assert saved.fingerprint["templates_hash"] == templates_hash() and saved.fingerprint["case_hash"] == case_hash(case)
+    assert reuse_verdict(run, case, "liggghts", 1) == (True, [])
+    assert reuse_verdict(run, case, "minidem", 1) == (False, ["engine liggghts → minidem"])
 
     atoms = read_atoms(run / "post/atoms_*.dump")
     assert atoms.timestep == saved.steps and atoms.n == case.particles.count

@@ -109,3 +109,24 @@ def test_liggghts_fingerprints_name_templates_np_and_initial(tmp_path, monkeypat
     other = run_fingerprint(case, "liggghts", 1, engine_version="LIGGGHTS-PUBLIC 3.8.0")
     assert base.differences(other) == [f"deck templates {base.templates_hash} → {other.templates_hash}"]
     assert RunFingerprint.from_json(json.loads(json.dumps(other.to_json()))) == other
+
+
+def test_the_liggghts_version_is_asked_of_the_binary(tmp_path, monkeypatch):
+    from contactnet.engines.liggghts import binary
+
+    fake = tmp_path / "liggghts"
+    fake.write_text("#!/bin/sh\necho 'LIGGGHTS (Version LIGGGHTS-PUBLIC 9.9.9, compiled 2030)'\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("CONTACTNET_LIGGGHTS", str(fake))
+    assert binary.liggghts_version() == "LIGGGHTS-PUBLIC 9.9.9"
+    fp = run_fingerprint(_small(), "liggghts", 1)
+    assert fp.engine_version == "LIGGGHTS-PUBLIC 9.9.9"
+    # a binary that does not answer is given up on, with its children, after the probe's timeout
+    import time
+    hang = tmp_path / "hang"
+    hang.write_text("#!/bin/sh\nsleep 60\n")
+    hang.chmod(0o755)
+    monkeypatch.setattr(binary, "VERSION_PROBE_TIMEOUT", 0.5)
+    started = time.monotonic()
+    assert binary.liggghts_version(str(hang)) is None
+    assert time.monotonic() - started < 5        # not the 60 s of the sleeping child

@@ -127,3 +127,33 @@ def test_a_run_record_is_final_after_every_engine_run(tmp_path):
     data = json.loads((tmp_path / "run" / "run.json").read_text())
     assert data["status"] == record.status == "settled"
     assert data["wall_time"] > 0 and data["fingerprint"]["engine"] == "minidem"
+
+
+@pytest.mark.parametrize("content, message", [
+    ("[1, 2]", "does not hold a run record"),
+    ('{"case_name": "x"}', "lacks the key 'case_text'"),
+    ("{broken", "cannot read run.json"),
+    (b"\xff\xfe\x00", "cannot read run.json"),
+])
+def test_a_malformed_run_json_is_a_user_error(tmp_path, content, message):
+    from contactnet.engines.run_folder import read_record
+    from contactnet.errors import ContactnetError
+
+    path = tmp_path / "run.json"
+    path.write_bytes(content if isinstance(content, bytes) else content.encode())
+    with pytest.raises(ContactnetError, match=message):
+        read_record(tmp_path)
+
+
+def test_a_run_json_field_of_the_wrong_type_is_named(tmp_path):
+    from contactnet.engines.run_folder import RunRecord, read_record, write_record
+    from contactnet.errors import ContactnetError
+
+    write_record(tmp_path, RunRecord("c", None, "text", "minidem", "0.1", ["x"], 1, {}))
+    assert read_record(tmp_path).case_name == "c"
+    data = json.loads((tmp_path / "run.json").read_text())
+    for key, bad in (("command", "liggghts -in in.deck"), ("seed", True), ("pairs_pattern", 3)):
+        (tmp_path / "run.json").write_text(json.dumps({**data, key: bad}))
+        with pytest.raises(ContactnetError) as info:
+            read_record(tmp_path)
+        assert f"'{key}'" in info.value.what and f"key '{key}'" in info.value.where

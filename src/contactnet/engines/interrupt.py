@@ -10,9 +10,13 @@ from __future__ import annotations
 import contextlib
 import signal
 import threading
+import time
 from typing import Iterator
 
 HANDLED_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+# seconds after an interruption in which further signals are ignored: the run is being stopped
+# and recorded (killing the engine's tree takes milliseconds, writing run.json less)
+CLEANUP_GRACE = 3.0
 
 
 def signal_name(signum: int) -> str:
@@ -39,20 +43,22 @@ class Interrupted(KeyboardInterrupt):
 
 @contextlib.contextmanager
 def signals_interrupt() -> Iterator[None]:
-    """Within the block, SIGINT, SIGTERM and SIGHUP raise Interrupted in the main thread. Only
-    the first raises: later ones arrive while the run is being stopped and recorded, and must
-    not cut that short (the engine's process group would be left running). Outside the main
-    thread (where Python cannot install handlers) the block runs unchanged."""
+    """Within the block, SIGINT, SIGTERM and SIGHUP raise Interrupted in the main thread.
+    Signals within CLEANUP_GRACE seconds of the last one raised are ignored: they arrive while
+    the run is being stopped and recorded, and must not cut that short (the engine's process
+    tree would be left running); a later one raises again. Outside the main thread (where
+    Python cannot install handlers) the block runs unchanged."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    raised = False
+    last: float | None = None
 
     def handler(signum, frame):
-        nonlocal raised
-        if raised:
+        nonlocal last
+        now = time.monotonic()
+        if last is not None and now - last < CLEANUP_GRACE:
             return
-        raised = True
+        last = now
         raise Interrupted(signum)
 
     # a signal ignored on purpose (nohup's SIGHUP) stays ignored

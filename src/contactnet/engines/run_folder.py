@@ -28,7 +28,7 @@ from typing import Any, Iterator
 from contactnet.atomic import write_text_atomic
 from contactnet.engines.faults import setup_error
 from contactnet.engines.lock import LOCK_NAME, RunFolderLock
-from contactnet.errors import ContactnetError, SetupError
+from contactnet.errors import ContactnetError, SetupError, locate
 
 RUN_JSON = "run.json"
 POST_DIR = "post"
@@ -174,10 +174,34 @@ def read_record(run_dir: Path) -> RunRecord:
     except FileNotFoundError:
         raise ContactnetError(f"no {RUN_JSON} in {run_dir}", str(path),
                               "give the dump files directly, or run the case with contactnet run") from None
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ContactnetError(f"cannot read {RUN_JSON}: {exc}", str(path),
                               "the run may have been interrupted; rerun it with --force") from None
-    known = {f for f in RunRecord.__dataclass_fields__}
+    return record_from_json(data, path)
+
+
+# fields a run.json must have, and the JSON types each may take (None where the field allows it)
+_REQUIRED = {"case_name": (str,), "case_text": (str,), "engine": (str,), "engine_version": (str,),
+             "command": (list,), "seed": (int,), "parameters": (dict,)}
+_TYPED = {"atoms_pattern": (str,), "pairs_pattern": (str, type(None)), "pair_keywords": (list,),
+          "atom_columns": (list,), "status": (str,), "extra": (dict,), "fingerprint": (dict, type(None))}
+
+
+def record_from_json(data: Any, path: Path) -> RunRecord:
+    """A RunRecord from run.json's content; a record that is not an object, lacks a field the
+    analysis needs or has one of the wrong type is a ContactnetError naming the key."""
+    fix = "rerun the case with --force (run.json is written by contactnet run, not by hand)"
+    if not isinstance(data, dict):
+        raise ContactnetError(f"{RUN_JSON} does not hold a run record (a JSON object)", str(path), fix)
+    for key, types in {**_REQUIRED, **_TYPED}.items():
+        if key not in data:
+            if key in _REQUIRED:
+                raise ContactnetError(f"{RUN_JSON} lacks the key '{key}'", locate(path, key=key), fix)
+        elif not isinstance(data[key], types) or isinstance(data[key], bool):
+            raise ContactnetError(f"{RUN_JSON} has a {type(data[key]).__name__} for '{key}', which must be "
+                                  f"{' or '.join('null' if t is type(None) else t.__name__ for t in types)}",
+                                  locate(path, key=key), fix)
+    known = set(RunRecord.__dataclass_fields__)
     return RunRecord(**{k: v for k, v in data.items() if k in known})
 
 

@@ -13,6 +13,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
+from contactnet.engines.process import stop_tree
 from contactnet.errors import SetupError
 
 BINARY_ENV = "CONTACTNET_LIGGGHTS"
@@ -52,9 +53,14 @@ def require_liggghts() -> str:
 @functools.lru_cache(maxsize=8)
 def _probe_version(binary: str, mtime_ns: int) -> str | None:
     try:
-        out = subprocess.run([binary, "-h"], capture_output=True, text=True, errors="replace",
-                             timeout=VERSION_PROBE_TIMEOUT, stdin=subprocess.DEVNULL).stdout
-    except (OSError, subprocess.TimeoutExpired):
+        proc = subprocess.Popen([binary, "-h"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                errors="replace", stdin=subprocess.DEVNULL, start_new_session=True)
+    except OSError:
+        return None
+    try:
+        out, _ = proc.communicate(timeout=VERSION_PROBE_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        stop_tree(proc)          # the whole group: a child holding the pipe would block us
         return None
     for line in out.splitlines():
         if m := VERSION_LINE.match(line.strip()):
