@@ -10,7 +10,7 @@ run that fails half-way still records its steps and particle counts.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -37,7 +37,7 @@ class RunContext:
     np: int = 1
     initial: Any = None            # a dump path, or an AtomFrame (mini DEM)
     progress: bool = True
-    state: dict[str, Any] = field(default_factory=dict)   # the engine's own working values between steps
+    work: Any = None               # the engine's own working values between its steps (its own dataclass)
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import signal
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
 
@@ -24,7 +25,7 @@ from contactnet.engines.launch import LaunchProfile, default_profile, line_buffe
 from contactnet.engines.lifecycle import execute_run
 from contactnet.engines.liggghts.binary import (BINARY_ENV, INSTALL_HINT, find_liggghts, liggghts_version,
                                                 require_liggghts)
-from contactnet.engines.liggghts.deck import render_deck
+from contactnet.engines.liggghts.deck import RenderedDeck, render_deck
 from contactnet.engines.liggghts.log_scan import LogScan, deck_line_numbers
 from contactnet.engines.process import run_streaming
 from contactnet.engines.progress import RunProgress, estimated_steps
@@ -58,6 +59,14 @@ def liggghts_command(binary: str, np: int = 1, deck: str = "in.deck",
     return (profile or default_profile(np)).command(program(binary, deck), np)
 
 
+@dataclass
+class DeckRun:
+    """A LIGGGHTS run between its steps: the deck written, and what its output has told so far."""
+
+    rendered: RenderedDeck
+    scan: LogScan
+
+
 class LiggghtsEngine(Engine):
     """LIGGGHTS as an Engine: check the binary and launcher, render the deck, run it, read its output."""
 
@@ -82,15 +91,13 @@ class LiggghtsEngine(Engine):
 
     def write_input(self, run: RunContext) -> None:
         rendered = render_deck(run.case, run.params, run.folder, initial=run.initial)
-        run.state["rendered"] = rendered
+        run.work = DeckRun(rendered, LogScan(deck_line_numbers(rendered.text)))
         run.record.particles_requested = rendered.particles
         run.record.extra["deck"] = rendered.path.name
         run.record.extra["files"] = [p.name for p in rendered.files]
 
     def execute(self, run: RunContext) -> None:
-        rendered = run.state["rendered"]
-        scan = LogScan(deck_line_numbers(rendered.text))
-        run.state["scan"] = scan
+        rendered, scan = run.work.rendered, run.work.scan
         log_path = run.folder / LOG_NAME
         bar = RunProgress(estimated_steps(run.case, run.params), rendered.particles, f"liggghts {run.case.name}",
                           enabled=run.progress)
@@ -106,11 +113,11 @@ class LiggghtsEngine(Engine):
             bar.close()
 
     def read_results(self, run: RunContext) -> Outcome:
-        scan: LogScan = run.state["scan"]
+        scan: LogScan = run.work.scan
         _record_scan(run.record, scan, run.params)
         refuse_full_disk(run.folder)
         problem = outcome_problem(run.case, scan, run.record.exit_code, run.record.particles_requested or 0,
-                                  run.state["rendered"].path, run.folder / LOG_NAME, run.folder)
+                                  run.work.rendered.path, run.folder / LOG_NAME, run.folder)
         if problem is not None:
             raise problem
         if scan.outcome == "time_limit":

@@ -79,16 +79,16 @@ class MiniDemEngine(Engine):
             inserter = Inserter(case, params)
         run.record.particles_requested = state.n if inserter is None else case.particles.count
         write_json_atomic(run.folder / SCENE_JSON, scene.describe())
-        run.state.update(scene=scene, initial_state=state, inserter=inserter)
+        run.work = SceneRun(scene, state, inserter)
 
     def execute(self, run: RunContext) -> None:
-        run.state["result"] = simulate(run.case, run.params, run.folder, run.state["scene"],
-                                       run.state["initial_state"], run.state["inserter"],
-                                       run.record.particles_requested or 0, run.progress)
+        work: SceneRun = run.work
+        work.result = simulate(run.case, run.params, run.folder, work.scene, work.initial_state, work.inserter,
+                               run.record.particles_requested or 0, run.progress)
 
     def read_results(self, run: RunContext) -> Outcome:
-        result: SimulationResult = run.state["result"]
-        s, case, inserter = result.sim.state, run.case, run.state["inserter"]
+        result: SimulationResult = run.work.result
+        s, case, inserter = result.sim.state, run.case, run.work.inserter
         record = run.record
         record.exit_code, record.engine_time, record.steps = 0, result.engine_time, s.step
         record.simulated_time, record.particles_inserted, record.particles_final = s.time, s.n, s.n
@@ -108,6 +108,17 @@ class SimulationResult:
     sim: Simulation
     kinetic_energy: float
     engine_time: float
+
+
+@dataclass
+class SceneRun:
+    """A mini DEM run between its steps: the scene, the starting particles (or the inserter
+    that will bring them) and, once the loop has ended, its result."""
+
+    scene: Scene
+    initial_state: State
+    inserter: Inserter | None
+    result: SimulationResult | None = None
 
 
 def simulate(case: Case, params: CaseParameters, out: Path, scene: Scene, state: State,
