@@ -112,3 +112,13 @@ def test_the_loss_is_read_from_thermo_rows_when_no_marker_came():
     warned = LogScan({})
     warned.feed("WARNING: Lost atoms: original 300 current 291 (../thermo.cpp:440)")
     assert warned.particles_lost() == (300, 291)
+
+
+def test_the_failing_command_is_read_beside_rank_0s_error():
+    """Under mpirun another rank's ERROR can arrive before rank 0 has echoed the failing command:
+    the deck line is the one rank 0's ERROR follows."""
+    scan = LogScan({"run 10": 7, 'print "${x}"': 9})
+    for line in ["run 10", "ERROR on proc 1: Substitution for illegal variable (./src/input.cpp:505)",
+                 'print "${x}"', "ERROR on proc 0: Substitution for illegal variable (./src/input.cpp:505)"]:
+        scan.feed(line)
+    assert scan.errors == ["Substitution for illegal variable"] and scan.error_command == (9, 'print "${x}"')

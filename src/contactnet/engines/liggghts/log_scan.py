@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 from contactnet.engines.liggghts.binary import VERSION_LINE
 
 _LOOP = re.compile(r"^Loop time of (\S+) on")
-_ERROR = re.compile(r"^ERROR(?: on proc \d+)?: (.*?)(?: \(\S+:\d+\))?\s*$")
+_ERROR = re.compile(r"^ERROR(?: on proc (\d+))?: (.*?)(?: \(\S+:\d+\))?\s*$")
 # thermo_modify lost warn (output.j2): "WARNING: Lost atoms: original 300 current 291 (../thermo.cpp:...)"
 _LOST = re.compile(r"^WARNING: Lost atoms: original (\d+) current (\d+)")
 # mpirun: "mpirun noticed that process rank 0 with PID 0 on node vm exited on signal 9 (Killed)."
@@ -54,6 +54,7 @@ class LogScan:
     last_command: tuple[int, str] | None = None
     errors: list[str] = field(default_factory=list)      # every distinct ERROR message, in order
     error_command: tuple[int, str] | None = None          # the deck command running at the first one
+    error_in_order: bool = False          # error_command was read beside rank 0's echo, not another rank's
     outcome: str | None = None            # "settled" | "time_limit" once the loop has ended
     step: int = 0
     atoms: int = 0
@@ -93,7 +94,7 @@ class LogScan:
         elif m := _LOOP.match(text):
             self.loop_time += float(m.group(1))
         elif m := _ERROR.match(text):
-            self._error(m.group(1))
+            self._error(m.group(2), m.group(1) in (None, "0"))
         elif m := _LOST.match(text):
             self.lost = (int(m.group(1)), int(m.group(2)))
             self._warning(text)
@@ -119,9 +120,11 @@ class LogScan:
         self.most_atoms = max(self.most_atoms, atoms)
         return True
 
-    def _error(self, message: str) -> None:
-        if not self.errors:
-            self.error_command = self.last_command
+    def _error(self, message: str, in_order: bool) -> None:
+        # Rank 0 echoes the deck, so its ERROR follows the echo of the failing command; another
+        # rank's ERROR comes through mpirun on a stream of its own and may overtake that echo.
+        if not self.errors or (in_order and not self.error_in_order):
+            self.error_command, self.error_in_order = self.last_command, in_order
         if message not in self.errors:
             self.errors.append(message)
 
