@@ -13,23 +13,20 @@ from pathlib import Path
 from typing import Any
 
 from contactnet.case import Case
-from contactnet.engines.base import Engine
+from contactnet.engines.base import ENGINES, Engine, check_engine_name
 from contactnet.engines.launch import LaunchProfile
 from contactnet.engines.lifecycle import execute_run
 from contactnet.engines.liggghts.binary import INSTALL_HINT, find_liggghts
 from contactnet.engines.run_folder import RunRecord, prepare_run_dir
-from contactnet.errors import ContactnetError, SetupError
+from contactnet.errors import SetupError
 from contactnet.physics.parameters import derive
-
-ENGINES = ("auto", "liggghts", "minidem")
 
 __all__ = ["ENGINES", "engine_named", "find_liggghts", "run_case", "prepare_run_dir", "select_engine"]
 
 
 def select_engine(engine: str) -> str:
     """'liggghts' or 'minidem' for a requested engine; 'auto' takes LIGGGHTS when it is installed."""
-    if engine not in ENGINES:
-        raise ContactnetError(f"unknown engine {engine!r}", "--engine", f"use one of {', '.join(ENGINES)}")
+    check_engine_name(engine)
     if engine == "auto":
         if find_liggghts():
             return "liggghts"

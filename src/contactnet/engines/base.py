@@ -16,8 +16,18 @@ from typing import Any, ClassVar
 
 from contactnet.case import Case
 from contactnet.engines.run_folder import RunRecord
-from contactnet.errors import SetupError
+from contactnet.errors import ContactnetError, SetupError
 from contactnet.physics.parameters import CaseParameters
+
+# the engines a run can be made with, and what a user may ask for ("auto": LIGGGHTS when installed)
+RUN_ENGINES = ("liggghts", "minidem")
+ENGINES = ("auto", *RUN_ENGINES)
+
+
+def check_engine_name(engine: str) -> None:
+    """A ContactnetError for an engine name that is none of ENGINES."""
+    if engine not in ENGINES:
+        raise ContactnetError(f"unknown engine {engine!r}", "--engine", f"use one of {', '.join(ENGINES)}")
 
 
 class KilledError(SetupError):

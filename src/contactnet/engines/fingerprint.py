@@ -12,7 +12,6 @@ one line per difference, why the old run cannot stand for the new one
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,9 +19,10 @@ from typing import Any
 from contactnet import __version__
 from contactnet.case import Case
 from contactnet.case.fingerprint import case_hash, differences, normalised_case
+from contactnet.engines.base import RUN_ENGINES, check_engine_name
+from contactnet.engines.run_folder import read_run_json
 from contactnet.errors import ContactnetError
 
-RUN_ENGINES = ("liggghts", "minidem")
 # the statuses a run may be reused with by default: only a packing that settled answers its case
 REUSABLE_STATUSES = ("settled",)
 
@@ -117,10 +117,9 @@ def resolve_engine(engine: str) -> str:
     """'liggghts' or 'minidem' for a requested engine, quietly ('auto': LIGGGHTS when installed)."""
     from contactnet.engines.liggghts.binary import find_liggghts
 
+    check_engine_name(engine)
     if engine == "auto":
         return "liggghts" if find_liggghts() else "minidem"
-    if engine not in RUN_ENGINES:
-        raise ContactnetError(f"unknown engine {engine!r}", "--engine", f"use one of auto, {', '.join(RUN_ENGINES)}")
     return engine
 
 
@@ -149,15 +148,10 @@ def run_fingerprint(case: Case, engine: str, np: int = 1, *, initial: Any = None
 
 
 def _run_json(run_dir: str | Path) -> dict[str, Any]:
-    path = Path(run_dir) / "run.json"
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ContactnetError(f"no run.json in {run_dir}", str(path), "run the case into this folder first") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ContactnetError(f"cannot read run.json: {exc}", str(path), "rerun the case with --force") from None
+    data = read_run_json(run_dir)
     if not isinstance(data, dict):
-        raise ContactnetError("run.json does not hold a run record", str(path), "rerun the case with --force")
+        raise ContactnetError("run.json does not hold a run record", str(Path(run_dir) / "run.json"),
+                              "rerun the case with --force")
     return data
 
 

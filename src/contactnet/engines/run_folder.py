@@ -166,18 +166,22 @@ def write_final_record(run_dir: Path, record: RunRecord) -> SetupError | None:
     return failure
 
 
-def read_record(run_dir: Path) -> RunRecord:
-    """Read run.json of a run folder; a missing or unreadable one is a user error."""
+def read_run_json(run_dir: str | Path) -> Any:
+    """The parsed content of a run folder's run.json; a missing or unreadable one is a user error."""
     path = Path(run_dir) / RUN_JSON
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ContactnetError(f"no {RUN_JSON} in {run_dir}", str(path),
                               "give the dump files directly, or run the case with contactnet run") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ContactnetError(f"cannot read {RUN_JSON}: {exc}", str(path),
                               "the run may have been interrupted; rerun it with --force") from None
-    return record_from_json(data, path)
+
+
+def read_record(run_dir: Path) -> RunRecord:
+    """Read run.json of a run folder; a missing, unreadable or malformed one is a user error."""
+    return record_from_json(read_run_json(run_dir), Path(run_dir) / RUN_JSON)
 
 
 # fields a run.json must have, and the JSON types each may take (None where the field allows it)
