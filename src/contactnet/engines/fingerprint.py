@@ -19,7 +19,7 @@ from typing import Any
 from contactnet import __version__
 from contactnet.case import Case
 from contactnet.case.fingerprint import case_hash, differences, normalised_case
-from contactnet.engines.base import RUN_ENGINES, check_engine_name
+from contactnet.engines.base import check_engine_name
 from contactnet.engines.run_folder import read_run_json
 from contactnet.errors import ContactnetError
 
