@@ -338,6 +338,27 @@ def test_signal_to_contactnet_ends_the_liggghts_tree(tmp_path, signum):
     assert data["status"] == "interrupted" and name in data["message"] and data["wall_time"] > 0
 
 
+def test_sigkill_to_contactnet_leaves_no_engine_behind(tmp_path):
+    """contactnet itself killed with SIGKILL can stop nothing: the engine gets SIGTERM from the
+    kernel (PR_SET_PDEATHSIG) and the record, left 'running', reads as interrupted. This one
+    exits -9, not 2: nothing of contactnet is left to print or choose a status."""
+    from contactnet.engines.run_folder import read_record
+
+    fake = _fake_binary(tmp_path, f"#!/bin/sh\necho '{BANNER}'\nexec sleep 60\n")
+    out = tmp_path / "run"
+    proc = subprocess.Popen(_cli_argv("run", str(_small_case(tmp_path)), "-o", str(out), "--engine", "liggghts",
+                                      "--no-progress"), env=_env(CONTACTNET_LIGGGHTS=str(fake)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _wait_for(_log_has(out / "log.liggghts", BANNER), "LIGGGHTS started", proc)
+    assert _processes_in(out)
+    proc.kill()
+    assert _finish(proc).returncode == -signal.SIGKILL
+    _no_orphans(out)
+    assert json.loads((out / "run.json").read_text())["status"] == "running"
+    record = read_record(out)
+    assert record.status == "interrupted" and "without recording its outcome" in record.message
+
+
 def test_sigterm_during_a_mini_dem_run(tmp_path):
     # a settling speed no packing reaches keeps the loop running until the signal
     case = _small_case(tmp_path, count=100, **{"settle_max_speed = 0.01": "settle_max_speed = 1e-12"})

@@ -15,7 +15,7 @@ import pytest
 from contactnet import cli
 from contactnet.case import load_case
 from contactnet.engines import run_case
-from contactnet.engines.lock import LOCK_NAME
+from contactnet.engines.lock import LOCK_NAME, RunFolderLock
 from contactnet.engines.run_folder import (RUN_FOLDER_CONTRACT, claim_run_folder, clear_previous_run,
                                            previous_run_files)
 from contactnet.errors import SetupError
@@ -98,10 +98,12 @@ def test_a_folder_in_use_is_refused_naming_the_holder(tmp_path):
                 pass
         assert f"pid {holder.pid}" in info.value.what and "in use by another contactnet run" in info.value.what
         assert f"wait for process {holder.pid}" in info.value.fix
+        assert RunFolderLock(out).held()
     finally:
         holder.kill()
         holder.wait()
     # the kernel dropped the dead holder's lock: the folder can be taken now
+    assert not RunFolderLock(out).held()
     with claim_run_folder(out, force=True) as folder:
         assert (folder / LOCK_NAME).is_file()
     assert not (out / LOCK_NAME).exists()            # released and removed at the end

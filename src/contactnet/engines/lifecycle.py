@@ -20,7 +20,7 @@ from contactnet.case import Case
 from contactnet.engines.base import Engine, KilledError, RunContext
 from contactnet.engines.faults import setup_error
 from contactnet.engines.fingerprint import RunFingerprint, run_fingerprint
-from contactnet.engines.interrupt import Interrupted
+from contactnet.engines.interrupt import Interrupted, signals_interrupt
 from contactnet.engines.run_folder import RunRecord, claim_run_folder, write_final_record, write_record
 from contactnet.errors import ContactnetError
 from contactnet.physics.parameters import CaseParameters
@@ -77,42 +77,49 @@ def execute_run(engine: Engine, case: Case, params: CaseParameters, out_dir: str
     (status settled or time_limit). Failures raise ContactnetError (SetupError, RunError) with
     run.json left failed or interrupted; Ctrl-C and SIGTERM/SIGHUP raise Interrupted."""
     engine.check(case, params, np)                   # before the folder is touched
-    with claim_run_folder(out_dir, force) as folder:
+    # the signals are handled here too, not only by the CLI: a run in a study's worker process
+    # must stop its engine's tree on SIGTERM as well
+    with claim_run_folder(out_dir, force) as folder, signals_interrupt():
         run = RunContext(case=case, params=params, folder=folder, record=new_record(engine, case, params),
                          np=np, initial=initial, progress=progress)
-        timer = _Timer()
-        base = run_fingerprint(case, engine.name, np, initial=initial, engine_version=UNKNOWN_VERSION)
+        return _run_phases(engine, run)
+
+
+def _run_phases(engine: Engine, run: RunContext) -> RunRecord:
+    """The engine's steps between run.json "running" and its final state, on every exit path."""
+    folder, timer = run.folder, _Timer()
+    base = run_fingerprint(run.case, engine.name, run.np, initial=run.initial, engine_version=UNKNOWN_VERSION)
+    try:
+        engine.describe(run)
+        run.record.fingerprint = _fingerprint(run, base)
+        write_record(folder, run.record)
+        engine.write_input(run)
+        write_record(folder, run.record)         # with the input files and the particles requested
+        timer.start()
         try:
-            engine.describe(run)
-            run.record.fingerprint = _fingerprint(run, base)
-            write_record(folder, run.record)
-            engine.write_input(run)
-            write_record(folder, run.record)         # with the input files and the particles requested
-            timer.start()
-            try:
-                engine.execute(run)
-            finally:
-                timer.stop()
-            outcome = engine.read_results(run)
-        except KeyboardInterrupt as exc:
-            signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-            stopped = Interrupted(signum, where=str(folder))
-            _finish(run, base, timer, "interrupted", f"{stopped.describe()} after {timer.seconds or 0:.1f} s")
-            raise stopped from None
-        except KilledError as exc:
-            _finish(run, base, timer, "interrupted", exc.what)
-            raise
-        except ContactnetError as exc:
-            _finish(run, base, timer, "failed", exc.what)
-            raise
-        except OSError as exc:
-            error = setup_error(exc, "write the run's files", folder)
-            _finish(run, base, timer, "failed", error.what)
-            raise error from None
-        except BaseException as exc:
-            _finish(run, base, timer, "failed", f"{type(exc).__name__}: {exc}")
-            raise
-        problem = _finish(run, base, timer, outcome.status, outcome.message)
-        if problem is not None:
-            raise problem
-        return run.record
+            engine.execute(run)
+        finally:
+            timer.stop()
+        outcome = engine.read_results(run)
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        stopped = Interrupted(signum, where=str(folder))
+        _finish(run, base, timer, "interrupted", f"{stopped.describe()} after {timer.seconds or 0:.1f} s")
+        raise stopped from None
+    except KilledError as exc:
+        _finish(run, base, timer, "interrupted", exc.what)
+        raise
+    except ContactnetError as exc:
+        _finish(run, base, timer, "failed", exc.what)
+        raise
+    except OSError as exc:
+        error = setup_error(exc, "write the run's files", folder)
+        _finish(run, base, timer, "failed", error.what)
+        raise error from None
+    except BaseException as exc:
+        _finish(run, base, timer, "failed", f"{type(exc).__name__}: {exc}")
+        raise
+    problem = _finish(run, base, timer, outcome.status, outcome.message)
+    if problem is not None:
+        raise problem
+    return run.record

@@ -69,6 +69,20 @@ class RunFolderLock:
         self._fd = fd
         return self
 
+    def held(self) -> bool:
+        """Whether a live process holds the lock now (read-only: creates and removes nothing)."""
+        try:
+            fd = os.open(self.path, os.O_RDONLY)
+        except OSError:
+            return False            # no lock file: every holder keeps one while it runs
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            return exc.errno in (errno.EAGAIN, errno.EACCES)
+        finally:
+            os.close(fd)            # closing drops a lock we took
+        return False
+
     def release(self) -> None:
         """Give the lock up and remove the lock file (removed before unlocking, so a waiter
         that opened it sees the change and opens the new one)."""

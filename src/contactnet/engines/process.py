@@ -11,9 +11,11 @@ run has no use for.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
 import signal
 import subprocess
+import sys
 from pathlib import Path
 from typing import Callable
 
@@ -59,6 +61,17 @@ def stop_tree(proc: subprocess.Popen) -> None:
     proc.wait()
 
 
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: receive SIGTERM when contactnet dies, even by SIGKILL, which
+    leaves it no chance to stop the tree itself (mpirun then stops its ranks; the setting
+    survives exec, not fork, so it reaches the launcher, not its ranks)."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def run_streaming(cmd: list[str], cwd: Path, on_line: Callable[[str], None], label: str) -> int:
     """Run cmd in cwd in a new session and process group, pass each line of its output (stdout
     and stderr merged) to on_line, and return its exit status (negative: killed by that signal).
@@ -69,7 +82,8 @@ def run_streaming(cmd: list[str], cwd: Path, on_line: Callable[[str], None], lab
     """
     try:
         proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, text=True, errors="replace", start_new_session=True)
+                                stdin=subprocess.DEVNULL, text=True, errors="replace", start_new_session=True,
+                                preexec_fn=_die_with_parent if sys.platform == "linux" else None)
     except OSError as exc:
         raise SetupError(f"cannot start {label}: {exc.strerror or exc}", str(exc.filename or cmd[0]),
                          f"check that {cmd[0]} is an executable program (chmod +x), or reinstall it") from None

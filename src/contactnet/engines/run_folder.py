@@ -180,8 +180,15 @@ def read_run_json(run_dir: str | Path) -> Any:
 
 
 def read_record(run_dir: Path) -> RunRecord:
-    """Read run.json of a run folder; a missing, unreadable or malformed one is a user error."""
-    return record_from_json(read_run_json(run_dir), Path(run_dir) / RUN_JSON)
+    """Read run.json of a run folder; a missing, unreadable or malformed one is a user error.
+
+    A record still 'running' whose folder no process holds (its run was killed before it could
+    write the outcome: kill -9, a power cut) is returned as 'interrupted', saying so."""
+    record = record_from_json(read_run_json(run_dir), Path(run_dir) / RUN_JSON)
+    if record.status == "running" and not RunFolderLock(run_dir).held():
+        record.status = "interrupted"
+        record.message = "the run ended without recording its outcome (its process was killed); run it again"
+    return record
 
 
 # fields a run.json must have, and the JSON types each may take (None where the field allows it)
