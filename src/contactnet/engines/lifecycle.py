@@ -77,18 +77,18 @@ def execute_run(engine: Engine, case: Case, params: CaseParameters, out_dir: str
     (status settled or time_limit). Failures raise ContactnetError (SetupError, RunError) with
     run.json left failed or interrupted; Ctrl-C and SIGTERM/SIGHUP raise Interrupted."""
     engine.check(case, params, np)                   # before the folder is touched
+    base = run_fingerprint(case, engine.name, np, initial=initial, engine_version=UNKNOWN_VERSION)
     # the signals are handled here too, not only by the CLI: a run in a study's worker process
     # must stop its engine's tree on SIGTERM as well
     with claim_run_folder(out_dir, force) as folder, signals_interrupt():
         run = RunContext(case=case, params=params, folder=folder, record=new_record(engine, case, params),
                          np=np, initial=initial, progress=progress)
-        return _run_phases(engine, run)
+        return _run_phases(engine, run, base)
 
 
-def _run_phases(engine: Engine, run: RunContext) -> RunRecord:
+def _run_phases(engine: Engine, run: RunContext, base: RunFingerprint) -> RunRecord:
     """The engine's steps between run.json "running" and its final state, on every exit path."""
     folder, timer = run.folder, _Timer()
-    base = run_fingerprint(run.case, engine.name, run.np, initial=run.initial, engine_version=UNKNOWN_VERSION)
     try:
         engine.describe(run)
         run.record.fingerprint = _fingerprint(run, base)
