@@ -6,6 +6,7 @@ What a run folder holds (RUN_FOLDER_CONTRACT; the analysis relies on nothing els
     in.deck | scene.json  the LIGGGHTS deck, or the mini DEM's scene description
     initial.data, insertion_face.stl   the deck's data file (--initial) and insertion mesh (dispersed)
     log.liggghts | log.minidem          the engine's log
+    restart_forced_liggghts_<step>.data  what LIGGGHTS writes when a signal stops it
     post/               everything the engine dumps:
         atoms_<step>.dump   dump custom frames (id type x y z vx vy vz fx fy fz omegax omegay omegaz radius)
         pairs_<step>.dump   dump local frames of compute pair/gran/local (keywords in run.json)
@@ -58,6 +59,8 @@ RUN_FOLDER_CONTRACT: tuple[RunFile, ...] = (
     RunFile("initial.data", "liggghts", "the read_data file of an --initial particle set"),
     RunFile("insertion_face.stl", "liggghts", "the insertion face of a dispersed fill"),
     RunFile("log.liggghts", "liggghts", "LIGGGHTS's output, as it printed it"),
+    # LIGGGHTS answers SIGTERM (mpirun's, when another rank died) by writing this restart
+    RunFile("restart_forced_liggghts_*.data", "liggghts", "the restart LIGGGHTS writes when a signal stops it"),
     RunFile("scene.json", "minidem", "the mini DEM's scene: walls, terms, time step"),
     RunFile("log.minidem", "minidem", "the mini DEM's log: one line per settling check"),
     RunFile(POST_DIR, "both", "the dumps: atoms_<step>.dump, pairs_<step>.dump, atoms_<step>.vtu, final.restart",
