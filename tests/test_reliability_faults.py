@@ -103,7 +103,8 @@ def assert_clean_failure(result: subprocess.CompletedProcess, run_dir: Path | No
     assert result.returncode == 2, f"exit status {result.returncode}\n{err}"
     assert "Traceback" not in err, err
     # one message: one headline naming the command, one where, one fix
-    assert err.count("contactnet ") == 1 and err.count("  where: ") == 1 and err.count("  fix:   ") == 1, err
+    headlines = [line for line in err.splitlines() if line.startswith("contactnet ")]
+    assert len(headlines) == 1 and err.count("  where: ") == 1 and err.count("  fix:   ") == 1, err
     for text in what:
         assert text in err, f"{text!r} not in\n{err}"
     if run_dir is not None:
@@ -244,9 +245,8 @@ def test_concurrent_run_into_the_same_folder_is_refused(tmp_path):
         _wait_for(_log_has(out / "log.liggghts", BANNER), "the first run's LIGGGHTS started", first)
         deck = (out / "in.deck").read_text()
         second = run_cli("run", case, "-o", str(out), "--engine", "liggghts", "--force", env=env)
-        assert second.returncode == 2 and "Traceback" not in second.stderr
-        assert f"in use by another contactnet run (pid {first.pid})" in second.stderr
-        assert f"wait for process {first.pid}" in second.stderr
+        assert_clean_failure(second, None, f"in use by another contactnet run (pid {first.pid})",
+                             f"wait for process {first.pid}")
         # the second run deleted nothing of the first one
         assert (out / "in.deck").read_text() == deck and json.loads((out / "run.json").read_text())["status"] == "running"
     finally:
