@@ -62,8 +62,8 @@ class Engine(abc.ABC):
     """A DEM engine: the four steps of a run. Failures raise ContactnetError subclasses:
     SetupError when the run could not be made (binary, disk), RunError when the case failed."""
 
-    name: ClassVar[str]
-    log_name: ClassVar[str]
+    name: ClassVar[str]        # "liggghts" or "minidem": the record's engine
+    log_name: ClassVar[str]    # the log it writes into the run folder (recorded as extra["log"])
 
     @abc.abstractmethod
     def check(self, case: Case, params: CaseParameters, np: int) -> None:

@@ -32,7 +32,7 @@ def new_record(engine: Engine, case: Case, params: CaseParameters) -> RunRecord:
     """The part of a run's record every engine fills the same way."""
     return RunRecord(case_name=case.name, case_file=str(case.source) if case.source else None, case_text=case.text,
                      engine=engine.name, engine_version=UNKNOWN_VERSION, command=[], seed=case.seed,
-                     parameters=params.to_dict())
+                     parameters=params.to_dict(), extra={"log": engine.log_name})
 
 
 def _fingerprint(run: RunContext, base: RunFingerprint) -> dict[str, Any]:

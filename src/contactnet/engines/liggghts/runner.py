@@ -86,8 +86,8 @@ class LiggghtsEngine(Engine):
     def describe(self, run: RunContext) -> None:
         binary = require_liggghts()
         run.record.command = liggghts_command(binary, run.np, profile=self._profile(run.np))
-        run.record.extra = {"np": run.np, "launch": self._profile(run.np).name, "log": LOG_NAME,
-                            "initial": str(run.initial) if run.initial is not None else None}
+        run.record.extra.update(np=run.np, launch=self._profile(run.np).name,
+                                initial=str(run.initial) if run.initial is not None else None)
 
     def write_input(self, run: RunContext) -> None:
         rendered = render_deck(run.case, run.params, run.folder, initial=run.initial)

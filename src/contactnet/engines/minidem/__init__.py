@@ -65,8 +65,8 @@ class MiniDemEngine(Engine):
                              else []))
         record.pairs_pattern = PAIRS_PATTERN if "pairs" in run.case.output.dumps else None
         record.pair_keywords, record.atom_columns = list(PAIR_KEYWORDS), list(ATOM_COLUMNS)
-        record.extra = {"log": LOG_NAME, "scene": SCENE_JSON, "initial": None if initial is None else str(initial)
-                        if not isinstance(initial, AtomFrame) else "<AtomFrame>"}
+        record.extra.update(scene=SCENE_JSON, initial=None if initial is None else str(initial)
+                            if not isinstance(initial, AtomFrame) else "<AtomFrame>")
 
     def write_input(self, run: RunContext) -> None:
         case, params = run.case, run.params
