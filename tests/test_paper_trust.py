@@ -227,7 +227,7 @@ def test_seed_run_round_trips_through_json(tmp_path):
 
 def test_liggghts_asked_for_and_missing_is_refused_before_any_run(tmp_path, monkeypatch, capsys):
     # a set-up failure of the whole reproduction: one message, exit 2, nothing written
-    monkeypatch.setattr("contactnet.engines.liggghts.runner.find_liggghts", lambda: None)
+    monkeypatch.setenv("CONTACTNET_LIGGGHTS", str(tmp_path / "no-such-liggghts"))
     out = tmp_path / "out"
     with pytest.raises(SetupError, match="LIGGGHTS binary was not found"):
         reproduce(_options(out, _cases(tmp_path), engine="liggghts"))

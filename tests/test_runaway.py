@@ -17,7 +17,8 @@ import pytest
 from contactnet.case import parse_case
 from contactnet.engines import run_case
 from contactnet.engines.liggghts.deck import render_deck
-from contactnet.engines.liggghts.runner import LogScan, _check_outcome
+from contactnet.engines.liggghts.log_scan import LogScan
+from contactnet.engines.liggghts.runner import outcome_problem
 from contactnet.engines.minidem.guard import RunawayGuard
 from contactnet.engines.minidem.state import State
 from contactnet.errors import RunError
@@ -79,16 +80,16 @@ def test_runner_reports_the_runaway_marker_naming_the_particle(tmp_path):
     scan = LogScan({})
     scan.feed("CONTACTNET_RUNAWAY step 686 atoms 300 inserted 300 vmax 7.25 fastest 142 bound 2.01 "
               "energy 1e-3 energy_limit 2e-3\n")
-    err = _check_outcome(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
+    err = outcome_problem(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
     assert isinstance(err, RunError)
     assert "particle id 142" in err.what and "7.25 m/s" in err.what and "2.01" in err.what and err.fix
     scan.feed("CONTACTNET_RUNAWAY step 686 atoms 76 inserted 300 vmax 1.5 fastest 3 bound 2.01 "
               "energy 1e-3 energy_limit 2e-3\n")
-    err = _check_outcome(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
+    err = outcome_problem(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
     assert "224 of 300 particles left the simulation box" in err.what
     scan.feed("CONTACTNET_RUNAWAY step 686 atoms 300 inserted 300 vmax 1.5 fastest 3 bound 2.01 "
               "energy 0.0031 energy_limit 0.002\n")
-    err = _check_outcome(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
+    err = outcome_problem(smoke("cylinder_in_volume"), scan, 0, 300, tmp_path / "in.deck", tmp_path / "log", tmp_path)
     assert "mechanical energy grew to 0.0031 J" in err.what and "at most 0.002 J" in err.what
 
 
