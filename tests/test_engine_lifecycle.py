@@ -95,6 +95,10 @@ def test_every_failure_leaves_a_final_record(tmp_path, fault, kind, status):
     if isinstance(fault, OSError):
         assert "post/atoms_0.dump" in info.value.where
         assert ("disk is full" in info.value.what) == (fault.errno == errno.ENOSPC)
+    # studies and reproductions keep a run error as the answer and retry a set-up failure
+    expected_kind = {RunError: "run_error", SetupError: "setup_error"}.get(kind)
+    if status == "failed" and expected_kind:
+        assert data["extra"]["failure_kind"] == expected_kind
 
 
 @pytest.mark.parametrize("fault, name", [(KeyboardInterrupt(), "Ctrl-C (SIGINT)"),

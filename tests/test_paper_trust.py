@@ -97,17 +97,24 @@ def test_no_rerun_refuses_before_running_anything(tmp_path):
 
 def test_reuse_verdict_reads_a_top_level_fingerprint_and_np(tmp_path):
     case = seeded(load_case(SMOKE / "cuboid_centric.toml"), 0)
-    from contactnet.analysis.provenance import fingerprint_of
+    # the top-level fingerprint is the one every engine run records (engines.fingerprint)
+    from contactnet.engines.fingerprint import run_fingerprint
     record = RunRecord(case.name, None, case.text, "liggghts", "3.8.0", ["mpirun", "-np", "2", "liggghts"],
                        case.seed, {}, status="settled")
     write_record(tmp_path, record)
     raw = json.loads((tmp_path / "run.json").read_text())
-    raw["fingerprint"] = {k: v for k, v in fingerprint_of(case, "liggghts", 2).items() if k != "np"}
+    raw["fingerprint"] = run_fingerprint(case, "liggghts", 2).to_json()
     (tmp_path / "run.json").write_text(json.dumps(raw))
-    assert reuse_verdict(tmp_path, case, "liggghts", 2).reusable        # np read from the command
+    assert reuse_verdict(tmp_path, case, "liggghts", 2).reusable
     verdict = reuse_verdict(tmp_path, case, "liggghts", 1)
     assert not verdict.reusable and verdict.reasons == ["np 2 → 1"]
-    raw["status"] = "failed"              # no outcome stamped: maybe a set-up failure, so retried
+    raw["status"] = "failed"              # no failure kind recorded: maybe a set-up failure, so retried
+    (tmp_path / "run.json").write_text(json.dumps(raw))
+    assert not reuse_verdict(tmp_path, case, "liggghts", 2).reusable
+    raw["extra"]["failure_kind"] = "run_error"    # the life cycle's word: an answer of the case, kept
+    (tmp_path / "run.json").write_text(json.dumps(raw))
+    assert reuse_verdict(tmp_path, case, "liggghts", 2).outcome == "run_error"
+    raw["extra"]["failure_kind"] = "setup_error"
     (tmp_path / "run.json").write_text(json.dumps(raw))
     assert not reuse_verdict(tmp_path, case, "liggghts", 2).reusable
 

@@ -183,13 +183,33 @@ def reuse_verdict(run_dir: Path, case: Case, engine: str, np: int,
         record = read_record(run_dir)
     except ContactnetError:
         return ReuseVerdict(False, ["its run.json is unreadable"])
+    engine_block = _raw_record(run_dir).get(FINGERPRINT_KEY)
+    if isinstance(engine_block, dict):
+        # the engine's own fingerprint (engines.fingerprint: case, engine and its version,
+        # contactnet version, deck templates, np, initial set): its comparison decides
+        from contactnet.engines.fingerprint import RunFingerprint, run_fingerprint
+        try:
+            reasons = RunFingerprint.from_json(engine_block).differences(run_fingerprint(case, engine, np))
+        except ContactnetError as exc:
+            reasons = [exc.what]
+    else:
+        reasons = _legacy_reasons(run_dir, record, case, engine, np)
+    outcome = _outcome_of(recorded_fingerprint(run_dir), record)
+    if outcome not in outcomes:
+        reasons.append(f"its run ended '{record.status}'" + (f" ({record.message})" if record.message else ""))
+    return ReuseVerdict(not reasons, reasons, outcome if not reasons else None)
+
+
+def _legacy_reasons(run_dir: Path, record: RunRecord, case: Case, engine: str, np: int) -> list[str]:
+    """Why a run without an engine fingerprint (made before fingerprints, or stamped by
+    `stamp_fingerprint`) cannot stand for `case`: judged by its stamp or its recorded case text."""
     block = recorded_fingerprint(run_dir)
     if block.get("case_hash"):
         recorded_hash, old = block["case_hash"], block.get("case")
     else:
         recorded = recorded_case(run_dir, record)
         if recorded is None:
-            return ReuseVerdict(False, ["its run.json records no fingerprint and no readable case"])
+            return ["its run.json records no fingerprint and no readable case"]
         recorded_hash, old = case_hash(recorded), normalised_case(recorded)
     reasons: list[str] = []
     if recorded_hash != case_hash(case):
@@ -205,13 +225,17 @@ def reuse_verdict(run_dir: Path, case: Case, engine: str, np: int,
     recorded_np = int(block.get("np") or record.processes)
     if recorded_np != int(np):
         reasons.append(f"np {recorded_np} → {np}")
-    outcome = block.get("outcome") or _outcome_of_status(record.status)
-    if outcome not in outcomes:
-        reasons.append(f"its run ended '{record.status}'" + (f" ({record.message})" if record.message else ""))
-    return ReuseVerdict(not reasons, reasons, outcome if not reasons else None)
+    return reasons
 
 
-def _outcome_of_status(status: str) -> str | None:
-    """A run.json status read as an outcome when no outcome was stamped: 'failed' is left
-    undecided (it may have been a set-up failure), so such a run is retried."""
-    return status if status in ("settled", "time_limit") else None
+def _outcome_of(block: dict[str, Any], record: RunRecord) -> str | None:
+    """What a run answered: the stamped outcome, else its status; a failed run counts as a run
+    error only when its life cycle recorded it so (a set-up failure, or a failure of unknown
+    kind, is left undecided and so retried)."""
+    if block.get("outcome"):
+        return block["outcome"]
+    if record.status in ("settled", "time_limit"):
+        return record.status
+    if record.status == "failed" and record.extra.get("failure_kind") == "run_error":
+        return "run_error"
+    return None

@@ -22,10 +22,12 @@ from contactnet.engines.faults import setup_error
 from contactnet.engines.fingerprint import RunFingerprint, run_fingerprint
 from contactnet.engines.interrupt import Interrupted, signals_interrupt
 from contactnet.engines.run_folder import RunRecord, claim_run_folder, write_final_record, write_record
-from contactnet.errors import ContactnetError
+from contactnet.errors import ContactnetError, SetupError
 from contactnet.physics.parameters import CaseParameters
 
 UNKNOWN_VERSION = "unknown"
+# run.json extra key of a failed run: "run_error" (an outcome of the case) or "setup_error" (retry it)
+FAILURE_KIND_KEY = "failure_kind"
 
 
 def new_record(engine: Engine, case: Case, params: CaseParameters) -> RunRecord:
@@ -110,10 +112,13 @@ def _run_phases(engine: Engine, run: RunContext, base: RunFingerprint) -> RunRec
         _finish(run, base, timer, "interrupted", exc.what)
         raise
     except ContactnetError as exc:
+        # a study or reproduction keeps a run error as the case's answer and retries a set-up one
+        run.record.extra[FAILURE_KIND_KEY] = "setup_error" if isinstance(exc, SetupError) else "run_error"
         _finish(run, base, timer, "failed", exc.what)
         raise
     except OSError as exc:
         error = setup_error(exc, "write the run's files", folder)
+        run.record.extra[FAILURE_KIND_KEY] = "setup_error"
         _finish(run, base, timer, "failed", error.what)
         raise error from None
     except BaseException as exc:
