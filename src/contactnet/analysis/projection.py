@@ -140,14 +140,6 @@ class Cells:
     binning: Binning
 
     @property
-    def mirror_row(self) -> np.ndarray:
-        return self.binning.n_theta - 1 - self.row
-
-    @property
-    def mirror_col(self) -> np.ndarray:
-        return np.where(self.pole, 0, (self.col + self.binning.n_phi // 2) % self.binning.n_phi)
-
-    @property
     def index(self) -> np.ndarray:
         size = self.binning.n_theta * self.binning.n_phi
         flat = self.row * self.binning.n_phi + self.col
