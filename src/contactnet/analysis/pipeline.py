@@ -30,7 +30,7 @@ from contactnet.analysis.projection import ContactMap, angles, binning, cells, p
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
 from contactnet.analysis.stats import (ContainerGeometry, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
-                    bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
+                    ContactOwners, bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
                     theta_profile)
 
 Progress = Callable[[str], None]
@@ -168,7 +168,7 @@ def _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, not
         "equator_band_deg": [80.0, 100.0],
         "theta_profile": {"theta_edges": profile.theta_edges, "P": profile.probability,
                           "density": profile.density, "density_std": noise.theta_profile_std},
-        "noise": {"method": "bootstrap over contacts", "resamples": noise.resamples, "seed": noise.seed,
+        "noise": {"method": noise.method, "resamples": noise.resamples, "seed": noise.seed,
                   "P_std_mean": noise.probability_std, "density_std_mean": noise.density_std,
                   "P_mean": 1.0 / cmap.counts.size},
         "bins_deg": bins_deg,
@@ -245,7 +245,10 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     profile = theta_profile(cmap.probability, grid)
     eq = equator_fraction(theta)
     progress(f"bootstrap: {bootstrap} resamples")
-    noise = bootstrap_noise(grid_cells, bootstrap, seed)
+    # resample whole particles where the contacts know their particles (always, with an atom frame)
+    owners = (ContactOwners(contacts.index_i, contacts.index_j, atoms.n)
+              if contacts.n and np.all(contacts.index_i >= 0) else None)
+    noise = bootstrap_noise(grid_cells, bootstrap, seed, owners)
     measures = frame_measures(atoms, pairs, contacts, container)
     summary = _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, notes,
                        inputs or {}, bins_deg)

@@ -31,7 +31,7 @@ from contactnet.analysis.contacts import ContactSet
 from contactnet.case.model import CONTAINER_SHAPES
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame
-from contactnet.analysis.projection import Binning, Cells, counts_map
+from contactnet.analysis.projection import Binning, Cells, counts_map, mirror_map
 
 RATTLER_MIN_CONTACTS = 2
 CORE_MARGIN_IN_DIAMETERS = 2.0
@@ -227,13 +227,40 @@ class MapNoise:
     density_std: float           # mean over cells of the per-cell std of the density [1/sr]
     theta_profile_std: np.ndarray = field(repr=False)   # (T,) std of the per-steradian θ profile
     probability_std_map: np.ndarray = field(repr=False)  # (T, P)
+    method: str = "bootstrap over contacts"
 
 
-def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1) -> MapNoise:
-    """Noise of the P map by resampling contacts with replacement `resamples` times.
+@dataclass(frozen=True)
+class ContactOwners:
+    """Which particles a contact's two views belong to: n (from i to j) is particle i's view of
+    the contact, -n is particle j's. index_i, index_j: (M,) indices among n_particles."""
 
-    Each resample draws M contacts from the M (both partners of a drawn contact count), bins
-    them with the same cells, and the per-cell std over resamples measures the map's noise.
+    index_i: np.ndarray
+    index_j: np.ndarray
+    n_particles: int
+
+
+def _views_map(index: np.ndarray, grid: Binning, weight_i: np.ndarray, weight_j: np.ndarray) -> np.ndarray:
+    """counts_map with n weighted by weight_i and -n by weight_j (counts_map mirrors one weight)."""
+    size = grid.n_theta * grid.n_phi
+    raw_i = np.bincount(index, weights=weight_i, minlength=size + 2)
+    raw_j = np.bincount(index, weights=weight_j, minlength=size + 2)
+    full = raw_i[:size].reshape(grid.shape) + mirror_map(raw_j[:size].reshape(grid.shape))
+    on_pole = raw_i[size] + raw_i[size + 1] + raw_j[size] + raw_j[size + 1]
+    full[0, 0] += on_pole
+    full[-1, 0] += on_pole
+    return full
+
+
+def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1,
+                    owners: ContactOwners | None = None) -> MapNoise:
+    """Noise of the P map by resampling with replacement `resamples` times.
+
+    With `owners`, whole particles are resampled: the contacts of one particle are correlated
+    (they share its position in the packing), so drawing N particles from the N, each drawn
+    particle bringing its views of its contacts, respects that correlation. Without owners the
+    M contacts are resampled (both partners of a drawn contact count). The per-cell std over the
+    resamples measures the map's noise.
     """
     grid = grid_cells.binning
     index = grid_cells.index
@@ -246,8 +273,15 @@ def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1) -> M
     total_sq = np.zeros(grid.shape)
     rows = np.empty((resamples, grid.n_theta))
     for b in range(resamples):
-        pick = rng.integers(0, m, m)
-        p = counts_map(index[pick], grid) / (2.0 * m)
+        if owners is not None:
+            drawn = np.bincount(rng.integers(0, owners.n_particles, owners.n_particles),
+                                minlength=owners.n_particles).astype(float)
+            w_i, w_j = drawn[owners.index_i], drawn[owners.index_j]
+            weight = float(w_i.sum() + w_j.sum())
+            p = _views_map(index, grid, w_i, w_j) / weight if weight > 0 else np.zeros(grid.shape)
+        else:
+            pick = rng.integers(0, m, m)
+            p = counts_map(index[pick], grid) / (2.0 * m)
         total += p
         total_sq += p * p
         rows[b] = p.sum(axis=1)
@@ -256,4 +290,6 @@ def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1) -> M
     std = np.sqrt(var)
     density_std = std / grid.cell_solid_angle[:, None]
     profile_std = rows.std(axis=0, ddof=1) / row_solid_angle(grid)
-    return MapNoise(resamples, seed, float(std.mean()), float(density_std.mean()), profile_std, std)
+    method = ("bootstrap over particles (each contact's n and -n belong to its two particles)"
+              if owners is not None else "bootstrap over contacts")
+    return MapNoise(resamples, seed, float(std.mean()), float(density_std.mean()), profile_std, std, method)
