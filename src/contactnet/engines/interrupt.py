@@ -41,6 +41,27 @@ class Interrupted(KeyboardInterrupt):
         return f"interrupted by {label}"
 
 
+# The signal the last handler raised for. Python cannot raise out of a ctypes callback (numba
+# compiles through one), so a signal arriving there is printed and swallowed; long loops call
+# check_interrupt() to raise it after all.
+_pending: int | None = None
+
+
+def check_interrupt() -> None:
+    """Raise Interrupted if a handled signal arrived whose exception was swallowed on the way
+    (see _pending); a no-op otherwise. Cheap enough for every step of a time loop."""
+    global _pending
+    if _pending is not None:
+        signum, _pending = _pending, None
+        raise Interrupted(signum)
+
+
+def _delivered() -> None:
+    """The handler's exception reached Python code that handles it: nothing is pending."""
+    global _pending
+    _pending = None
+
+
 @contextlib.contextmanager
 def signals_interrupt() -> Iterator[None]:
     """Within the block, SIGINT, SIGTERM and SIGHUP raise Interrupted in the main thread.
@@ -55,16 +76,22 @@ def signals_interrupt() -> Iterator[None]:
 
     def handler(signum, frame):
         nonlocal last
+        global _pending
         now = time.monotonic()
         if last is not None and now - last < CLEANUP_GRACE:
             return
         last = now
+        _pending = signum
         raise Interrupted(signum)
 
     # a signal ignored on purpose (nohup's SIGHUP) stays ignored
     previous = {s: signal.signal(s, handler) for s in HANDLED_SIGNALS if signal.getsignal(s) is not signal.SIG_IGN}
+    _delivered()
     try:
         yield
+    except KeyboardInterrupt:
+        _delivered()
+        raise
     finally:
         for s, h in previous.items():
             signal.signal(s, h)

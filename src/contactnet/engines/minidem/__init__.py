@@ -20,6 +20,7 @@ from contactnet.physics.parameters import CaseParameters, output_every_steps
 from contactnet.physics.runaway import run_limits
 from contactnet.physics.settle import SettleCriterion
 from contactnet.engines.base import Engine, Outcome, RunContext
+from contactnet.engines.interrupt import check_interrupt
 from contactnet.engines.lifecycle import execute_run
 from contactnet.engines.progress import RunProgress, estimated_steps
 from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, PAIRS_PATTERN, RunRecord, write_json_atomic
@@ -163,6 +164,7 @@ def _time_loop(case: Case, params: CaseParameters, out: Path, scene: Scene, stat
             if first is not None:
                 sim.state.append(first)
         sim.set_up()
+        check_interrupt()          # a signal during the first (compiling) step may have been swallowed
         if every is not None:      # like LIGGGHTS, whose dump writes the set-up state at step 0
             write_frame(out, sim.state, sim.pair_term.last, box, dumps)
             last_written = 0
@@ -175,6 +177,7 @@ def _time_loop(case: Case, params: CaseParameters, out: Path, scene: Scene, stat
                 write_frame(out, s, sim.pair_term.last, box, dumps)
                 last_written = s.step
             if s.step % check == 0:
+                check_interrupt()
                 all_in = inserter is None or inserter.done
                 ke = _ke_per_particle(s)
                 guard.check_energy(s)
