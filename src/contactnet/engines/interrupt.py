@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import sys
 import threading
 import time
 from typing import Iterator
@@ -86,6 +87,15 @@ def signals_interrupt() -> Iterator[None]:
 
     # a signal ignored on purpose (nohup's SIGHUP) stays ignored
     previous = {s: signal.signal(s, handler) for s in HANDLED_SIGNALS if signal.getsignal(s) is not signal.SIG_IGN}
+    previous_hook = sys.unraisablehook
+
+    def quiet_hook(unraisable):
+        # an Interrupted swallowed in a ctypes callback is raised again by check_interrupt():
+        # its "Exception ignored" traceback would only alarm the user
+        if not isinstance(unraisable.exc_value, Interrupted):
+            previous_hook(unraisable)
+
+    sys.unraisablehook = quiet_hook
     _delivered()
     try:
         yield
@@ -93,5 +103,6 @@ def signals_interrupt() -> Iterator[None]:
         _delivered()
         raise
     finally:
+        sys.unraisablehook = previous_hook
         for s, h in previous.items():
             signal.signal(s, h)

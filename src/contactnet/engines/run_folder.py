@@ -195,9 +195,9 @@ def read_record(run_dir: Path) -> RunRecord:
 
 
 # fields a run.json must have, and the JSON types each may take (None where the field allows it)
-_REQUIRED = {"case_name": (str,), "case_file": (str, type(None)), "case_text": (str,), "engine": (str,),
-             "engine_version": (str,),
-             "command": (list,), "seed": (int,), "parameters": (dict,)}
+_REQUIRED = {"case_name": (str,), "case_text": (str,), "engine": (str,), "engine_version": (str,),
+             "command": (list,), "seed": (int,), "parameters": (dict,),
+             "case_file": (str, type(None))}
 _TYPED = {"atoms_pattern": (str,), "pairs_pattern": (str, type(None)), "pair_keywords": (list,),
           "atom_columns": (list,), "status": (str,), "extra": (dict,), "fingerprint": (dict, type(None))}
 
