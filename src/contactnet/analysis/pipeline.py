@@ -284,7 +284,7 @@ def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: Conta
                             diameter=2.0 * float(np.mean(atoms.radii)))
 
 
-def _measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Per-particle and per-contact ParaView arrays of the network measures."""
     m = result.measures
     if m is None:
@@ -307,7 +307,7 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
         "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map, made_by),
         "contacts": export.write_contacts_csv(out_dir / export.CONTACTS_FILE, result.contacts, phi, theta, made_by),
     }
-    particle_arrays, contact_arrays = _measure_arrays(result)
+    particle_arrays, contact_arrays = measure_arrays(result)
     files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
         out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
     if figures:
@@ -329,6 +329,15 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     return files
 
 
+def reject_folders(paths: Sequence[str | Path]) -> None:
+    """An error for a folder among dump paths (a run folder is analysed alone, by its run.json)."""
+    for p in paths:
+        if Path(p).is_dir():
+            raise ContactnetError(f"{p} is a folder without run.json", str(p),
+                                  "give the dump files (or a pattern such as 'post/*.dump'), "
+                                  "or a run folder alone")
+
+
 def analyze(paths: Sequence[str | Path], out_dir: str | Path | None, *, frame: str | int = "last",
             contacts_from: str = "auto", pair_keywords: Sequence[str] | None = None,
             radius: float | None = None, skip_incomplete: bool = False, force_from: str = "auto",
@@ -345,11 +354,7 @@ def analyze(paths: Sequence[str | Path], out_dir: str | Path | None, *, frame: s
                            pair_keywords=pair_keywords, radius=radius, skip_incomplete=skip_incomplete,
                            force_from=force_from, material=material, bins_deg=bins_deg,
                            bootstrap=bootstrap, seed=seed, **kw)
-    for p in paths:
-        if Path(p).is_dir():
-            raise ContactnetError(f"{p} is a folder without run.json", str(p),
-                                  "give the dump files (or a pattern such as 'post/*.dump'), "
-                                  "or a run folder alone")
+    reject_folders(paths)
     progress = kw.get("progress", _stderr)
     dumps = sort_by_kind(paths)
     pair_files_used = [] if contacts_from == "positions" else dumps.contacts
@@ -366,6 +371,16 @@ def analyze(paths: Sequence[str | Path], out_dir: str | Path | None, *, frame: s
 def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: Any) -> AnalysisResult:
     """Analyse a run folder: dump patterns, pair keywords, material, contact law and container
     come from its run.json (and the case text it records); out_dir defaults to run_dir/analysis."""
+    run_dir = Path(run_dir)
+    paths, kw = run_inputs(run_dir, **kw)
+    kw.pop("out_dir", None)
+    out = Path(out_dir) if out_dir is not None else run_dir / "analysis"
+    return analyze(paths, out, **kw)
+
+
+def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any]]:
+    """The dump paths of a run folder and the analysis keywords its run.json implies (pair
+    keywords, material, contact law, container, provenance), keywords already given kept."""
     from contactnet.case import parse_case
     from contactnet.physics.parameters import contact_laws, geometry
 
@@ -396,6 +411,4 @@ def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: An
             kw["container"] = ContainerGeometry.from_geometry(shape, float(half))
     kw["notes"] = list(kw.get("notes") or []) + notes
     kw.setdefault("provenance", of_run(run_dir, record))
-    kw.pop("out_dir", None)
-    out = Path(out_dir) if out_dir is not None else run_dir / "analysis"
-    return analyze(paths, out, **kw)
+    return paths, kw

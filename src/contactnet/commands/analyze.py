@@ -85,8 +85,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a run folder, or atom and pair dump files / quoted glob patterns")
     parser.add_argument("-o", "--output", metavar="DIR", default=None,
                         help="output folder (default: RUN/analysis for a run folder; required for files)")
-    parser.add_argument("--frame", type=_frame, default="last", metavar="last|STEP",
-                        help="which timestep to analyse (default: the last one both dumps have)")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--frame", type=_frame, default="last", metavar="last|STEP",
+                       help="which timestep to analyse (default: the last one both dumps have)")
+    which.add_argument("--frames", default=None, metavar="all|START:STOP:STEP",
+                       help="a time series over frames: START, STOP are timesteps (both included, either "
+                            "may be left out), STEP takes every STEP-th frame; writes timeseries.csv/.png, "
+                            "particles.pvd and contacts.pvd (no per-frame figures, no bootstrap)")
     parser.add_argument("--modulus", choices=MODULUS_FORMULAS, default=None,
                         help="effective modulus of the elastic law for forces from overlaps: standard "
                              "(Hertz) or paper (the paper's printed formula); default: the run's case, "
@@ -159,6 +164,8 @@ def main(args: argparse.Namespace) -> int:
     if args.container is not None:
         kw["container"] = args.container
     kw["relative_tolerance"] = args.tolerance
+    if args.frames is not None:
+        return _series(args, out_dir, keywords, {**kw, **modulus})
     result = analyze(args.paths, out_dir, frame=args.frame, contacts_from=args.contacts_from,
                      pair_keywords=keywords, radius=args.radius, skip_incomplete=args.skip_incomplete,
                      force_from=args.force_from, bins_deg=args.bins, bootstrap=args.bootstrap, seed=args.seed,
@@ -166,3 +173,20 @@ def main(args: argparse.Namespace) -> int:
     _print_summary(result, out_dir)
     return 0
 
+
+
+def _series(args: argparse.Namespace, out_dir, keywords, kw: dict) -> int:
+    """`--frames`: the time series of analysis.timeseries, and a short account of it."""
+    from contactnet.analysis.timeseries import analyze_series
+
+    series = analyze_series(args.paths, out_dir, frames=args.frames, contacts_from=args.contacts_from,
+                            pair_keywords=keywords, radius=args.radius, skip_incomplete=args.skip_incomplete,
+                            force_from=args.force_from, bins_deg=args.bins, seed=args.seed,
+                            figures=not args.no_figures, **kw)
+    steps = series.table["timestep"]
+    print(f"{'frames':<14} {len(steps)} (steps {steps.iloc[0]} to {steps.iloc[-1]})")
+    for name, path in series.files.items():
+        print(f"{name:<14} {path}")
+    for note in series.notes:
+        print(f"note: {note}")
+    return 0
