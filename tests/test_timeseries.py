@@ -10,6 +10,7 @@ import json
 import math
 import re
 import xml.etree.ElementTree as ET
+from dataclasses import replace
 from pathlib import Path
 
 import meshio
@@ -24,7 +25,7 @@ from contactnet.errors import ContactnetError
 from contactnet.io import write_atom_dump
 from contactnet.physics.parameters import derive
 
-from test_analysis_lattices import simple_cubic
+from test_analysis_lattices import D, fcc, simple_cubic
 
 ATOM_COLUMNS = ("id", "x", "y", "z", "vx", "vy", "vz", "radius")
 SMOKE_CASE = Path(__file__).resolve().parents[1] / "cases" / "smoke" / "cylinder_in_volume.toml"
@@ -125,7 +126,19 @@ def test_subset_and_z_equal_to_the_single_frame_analysis(run_dir, tmp_path, caps
         assert math.isnan(row["packing_fraction_core"])
     else:
         assert row["packing_fraction_core"] == summary["packing_fraction_core"]
-    assert row["mean_q6"] == summary["network_measures"]["bond_order"]["mean_q6"]
+    order = summary["network_measures"]["bond_order"]
+    assert row["mean_q6"] == order["mean_q6"]
+    assert (row["fcc_fraction"], row["hcp_fraction"]) == (order["fractions"]["fcc"], order["fractions"]["hcp"])
+    whole = summary["network_measures"]["regions"]["whole"]["anisotropy"]
+    assert row["a_c"] == whole["a_c"]["magnitude"]
+    # the contacts the single analysis wrote: mean force, and θ for the equator excess computed
+    # here from its definition (band share of the sphere (cos 88° - cos 92°)/2 = sin 2°)
+    contacts = pd.read_csv(single / "contacts.csv.gz", comment="#")
+    assert len(contacts) == row["n_contacts"] > 0
+    # the mean of the same doubles, summed in another order: a few ulps
+    assert row["mean_normal_force"] == pytest.approx(contacts["normal_force"].mean(), rel=1e-12)
+    band = np.degrees(contacts["theta"]).between(88.0, 92.0).mean()
+    assert row["equator_excess"] == pytest.approx(band / math.sin(math.radians(2.0)) - 1.0, rel=1e-12)
 
 
 @pytest.mark.parametrize("spec", ["1:2:0", "abc", "5", "1:2:3:4", "-5:", "99999999:"])
@@ -159,6 +172,23 @@ def test_dump_files_series_without_time_step(tmp_path):
     assert table["coordination_number"].tolist() == [4.0, 4.0]
     sets = ET.parse(out / "particles.pvd").getroot().find("Collection").findall("DataSet")
     assert [float(s.get("timestep")) for s in sets] == [200.0, 300.0]
+
+
+def test_fcc_series_counts_the_particles_with_a_whole_shell(tmp_path):
+    lattice = fcc(3)
+    for step in (0, 50):
+        write_atom_dump(tmp_path / f"atoms_{step}.dump", replace(lattice, timestep=step), ATOM_COLUMNS)
+    out = tmp_path / "out"
+    assert main(["analyze", str(tmp_path / "atoms_*.dump"), "-o", str(out), "--frames", "all"]) == 0
+    table = _table(out)
+    assert (out / "timeseries.png").is_file()          # against step, as there is no time
+    # the FCC-like particles are those with their 12 neighbours at D (counted here by distance)
+    p = lattice.positions
+    distance = np.linalg.norm(p[:, None] - p[None], axis=2)
+    whole_shell = np.sum(np.sum((distance > 0.5 * D) & (distance < 1.01 * D), axis=1) == 12) / lattice.n
+    assert table["fcc_fraction"].tolist() == [whole_shell, whole_shell]
+    assert table["hcp_fraction"].tolist() == [0.0, 0.0]
+    assert table["timestep"].tolist() == [0, 50]
 
 
 # --------------------------------------------------------------------------- pieces

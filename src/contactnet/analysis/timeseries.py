@@ -78,21 +78,14 @@ def select_steps(spec: str, available: Sequence[int]) -> list[int]:
     shown = f"available timesteps: {list_timesteps(available)}"
     fix = "give --frames all, or START:STOP:STEP with timesteps START <= STOP and STEP >= 1 (e.g. 0:20000:2)"
     text = str(spec).strip()
-    if text.lower() == "all":
-        bounds, stride = (None, None), 1
-    else:
-        parts = text.split(":")
-        if len(parts) not in (2, 3) or not all(p.strip().isdigit() or not p.strip() for p in parts):
-            raise ContactnetError(f"--frames takes 'all' or START:STOP:STEP, not {spec!r}; {shown}", "--frames", fix)
-        numbers = [int(p) if p.strip() else None for p in parts]
-        bounds, stride = (numbers[0], numbers[1]), (numbers[2] if len(numbers) == 3 else None)
-        if stride is None:
-            stride = 1
-        if stride < 1:
-            raise ContactnetError(f"--frames {spec!r}: STEP must be at least 1; {shown}", "--frames", fix)
-    start, stop = bounds
+    parts = ["", "", ""] if text.lower() == "all" else text.split(":")
+    if len(parts) not in (2, 3) or not all(p.strip().isdigit() or not p.strip() for p in parts):
+        raise ContactnetError(f"--frames takes 'all' or START:STOP:STEP, not {spec!r}; {shown}", "--frames", fix)
+    start, stop, stride = (int(p) if p.strip() else None for p in parts + [""] * (3 - len(parts)))
+    if stride is not None and stride < 1:
+        raise ContactnetError(f"--frames {spec!r}: STEP must be at least 1; {shown}", "--frames", fix)
     inside = [s for s in available if (start is None or s >= start) and (stop is None or s <= stop)]
-    chosen = inside[::stride]
+    chosen = inside[::stride or 1]
     if not chosen:
         raise ContactnetError(f"--frames {spec!r} chooses no frame; {shown}", "--frames", fix)
     return chosen

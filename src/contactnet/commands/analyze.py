@@ -5,6 +5,8 @@ PATH is a run folder (its run.json says where the dumps are), or dump files and 
 file is recognised by its content. Without a pair dump, contacts are found from positions.
 Only particle-particle contacts are mapped (as in the paper): contacts with walls and the
 floor are not in pair/gran/local and are not counted in coordination numbers either.
+`--frames all|START:STOP:STEP` analyses many frames instead, as a time series
+(analysis.timeseries: a table, a figure and ParaView .pvd series).
 """
 
 from __future__ import annotations
