@@ -103,12 +103,14 @@ def test_pvd_lists_every_frame_and_each_vtu_reads_back(run_dir, all_frames):
 
 def test_subset_and_z_equal_to_the_single_frame_analysis(run_dir, tmp_path, capsys):
     steps = _steps_of_files(run_dir)
-    start, stop = steps[1], steps[-2]
+    assert len(steps) >= 5
+    start, stop = steps[1], steps[-3]        # with STEP 2, STOP itself is the 2nd frame chosen
     out = tmp_path / "series"
     assert main(["analyze", str(run_dir), "-o", str(out), "--frames", f"{start}:{stop}:2", "--no-figures"]) == 0
     table = _table(out)
     # START and STOP included, every 2nd frame of those between
-    chosen = steps[1:-1][::2]
+    chosen = steps[1:-2][::2]
+    assert chosen[-1] == stop
     assert table["timestep"].tolist() == chosen
     captured = capsys.readouterr()
     assert f"{len(chosen)}/{len(chosen)}" in captured.err          # the progress bar over frames
