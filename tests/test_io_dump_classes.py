@@ -22,6 +22,8 @@ from contactnet.io import ATOMS, CONTACTS, DumpSeries
 from test_io_support import (atom_frame_text, atom_table, compute_header, contact_rows, frame_text,
                              legacy_vtk_contacts, vtp_contacts)
 
+pytestmark = pytest.mark.reliability
+
 KEYWORDS = "pos id force delta"
 HEADER = "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n"
 ROWS = "1 0.1 0.1 0.1 0.05 \n2 0.5 0.5 0.5 0.05 \n"
