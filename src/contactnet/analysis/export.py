@@ -11,6 +11,8 @@
                       coordination
     contacts.vtu      ParaView: one line cell per contact between the two centres, cell data
                       force (normal force magnitude) and overlap
+    analysis_files.json  the manifest of the set above (analysis.folder): a new analysis into
+                      the folder removes the files it lists before writing its own
 """
 
 from __future__ import annotations

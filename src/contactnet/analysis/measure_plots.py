@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from contactnet.analysis.measures import NetworkMeasures  # noqa: E402
+from contactnet.analysis.plots import FIGURE_FORMATS  # noqa: E402
 from contactnet.analysis.order import CRYSTAL_Q6, LATTICE_Q4_Q6  # noqa: E402
 from contactnet.atomic import atomic_path  # noqa: E402
 
@@ -112,8 +113,8 @@ def measures_figure(measures: NetworkMeasures, normal_force: np.ndarray, out_dir
         fig.get_layout_engine().set(rect=(0, 0.025, 1, 0.975))
         fig.text(0.01, 0.004, footer, fontsize=6, color="0.4", ha="left", va="bottom")
     written = []
-    for suffix in (".png", ".pdf"):
-        path = Path(out_dir) / f"{stem}{suffix}"
+    for ext in FIGURE_FORMATS:
+        path = Path(out_dir) / f"{stem}.{ext}"
         with atomic_path(path) as tmp:
             fig.savefig(tmp, dpi=110)
         written.append(path)

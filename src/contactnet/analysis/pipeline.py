@@ -17,6 +17,7 @@ import numpy as np
 
 from contactnet.analysis import export, plots
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
+from contactnet.analysis.folder import take_folder, write_manifest
 from contactnet.errors import ContactnetError
 from contactnet.io import (ATOMS, CONTACTS, DumpSeries, Format, check_consistent, names_compute_columns,
                            sort_by_kind)
@@ -297,8 +298,15 @@ def _measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict
 
 def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.ndarray,
                   figures: bool = True) -> dict[str, Path]:
-    """Every export and figure of one analysis into out_dir (created if needed)."""
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """Every export and figure of one analysis into out_dir (created if needed). The folder is
+    the analysis's own: the previous analysis's set is removed first (analysis.folder)."""
+    step = result.atoms.timestep
+    stems = {"network": f"network_{step}", "density": f"density_{step}"} if figures else {}
+    if figures and result.measures is not None:
+        stems["measures"] = f"measures_{step}"
+    planned = [export.MAPS_FILE, export.CONTACTS_FILE, export.PARTICLES_VTU, export.CONTACTS_VTU,
+               export.SUMMARY_FILE] + [f"{stem}.{ext}" for stem in stems.values() for ext in plots.FIGURE_FORMATS]
+    take_folder(out_dir, planned)
     made_by = result.provenance
     files = {
         "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map, made_by),
@@ -308,21 +316,22 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
         out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
     if figures:
-        step = result.atoms.timestep
         title = (f"step {step}: {result.atoms.n} particles, {result.contacts.n} contacts "
                  f"({result.contacts.source}), Z = {result.coordination.mean:.2f}")
         footer = made_by.line() if made_by is not None else None
         net = plots.network_figure(result.map, result.atoms.positions, result.atoms.radii, title,
-                                   out_dir / f"network_{step}", footer)
+                                   out_dir / stems["network"], footer)
         den = plots.density_figure(result.map, result.theta_profile.density, result.noise.theta_profile_std,
-                                   title, out_dir / f"density_{step}", footer)
+                                   title, out_dir / stems["density"], footer)
         files.update({"network_png": net[0], "network_pdf": net[1], "density_png": den[0], "density_pdf": den[1]})
         if result.measures is not None:
             mea = measures_figure(result.measures, result.contacts.normal_force, out_dir, footer or "",
-                                  f"measures_{step}")
+                                  stems["measures"])
             files.update({"measures_png": mea[0], "measures_pdf": mea[1]})
     result.summary["output_files"] = {k: v.name for k, v in files.items()}
     files["summary"] = export.write_summary(out_dir / export.SUMMARY_FILE, result.summary)
+    # the set as written (the planned one names the same files; this keeps the manifest exact)
+    write_manifest(out_dir, [p.name for p in files.values()])
     return files
 
 

@@ -120,10 +120,13 @@ def add_footer(fig, text: str) -> None:
     fig.text(0.005, 0.003, text, fontsize=FOOTER_FONT_SIZE, color="0.35", ha="left", va="bottom")
 
 
+FIGURE_FORMATS = ("png", "pdf")     # every figure of an analysis is written in each of these
+
+
 def save_figure(fig, stem: Path) -> list[Path]:
-    """Save as stem.png and stem.pdf, each through a temporary name."""
+    """Save as stem.png and stem.pdf (FIGURE_FORMATS), each through a temporary name."""
     out = []
-    for ext in ("png", "pdf"):
+    for ext in FIGURE_FORMATS:
         path = Path(f"{stem}.{ext}")
         with atomic_path(path) as tmp:
             fig.savefig(tmp, format=ext, dpi=130)
