@@ -102,6 +102,14 @@ CLASSES = [
     CaseClass("drop_height_below_one_diameter", _replace("drop_height_in_diameters = 11",
                                                          "drop_height_in_diameters = 0.5", DISPERSED),
               "below one particle diameter", "filling.drop_height_in_diameters"),
+    CaseClass("container_lower_than_one_diameter", _replace("height_in_diameters = 12", "height_in_diameters = 0.5"),
+              "lower than one particle", "container.height_in_diameters"),
+    # no drop height given: its default (container height - 1 d) is what is too low, so the
+    # message names the container height the user wrote, not a key the file does not hold
+    CaseClass("default_drop_height_below_one_diameter",
+              _replace("drop_height_in_diameters = 11\n", "",
+                       _replace("height_in_diameters = 12", "height_in_diameters = 1.5", DISPERSED)),
+              "default filling.drop_height_in_diameters", "container.height_in_diameters"),
     CaseClass("insertion_region_below_the_floor", _replace("drop_height_in_diameters = 11",
                                                            "drop_height_in_diameters = 1.5", DISPERSED),
               "below the floor", "filling.drop_height_in_diameters"),

@@ -381,6 +381,10 @@ def _container(r: _Reader) -> Container:
     if container.width_in_diameters < 1.0:
         raise r.fail("container", width_key, f"'{width_key}' = {container.width_in_diameters} is narrower than one particle",
                      "the container must be at least 1 particle diameter wide")
+    if container.height_in_diameters < MIN_HEIGHT_IN_DIAMETERS:
+        raise r.fail("container", "height_in_diameters",
+                     f"'height_in_diameters' = {container.height_in_diameters} is lower than one particle",
+                     f"the container must be at least {MIN_HEIGHT_IN_DIAMETERS:g} particle diameter high")
     return container
 
 
@@ -409,6 +413,13 @@ def _filling(r: _Reader, container: Container) -> Filling:
             raise r.fail("filling", key, f"'{key}' = {value} is above the container top "
                          f"(height_in_diameters = {container.height_in_diameters})",
                          f"lower {key} or raise container.height_in_diameters")
+        if key == used and value < MIN_HEIGHT_IN_DIAMETERS and key not in r.table("filling"):
+            # the user wrote no height: the default follows the container's, which is too low for it
+            raise r.fail("container", "height_in_diameters",
+                         f"the default filling.{key} = {value:g} (from container.height_in_diameters = "
+                         f"{container.height_in_diameters:g}) is below one particle diameter",
+                         f"raise container.height_in_diameters, or give filling.{key} (at least "
+                         f"{MIN_HEIGHT_IN_DIAMETERS:g}, at most the container height)")
         if key == used and value < MIN_HEIGHT_IN_DIAMETERS:
             raise r.fail("filling", key, f"'{key}' = {value} is below one particle diameter: a {method} "
                          "filling cannot create a sphere there without cutting the floor",
