@@ -75,3 +75,22 @@ def test_an_unreadable_manifest_is_the_projects_error(tmp_path):
     with pytest.raises(ContactnetError) as err:
         _analyse(out, 100, figures=False)
     assert MANIFEST_FILE in err.value.where
+
+
+def test_an_interrupted_analysis_leaves_a_manifest_covering_what_it_wrote(tmp_path, monkeypatch):
+    """A write that fails half-way (a full disk at summary.json) must not leave files the next
+    analysis cannot recognise as the analysis's own."""
+    from contactnet.analysis import export
+
+    out = tmp_path / "analysis"
+
+    def disk_full(*_args, **_kwargs):
+        raise OSError(28, "No space left on device")
+
+    with monkeypatch.context() as patch:
+        patch.setattr(export, "write_summary", disk_full)
+        with pytest.raises(OSError):
+            _analyse(out, 100, figures=True)
+    assert "network_100.png" in _listing(out)        # written before the failure
+    second = _analyse(out, 200, figures=True)
+    assert _listing(out) == second | {MANIFEST_FILE}
