@@ -221,3 +221,15 @@ def test_equator_excess():
     # none in the band: -1
     assert equator_excess(np.array([[0.0, 0.0, 1.0]])) == -1.0
     assert math.isnan(equator_excess(np.zeros((0, 3))))
+
+
+def test_a_series_replaces_the_previous_set_whole(tmp_path, run_dir):
+    """issue 11.4 for series: a smaller subset into the same folder leaves no frame of the
+    larger one behind, and a single-frame analysis there before is cleared too."""
+    from contactnet.analysis.timeseries import analyze_series
+    out = tmp_path / "out"
+    analyze_series([run_dir], out, frames="all", show_progress=False)
+    every = sorted((p.name for p in (out / "frames").iterdir()), key=int)
+    analyze_series([run_dir], out, frames=f"{every[-1]}:", show_progress=False, figures=False)
+    assert sorted(p.name for p in (out / "frames").iterdir()) == [every[-1]]
+    assert not (out / "timeseries.png").exists()         # the earlier set's figure went with it

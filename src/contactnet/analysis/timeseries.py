@@ -29,6 +29,7 @@ import pandas as pd
 from tqdm import tqdm
 
 from contactnet.analysis import export, plots
+from contactnet.analysis.folder import take_folder
 from contactnet.analysis.pipeline import (AnalysisResult, analyze_frames, default_pair_keywords, measure_arrays,
                                           reject_folders, run_inputs)
 from contactnet.analysis.projection import angles
@@ -176,6 +177,19 @@ def _quiet(message: str) -> None:
     """Per-frame messages are dropped: the progress bar stands for them."""
 
 
+def _clear_frames(frames_dir: Path) -> None:
+    """Remove the per-frame ParaView files a previous series wrote (frames/<step>/{particles,contacts}.vtu)
+    and the step folders they leave empty; anything else in frames/ is the user's and stays."""
+    if not frames_dir.is_dir():
+        return
+    for step_dir in frames_dir.iterdir():
+        if step_dir.is_dir() and step_dir.name.isdigit():
+            for name in (export.PARTICLES_VTU, export.CONTACTS_VTU):
+                (step_dir / name).unlink(missing_ok=True)
+            if not any(step_dir.iterdir()):
+                step_dir.rmdir()
+
+
 def analyze_series(paths: Sequence[str | Path], out_dir: str | Path, *, frames: str = "all",
                    contacts_from: str = "auto", pair_keywords: Sequence[str] | None = None,
                    radius: float | None = None, skip_incomplete: bool = False, force_from: str = "auto",
@@ -218,6 +232,10 @@ def analyze_series(paths: Sequence[str | Path], out_dir: str | Path, *, frames: 
         if missing:
             notes.append(f"atom frames without a pair frame left out: {list_timesteps(missing)}")
     steps = select_steps(frames, available)
+    # the folder is the series' now: the previous analysis set (single frame or series) goes whole
+    take_folder(out_dir, [TIMESERIES_CSV, PARTICLES_PVD, CONTACTS_PVD]
+                + ([f"{TIMESERIES_FIGURE}.{ext}" for ext in plots.FIGURE_FORMATS] if figures else []))
+    _clear_frames(out_dir / FRAMES_DIR)
     inputs = {"atoms": [str(p) for p in dumps.atoms], "pairs": [str(p) for p in pair_files]}
     kw["notes"] = list(kw.get("notes") or [])
     rows, provenance = [], None
