@@ -173,12 +173,16 @@ class PowerSpectrum:
 
 
 def normal_power_spectrum(normals: np.ndarray, l_max: int = 12) -> PowerSpectrum:
-    """Rotational power spectrum of the centrally symmetric normal distribution (n and -n)."""
+    """Rotational power spectrum of the centrally symmetric normal distribution (n and -n).
+
+    Y_lm(-n) = (-1)^l Y_lm(n), so over n and -n the odd degrees cancel exactly and an even
+    degree's mean equals its mean over n alone: only the even degrees are evaluated, on n."""
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     degrees = np.arange(l_max + 1)
+    power = np.zeros(l_max + 1)
     if len(normals) == 0:
-        return PowerSpectrum(degrees, np.zeros(l_max + 1), float("nan"))
-    both = np.concatenate([normals, -normals])
-    power = np.array([math.sqrt(4.0 * math.pi / (2 * l + 1) * float(np.sum(np.abs(harmonics(l, both).mean(axis=0)) ** 2)))
-                      for l in degrees])
+        return PowerSpectrum(degrees, power, float("nan"))
+    for l in degrees[::2]:
+        mean = harmonics(int(l), normals).mean(axis=0)
+        power[l] = math.sqrt(4.0 * math.pi / (2 * l + 1) * float(np.sum(np.abs(mean) ** 2)))
     return PowerSpectrum(degrees, power, 1.0 / math.sqrt(len(normals)))
