@@ -47,12 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def interrupted_message(exc: KeyboardInterrupt) -> str:
     """What an interruption stopped, where, and how to go on."""
-    stopped = exc if isinstance(exc, Interrupted) else Interrupted()
-    lines = [stopped.describe()]
-    if stopped.where:
-        lines.append(f"  where: {stopped.where} (run.json says interrupted)")
-    lines.append("  fix:   run the command again (with --force to replace the interrupted run)")
-    return "\n".join(lines)
+    return (exc if isinstance(exc, Interrupted) else Interrupted()).report()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -27,18 +27,39 @@ def signal_name(signum: int) -> str:
         return f"signal {signum}"
 
 
+# how to go on after one run was interrupted
+RUN_AGAIN = "run the command again (with --force to replace the interrupted run)"
+
+
 class Interrupted(KeyboardInterrupt):
     """The process was asked to stop by a signal (`signum`); `where` is the run folder whose
-    run was stopped, once known."""
+    run was stopped, once known. A command that ran many runs adds `what` it stopped (one
+    line), `details` (lines: which runs finished, which were stopped) and its own `fix`."""
 
-    def __init__(self, signum: int = signal.SIGINT, where: str | None = None):
+    def __init__(self, signum: int = signal.SIGINT, where: str | None = None, what: str = "",
+                 details: tuple[str, ...] = (), fix: str = RUN_AGAIN):
         self.signum = signum
         self.where = where
+        self.what = what
+        self.details = tuple(details)
+        self.fix = fix
         super().__init__(self.describe())
+
+    def __reduce__(self):
+        # a worker process sends it back to the pool's process by pickle: keep every field
+        return (type(self), (self.signum, self.where, self.what, self.details, self.fix))
 
     def describe(self) -> str:
         label = "Ctrl-C (SIGINT)" if self.signum == signal.SIGINT else signal_name(self.signum)
         return f"interrupted by {label}"
+
+    def report(self) -> str:
+        """The message for the user: what was interrupted, where, and how to go on."""
+        lines = [self.describe() + (f": {self.what}" if self.what else ""), *self.details]
+        if self.where:
+            lines.append(f"  where: {self.where}" + ("" if self.details else " (run.json says interrupted)"))
+        lines.append(f"  fix:   {self.fix}")
+        return "\n".join(lines)
 
 
 @contextlib.contextmanager
@@ -63,6 +84,22 @@ def signals_interrupt() -> Iterator[None]:
 
     # a signal ignored on purpose (nohup's SIGHUP) stays ignored
     previous = {s: signal.signal(s, handler) for s in HANDLED_SIGNALS if signal.getsignal(s) is not signal.SIG_IGN}
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def signals_ignored() -> Iterator[None]:
+    """Within the block, SIGINT, SIGTERM and SIGHUP are ignored (in the main thread): a command
+    that is stopping its workers and recording their runs must not be cut short by a second
+    Ctrl-C. The previous handlers are restored afterwards."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in HANDLED_SIGNALS}
     try:
         yield
     finally:

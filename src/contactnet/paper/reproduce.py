@@ -40,6 +40,7 @@ from contactnet.case.fingerprint import case_hash
 from contactnet.errors import ContactnetError, RunError, SetupError
 from contactnet.analysis.projection import ContactMap
 from contactnet.engines import select_engine
+from contactnet.engines.pool import RESUME, run_calls
 from contactnet.engines.run_folder import is_run_folder, read_record, write_json_atomic
 
 from contactnet.paper.results import (ANALYSIS_DIR, CASE_ORDER, MODULUS_VARIANT_SUFFIX,
@@ -233,20 +234,16 @@ def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: Paper
     matplotlib, which draws each analysis' figures, is not thread-safe.
     """
     tasks = [(case, k) for case, seeds in groups for k in range(seeds)]
-    done: dict[tuple[str, int], SeedRun] = {}
-    if options.jobs <= 1 or len(tasks) <= 1:
-        for case, k in tasks:
-            done[case.name, k] = run_seed(case, k, runs_dir / case.name, options, run_case, analyze_run, engine)
-    else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-        # a centric fill drops one sphere at a time and takes ~10x longer than the others:
-        # started first, it does not leave one core working alone at the end
-        order = sorted(tasks, key=lambda t: t[0].filling.method != "centric")
-        with ProcessPoolExecutor(max_workers=options.jobs) as pool:
-            futures = {pool.submit(run_seed, case, k, runs_dir / case.name, options, run_case, analyze_run, engine):
-                       (case.name, k) for case, k in order}
-            for future in as_completed(futures):
-                done[futures[future]] = future.result()
+    serial = options.jobs <= 1 or len(tasks) <= 1
+    # a centric fill drops one sphere at a time and takes ~10x longer than the others:
+    # started first in a pool, it does not leave one core working alone at the end
+    order = tasks if serial else sorted(tasks, key=lambda t: t[0].filling.method != "centric")
+    calls = [(case, k, runs_dir / case.name, options, run_case, analyze_run, engine) for case, k in order]
+    # Ctrl-C, SIGTERM or SIGHUP stop every seed at once; the finished ones are reused next time
+    runs = run_calls(run_seed, calls, [f"{case.name} seed{k}" for case, k in order], options.jobs,
+                     what="paper reproduction", where=str(runs_dir), fix=RESUME,
+                     in_process=serial)
+    done = {(case.name, k): run for (case, k), run in zip(order, runs)}
     return [CaseResult(case, [done[case.name, k] for k in range(seeds)]) for case, seeds in groups]
 
 

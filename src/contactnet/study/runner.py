@@ -22,7 +22,6 @@ import json
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,6 +32,7 @@ from contactnet.analysis.provenance import of_run
 from contactnet.case import Case
 from contactnet.case.fingerprint import case_hash, differences, normalised_case
 from contactnet.errors import ContactnetError, SetupError
+from contactnet.engines.pool import RESUME, run_calls
 from contactnet.engines.run_folder import write_json_atomic
 from contactnet.study.grid import (Axis, Point, apply_point, expand_grid, point_key, point_label, reference_setting,
                                   setting_of)
@@ -251,15 +251,22 @@ def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "lig
     todo.sort(key=lambda t: t.kind != "packing")
     if not todo:
         return [results[t.key] for t in tasks]
-    with ProcessPoolExecutor(max_workers=jobs or default_jobs(engine)) as pool:
-        futures = {pool.submit(run_task, t, case, engine): t for t in todo}
-        for i, fut in enumerate(as_completed(futures), 1):
-            t = futures[fut]
-            results[t.key] = fut.result()
-            if progress:
-                r = results[t.key]
-                print(f"  [{i}/{len(todo)}] {t.kind} {point_label(t.point)}: {r.status} "
-                      f"in {r.wall_time or 0:.1f} s", file=sys.stderr)
+    finished = 0
+
+    def show(index: int, result: TaskResult) -> None:
+        nonlocal finished
+        finished += 1
+        results[result.key] = result
+        if progress:
+            t = todo[index]
+            print(f"  [{finished}/{len(todo)}] {t.kind} {point_label(t.point)}: {result.status} "
+                  f"in {result.wall_time or 0:.1f} s", file=sys.stderr)
+
+    # Ctrl-C, SIGTERM or SIGHUP stop every point at once; result.json is written only by a
+    # finished point, so the next run resumes from the others
+    run_calls(run_task, [(t, case, engine) for t in todo], [f"{t.kind} {point_label(t.point)}" for t in todo],
+              jobs or default_jobs(engine), what=f"study {case.name}", where=str(out_dir), fix=RESUME,
+              on_result=show)
     return [results[t.key] for t in tasks]
 
 
