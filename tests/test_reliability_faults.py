@@ -71,7 +71,8 @@ def _small_case(tmp_path: Path, count: int = 40, **changes: str) -> Path:
 
 
 def _processes_in(folder: Path) -> list[str]:
-    """Processes whose working folder is `folder` or below it: an engine left running there."""
+    """Processes whose working folder is `folder` or below it, or whose command line names it:
+    an engine left running there, or a worker of a study or reproduction writing into it."""
     found = []
     target = str(folder.resolve())
     for entry in os.listdir("/proc"):
@@ -83,7 +84,7 @@ def _processes_in(folder: Path) -> list[str]:
             state = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[0]
         except OSError:
             continue
-        if state != "Z" and (cwd == target or cwd.startswith(target + "/")):
+        if state != "Z" and (cwd == target or cwd.startswith(target + "/") or target in cmdline):
             found.append(f"{entry}: {cmdline}")
     return found
 
@@ -452,3 +453,168 @@ def test_final_record_is_written_when_even_run_json_cannot_be_replaced(tmp_path,
     assert "the disk is full" in info.value.what and "atoms_0.dump" in info.value.where
     data = json.loads((tmp_path / "run" / "run.json").read_text())
     assert data["status"] == "failed" and "disk is full" in data["message"]
+
+
+# --------------------------------------------------------------------------- many runs: study and paper
+
+
+# a mini DEM case of 40 spheres that never settles (no packing reaches this speed), so that its
+# points are still running when the signal comes; max_time keeps a run that is not stopped short
+NEVER_SETTLES = {"settle_max_speed = 0.01": "settle_max_speed = 1e-12", "max_time = 3": "max_time = 60"}
+
+
+def _tiny_paper_cases(tmp_path: Path, **changes: str) -> Path:
+    """A copy of cases/smoke with two of its cases, of 40 spheres each."""
+    folder = tmp_path / "cases"
+    folder.mkdir()
+    for name in ("cuboid_in_volume", "cylinder_in_volume"):
+        text = (SMOKE / f"{name}.toml").read_text()
+        text = text.replace(f"count = {_count_of(text)}", "count = 40")
+        for old, new in changes.items():
+            assert old in text, (name, old)
+            text = text.replace(old, new)
+        (folder / f"{name}.toml").write_text(text)
+    return folder
+
+
+def _count_of(text: str) -> int:
+    line = next(line for line in text.splitlines() if line.startswith("count = "))
+    return int(line.split("=")[1])
+
+
+def _running_logs(folder: Path, n: int):
+    """n runs below folder whose mini DEM time loop runs (its log has settling checks)."""
+    def ready() -> bool:
+        logs = [p for p in folder.rglob("log.minidem") if len(p.read_text(errors="replace").splitlines()) > 5]
+        return len(logs) >= n
+    return ready
+
+
+def _signal_name(signum: int) -> str:
+    return "Ctrl-C (SIGINT)" if signum == signal.SIGINT else signal.Signals(signum).name
+
+
+def _interrupt_pool(argv: list[str], out: Path, signum: int, runs: int = 2) -> subprocess.CompletedProcess:
+    """Start a study or reproduction, wait until `runs` runs are in their time loop, then send
+    signum: SIGTERM to contactnet alone (a kill, a scheduler), SIGINT and SIGHUP to its whole
+    process group, as a terminal sends Ctrl-C and a hang-up."""
+    proc = subprocess.Popen(_cli_argv(*argv), env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, stdin=subprocess.DEVNULL, start_new_session=True)
+    try:
+        _wait_for(_running_logs(out, runs), f"{runs} runs started", proc, timeout=60)
+        if signum == signal.SIGTERM:
+            proc.send_signal(signum)
+        else:
+            os.killpg(proc.pid, signum)
+        return _finish(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def _records(folder: Path) -> dict[Path, dict]:
+    return {p.parent: json.loads(p.read_text()) for p in folder.rglob("run.json")}
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+def test_signal_to_a_study_stops_every_point(tmp_path, signum):
+    case = _small_case(tmp_path, **NEVER_SETTLES)
+    out = tmp_path / "study"
+    argv = ["study", str(case), "--vary", "seed=15485863,32452843,49979687", "-o", str(out), "--engine",
+            "minidem", "--jobs", "2"]
+    result = _interrupt_pool(argv, out, signum)
+    name = _signal_name(signum)
+    assert_clean_failure(result, out, f"interrupted by {name}: study cuboid_in_volume stopped",
+                         "0 finished, 2 interrupted, 2 not started", "not started:", f"where: {out}",
+                         "run the same command again")
+    records = _records(out)
+    # the two running points were stopped and recorded; the queued ones never started
+    assert len(records) == 2 and {r["status"] for r in records.values()} == {"interrupted"}, records
+    assert all(name in r["message"] for r in records.values())
+    assert not list(out.rglob("result.json"))          # nothing is kept, so the next run redoes them
+
+
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+def test_signal_to_a_paper_reproduction_stops_every_run(tmp_path, signum):
+    cases = _tiny_paper_cases(tmp_path, **NEVER_SETTLES)
+    out = tmp_path / "paper"
+    argv = ["paper", "--cases", str(cases), "-o", str(out), "--engine", "minidem", "--jobs", "2", "--seeds", "2",
+            "--modulus-case", "none"]
+    result = _interrupt_pool(argv, out, signum)
+    assert_clean_failure(result, out, f"interrupted by {_signal_name(signum)}: paper reproduction stopped",
+                         "0 finished, 2 interrupted, 2 not started", f"where: {out / 'runs'}",
+                         "run the same command again")
+    records = _records(out)
+    assert len(records) == 2 and {r["status"] for r in records.values()} == {"interrupted"}, records
+    assert not (out / "claims.json").exists()
+
+
+@needs_mounts
+@pytest.mark.parametrize("command", ["study", "paper"])
+def test_read_only_output_folder_for_many_runs(tmp_path, command):
+    out = tmp_path / "ro"
+    if command == "study":
+        args = ["study", str(_small_case(tmp_path)), "--vary", "seed=1,2", "-o", str(out), "--engine", "minidem",
+                "--jobs", "2"]
+    else:
+        args = ["paper", "--cases", str(_tiny_paper_cases(tmp_path)), "-o", str(out), "--engine", "minidem",
+                "--jobs", "2"]
+    result = run_cli_on_tmpfs(out, "ro", tmp_path / "copy", *args)
+    assert_clean_failure(result, None, "Read-only file system", str(out), "writable")
+
+
+def _engine_runs(calls: Path) -> dict[str, int]:
+    """Run folder -> how many times the stand-in ran a deck there (its version probes aside)."""
+    counts: dict[str, int] = {}
+    for line in calls.read_text().splitlines():
+        folder, _, args = line.partition(" ")
+        if args.startswith("-in "):
+            counts[folder] = counts.get(folder, 0) + 1
+    return counts
+
+
+def test_engine_of_a_study_point_killed_with_sigkill_is_retried(tmp_path):
+    """LIGGGHTS killed from outside (kill -9, the OOM killer) says nothing about the case: the
+    point is recorded interrupted, not kept, and the next invocation runs it again."""
+    calls = tmp_path / "calls"
+    fake = _fake_binary(tmp_path, f"#!/bin/sh\necho \"$PWD $*\" >> {calls}\necho '{BANNER}'\nkill -9 $$\n")
+    out = tmp_path / "study"
+    argv = ["study", str(_small_case(tmp_path)), "--vary", "seed=15485863,32452843", "-o", str(out),
+            "--engine", "liggghts", "--jobs", "2"]
+    env = _env(CONTACTNET_LIGGGHTS=str(fake))
+    first = run_cli(*argv, env=env)
+    err = first.stderr
+    assert first.returncode == 2 and "Traceback" not in err, err
+    assert "LIGGGHTS was killed by SIGKILL (signal 9)" in err and "retried by the next run" in err, err
+    _no_orphans(out)
+    points = _records(out / "points")
+    assert len(points) == 2 and {r["status"] for r in points.values()} == {"interrupted"}, points
+    for folder in points:
+        assert json.loads((folder.parent / "result.json").read_text())["status"] == "setup_failed"
+    first_runs = _engine_runs(calls)
+    assert all(first_runs[str(folder)] == 1 for folder in points), first_runs
+    second = run_cli(*argv, env=env)
+    assert second.returncode == 2 and "0 reused" in second.stderr, second.stderr   # nothing was kept
+    assert _engine_runs(calls) == {folder: 2 * n for folder, n in first_runs.items()}   # all tried again
+
+
+def test_engine_of_a_paper_run_killed_with_sigkill_is_retried(tmp_path):
+    calls = tmp_path / "calls"
+    fake = _fake_binary(tmp_path, f"#!/bin/sh\necho \"$PWD $*\" >> {calls}\necho '{BANNER}'\nkill -9 $$\n")
+    out = tmp_path / "paper"
+    argv = ["paper", "--cases", str(_tiny_paper_cases(tmp_path)), "-o", str(out), "--engine", "liggghts",
+            "--jobs", "2", "--seeds", "1", "--modulus-case", "none"]
+    env = _env(CONTACTNET_LIGGGHTS=str(fake))
+    first = run_cli(*argv, env=env)
+    err = first.stderr
+    assert first.returncode == 2 and "Traceback" not in err, err
+    assert "2 run(s) failed" in err, err
+    for name in ("cuboid_in_volume", "cylinder_in_volume"):
+        assert f"  {name} seed0: set-up failure (retried next time): LIGGGHTS was killed by SIGKILL" in err, err
+    _no_orphans(out)
+    records = _records(out / "runs")
+    assert len(records) == 2 and {r["status"] for r in records.values()} == {"interrupted"}, records
+    assert _engine_runs(calls) == {str(folder): 1 for folder in records}
+    second = run_cli(*argv, env=env)
+    assert second.returncode == 2 and "earlier run not reused: its run ended 'interrupted'" in second.stderr
+    assert _engine_runs(calls) == {str(folder): 2 for folder in records}     # both runs were tried again

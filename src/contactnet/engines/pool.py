@@ -2,15 +2,16 @@
 and `contactnet paper --jobs N`.
 
 On Ctrl-C, SIGTERM or SIGHUP to the command (or an error of a worker) no queued call starts,
-every worker still running one gets SIGTERM, which its run's life cycle turns into Interrupted:
-it kills the engine's process tree and records run.json "interrupted". A worker that has not
-stopped after STOP_GRACE seconds is killed, with every process below it. The interruption then
-leaves as one Interrupted that names the calls that finished, were interrupted, or never started.
+and every worker still running one is sent the same signal (SIGTERM after an error), which its
+run's life cycle turns into Interrupted: it kills the engine's process tree and records
+run.json "interrupted" by that signal. A worker that has not stopped after STOP_GRACE seconds
+is killed, with every process below it. The interruption then leaves as one Interrupted that
+names the calls that finished, were interrupted, or never started.
 
-The workers ignore SIGINT and SIGHUP: a terminal sends them to its whole foreground process
-group, and the pool's process alone decides (the engines run in sessions of their own and get
-neither). SIGTERM stays theirs: it is how the pool stops them; between two calls it simply
-ends the worker.
+A terminal sends Ctrl-C and a hang-up to its whole foreground process group, so a worker may
+get the signal twice (from the terminal and from the pool): its handler ignores the second.
+Between two calls a worker has no handler, and the signal simply ends it. The engines run in
+sessions of their own and get nothing from the terminal.
 """
 
 from __future__ import annotations
@@ -19,11 +20,12 @@ import contextlib
 import multiprocessing
 import os
 import signal
+import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any, Callable, Sequence
 
-from contactnet.engines.interrupt import Interrupted, signals_ignored, signals_interrupt
+from contactnet.engines.interrupt import HANDLED_SIGNALS, Interrupted, signals_ignored, signals_interrupt
 from contactnet.engines.process import descendants
 
 # seconds the workers get to stop: killing an engine's tree takes milliseconds and writing
@@ -35,6 +37,11 @@ RESUME = ("run the same command again: the finished points are reused (by their 
           "and only the others are run")
 # how often the pool looks for workers that started a call while it is stopping them (s)
 _POLL = 0.05
+# the signal is sent again to a worker still running after this many seconds: an exception raised
+# by a signal handler while C code calls back into Python (numba compiling, a __del__) is
+# "ignored" by Python, so one signal may not stop the run (the worker's handler itself lets
+# CLEANUP_GRACE pass before it raises again)
+_RESEND = 1.0
 
 
 class _NotStarted:
@@ -45,12 +52,22 @@ _worker: dict[str, Any] = {}
 
 
 def _init_worker(started: Any, stop: Any) -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGHUP, signal.SIG_IGN)
-    # a forked worker inherits the command's handler; between calls SIGTERM (also the
-    # executor's own terminate()) must end it quietly, not raise in its queue reader
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    # a forked worker inherits the command's handlers; between calls a signal must end it
+    # quietly, not raise in its queue reader (a signal ignored on purpose, nohup's, stays so)
+    for signum in HANDLED_SIGNALS:
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            signal.signal(signum, signal.SIG_DFL)
+    sys.unraisablehook = _quiet_about_interruptions(sys.unraisablehook)
     _worker.update(started=started, stop=stop)
+
+
+def _quiet_about_interruptions(hook: Callable[[Any], None]) -> Callable[[Any], None]:
+    """An unraisablehook that says nothing of an Interrupted swallowed by a C callback (the pool
+    signals the worker again, see _RESEND) and passes everything else to `hook`."""
+    def quiet(unraisable: Any) -> None:
+        if not isinstance(unraisable.exc_value, Interrupted):
+            hook(unraisable)
+    return quiet
 
 
 def _call(index: int, fn: Callable[..., Any], args: tuple) -> Any:
@@ -59,7 +76,7 @@ def _call(index: int, fn: Callable[..., Any], args: tuple) -> Any:
     if _worker["stop"].is_set():
         return _NotStarted()
     _worker["started"].put((index, os.getpid()))
-    # SIGTERM outside a run (in the analysis) also ends the call as Interrupted
+    # a signal outside a run (in the analysis) also ends the call as Interrupted
     with signals_interrupt():
         return fn(*args)
 
@@ -104,24 +121,26 @@ class _Pool:
         done = {i for f, i in self.futures.items() if f.done()}
         return {pid for i, pid in self.started.items() if i not in done}
 
-    def stop(self) -> None:
-        """Start no further call, SIGTERM the workers running one, wait up to STOP_GRACE for
-        them to record their runs, then kill what is left of them and of their trees."""
+    def stop(self, signum: int) -> None:
+        """Start no further call, send signum to the workers running one, wait up to
+        STOP_GRACE for them to record their runs, then kill what is left of them and of their
+        trees."""
         self.stop_event.set()
         for future in self.futures:
             future.cancel()
         trees: dict[int, set[int]] = {}            # signalled worker -> processes seen below it
+        signalled: dict[int, float] = {}           # worker -> when it was last sent signum
         deadline = time.monotonic() + STOP_GRACE
         while True:
             self._learn_started()
             for pid in self._running_pids():
                 # the tree is read before the signal and kept: once a worker is gone, an engine
                 # it left hangs below init and can no longer be told from any other process
-                tree = set(descendants(pid))
-                if pid not in trees:
+                trees.setdefault(pid, set()).update(descendants(pid))
+                if time.monotonic() - signalled.get(pid, -_RESEND) >= _RESEND:
                     with contextlib.suppress(ProcessLookupError):
-                        os.kill(pid, signal.SIGTERM)
-                trees.setdefault(pid, set()).update(tree)
+                        os.kill(pid, signum)
+                    signalled[pid] = time.monotonic()
             pending = [f for f in self.futures if not f.done()]
             if not pending or time.monotonic() > deadline:
                 break
@@ -172,8 +191,7 @@ def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[s
         else:
             _run_pooled(fn, calls, jobs, finished, started)
     except KeyboardInterrupt as exc:
-        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
-        raise _summary(signum, labels, results, started, what, where, fix) from None
+        raise _summary(_signal_of(exc), labels, results, started, what, where, fix) from None
     return [results[i] for i in range(len(calls))]
 
 
@@ -189,9 +207,9 @@ def _run_pooled(fn: Callable[..., Any], calls: Sequence[tuple], jobs: int,
                 value = future.result()         # a call's error or Interrupted goes on from here
                 if not isinstance(value, _NotStarted):
                     finished(pool.futures[future], value)
-    except BaseException:
+    except BaseException as exc:
         with signals_ignored():
-            pool.stop()
+            pool.stop(_signal_of(exc))
             # calls that finished while the others were being stopped count as finished
             for future, i in pool.futures.items():
                 ok, value = _outcome(future)
@@ -201,6 +219,13 @@ def _run_pooled(fn: Callable[..., Any], calls: Sequence[tuple], jobs: int,
             pool.shutdown()
         raise
     pool.shutdown()
+
+
+def _signal_of(exc: BaseException) -> int:
+    """The signal that stops the workers: the command's own, SIGTERM after an error."""
+    if isinstance(exc, Interrupted):
+        return exc.signum
+    return signal.SIGINT if isinstance(exc, KeyboardInterrupt) else signal.SIGTERM
 
 
 def _summary(signum: int, labels: Sequence[str], results: dict[int, Any], started: set[int], what: str,

@@ -125,7 +125,10 @@ def reuse_of(run_dir: Path, case: Case, options: PaperOptions, engine: str) -> p
 def _log(options: PaperOptions, text: str, always: bool = False) -> None:
     """A progress line on stderr; `always` lines (failures, redone runs) show under --quiet too."""
     if options.progress or always:
-        print(f"[paper] {text}", file=sys.stderr, flush=True)
+        # one write per line: the workers of a pool share stderr, print's separate newline
+        # would let their lines run into each other
+        sys.stderr.write(f"[paper] {text}\n")
+        sys.stderr.flush()
 
 
 def _figure_of(analysis_dir: Path) -> Path | None:
