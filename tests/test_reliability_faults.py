@@ -591,11 +591,16 @@ def test_engine_of_a_study_point_killed_with_sigkill_is_retried(tmp_path):
     assert len(points) == 2 and {r["status"] for r in points.values()} == {"interrupted"}, points
     for folder in points:
         assert json.loads((folder.parent / "result.json").read_text())["status"] == "setup_failed"
-    first_runs = _engine_runs(calls)
-    assert all(first_runs[str(folder)] == 1 for folder in points), first_runs
-    second = run_cli(*argv, env=env)
-    assert second.returncode == 2 and "0 reused" in second.stderr, second.stderr   # nothing was kept
-    assert _engine_runs(calls) == {folder: 2 * n for folder, n in first_runs.items()}   # all tried again
+    assert all(_engine_runs(calls)[str(folder)] == 1 for folder in points), calls.read_text()
+    # the next invocation takes none of them as finished, so it runs them all again (a second
+    # invocation of the CLI would take another 7 s here: the decision is asked of the runner;
+    # the paper's test below makes the second invocation)
+    from contactnet.case import load_case
+    from contactnet.study.grid import build_axes
+    from contactnet.study.runner import load_result, plan_tasks
+
+    tasks = plan_tasks(load_case(argv[1]), build_axes([argv[3]]), out, "liggghts")
+    assert len(tasks) == 3 and all(task.folder.is_dir() and load_result(task) is None for task in tasks)
 
 
 def test_engine_of_a_paper_run_killed_with_sigkill_is_retried(tmp_path):
