@@ -1,7 +1,12 @@
 """Many runs side by side in worker processes, stopped as one: the pool of `contactnet study`
 and `contactnet paper --jobs N`.
 
-On Ctrl-C, SIGTERM or SIGHUP to the command (or an error of a worker) no queued call starts,
+Each call runs in a process of its own, which sends its result back through a pipe of its own
+and ends: no lock or queue is shared between workers, so killing one can never leave another
+waiting for ever (a ProcessPoolExecutor's workers share the locks of its queues, and one
+killed while it holds one stalls the others).
+
+On Ctrl-C, SIGTERM or SIGHUP to the command (or an error of a call) no further call starts,
 and every worker still running one is sent the same signal (SIGTERM after an error), which its
 run's life cycle turns into Interrupted: it kills the engine's process tree and records
 run.json "interrupted" by that signal. A worker that has not stopped after STOP_GRACE seconds
@@ -10,8 +15,7 @@ names the calls that finished, were interrupted, or never started.
 
 A terminal sends Ctrl-C and a hang-up to its whole foreground process group, so a worker may
 get the signal twice (from the terminal and from the pool): its handler ignores the second.
-Between two calls a worker has no handler, and the signal simply ends it. The engines run in
-sessions of their own and get nothing from the terminal.
+The engines run in sessions of their own and get nothing from the terminal.
 """
 
 from __future__ import annotations
@@ -22,11 +26,14 @@ import os
 import signal
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+import traceback
+from multiprocessing.connection import Connection, wait
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from contactnet.engines.interrupt import HANDLED_SIGNALS, Interrupted, signals_ignored, signals_interrupt
 from contactnet.engines.process import descendants
+from contactnet.errors import ContactnetError, SetupError
 
 # seconds the workers get to stop: killing an engine's tree takes milliseconds and writing
 # run.json less, and the mini DEM sees the signal between two of its short numba calls; a
@@ -35,8 +42,12 @@ STOP_GRACE = 10.0
 # how to resume a study or reproduction that was interrupted
 RESUME = ("run the same command again: the finished points are reused (by their fingerprint) "
           "and only the others are run")
-# how often the pool looks for workers that started a call while it is stopping them (s)
+# how often the pool looks at its workers while it is stopping them (s)
 _POLL = 0.05
+# the longest the pool's process sleeps between two looks at its workers (s): a signal that
+# the kernel delivers to another thread of it (the main thread blocks them while it forks a
+# worker) does not interrupt the main thread's wait, which sees it only once awake
+_WAKE = 0.5
 # the signal is sent again to a worker still running after this many seconds: an exception raised
 # by a signal handler while C code calls back into Python (numba compiling, a __del__) is
 # "ignored" by Python, so one signal may not stop the run (the worker's handler itself lets
@@ -44,21 +55,11 @@ _POLL = 0.05
 _RESEND = 1.0
 
 
-class _NotStarted:
-    """What a worker returns for a call it was handed after the pool began to stop."""
+class RemoteTraceback(Exception):
+    """The traceback of an error in a worker, as text: the cause of the error raised here."""
 
-
-_worker: dict[str, Any] = {}
-
-
-def _init_worker(started: Any, stop: Any) -> None:
-    # a forked worker inherits the command's handlers; between calls a signal must end it
-    # quietly, not raise in its queue reader (a signal ignored on purpose, nohup's, stays so)
-    for signum in HANDLED_SIGNALS:
-        if signal.getsignal(signum) is not signal.SIG_IGN:
-            signal.signal(signum, signal.SIG_DFL)
-    sys.unraisablehook = _quiet_about_interruptions(sys.unraisablehook)
-    _worker.update(started=started, stop=stop)
+    def __str__(self) -> str:
+        return str(self.args[0])
 
 
 def _quiet_about_interruptions(hook: Callable[[Any], None]) -> Callable[[Any], None]:
@@ -70,95 +71,100 @@ def _quiet_about_interruptions(hook: Callable[[Any], None]) -> Callable[[Any], N
     return quiet
 
 
-def _call(index: int, fn: Callable[..., Any], args: tuple) -> Any:
-    """In a worker: call fn(*args) unless the pool is stopping, after telling the pool that
-    call `index` runs in this process (so that it can be stopped)."""
-    if _worker["stop"].is_set():
-        return _NotStarted()
-    _worker["started"].put((index, os.getpid()))
-    # a signal outside a run (in the analysis) also ends the call as Interrupted
-    with signals_interrupt():
-        return fn(*args)
-
-
-def _alive(pid: int) -> bool:
+def _worker(conn: Connection, fn: Callable[..., Any], args: tuple) -> None:
+    """In the worker: fn(*args), its result or its error sent back through conn."""
+    # a forked worker inherits the command's handlers, and the signals blocked while it was
+    # forked: outside the call a signal ends it quietly (one ignored on purpose, nohup's,
+    # stays ignored); within it, the run's life cycle turns it into Interrupted
+    for signum in HANDLED_SIGNALS:
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            signal.signal(signum, signal.SIG_DFL)
+    sys.unraisablehook = _quiet_about_interruptions(sys.unraisablehook)
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
+        with signals_interrupt():
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, HANDLED_SIGNALS)
+            message: tuple = ("ok", fn(*args))
+    except BaseException as exc:       # noqa: BLE001 - every error goes back to the pool's process
+        message = ("error", exc, traceback.format_exc())
+    try:
+        conn.send(message)
+    except Exception as exc:           # noqa: BLE001 - an unpicklable result or error
+        conn.send(("error", RuntimeError(f"cannot send the result back: {exc}"), traceback.format_exc()))
+    conn.close()
 
 
-def _kill(pids: Sequence[int]) -> None:
-    for pid in pids:
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.kill(pid, signal.SIGKILL)
+def _identity(pid: int) -> tuple[int, str] | None:
+    """(pid, start time) of a live process, None once it is gone: a pid alone may have been
+    reused by an unrelated process by the time the pool kills what it saw."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return None
+    fields = stat[stat.rindex(")") + 2:].split()
+    return None if fields[0] == "Z" else (pid, fields[19])       # state, starttime (field 22)
 
 
-class _Pool:
-    """A ProcessPoolExecutor whose calls report where they run, and which can stop them."""
+def _tree(pid: int) -> set[tuple[int, str]]:
+    """The identities of pid and of every live process below it."""
+    return {ident for p in [pid, *descendants(pid)] if (ident := _identity(p)) is not None}
 
-    def __init__(self, jobs: int):
+
+def _kill(seen: set[tuple[int, str]]) -> None:
+    """SIGKILL every process of `seen` that is still the one that was seen."""
+    for pid, started in seen:
+        if _identity(pid) == (pid, started):
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.kill(pid, signal.SIGKILL)
+
+
+class _Worker:
+    """One call running in a process of its own."""
+
+    def __init__(self, index: int, fn: Callable[..., Any], args: tuple):
+        self.index = index
         context = multiprocessing.get_context()
-        self.started_queue, self.stop_event = context.SimpleQueue(), context.Event()
-        self.executor = ProcessPoolExecutor(max_workers=jobs, mp_context=context, initializer=_init_worker,
-                                            initargs=(self.started_queue, self.stop_event))
-        self.futures: dict[Future, int] = {}
-        self.started: dict[int, int] = {}          # call index -> pid of its worker
+        self.conn, child_end = context.Pipe(duplex=False)
+        self.process = context.Process(target=_worker, args=(child_end, fn, args), daemon=True)
+        # blocked while forking, so that a signal cannot reach the worker before it has reset
+        # the handlers it inherits (it unblocks them itself); pending ones arrive here after
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, HANDLED_SIGNALS)
+        try:
+            self.process.start()
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        child_end.close()           # so that a worker that dies shows as the end of its pipe
+        self.tree: set[tuple[int, str]] = set()
+        self.signalled_at: float | None = None
 
-    def submit(self, fn: Callable[..., Any], calls: Sequence[tuple]) -> None:
-        for i, args in enumerate(calls):
-            self.futures[self.executor.submit(_call, i, fn, args)] = i
+    def receive(self) -> tuple:
+        """The worker's message, ("died", exit status) when it ended without one."""
+        try:
+            message = self.conn.recv()
+        except (EOFError, OSError):
+            self.process.join()
+            return ("died", self.process.exitcode)
+        self.process.join()
+        return message
 
-    def _learn_started(self) -> None:
-        while not self.started_queue.empty():
-            index, pid = self.started_queue.get()
-            self.started[index] = pid
+    def signal(self, signum: int) -> None:
+        """Send signum, after noting the worker's tree: once the worker is gone, an engine it
+        left hangs below init and can no longer be told from any other process."""
+        self.tree |= _tree(self.process.pid)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.process.pid, signum)
+        self.signalled_at = time.monotonic()
 
-    def _running_pids(self) -> set[int]:
-        done = {i for f, i in self.futures.items() if f.done()}
-        return {pid for i, pid in self.started.items() if i not in done}
-
-    def stop(self, signum: int) -> None:
-        """Start no further call, send signum to the workers running one, wait up to
-        STOP_GRACE for them to record their runs, then kill what is left of them and of their
-        trees."""
-        self.stop_event.set()
-        for future in self.futures:
-            future.cancel()
-        trees: dict[int, set[int]] = {}            # signalled worker -> processes seen below it
-        signalled: dict[int, float] = {}           # worker -> when it was last sent signum
-        deadline = time.monotonic() + STOP_GRACE
-        while True:
-            self._learn_started()
-            for pid in self._running_pids():
-                # the tree is read before the signal and kept: once a worker is gone, an engine
-                # it left hangs below init and can no longer be told from any other process
-                trees.setdefault(pid, set()).update(descendants(pid))
-                if time.monotonic() - signalled.get(pid, -_RESEND) >= _RESEND:
-                    with contextlib.suppress(ProcessLookupError):
-                        os.kill(pid, signum)
-                    signalled[pid] = time.monotonic()
-            pending = [f for f in self.futures if not f.done()]
-            if not pending or time.monotonic() > deadline:
-                break
-            wait(pending, timeout=_POLL, return_when=FIRST_COMPLETED)
-        for pid, tree in trees.items():
-            if _alive(pid):
-                _kill(sorted(tree | set(descendants(pid))) + [pid])
-
-    def shutdown(self) -> None:
-        self.executor.shutdown(wait=True, cancel_futures=True)
-
-
-def _outcome(future: Future) -> tuple[bool, Any]:
-    """(True, result) of a call that finished; (False, None) otherwise."""
-    if not future.done() or future.cancelled() or future.exception() is not None:
-        return False, None
-    value = future.result()
-    return (False, None) if isinstance(value, _NotStarted) else (True, value)
+    def kill(self) -> None:
+        """Kill the worker and every process seen below it (now or when it was signalled)."""
+        pid = self.process.pid
+        if self.process.exitcode is None:
+            # still running (or a zombie not yet reaped, whose pid nobody else can take)
+            _kill(self.tree | _tree(pid))
+        else:
+            # reaped: its pid may belong to another process by now; only what was seen counts
+            _kill({ident for ident in self.tree if ident[0] != pid})
+        self.process.join()
+        self.conn.close()
 
 
 def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[str], jobs: int, *,
@@ -168,17 +174,15 @@ def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[s
     another in this process with in_process), and their results in the order of `calls`.
     on_result(index, result) is called here once as each one finishes.
 
-    fn must be picklable and stop on Interrupted (the run life cycle does). An interruption
-    raises Interrupted whose message says `what` was stopped, which calls (by `labels`)
-    finished, were interrupted or never started, `where`, and the `fix` (how to resume).
-    Any other error of a call stops the others the same way and goes on unchanged.
+    fn and its results must be picklable, and fn must stop on Interrupted (the run life cycle
+    does). An interruption raises Interrupted whose message says `what` was stopped, which
+    calls (by `labels`) finished, were interrupted or never started, `where`, and the `fix`
+    (how to resume). Any other error of a call stops the others the same way and goes on.
     """
     results: dict[int, Any] = {}
     started: set[int] = set()
 
     def finished(index: int, value: Any) -> None:
-        if index in results:
-            return
         results[index] = value
         if on_result is not None:
             on_result(index, value)
@@ -189,36 +193,66 @@ def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[s
                 started.add(i)
                 finished(i, fn(*args))
         else:
-            _run_pooled(fn, calls, jobs, finished, started)
+            _run_in_workers(fn, calls, labels, jobs, finished, started)
     except KeyboardInterrupt as exc:
         raise _summary(_signal_of(exc), labels, results, started, what, where, fix) from None
     return [results[i] for i in range(len(calls))]
 
 
-def _run_pooled(fn: Callable[..., Any], calls: Sequence[tuple], jobs: int,
-                finished: Callable[[int, Any], None], started: set[int]) -> None:
-    pool = _Pool(jobs)
+def _run_in_workers(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[str], jobs: int,
+                    finished: Callable[[int, Any], None], started: set[int]) -> None:
+    queued = list(range(len(calls)))
+    running: dict[Connection, _Worker] = {}
     try:
-        pool.submit(fn, calls)
-        pending = set(pool.futures)
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                value = future.result()         # a call's error or Interrupted goes on from here
-                if not isinstance(value, _NotStarted):
-                    finished(pool.futures[future], value)
+        while queued or running:
+            while queued and len(running) < max(1, jobs):
+                worker = _Worker(queued[0], fn, calls[queued[0]])
+                started.add(queued.pop(0))
+                running[worker.conn] = worker
+            for conn in wait(list(running), timeout=_WAKE):
+                worker = running.pop(conn)
+                _take(worker.receive(), worker.index, labels, finished)
     except BaseException as exc:
         with signals_ignored():
-            pool.stop(_signal_of(exc))
-            # calls that finished while the others were being stopped count as finished
-            for future, i in pool.futures.items():
-                ok, value = _outcome(future)
-                if ok:
-                    finished(i, value)
-            started.update(pool.started)
-            pool.shutdown()
+            _stop(running, _signal_of(exc), finished)
         raise
-    pool.shutdown()
+
+
+def _take(message: tuple, index: int, labels: Sequence[str], finished: Callable[[int, Any], None]) -> None:
+    """Hand a worker's result to `finished`, or raise its error here."""
+    kind, value = message[0], message[1]
+    if kind == "ok":
+        finished(index, value)
+        return
+    if kind == "died":
+        how = f"by signal {-value}" if value is not None and value < 0 else f"with exit status {value}"
+        raise SetupError(f"the worker process of {labels[index]} ended {how} without a result", labels[index],
+                         "run the same command again; if the machine ran out of memory (the OOM killer), "
+                         "give fewer --jobs")
+    if not isinstance(value, (ContactnetError, KeyboardInterrupt)):
+        value.__cause__ = RemoteTraceback(message[2])     # a bug: keep where it happened
+    raise value
+
+
+def _stop(running: dict[Connection, _Worker], signum: int, finished: Callable[[int, Any], None]) -> None:
+    """Send signum to every running worker (again every _RESEND s), take the results of those
+    that still finish, wait up to STOP_GRACE for the others to record their runs, then kill
+    what is left of them and of their trees."""
+    deadline = time.monotonic() + STOP_GRACE
+    ended: list[_Worker] = []
+    while running and time.monotonic() < deadline:
+        for worker in running.values():
+            if worker.signalled_at is None or time.monotonic() - worker.signalled_at >= _RESEND:
+                worker.signal(signum)
+        for conn in wait(list(running), timeout=_POLL):
+            worker = running.pop(conn)
+            ended.append(worker)
+            message = worker.receive()
+            if message[0] == "ok":          # it finished while the others were being stopped
+                finished(worker.index, message[1])
+    for worker in [*running.values(), *ended]:
+        # what an ended worker left of its engine, and a worker still running with its tree
+        worker.kill()
 
 
 def _signal_of(exc: BaseException) -> int:
