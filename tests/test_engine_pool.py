@@ -16,6 +16,7 @@ import pytest
 from contactnet.engines import pool
 from contactnet.engines.interrupt import Interrupted, signals_interrupt
 from contactnet.engines.pool import RESUME, run_calls
+from contactnet.errors import SetupError
 
 
 def _square(x: int) -> int:
@@ -25,6 +26,13 @@ def _square(x: int) -> int:
 def _fails_on(x: int, bad: int) -> int:
     if x == bad:
         raise ValueError(f"call {x} failed")
+    return x
+
+
+def _dies(x: int) -> int:
+    """A worker killed from outside, as by the OOM killer (for x == 1)."""
+    if x == 1:
+        os.kill(os.getpid(), signal.SIGKILL)
     return x
 
 
@@ -81,6 +89,19 @@ def test_results_come_in_the_order_of_the_calls(in_process):
 def test_an_error_of_one_call_goes_on_unchanged():
     with pytest.raises(ValueError, match="call 3 failed"):
         run_calls(_fails_on, [(x, 3) for x in range(5)], _labels(5), 2, what="w", where="here", fix=RESUME)
+
+
+def test_the_error_of_a_bug_keeps_the_workers_traceback():
+    with pytest.raises(ValueError) as info:
+        run_calls(_fails_on, [(3, 3)], _labels(1), 2, what="w", where="here", fix=RESUME)
+    assert isinstance(info.value.__cause__, pool.RemoteTraceback) and "_fails_on" in str(info.value.__cause__)
+
+
+def test_a_worker_killed_from_outside_is_a_setup_error_naming_its_call():
+    with pytest.raises(SetupError) as info:
+        run_calls(_dies, [(0,), (1,), (2,)], _labels(3), 1, what="w", where="here", fix=RESUME)
+    assert info.value.what == "the worker process of point 1 ended by signal 9 without a result"
+    assert "fewer --jobs" in info.value.fix
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
