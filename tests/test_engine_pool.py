@@ -146,8 +146,12 @@ def test_a_worker_that_ignores_the_signal_is_killed_with_its_tree(tmp_path, monk
     monkeypatch.setattr(pool, "STOP_GRACE", 1.0)
     markers = [tmp_path / "started0", tmp_path / "started1"]
     _signal_when(markers, signal.SIGTERM)
+    t0 = time.monotonic()
     with signals_interrupt(), pytest.raises(Interrupted) as info:
         run_calls(_stubborn, [(m,) for m in markers], _labels(2), 2, what="w", where="here", fix=RESUME)
+    # killed after the 1 s grace, not left to end its 60 s sleep (20 s: the workers' start on
+    # 2 shared cores takes well under that)
+    assert time.monotonic() - t0 < 20
     pids = [int(p) for m in markers for p in m.read_text().split()]     # both workers and their children
     deadline = time.monotonic() + 5          # SIGKILL takes effect within milliseconds
     while any(_alive(p) for p in pids) and time.monotonic() < deadline:
