@@ -623,3 +623,28 @@ def test_engine_of_a_paper_run_killed_with_sigkill_is_retried(tmp_path):
     second = run_cli(*argv, env=env)
     assert second.returncode == 2 and "earlier run not reused: its run ended 'interrupted'" in second.stderr
     assert _engine_runs(calls) == {str(folder): 2 for folder in records}     # both runs were tried again
+
+
+def test_sigterm_to_a_liggghts_study_ends_each_engine_tree(tmp_path):
+    """The workers' engines are process trees (the stand-in and its `sleep`, as mpirun and its
+    ranks): every one of them ends with the study."""
+    fake = _fake_binary(tmp_path, SLOW_FAKE)
+    out = tmp_path / "study"
+    argv = ["study", str(_small_case(tmp_path)), "--vary", "seed=15485863,32452843", "-o", str(out),
+            "--engine", "liggghts", "--jobs", "2"]
+    proc = subprocess.Popen(_cli_argv(*argv), env=_env(CONTACTNET_LIGGGHTS=str(fake)), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+    try:
+        _wait_for(lambda: len([p for p in out.rglob("log.liggghts") if BANNER in p.read_text()]) >= 2,
+                  "two engines started", proc)
+        engines = [p for p in _processes_in(out) if "sleep" in p]
+        assert len(engines) == 2, _processes_in(out)     # one stand-in's child per running point
+        proc.send_signal(signal.SIGTERM)
+        result = _finish(proc)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert_clean_failure(result, out, "interrupted by SIGTERM: study cuboid_in_volume stopped",
+                         "0 finished, 2 interrupted, 1 not started")
+    records = _records(out)
+    assert len(records) == 2 and {r["status"] for r in records.values()} == {"interrupted"}, records
