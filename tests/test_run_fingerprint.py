@@ -130,3 +130,14 @@ def test_the_liggghts_version_is_asked_of_the_binary(tmp_path, monkeypatch):
     started = time.monotonic()
     assert binary.liggghts_version(str(hang)) is None
     assert time.monotonic() - started < 5        # not the 60 s of the sleeping child
+
+
+@pytest.mark.liggghts
+def test_probing_the_version_leaves_no_log_in_the_current_folder(tmp_path, monkeypatch):
+    """`liggghts -h` writes log.liggghts into the current folder unless told -log none: the
+    probe behind every fingerprint ran in the user's folder and left one there (and in git)."""
+    from contactnet.engines.liggghts import binary
+    binary._probe_version.cache_clear()
+    monkeypatch.chdir(tmp_path)
+    assert binary.liggghts_version() is not None
+    assert not (tmp_path / "log.liggghts").exists()

@@ -53,7 +53,8 @@ def require_liggghts() -> str:
 @functools.lru_cache(maxsize=8)
 def _probe_version(binary: str, mtime_ns: int) -> str | None:
     try:
-        proc = subprocess.Popen([binary, "-h"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        # -log none: without it LIGGGHTS writes log.liggghts into the user's current folder
+        proc = subprocess.Popen([binary, "-log", "none", "-h"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 errors="replace", stdin=subprocess.DEVNULL, start_new_session=True)
     except OSError:
         return None
