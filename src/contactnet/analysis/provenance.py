@@ -185,13 +185,11 @@ def reuse_verdict(run_dir: Path, case: Case, engine: str, np: int,
         return ReuseVerdict(False, ["its run.json is unreadable"])
     engine_block = _raw_record(run_dir).get(FINGERPRINT_KEY)
     if isinstance(engine_block, dict):
-        # the engine's own fingerprint (engines.fingerprint: case, engine and its version,
-        # contactnet version, deck templates, np, initial set): its comparison decides
-        from contactnet.engines.fingerprint import RunFingerprint, run_fingerprint
-        try:
-            reasons = RunFingerprint.from_json(engine_block).differences(run_fingerprint(case, engine, np))
-        except ContactnetError as exc:
-            reasons = [exc.what]
+        # the engine's own fingerprint (case, engine and its version, contactnet version, deck
+        # templates, np, initial set) is compared by engines.fingerprint; the run's status is
+        # judged below as an outcome (a kept run error is reusable here, not there)
+        from contactnet.engines.fingerprint import reuse_verdict as fingerprint_verdict
+        _, reasons = fingerprint_verdict(run_dir, case, engine, np, statuses=(record.status,))
     else:
         reasons = _legacy_reasons(run_dir, record, case, engine, np)
     outcome = _outcome_of(recorded_fingerprint(run_dir), record)
