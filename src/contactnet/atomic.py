@@ -32,3 +32,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 def write_text_atomic(path: str | Path, text: str) -> None:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> None:
+    """Binary data (a pickled call or result), written as write_text_atomic writes text."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)

@@ -11,6 +11,7 @@ import argparse
 import sys
 from typing import Sequence
 
+from contactnet.engines.executors import Detached
 from contactnet.engines.faults import setup_error
 from contactnet.engines.interrupt import Interrupted, signals_interrupt
 from contactnet.errors import ContactnetError
@@ -59,6 +60,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ContactnetError as exc:
         print(f"contactnet {args.command}: error: {exc.message}", file=sys.stderr)
         return 2
+    except Detached as exc:
+        # --detach or --emit-sbatch: the runs were handed on, not failed
+        print(f"contactnet {args.command}: {exc.message}", file=sys.stderr)
+        return 0
     except OSError as exc:
         # a failure of the file system the command's own code did not expect: still no traceback
         print(f"contactnet {args.command}: error: {setup_error(exc, 'write or read a file').message}", file=sys.stderr)

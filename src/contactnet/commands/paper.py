@@ -8,6 +8,7 @@ from pathlib import Path
 
 from contactnet.engines import ENGINES
 from contactnet.commands import at_least
+from contactnet.commands.cluster_options import add_executor_arguments, executor_from_args
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,6 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--note", action="append", default=[],
                         help="a note for the report (repeatable), e.g. why a case was not run")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
+    add_executor_arguments(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -48,7 +50,7 @@ def main(args: argparse.Namespace) -> int:
                            engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
                            modulus_seeds=args.modulus_seeds, progress=not args.quiet,
                            notes=tuple(args.note), jobs=args.jobs, no_rerun=args.no_rerun, force=args.force)
-    result = reproduce(options)
+    result = reproduce(options, executor=executor_from_args(args, np=args.np, progress=not args.quiet))
     table = result.table
     width = max(len(c.key) for c in table.claims)
     for claim in table.claims:

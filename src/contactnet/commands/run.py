@@ -1,17 +1,25 @@
 """`contactnet run CASE -o DIR`: run a case to a settled packing, then analyse it.
 
 Exit status 0 when settled (and analysed), 1 when the time limit came first, 2 on an error.
+With --executor slurm the same work is one Slurm task; its output is printed here when it ends.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import sys
+from pathlib import Path
 
 from contactnet.case import load_case
+from contactnet.case.fingerprint import case_hash
 from contactnet.engines import ENGINES, run_case
-from contactnet.engines.launch import LAUNCHERS
+from contactnet.engines.executors import Calls
+from contactnet.engines.launch import LAUNCHERS, Mpirun
 from contactnet.commands import at_least
+from contactnet.commands.cluster_options import add_executor_arguments, executor_from_args
+from contactnet.errors import ContactnetError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,6 +29,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--launcher", choices=sorted(LAUNCHERS), default=None,
                         help="how LIGGGHTS is started on --np processes: mpirun (default for np > 1) or srun "
                              "(inside a Slurm allocation)")
+    parser.add_argument("--hostfile", metavar="FILE", default=None,
+                        help="an MPI hostfile: mpirun starts the --np ranks on its hosts (plain MPI across machines)")
     parser.add_argument("--engine", choices=ENGINES, default="auto",
                         help="liggghts, minidem, or auto: LIGGGHTS when installed (default)")
     parser.add_argument("--initial", metavar="FILE", default=None,
@@ -28,13 +38,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite the outputs of a previous run in DIR")
     parser.add_argument("--no-analyze", action="store_true", help="stop after the run, skip the analysis")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_executor_arguments(parser)
 
 
-def main(args: argparse.Namespace) -> int:
+def _profile(args: argparse.Namespace):
+    """The launch profile the options ask for (None: the engine's default)."""
+    if args.hostfile is not None:
+        if args.launcher == "srun":
+            raise ContactnetError("--hostfile is for mpirun; srun takes its hosts from the Slurm allocation",
+                                  "--hostfile", "drop --hostfile, or use --launcher mpirun")
+        profile = Mpirun(hostfile=Path(args.hostfile))
+        profile.check(args.np)      # a missing hostfile is said before anything is written
+        return profile
+    return LAUNCHERS[args.launcher]() if args.launcher else None
+
+
+def run_and_analyze(args: argparse.Namespace) -> int:
+    """The run and its analysis, printing what `contactnet run` prints; the exit status."""
     case = load_case(args.case)
-    profile = LAUNCHERS[args.launcher]() if args.launcher else None
     record = run_case(case, args.output, engine=args.engine, np=args.np, initial=args.initial,
-                      force=args.force, progress=not args.no_progress, profile=profile)
+                      force=args.force, progress=not args.no_progress, profile=_profile(args))
     print(f"{record.engine} {record.engine_version}: {record.status} after {record.steps} steps "
           f"({record.simulated_time:.4g} s simulated, {record.wall_time:.1f} s wall), "
           f"{record.particles_final} particles, max speed {record.max_speed:.3g} m/s -> {args.output}")
@@ -49,3 +72,32 @@ def main(args: argparse.Namespace) -> int:
     for name, path in result.files.items():
         print(f"  {name}: {path}")
     return 0
+
+
+def run_captured(args: argparse.Namespace) -> tuple[int, str, str]:
+    """run_and_analyze in a Slurm task: its exit status and what it printed, to print here."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = run_and_analyze(args)
+    return code, out.getvalue(), err.getvalue()
+
+
+def main(args: argparse.Namespace) -> int:
+    executor = executor_from_args(args, np=args.np, progress=not args.no_progress)
+    if executor.name == "local":
+        return run_and_analyze(args)
+    _profile(args)
+    output = Path(args.output).resolve()
+    # the task runs from the submission folder (sbatch's default): absolute paths all the same
+    remote = argparse.Namespace(**{**vars(args), "output": str(output), "case": str(Path(args.case).resolve()),
+                                   "initial": str(Path(args.initial).resolve()) if args.initial else None,
+                                   "no_progress": True})
+    calls = Calls(run_captured, [(remote,)], [f"run {output.name}"],
+                  [f"run {output} {case_hash(load_case(args.case))} {args.engine} np{args.np}"],
+                  what=f"contactnet run {Path(args.case).name}", where=str(output),
+                  fix="run the same command again to collect or resubmit it",
+                  state_dir=output.with_name(output.name + ".slurm"))
+    code, out, err = executor.run(calls)[0]
+    sys.stdout.write(out)
+    sys.stderr.write(err)
+    return code

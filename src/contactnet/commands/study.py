@@ -11,6 +11,7 @@ from contactnet.study.runner import default_jobs, failed_tasks, run_study
 from contactnet.study.grid import PARAMETER_HELP, build_axes, expand_grid
 from contactnet.study.report import write_outputs
 from contactnet.commands import at_least
+from contactnet.commands.cluster_options import add_executor_arguments, executor_from_args
 
 ENGINES = ("liggghts", "minidem")
 
@@ -28,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-rerun", action="store_true",
                         help="refuse, instead of redoing, when the study in -o was run with another case or engine")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_executor_arguments(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -38,8 +40,9 @@ def main(args: argparse.Namespace) -> int:
             print(point)
         return 0
     out = Path(args.output)
+    executor = executor_from_args(args, progress=not args.quiet)
     results = run_study(case, axes, out, engine=args.engine, jobs=args.jobs or default_jobs(args.engine),
-                        progress=not args.quiet, no_rerun=args.no_rerun)
+                        progress=not args.quiet, no_rerun=args.no_rerun, executor=executor)
     paths = write_outputs(results, axes, out)
     if not args.quiet:
         for name, path in paths.items():

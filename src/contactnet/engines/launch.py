@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -70,13 +71,28 @@ class Mpirun:
     flags: tuple[str, ...] = ()
     allow_run_as_root: bool | None = None
     oversubscribe: bool | None = None
+    hostfile: Path | None = None
     name: str = "mpirun"
 
     def _launcher(self, np: int) -> str:
         return _find(self.executable, np, "install OpenMPI (apt-get install -y openmpi-bin) or run with --np 1")
 
+    def _check_hostfile(self) -> None:
+        """A hostfile that cannot be read would make mpirun fail with a message about hosts."""
+        if self.hostfile is None:
+            return
+        path = Path(self.hostfile)
+        if not path.is_file() or not os.access(path, os.R_OK):
+            why = "does not exist" if not path.exists() else "is not a readable file"
+            raise SetupError(f"the MPI hostfile {path} {why}", f"--hostfile {path}",
+                             "give a readable file with one host a line (OpenMPI: 'node01 slots=4'), "
+                             "or drop --hostfile to run on this machine")
+
     def command(self, program: list[str], np: int) -> list[str]:
+        self._check_hostfile()
         cmd = [self._launcher(np), "-np", str(np)]
+        if self.hostfile is not None:
+            cmd += ["--hostfile", str(Path(self.hostfile).resolve())]
         root = self.allow_run_as_root
         if root is None:
             root = hasattr(os, "geteuid") and os.geteuid() == 0
@@ -87,12 +103,15 @@ class Mpirun:
         return cmd + list(program)
 
     def check(self, np: int) -> None:
+        self._check_hostfile()
         self._launcher(np)
 
 
 @dataclass(frozen=True)
 class Srun:
-    """`srun -n N [flags] program`: a Slurm allocation's launcher."""
+    """`srun -n N [flags] program`: a Slurm allocation's launcher. srun takes the nodes and
+    CPUs from the allocation it runs in (the SLURM_* variables of the job), so N must fit in it:
+    check() refuses more ranks than the allocation's tasks before anything starts."""
 
     executable: str = "srun"
     flags: tuple[str, ...] = field(default=())
@@ -104,6 +123,24 @@ class Srun:
 
     def check(self, np: int) -> None:
         _find(self.executable, np, "run inside a Slurm allocation, or use the mpirun profile")
+        allocated = slurm_allocation_tasks()
+        if allocated is not None and np > allocated:
+            raise SetupError(f"--np {np} asks for more ranks than this Slurm allocation's {allocated} task(s)",
+                             f"SLURM_JOB_ID={os.environ.get('SLURM_JOB_ID')}, SLURM_NTASKS={allocated}",
+                             f"submit with --ntasks {np} (contactnet's Slurm executor asks for --np tasks), "
+                             f"or give --np {allocated}")
+
+
+def slurm_allocation_tasks() -> int | None:
+    """The number of tasks of the Slurm allocation this process runs in (SLURM_NTASKS, else
+    SLURM_NPROCS), None outside one."""
+    if "SLURM_JOB_ID" not in os.environ:
+        return None
+    for name in ("SLURM_NTASKS", "SLURM_NPROCS"):
+        value = os.environ.get(name, "")
+        if value.isdigit():
+            return int(value)
+    return 1
 
 
 # the profiles `contactnet run --launcher NAME` offers
@@ -111,8 +148,12 @@ LAUNCHERS: dict[str, type] = {"mpirun": Mpirun, "srun": Srun}
 
 
 def default_profile(np: int) -> LaunchProfile:
-    """Serial for one process, mpirun for more: what `contactnet run --np N` has always done."""
-    return Serial() if np <= 1 else Mpirun()
+    """Serial for one process; for more, srun inside a Slurm allocation (a task of the Slurm
+    executor: its ranks are the allocation's) and mpirun elsewhere, as `contactnet run --np N`
+    has always done."""
+    if np <= 1:
+        return Serial()
+    return Srun() if slurm_allocation_tasks() is not None else Mpirun()
 
 
 def line_buffered(program: list[str]) -> list[str]:

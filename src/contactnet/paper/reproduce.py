@@ -40,7 +40,8 @@ from contactnet.case.fingerprint import case_hash
 from contactnet.errors import ContactnetError, RunError, SetupError
 from contactnet.analysis.projection import ContactMap
 from contactnet.engines import select_engine
-from contactnet.engines.pool import RESUME, run_calls
+from contactnet.engines.executors import Calls, Executor, LocalExecutor
+from contactnet.engines.pool import RESUME
 from contactnet.engines.run_folder import is_run_folder, read_record, write_json_atomic
 
 from contactnet.paper.results import (ANALYSIS_DIR, CASE_ORDER, MODULUS_VARIANT_SUFFIX,
@@ -110,6 +111,8 @@ def with_standard_modulus(case: Case) -> Case:
 
 # --------------------------------------------------------------------------- one seed
 
+# where an executor other than the local pool keeps what it submitted (Slurm job ids, logs)
+EXECUTOR_DIR = "slurm"
 # A reproduction keeps every run outcome; only a settled one is measured.
 KEPT_OUTCOMES = provenance.RUN_OUTCOMES
 
@@ -228,25 +231,39 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
 
 def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: PaperOptions,
                   run_case: Callable[..., Any], analyze_run: Callable[..., Any],
-                  engine: str = "") -> list[CaseResult]:
-    """Every seed of every (case, number of seeds), one after another or `options.jobs` at once.
+                  engine: str = "", executor: Executor | None = None) -> list[CaseResult]:
+    """Every seed of every (case, number of seeds), one after another or `options.jobs` at once,
+    or through `executor` (a Slurm job array).
 
     Runs are independent, so N serial runs side by side keep N cores busy with no MPI traffic
     and none of the idle rank that LIGGGHTS' split of the tall box in z leaves while the bed is
     low. The pool runs whole seeds (run and analysis) in separate processes, because
-    matplotlib, which draws each analysis' figures, is not thread-safe.
+    matplotlib, which draws each analysis' figures, is not thread-safe. Another executor gets
+    only the seeds whose runs cannot be reused; the others are read here, in this process.
     """
+    executor = executor or LocalExecutor()
+    engine = engine or options.engine
     tasks = [(case, k) for case, seeds in groups for k in range(seeds)]
     serial = options.jobs <= 1 or len(tasks) <= 1
     # a centric fill drops one sphere at a time and takes ~10x longer than the others:
     # started first in a pool, it does not leave one core working alone at the end
     order = tasks if serial else sorted(tasks, key=lambda t: t[0].filling.method != "centric")
-    calls = [(case, k, runs_dir / case.name, options, run_case, analyze_run, engine) for case, k in order]
+    remote = [t for t in order if executor.name == "local"
+              or not reuse_of(runs_dir / t[0].name / f"seed{t[1]}", seeded(*t), options, engine).reusable]
+    here = [t for t in order if t not in remote]
+    done: dict[tuple[str, int], SeedRun] = {}
     # Ctrl-C, SIGTERM or SIGHUP stop every seed at once; the finished ones are reused next time
-    runs = run_calls(run_seed, calls, [f"{case.name} seed{k}" for case, k in order], options.jobs,
-                     what="paper reproduction", where=str(runs_dir), fix=RESUME,
-                     in_process=serial)
-    done = {(case.name, k): run for (case, k), run in zip(order, runs)}
+    for part, runner, in_process in ((here, LocalExecutor(), True), (remote, executor, serial)):
+        if not part:
+            continue
+        calls = Calls(run_seed, [(case, k, runs_dir / case.name, options, run_case, analyze_run, engine)
+                                 for case, k in part],
+                      [f"{case.name} seed{k}" for case, k in part],
+                      [f"{case.name} seed{k} {case_hash(seeded(case, k))} {engine} np{options.np}" for case, k in part],
+                      what="paper reproduction", where=str(runs_dir), fix=RESUME,
+                      state_dir=runs_dir.parent / EXECUTOR_DIR)
+        runs = runner.run(calls, jobs=options.jobs, in_process=in_process)
+        done.update({(case.name, k): run for (case, k), run in zip(part, runs)})
     return [CaseResult(case, [done[case.name, k] for k in range(seeds)]) for case, seeds in groups]
 
 
@@ -337,11 +354,12 @@ def refuse_stale_runs(groups: list[tuple[Case, int]], runs_dir: Path, options: P
 
 
 def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = None,
-              analyze_run: Callable[..., Any] | None = None) -> PaperResult:
+              analyze_run: Callable[..., Any] | None = None, executor: Executor | None = None) -> PaperResult:
     """Run, analyse and judge every case; write figures, claims.json and report.html.
 
     `run_case` and `analyze_run` default to contactnet.engines.run_case and
     contactnet.analysis.pipeline.analyze_run (they are parameters so that a test can substitute them).
+    The runs go to `executor` (default: the local pool of options.jobs workers).
     """
     from contactnet.paper import report
     uses_engine = run_case is None
@@ -371,7 +389,7 @@ def reproduce(options: PaperOptions, *, run_case: Callable[..., Any] | None = No
     check_report_folder(out, made_from, engine, options.force)
     if options.no_rerun:
         refuse_stale_runs(groups, runs_dir, options, engine)
-    results = run_all_seeds(groups, runs_dir, options, run_case, analyze_run, engine)
+    results = run_all_seeds(groups, runs_dir, options, run_case, analyze_run, engine, executor)
     variant = results.pop() if with_variant else None
 
     per_case = {r.name: r.measures() for r in results}

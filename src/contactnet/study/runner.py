@@ -32,7 +32,8 @@ from contactnet.analysis.provenance import of_run
 from contactnet.case import Case
 from contactnet.case.fingerprint import case_hash, differences, normalised_case
 from contactnet.errors import ContactnetError, SetupError
-from contactnet.engines.pool import RESUME, run_calls
+from contactnet.engines.executors import Calls, Executor, LocalExecutor
+from contactnet.engines.pool import RESUME
 from contactnet.engines.run_folder import write_json_atomic
 from contactnet.study.grid import (Axis, Point, apply_point, expand_grid, point_key, point_label, reference_setting,
                                   setting_of)
@@ -41,6 +42,8 @@ from contactnet.study.results import (FAILED, RESULT_VERSION, SETUP_FAILED, Coll
 
 RESULT_JSON = "result.json"
 STUDY_JSON = "study.json"
+# where an executor other than the local pool keeps what it submitted (Slurm job ids, logs)
+EXECUTOR_DIR = "slurm"
 # Bootstrap resamples of the analysis: its map noise is not used by the study (seeds are).
 ANALYSIS_BOOTSTRAP = 10
 
@@ -216,11 +219,13 @@ def default_jobs(engine: str) -> int:
 
 
 def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "liggghts",
-              jobs: int | None = None, progress: bool = True, no_rerun: bool = False) -> list[TaskResult]:
+              jobs: int | None = None, progress: bool = True, no_rerun: bool = False,
+              executor: Executor | None = None) -> list[TaskResult]:
     """Run (or resume) a study and return every task's result, packing points first.
 
     Finished tasks of the same fingerprint are loaded, the others run in a pool of `jobs`
-    processes (one engine each); the tables and the figure are then written by study_report.
+    processes (one engine each), or wherever `executor` sends them (a Slurm job array); the
+    tables and the figure are then written by study_report.
     When the case or engine changed since the last run in the folder, a line says what and the
     points are redone, or, with no_rerun, the study is refused before anything runs.
     """
@@ -244,9 +249,11 @@ def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "lig
             todo.append(t)
         else:
             results[t.key] = done
+    executor = executor or LocalExecutor()
     if progress:
+        where = f"{jobs or default_jobs(engine)} jobs" if executor.name == "local" else f"executor {executor.name}"
         print(f"study {case.name}: {len(tasks)} tasks, {len(tasks) - len(todo)} reused, "
-              f"{len(todo)} to run with {jobs or default_jobs(engine)} jobs", file=sys.stderr)
+              f"{len(todo)} to run with {where}", file=sys.stderr)
     # collision probes are short: run them last so the long packing runs start first
     todo.sort(key=lambda t: t.kind != "packing")
     if not todo:
@@ -264,9 +271,10 @@ def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "lig
 
     # Ctrl-C, SIGTERM or SIGHUP stop every point at once; result.json is written only by a
     # finished point, so the next run resumes from the others
-    run_calls(run_task, [(t, case, engine) for t in todo], [f"{t.kind} {point_label(t.point)}" for t in todo],
-              jobs or default_jobs(engine), what=f"study {case.name}", where=str(out_dir), fix=RESUME,
-              on_result=show)
+    calls = Calls(run_task, [(t, case, engine) for t in todo], [f"{t.kind} {point_label(t.point)}" for t in todo],
+                  [t.key for t in todo], what=f"study {case.name}", where=str(out_dir), fix=RESUME,
+                  state_dir=out_dir / EXECUTOR_DIR)
+    executor.run(calls, jobs=jobs or default_jobs(engine), on_result=show)
     return [results[t.key] for t in tasks]
 
 

@@ -1,0 +1,12 @@
+"""Executors: where the independent calls of a study, a reproduction or one run are computed.
+
+`local` runs them in worker processes here (engines.pool); `slurm` submits them as one Slurm
+job array through submitit; `sbatch` writes a job-array script and task list to submit by hand.
+"""
+
+from contactnet.engines.executors.base import Calls, Detached, Executor, Incomplete
+from contactnet.engines.executors.local import LocalExecutor
+
+EXECUTORS = ("local", "slurm")
+
+__all__ = ["Calls", "Detached", "Executor", "Incomplete", "LocalExecutor", "EXECUTORS"]
