@@ -7,16 +7,55 @@ would fail for want of LIGGGHTS, and runs against the binary a user points us to
 CI sets CONTACTNET_REQUIRE_LIGGGHTS=1: there a skipped `liggghts` test (for whatever reason,
 a missing binary or a skip inside the test) is reported as a failure, so the comparisons with
 LIGGGHTS cannot silently drop out of a green run.
+
+The `slurm` marker works the same way with CONTACTNET_REQUIRE_SLURM=1. Its tests take the
+session fixture `slurm_cluster`: when no cluster answers `sinfo`, it starts the one-node cluster
+of .ci/slurm-up (as root; the same script .ci/run uses) and, at the end of the session, stops
+the daemons that script started, by the pids it wrote (.ci/slurm-down), and nothing else.
 """
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
+from pathlib import Path
 
 import pytest
 
 from contactnet.engines.liggghts import INSTALL_HINT, find_liggghts
 
 REQUIRE_ENV = "CONTACTNET_REQUIRE_LIGGGHTS"
+REQUIRE_SLURM_ENV = "CONTACTNET_REQUIRE_SLURM"
+# marker -> the variable under which a skipped test of that marker fails
+_REQUIRED = {"liggghts": REQUIRE_ENV, "slurm": REQUIRE_SLURM_ENV}
+CI_DIR = Path(__file__).resolve().parents[1] / ".ci"
+
+
+def _slurm_answers() -> bool:
+    if shutil.which("sinfo") is None:
+        return False
+    try:
+        return subprocess.run(["sinfo", "-h"], capture_output=True, timeout=10).returncode == 0
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+
+
+@pytest.fixture(scope="session")
+def slurm_cluster(tmp_path_factory):
+    """A Slurm cluster that answers: the one already up, or the one-node cluster of .ci/slurm-up."""
+    if _slurm_answers():
+        yield
+        return
+    if os.geteuid() != 0:
+        pytest.skip("no Slurm cluster answers sinfo, and starting one (.ci/slurm-up) needs root")
+    env = {**os.environ, "SLURM_UP_PIDS": str(tmp_path_factory.mktemp("slurm") / "started.pids")}
+    up = subprocess.run([str(CI_DIR / "slurm-up")], env=env, capture_output=True, text=True, timeout=600)
+    try:
+        if up.returncode != 0:
+            pytest.skip(f"could not start a one-node Slurm cluster (.ci/slurm-up): {up.stderr[-800:]}")
+        yield
+    finally:
+        subprocess.run([str(CI_DIR / "slurm-down")], env=env, capture_output=True, timeout=120)
 
 
 def pytest_collection_modifyitems(config, items):
@@ -32,8 +71,12 @@ def pytest_collection_modifyitems(config, items):
 def pytest_runtest_makereport(item, call):
     outcome = yield
     report = outcome.get_result()
-    if report.skipped and "liggghts" in item.keywords and os.environ.get(REQUIRE_ENV) == "1":
-        reason = report.longrepr[-1] if isinstance(report.longrepr, tuple) else report.longrepr
-        report.outcome = "failed"
-        report.longrepr = (f"a test marked `liggghts` was skipped while {REQUIRE_ENV}=1 "
-                           f"(CI must run every LIGGGHTS test): {reason}")
+    if not report.skipped:
+        return
+    for marker, env in _REQUIRED.items():
+        if marker in item.keywords and os.environ.get(env) == "1":
+            reason = report.longrepr[-1] if isinstance(report.longrepr, tuple) else report.longrepr
+            report.outcome = "failed"
+            report.longrepr = (f"a test marked `{marker}` was skipped while {env}=1 "
+                               f"(CI must run every {marker} test): {reason}")
+            return

@@ -167,7 +167,7 @@ class SlurmExecutor:
         record.save()
         array = tasks[0].submitted.array_id if tasks else "?"
         self._say(f"{calls.what}: submitted {len(tasks)} point(s) as Slurm job array {array} "
-                  f"(logs in {folder.parent})")
+                  f"(logs in {folder.parent})", always=True)     # job ids matter even under --quiet
         return tasks
 
     # ------------------------------------------------------------------ waiting

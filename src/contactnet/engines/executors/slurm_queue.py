@@ -19,8 +19,9 @@ QUEUED = frozenset({"PENDING", "CONFIGURING", "REQUEUED", "REQUEUE_HOLD", "REQUE
                     "SUSPENDED"})
 RUNNING = frozenset({"RUNNING", "COMPLETING", "STAGE_OUT", "SIGNALING", "RESIZING"})
 ACTIVE = QUEUED | RUNNING
-# the word for a task Slurm no longer knows (purged from slurmctld, no accounting)
-UNKNOWN = "UNKNOWN"
+# the word for a task Slurm no longer knows: an array task cancelled before it started leaves
+# no record of its own, and without accounting (sacct) an ended task is forgotten after MinJobAge
+UNKNOWN = "UNKNOWN (no longer known to Slurm: cancelled before it started, or purged)"
 INSTALL_HINT = ("run on a machine that can submit to Slurm (a login node), or install Slurm's client commands "
                 "(Debian: apt-get install -y slurm-client; a test cluster: .ci/slurm-up); "
                 "or drop --executor slurm to run here")

@@ -1,0 +1,169 @@
+"""On a real Slurm (the one-node cluster of .ci/slurm-up): a smoke study and a one-case smoke
+reproduction submitted as job arrays give what the local pool gives; a task killed with
+scancel is the only point the next invocation runs again; --detach returns and a later
+invocation collects; Ctrl-C while waiting leaves the tasks running, and they are collected
+later; an --emit-sbatch script submitted by hand with sbatch does the work.
+
+Cases are the 60-sphere smoke cuboid of test_study_engines (seconds per point on LIGGGHTS).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from test_study_engines import SMALL_CASE
+
+ROOT = Path(__file__).resolve().parents[1]
+pytestmark = [pytest.mark.slurm, pytest.mark.liggghts, pytest.mark.slow, pytest.mark.usefixtures("slurm_cluster")]
+
+SEEDS = "15485863,32452843,49979687,67867967"
+# study.csv columns measured in wall-clock time: they differ between any two runs
+TIMING = ["wall_time_s", "atom_steps_per_s", "collision_wall_time_s"]
+
+
+def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    return subprocess.run([sys.executable, "-m", "contactnet.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, env=env, timeout=300)
+
+
+def study_args(case: Path, out: Path, *extra: str, quiet: bool = True) -> list[str]:
+    # four packing points (seeds) and the one collision probe of their setting
+    return ["study", str(case), "--vary", f"seed={SEEDS}", "--engine", "liggghts", "-o", str(out),
+            *(["--quiet"] if quiet else []), *extra]
+
+
+def comparable(study_csv: Path) -> pd.DataFrame:
+    """study.csv without its timings, by point key (the fingerprint of the point)."""
+    return pd.read_csv(study_csv).drop(columns=TIMING).set_index("key").sort_index()
+
+
+def jobs_of(state_dir: Path) -> dict:
+    return json.loads((state_dir / "jobs.json").read_text())["tasks"]
+
+
+def running_task(tasks: dict, timeout: float = 60.0) -> dict:
+    """The first of `tasks` (jobs.json entries) that Slurm shows RUNNING."""
+    by_id = {t["job_id"]: t for t in tasks.values()}
+    array = next(iter(by_id)).split("_")[0]
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        out = subprocess.run(["squeue", "-h", "-r", "-j", array, "-o", "%i %T"], capture_output=True, text=True).stdout
+        running = [job for job, state in (line.split() for line in out.splitlines()) if state == "RUNNING"]
+        if running and running[0] in by_id:
+            return by_id[running[0]]
+        time.sleep(0.2)
+    raise AssertionError(f"no task of job {array} started within {timeout} s")
+
+
+@pytest.fixture(scope="module")
+def small_case(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("slurm_case")
+    path = folder / "cuboid_in_volume.toml"
+    path.write_text(SMALL_CASE)
+    return path
+
+
+@pytest.fixture(scope="module")
+def local_study(small_case) -> pd.DataFrame:
+    out = small_case.parent / "local"
+    done = cli(*study_args(small_case, out, "--jobs", "2"), cwd=small_case.parent)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return comparable(out / "study.csv")
+
+
+def test_study_detached_one_task_cancelled_then_collected_equals_local(small_case, local_study):
+    out = small_case.parent / "slurm_study"
+    args = study_args(small_case, out, "--executor", "slurm")
+    first = cli(*args, "--detach", cwd=small_case.parent)
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert "run the same command again" in first.stderr
+    tasks = jobs_of(out / "slurm")
+    assert len(tasks) == 5          # 4 packing points + 1 collision probe, one array
+    assert len({t["job_id"].split("_")[0] for t in tasks.values()}) == 1
+    # kill a running task, as a user's scancel or a pre-emption would
+    victim = running_task(tasks)
+    subprocess.run(["scancel", victim["job_id"]], check=True)
+    second = cli(*args, cwd=small_case.parent)
+    assert second.returncode == 0, second.stderr[-3000:]
+    # the cancelled point is named with its Slurm state and log, and it alone is submitted again
+    line = next(line for line in second.stderr.splitlines()
+                if f"{victim['label']}: Slurm task {victim['job_id']} of an earlier invocation" in line)
+    assert "CANCELLED" in line and victim["stderr"] in line and line.endswith("submitting it again")
+    assert "submitted 1 point(s)" in second.stderr
+    pd.testing.assert_frame_equal(comparable(out / "study.csv"), local_study)
+    # a third invocation finds every point finished: nothing is submitted
+    third = cli(*study_args(small_case, out, "--executor", "slurm", quiet=False), cwd=small_case.parent)
+    assert third.returncode == 0 and "submitted" not in third.stderr
+    assert "5 tasks, 5 reused, 0 to run" in third.stderr
+
+
+def test_ctrl_c_while_waiting_leaves_the_tasks_running_and_they_are_collected(small_case, local_study):
+    out = small_case.parent / "slurm_ctrl_c"
+    args = study_args(small_case, out, "--executor", "slurm")
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    proc = subprocess.Popen([sys.executable, "-m", "contactnet.cli", *args], cwd=small_case.parent, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (out / "slurm" / "jobs.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 2, err[-3000:]
+    assert "keep running on Slurm" in err and "run the same command again to collect them" in err
+    assert "scancel" in err
+    # the tasks were not cancelled: squeue still knows them, and the next invocation submits nothing
+    again = cli(*args, cwd=small_case.parent)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "submitted" not in again.stderr
+    pd.testing.assert_frame_equal(comparable(out / "study.csv"), local_study)
+
+
+def test_emitted_sbatch_script_submitted_by_hand_does_the_work(small_case, local_study):
+    out = small_case.parent / "emitted"
+    script_dir = small_case.parent / "script"
+    args = study_args(small_case, out)
+    emitted = cli(*args, "--emit-sbatch", str(script_dir), cwd=small_case.parent)
+    assert emitted.returncode == 0, emitted.stderr[-3000:]
+    lines = (script_dir / "tasks.tsv").read_text().splitlines()
+    assert len(lines) == 5 and [line.split("\t")[0] for line in lines] == ["0", "1", "2", "3", "4"]
+    assert not list(out.glob("*/*/result.json"))        # nothing ran: the script was only written
+    # as a user would: sbatch (--wait blocks until the whole array has ended)
+    done = subprocess.run(["sbatch", "--wait", str(script_dir / "contactnet.sbatch")], capture_output=True,
+                          text=True, cwd=small_case.parent, timeout=300)
+    assert done.returncode == 0, done.stdout + done.stderr + "".join(
+        p.read_text() for p in (script_dir / "logs").glob("*.out"))
+    collected = cli(*args, cwd=small_case.parent)
+    assert collected.returncode == 0, collected.stderr[-3000:]
+    pd.testing.assert_frame_equal(comparable(out / "study.csv"), local_study)
+    # every point was done by the hand-submitted array: nothing runs here
+    assert "5 tasks, 5 reused, 0 to run" in cli(*study_args(small_case, out, quiet=False), cwd=small_case.parent).stderr
+
+
+def test_one_case_paper_on_slurm_equals_local(small_case):
+    def paper(out: Path, *extra: str) -> dict:
+        done = cli("paper", "--cases", str(small_case.parent), "--seeds", "2", "--modulus-case", "none",
+                   "--engine", "liggghts", "-o", str(out), "--quiet", *extra, cwd=small_case.parent)
+        assert done.returncode == 0, done.stderr[-3000:]
+        return json.loads((out / "claims.json").read_text())
+
+    local = paper(small_case.parent / "paper_local", "--jobs", "2")
+    slurm = paper(small_case.parent / "paper_slurm", "--executor", "slurm")
+    assert slurm["report_cases"] == local["report_cases"]        # same cases, same fingerprints
+    assert slurm["claims"] == local["claims"]
+    for a, b in zip(local["runs"], slurm["runs"], strict=True):
+        for sa, sb in zip(a["runs"], b["runs"], strict=True):
+            assert sa["status"] == sb["status"] == "settled"
+            for key in ("seed", "measures", "bootstrap_sigma", "n_contacts", "run_measures"):
+                assert sa[key] == sb[key], key
+            assert sa["provenance"]["case_hash"] == sb["provenance"]["case_hash"]
