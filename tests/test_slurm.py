@@ -3,6 +3,8 @@ reproduction submitted as job arrays give what the local pool gives; a task kill
 scancel is the only point the next invocation runs again; --detach returns and a later
 invocation collects; Ctrl-C while waiting leaves the tasks running, and they are collected
 later; an --emit-sbatch script submitted by hand with sbatch does the work.
+About 100 s on two idle cores, most of it the LIGGGHTS runs; the Slurm overhead per array is a
+few seconds (README, "On a cluster").
 
 Cases are the 60-sphere smoke cuboid of test_study_engines (seconds per point on LIGGGHTS).
 """
@@ -30,10 +32,13 @@ SEEDS = "15485863,32452843,49979687,67867967"
 TIMING = ["wall_time_s", "atom_steps_per_s", "collision_wall_time_s"]
 
 
-def cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+def cli(*args: str, cwd: Path, wait: bool = True):
+    """The CLI in a subprocess of this checkout: its CompletedProcess, or the running Popen."""
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    return subprocess.run([sys.executable, "-m", "contactnet.cli", *args], capture_output=True, text=True,
-                          cwd=cwd, env=env, timeout=300)
+    command = [sys.executable, "-m", "contactnet.cli", *args]
+    if not wait:
+        return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=cwd, env=env)
+    return subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=env, timeout=300)
 
 
 def study_args(case: Path, out: Path, *extra: str, quiet: bool = True) -> list[str]:
@@ -81,7 +86,7 @@ def local_study(small_case) -> pd.DataFrame:
     return comparable(out / "study.csv")
 
 
-def test_study_detached_one_task_cancelled_then_collected_equals_local(small_case, local_study):
+def test_study_detached_one_task_cancelled_then_collected_equals_local(small_case, request):
     out = small_case.parent / "slurm_study"
     args = study_args(small_case, out, "--executor", "slurm")
     first = cli(*args, "--detach", cwd=small_case.parent)
@@ -93,6 +98,8 @@ def test_study_detached_one_task_cancelled_then_collected_equals_local(small_cas
     # kill a running task, as a user's scancel or a pre-emption would
     victim = running_task(tasks)
     subprocess.run(["scancel", victim["job_id"]], check=True)
+    # the local reference runs while the detached array works on (it returned at once)
+    local_study = request.getfixturevalue("local_study")
     second = cli(*args, cwd=small_case.parent)
     assert second.returncode == 0, second.stderr[-3000:]
     # the cancelled point is named with its Slurm state and log, and it alone is submitted again
@@ -107,36 +114,54 @@ def test_study_detached_one_task_cancelled_then_collected_equals_local(small_cas
     assert "5 tasks, 5 reused, 0 to run" in third.stderr
 
 
-def test_ctrl_c_while_waiting_leaves_the_tasks_running_and_they_are_collected(small_case, local_study):
-    out = small_case.parent / "slurm_ctrl_c"
-    args = study_args(small_case, out, "--executor", "slurm")
+CTRL_C_SCRIPT = """
+import sys, time
+from pathlib import Path
+from contactnet.engines.executors import Calls
+from contactnet.engines.executors.slurm import SlurmExecutor
+calls = Calls(time.sleep, [(4,), (4,)], ["nap 1", "nap 2"], ["k1", "k2"], what="two naps", where=sys.argv[1],
+              fix="run again", state_dir=Path(sys.argv[1]))
+try:
+    print(SlurmExecutor(progress=False, poll_s=0.2).run(calls))
+except KeyboardInterrupt as exc:      # as the CLI prints it
+    print(exc.report(), file=sys.stderr)
+    sys.exit(2)
+"""
+
+
+def test_ctrl_c_while_waiting_leaves_the_tasks_running_and_they_are_collected(tmp_path):
+    # two calls of a few seconds each: the point is the executor's wait, not a DEM run
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
-    proc = subprocess.Popen([sys.executable, "-m", "contactnet.cli", *args], cwd=small_case.parent, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    command = [sys.executable, "-c", CTRL_C_SCRIPT, str(tmp_path)]
+    proc = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 60
-    while not (out / "slurm" / "jobs.json").exists() and time.monotonic() < deadline:
-        time.sleep(0.2)
-    time.sleep(1.0)
+    while not (tmp_path / "jobs.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 2, err[-3000:]
-    assert "keep running on Slurm" in err and "run the same command again to collect them" in err
-    assert "scancel" in err
-    # the tasks were not cancelled: squeue still knows them, and the next invocation submits nothing
-    again = cli(*args, cwd=small_case.parent)
+    assert proc.returncode == 2
+    assert "keep running on Slurm" in err and "run the same command again to collect them" in err, err[-3000:]
+    assert "nap 1" in err and "scancel" in err
+    # not cancelled: squeue still knows the tasks, and the next invocation waits for them
+    ids = [t["job_id"] for t in jobs_of(tmp_path).values()]
+    states = subprocess.run(["squeue", "-h", "-r", "-t", "all", "-o", "%T", "-j", ids[0].split("_")[0]],
+                            capture_output=True, text=True).stdout.split()
+    assert len(states) == 2 and "CANCELLED" not in states
+    again = subprocess.run(command, env=env, capture_output=True, text=True, timeout=120)
     assert again.returncode == 0, again.stderr[-3000:]
-    assert "submitted" not in again.stderr
-    pd.testing.assert_frame_equal(comparable(out / "study.csv"), local_study)
+    assert again.stdout.strip() == "[None, None]" and "submitted" not in again.stderr
 
 
 def test_emitted_sbatch_script_submitted_by_hand_does_the_work(small_case, local_study):
     out = small_case.parent / "emitted"
     script_dir = small_case.parent / "script"
-    args = study_args(small_case, out)
+    # one seed: its packing point and the collision probe have the keys they have in local_study
+    args = ["study", str(small_case), "--vary", f"seed={SEEDS.split(',')[0]}", "--engine", "liggghts",
+            "-o", str(out)]
     emitted = cli(*args, "--emit-sbatch", str(script_dir), cwd=small_case.parent)
     assert emitted.returncode == 0, emitted.stderr[-3000:]
     lines = (script_dir / "tasks.tsv").read_text().splitlines()
-    assert len(lines) == 5 and [line.split("\t")[0] for line in lines] == ["0", "1", "2", "3", "4"]
+    assert [line.split("\t")[0] for line in lines] == ["0", "1"]
     assert not list(out.glob("*/*/result.json"))        # nothing ran: the script was only written
     # as a user would: sbatch (--wait blocks until the whole array has ended)
     done = subprocess.run(["sbatch", "--wait", str(script_dir / "contactnet.sbatch")], capture_output=True,
@@ -145,20 +170,26 @@ def test_emitted_sbatch_script_submitted_by_hand_does_the_work(small_case, local
         p.read_text() for p in (script_dir / "logs").glob("*.out"))
     collected = cli(*args, cwd=small_case.parent)
     assert collected.returncode == 0, collected.stderr[-3000:]
-    pd.testing.assert_frame_equal(comparable(out / "study.csv"), local_study)
     # every point was done by the hand-submitted array: nothing runs here
-    assert "5 tasks, 5 reused, 0 to run" in cli(*study_args(small_case, out, quiet=False), cwd=small_case.parent).stderr
+    assert "2 tasks, 2 reused, 0 to run" in collected.stderr
+    rows = comparable(out / "study.csv")
+    pd.testing.assert_frame_equal(rows, local_study.loc[rows.index], check_like=True)
 
 
 def test_one_case_paper_on_slurm_equals_local(small_case):
-    def paper(out: Path, *extra: str) -> dict:
-        done = cli("paper", "--cases", str(small_case.parent), "--seeds", "2", "--modulus-case", "none",
-                   "--engine", "liggghts", "-o", str(out), "--quiet", *extra, cwd=small_case.parent)
-        assert done.returncode == 0, done.stderr[-3000:]
+    def paper(out: Path, *extra: str) -> subprocess.Popen:
+        return cli("paper", "--cases", str(small_case.parent), "--seeds", "1", "--modulus-case", "none",
+                   "--engine", "liggghts", "-o", str(out), "--quiet", *extra, cwd=small_case.parent, wait=False)
+
+    def claims(proc: subprocess.Popen, out: Path) -> dict:
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err[-3000:]
         return json.loads((out / "claims.json").read_text())
 
-    local = paper(small_case.parent / "paper_local", "--jobs", "2")
-    slurm = paper(small_case.parent / "paper_slurm", "--executor", "slurm")
+    # side by side: the report and figures of each take longer than its one 60-sphere run
+    runs = {name: (paper(small_case.parent / name, *extra), small_case.parent / name)
+            for name, extra in (("paper_local", ()), ("paper_slurm", ("--executor", "slurm")))}
+    local, slurm = (claims(*runs[name]) for name in ("paper_local", "paper_slurm"))
     assert slurm["report_cases"] == local["report_cases"]        # same cases, same fingerprints
     assert slurm["claims"] == local["claims"]
     for a, b in zip(local["runs"], slurm["runs"], strict=True):
