@@ -198,3 +198,14 @@ def test_one_case_paper_on_slurm_equals_local(small_case):
             for key in ("seed", "measures", "bootstrap_sigma", "n_contacts", "run_measures"):
                 assert sa[key] == sb[key], key
             assert sa["provenance"]["case_hash"] == sb["provenance"]["case_hash"]
+
+
+def test_one_run_on_slurm_prints_what_a_local_run_prints(small_case):
+    out = small_case.parent / "one_run"
+    done = cli("run", str(small_case), "-o", str(out), "--engine", "liggghts", "--no-analyze", "--executor", "slurm",
+               cwd=small_case.parent)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "settled after" in done.stdout and str(out) in done.stdout
+    record = json.loads((out / "run.json").read_text())
+    assert record["status"] == "settled" and record["engine"] == "liggghts"
+    assert (out.parent / "one_run.slurm" / "jobs.json").exists()
