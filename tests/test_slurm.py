@@ -209,3 +209,28 @@ def test_one_run_on_slurm_prints_what_a_local_run_prints(small_case):
     record = json.loads((out / "run.json").read_text())
     assert record["status"] == "settled" and record["engine"] == "liggghts"
     assert (out.parent / "one_run.slurm" / "jobs.json").exists()
+
+
+def test_a_point_that_fails_on_slurm_is_named_and_the_others_are_kept(tmp_path):
+    import operator
+
+    from contactnet.engines.executors import Calls, Incomplete
+    from contactnet.engines.executors.slurm import SlurmExecutor
+
+    # 6 / 3 returns, 1 / 0 raises in its task: a bug of one point, not of the array
+    calls = Calls(operator.truediv, [(6, 3), (1, 0)], ["good point", "bad point"], ["g", "b"], what="two divisions",
+                  where=str(tmp_path), fix="again", state_dir=tmp_path / "state")
+    seen = {}
+    with pytest.raises(Incomplete) as info:
+        SlurmExecutor(progress=False, poll_s=0.2).run(calls, on_result=lambda i, r: seen.update({i: r}))
+    assert seen == {0: 2.0}
+    assert "1 of 2 point(s) did not finish on Slurm" in info.value.what
+    assert "bad point: ZeroDivisionError: division by zero; log " in info.value.what
+    assert "good point" not in info.value.what
+    # one call alone: its own error, with the task's traceback as the cause
+    one = Calls(operator.truediv, [(1, 0)], ["bad point"], ["b"], what="one division", where=str(tmp_path), fix="again",
+                state_dir=tmp_path / "one")
+    with pytest.raises(ZeroDivisionError) as info:
+        SlurmExecutor(progress=False, poll_s=0.2).run(one)
+    cause = str(info.value.__cause__)
+    assert cause.startswith("Traceback") and "ZeroDivisionError: division by zero" in cause
