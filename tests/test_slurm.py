@@ -181,15 +181,16 @@ def test_one_case_paper_on_slurm_equals_local(small_case):
         return cli("paper", "--cases", str(small_case.parent), "--seeds", "1", "--modulus-case", "none",
                    "--engine", "liggghts", "-o", str(out), "--quiet", *extra, cwd=small_case.parent, wait=False)
 
-    def claims(proc: subprocess.Popen, out: Path) -> dict:
+    def claims(proc: subprocess.Popen, out: Path) -> tuple[dict, str]:
         _, err = proc.communicate(timeout=300)
         assert proc.returncode == 0, err[-3000:]
-        return json.loads((out / "claims.json").read_text())
+        return json.loads((out / "claims.json").read_text()), err
 
     # side by side: the report and figures of each take longer than its one 60-sphere run
     runs = {name: (paper(small_case.parent / name, *extra), small_case.parent / name)
             for name, extra in (("paper_local", ()), ("paper_slurm", ("--executor", "slurm")))}
-    local, slurm = (claims(*runs[name]) for name in ("paper_local", "paper_slurm"))
+    (local, _), (slurm, err) = (claims(*runs[name]) for name in ("paper_local", "paper_slurm"))
+    assert "submitted 1 point(s) as Slurm job array" in err          # the seed did run on Slurm
     assert slurm["report_cases"] == local["report_cases"]        # same cases, same fingerprints
     assert slurm["claims"] == local["claims"]
     for a, b in zip(local["runs"], slurm["runs"], strict=True):
