@@ -43,7 +43,8 @@ def _line_of(text: str, needle: str) -> int:
 
 
 def test_all_twelve_shipped_cases_load_and_derive():
-    assert len(SHIPPED) == 12
+    # the paper's six and their smoke versions; cases/examples/ (mixtures, meshes) load here too
+    assert len([p for p in SHIPPED if p.parent.name != "examples"]) == 12
     for path in SHIPPED:
         case = load_case(path)
         params = derive(case)

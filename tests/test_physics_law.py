@@ -96,8 +96,9 @@ def test_compiled_pair_kernel_is_the_hertz_stiffness_force_of_two_unequal_sphere
     force, torque = np.zeros((2, 3)), np.zeros((2, 3))
     touch, f, fn, ov = np.zeros(1, np.bool_), np.zeros((1, 3)), np.zeros((1, 3)), np.zeros(1)
     kernels.pair_forces(x, v, np.zeros((2, 3)), np.array([ri, rj]), np.array([mi, mj]), np.array([0]), np.array([1]),
-                        np.zeros((1, 3)), force, torque, law.kn_ij, law.kt_ij, law.gamman_ij, 0.0, 0.3, True,
-                        False, False, 1e-6, touch, f, fn, ov)
+                        np.zeros((1, 3)), force, torque,
+                        *(np.array([[value]]) for value in (law.kn_ij, law.kt_ij, law.gamman_ij, 0.0, 0.3)), True,
+                        False, False, 1e-6, touch, f, fn, ov, np.zeros(2, np.int64))   # per class pair: one class
     r_star, m_star = ri * rj / (ri + rj), mi * mj / (mi + mj)
     poly = math.sqrt(r_star * overlap)
     expected = law.kn_ij * poly * overlap + law.gamman_ij * m_star * poly * 0.15

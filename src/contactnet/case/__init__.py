@@ -4,13 +4,15 @@ named materials. `load_case(path)` is the entry point."""
 from contactnet.case.materials import NAMED_MATERIALS, RAPESEED, RIGID, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
                                    MAX_PARTICLES, MAX_SEED, POURED_PACKING, RANDOM_CLOSE_PACKING, Case, Contact,
-                                   Container, Filling, Numerics, Output, Particles, Walls, capacity,
-                                   expected_fill_height)
+                                   Container, Filling, Mixture, Numerics, Output, Particles, ParticleType,
+                                   SizeDistribution, Walls)
+from contactnet.case.classes import ClassTable, ParticleClass, capacity, expected_fill_height, particle_classes
 from contactnet.case.reader import key_location, load_case, parse_case
 
 __all__ = [
     "NAMED_MATERIALS", "RAPESEED", "RIGID", "Material",
     "CONTACT_MODELS", "CONTAINER_SHAPES", "DUMP_KINDS", "EFFECTS", "FILLING_METHODS", "MAX_PARTICLES", "MAX_SEED",
     "POURED_PACKING", "RANDOM_CLOSE_PACKING", "Case", "Contact", "Container", "Filling", "Numerics",
-    "Output", "Particles", "Walls", "capacity", "expected_fill_height", "key_location", "load_case", "parse_case",
+    "Output", "Particles", "Walls", "capacity", "Mixture", "ParticleType", "SizeDistribution", "ClassTable",
+    "ParticleClass", "particle_classes", "expected_fill_height", "key_location", "load_case", "parse_case",
 ]

@@ -18,6 +18,8 @@ from contactnet.case.model import Case
 
 # fields that label a case without changing what is simulated
 LABEL_FIELDS = ("name", "description", "source", "text")
+# fields added after cases were first hashed: left out while unset, so an older case keeps its hash
+ADDED_FIELDS = ("mixture",)
 
 
 def _plain(value: Any) -> Any:
@@ -41,7 +43,7 @@ def _plain(value: Any) -> Any:
 def normalised_case(case: Case) -> dict[str, Any]:
     """Every field of the case after defaults, as plain JSON values, labels left out."""
     return {f.name: _plain(getattr(case, f.name)) for f in dataclasses.fields(case)
-            if f.name not in LABEL_FIELDS}
+            if f.name not in LABEL_FIELDS and not (f.name in ADDED_FIELDS and getattr(case, f.name) is None)}
 
 
 def case_hash(case: Case) -> str:

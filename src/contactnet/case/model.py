@@ -52,6 +52,66 @@ class Particles:
         return self.volume * self.material.density
 
 
+SIZE_DISTRIBUTIONS = ("discrete", "normal", "lognormal", "uniform")
+# Each size class is a LIGGGHTS atom type with its own row in every per-type-pair matrix: beyond
+# 24 classes the deck grows as classes^2 for a gain in the moments far below 1 %.
+MAX_SIZE_CLASSES = 24
+MIN_SIZE_CLASSES = 2
+FRACTION_BASES = ("number", "mass")
+
+
+@dataclass(frozen=True)
+class SizeDistribution:
+    """The diameters of one particle type: a discrete mixture (diameters with number or mass
+    fractions) or a continuous law cut off to [minimum, maximum] [m]. normal: mean and std of d;
+    lognormal: median of d and log_std, the standard deviation of ln d; uniform: minimum to maximum.
+    classes: how many size classes a continuous law is discretised into (None: enough for the
+    moment errors of contactnet.physics.size_distribution to stay below its tolerance)."""
+
+    kind: str
+    diameters: tuple[float, ...] = ()
+    fractions: tuple[float, ...] = ()
+    basis: str = "number"
+    mean: float | None = None
+    std: float | None = None
+    median: float | None = None
+    log_std: float | None = None
+    minimum: float | None = None
+    maximum: float | None = None
+    classes: int | None = None
+
+    @property
+    def smallest(self) -> float:
+        return min(self.diameters) if self.kind == "discrete" else float(self.minimum)
+
+    @property
+    def largest(self) -> float:
+        return max(self.diameters) if self.kind == "discrete" else float(self.maximum)
+
+
+@dataclass(frozen=True)
+class ParticleType:
+    """One kind of particle of a mixture: its material, its share of the particle count (or
+    mass, see Mixture.basis), its sizes and its friction against the walls."""
+
+    name: str
+    material: Material
+    fraction: float
+    size: SizeDistribution
+    wall_friction: float
+
+
+@dataclass(frozen=True)
+class Mixture:
+    """Several particle types or a size distribution. friction[a][b] is the Coulomb friction
+    between types a and b (symmetric); basis says whether the types' fractions count particles
+    ("number") or mass ("mass"). A case without a mixture has one type of one diameter."""
+
+    types: tuple[ParticleType, ...]
+    friction: tuple[tuple[float, ...], ...]
+    basis: str = "number"
+
+
 @dataclass(frozen=True)
 class Walls:
     material: Material
@@ -141,6 +201,8 @@ class Case:
     effects: frozenset[str]
     gravity: float
     output: Output
+    # None: one type of one diameter (particles); added last so that older cases hash as before
+    mixture: Mixture | None = None
     source: Path | None = None
     text: str = field(default="", repr=False, compare=False)
 
@@ -150,15 +212,3 @@ class Case:
     def with_changes(self, **sections: Any) -> "Case":
         """A copy with whole sections or top-level fields replaced (used by studies)."""
         return replace(self, **sections)
-
-
-def capacity(case: Case, packing_fraction: float = RANDOM_CLOSE_PACKING) -> int:
-    """How many particles fit in the container at `packing_fraction`."""
-    d = case.particles.diameter
-    return int(case.container.volume(d) * packing_fraction / case.particles.volume)
-
-
-def expected_fill_height(case: Case, packing_fraction: float = POURED_PACKING) -> float:
-    """Bed height [m] of the requested particles at a poured packing fraction."""
-    d = case.particles.diameter
-    return case.particles.count * case.particles.volume / (packing_fraction * case.container.base_area(d))

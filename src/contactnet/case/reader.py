@@ -18,7 +18,9 @@ from typing import Any
 from contactnet.case.materials import NAMED_MATERIALS, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
                                    MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, Case, Contact, Container,
-                                   Filling, Numerics, Output, Particles, Walls, capacity)
+                                   Filling, Mixture, Numerics, Output, Particles, Walls)
+from contactnet.case.classes import capacity, mean_particle_volume
+from contactnet.case.mixture_reader import MIXTURE_SECTIONS, read_mixture
 from contactnet.case.safe_text import comment_problem, control_characters
 from contactnet.errors import ContactnetError, locate
 
@@ -26,7 +28,7 @@ from contactnet.errors import ContactnetError, locate
 _SCHEMA: dict[str, dict[str, type | tuple[type, ...]]] = {
     "": {"name": str, "description": str, "seed": int},
     "particles": {"count": int, "diameter": (int, float), "material": (str, dict),
-                  "friction": (int, float), "rolling_friction": (int, float)},
+                  "friction": (int, float), "rolling_friction": (int, float), "size": dict},
     "walls": {"material": (str, dict), "friction": (int, float)},
     "container": {"shape": str, "side_in_diameters": (int, float),
                   "diameter_in_diameters": (int, float), "height_in_diameters": (int, float)},
@@ -186,6 +188,8 @@ class _Reader:
 
     def check_keys(self) -> None:
         for section, value in self.data.items():
+            if section in MIXTURE_SECTIONS:
+                continue        # checked by contactnet.case.mixture_reader
             if isinstance(value, dict):
                 if section not in _SCHEMA or section == "":
                     raise self.fail(section, None, f"unknown section [{section}]",
@@ -216,7 +220,10 @@ class _Reader:
                                 "in a value that reaches the LIGGGHTS deck would add commands to it")
 
     def material(self, section: str, default: str | Material) -> Material:
-        value = self.get(section, "material", default)
+        return self.material_value(section, self.get(section, "material", default))
+
+    def material_value(self, section: str, value: str | dict | Material) -> Material:
+        """A material given by name or inline table at `section`.material."""
         if isinstance(value, Material):
             return value
         if isinstance(value, str):
@@ -292,7 +299,8 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
     r = _Reader(path, text, _toml(text, path))
     r.check_strings()     # first: a key with a newline must not be echoed raw by check_keys
     r.check_keys()
-    particles = _particles(r)
+    mixture = read_mixture(r, r.table("particles"))
+    particles = _particles(r, mixture)
     walls = Walls(material=r.material("walls", particles.material),
                   friction=float(r.positive("walls", "friction", particles.friction, allow_zero=True)))
     container = _container(r)
@@ -302,7 +310,8 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
     gravity = float(r.positive("effects", "gravity", 9.81))
     case = Case(name=name, description=description, seed=_seed(r), particles=particles, walls=walls,
                 container=container, filling=filling, contact=contact, numerics=numerics, effects=effects,
-                gravity=gravity, output=output, source=path, text=text)
+                gravity=gravity, output=output, mixture=mixture, source=path, text=text)
+    _check_sizes_fit(case, r)
     _check_capacity(case, r)
     return case
 
@@ -347,8 +356,11 @@ def _seed(r: _Reader) -> int:
     return seed
 
 
-def _particles(r: _Reader) -> Particles:
-    material = r.material("particles", "rapeseed")
+def _particles(r: _Reader, mixture: Mixture | None) -> Particles:
+    """[particles]; with several types, material and friction are the first type's (the classes
+    of contactnet.case.classes carry each type's own)."""
+    several = mixture is not None and "types" in r.data
+    material = mixture.types[0].material if several else r.material("particles", "rapeseed")
     if material.is_rigid:
         raise r.fail("particles", "material", f"particles cannot be of material {material.name!r}: a rigid "
                      "(infinitely stiff, infinitely dense) sphere has no contact time and no mass",
@@ -364,7 +376,7 @@ def _particles(r: _Reader) -> Particles:
         count=count,
         diameter=float(r.positive("particles", "diameter", required=True)),
         material=material,
-        friction=float(r.positive("particles", "friction", 0.3, allow_zero=True)),
+        friction=mixture.friction[0][0] if several else float(r.positive("particles", "friction", 0.3, allow_zero=True)),
         rolling_friction=float(r.positive("particles", "rolling_friction", 0.0, allow_zero=True)),
     )
 
@@ -478,6 +490,21 @@ def _output(r: _Reader) -> Output:
                   vtk=bool(r.get("output", "vtk", False)))
 
 
+def _check_sizes_fit(case: Case, r: _Reader) -> None:
+    """The largest particle of a mixture must be smaller than the container's width and height."""
+    if case.mixture is None:
+        return
+    d, c = case.particles.diameter, case.container
+    for t in case.mixture.types:
+        section = "particles" if "types" not in r.data else f"types.{t.name}"
+        key = "diameter" if section != "particles" and "diameter" in r.data["types"][t.name] else "size"
+        for label, in_diameters in (("width", c.width_in_diameters), ("height", c.height_in_diameters)):
+            if t.size.largest >= in_diameters * d:
+                raise r.fail(section, key, f"particles of type {t.name!r} reach {t.size.largest:g} m, not smaller "
+                             f"than the container's {label} of {in_diameters:g} x particles.diameter = {in_diameters * d:g} m",
+                             "give smaller sizes (a lower maximum) or a larger container")
+
+
 def _check_capacity(case: Case, r: _Reader) -> None:
     most = capacity(case)
     if case.particles.count > most:
@@ -489,7 +516,7 @@ def _check_capacity(case: Case, r: _Reader) -> None:
         d = case.particles.diameter
         region = case.container.base_area(d) * case.filling.fill_height_in_diameters * d
         # random sequential insertion without overlap jams near a volume fraction of 0.38
-        most_in_region = int(region * 0.3 / case.particles.volume)
+        most_in_region = int(region * 0.3 / mean_particle_volume(case))
         if case.particles.count > most_in_region:
             raise r.fail("filling", "fill_height_in_diameters",
                          f"in-volume insertion places particles at random without overlap; above a volume "

@@ -159,9 +159,26 @@ def contact_law(kind: str, particle: Material, other: Material, radius: float,
         R_star, M_star = radius, m
     else:
         raise ValueError(f"contact kind must be 'pair' or 'wall', not {kind!r}")
-    E_star = effective_modulus(particle, other, formula)
-    B_star = effective_viscosity(particle, other, formula)
-    G_star = effective_shear_modulus(particle, other)
+    return _law(kind, particle, other, R_star, M_star, friction, formula, tangential_damping)
+
+
+def pair_contact_law(material_i: Material, radius_i: float, material_j: Material, radius_j: float,
+                     friction: float, formula: ModulusFormula, tangential_damping: bool = False) -> ContactLaw:
+    """The law of two particles of any materials and sizes: R* = Ri Rj/(Ri + Rj),
+    M* = mi mj/(mi + mj) (pair_gran_base.h), E*, B*, G* of the two materials. Two equal
+    particles get exactly contact_law("pair", ...)."""
+    if material_i == material_j and radius_i == radius_j:
+        return contact_law("pair", material_i, material_j, radius_i, friction, formula, tangential_damping)
+    m_i, m_j = sphere_mass(radius_i, material_i.density), sphere_mass(radius_j, material_j.density)
+    return _law("pair", material_i, material_j, radius_i * radius_j / (radius_i + radius_j),
+                m_i * m_j / (m_i + m_j), friction, formula, tangential_damping)
+
+
+def _law(kind: str, mi: Material, mj: Material, R_star: float, M_star: float, friction: float,
+         formula: ModulusFormula, tangential_damping: bool) -> ContactLaw:
+    E_star = effective_modulus(mi, mj, formula)
+    B_star = effective_viscosity(mi, mj, formula)
+    G_star = effective_shear_modulus(mi, mj)
     for name, value in (("E*", E_star), ("B*", B_star), ("G*", G_star)):
         if not math.isfinite(value):
             raise ValueError(f"{name} is infinite: two rigid bodies cannot be in contact")

@@ -10,9 +10,10 @@ import math
 from dataclasses import asdict, dataclass
 
 from contactnet import physics
-from contactnet.case import Case, expected_fill_height, key_location
+from contactnet.case import Case, ClassTable, expected_fill_height, key_location, particle_classes
 from contactnet.errors import ContactnetError
 from contactnet.physics import ContactLaw, TimestepLimit
+from contactnet.physics.class_laws import ClassLaws, class_laws
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,11 @@ class CaseParameters:
     hertz_restitution: float | None
     hertz_restitution_wall: float | None = None
     hertz_restitution_target: tuple[float, float] | None = None
+    # the particle classes and the law of every class pair and class-wall contact; pair and
+    # wall above are class 1's (the only ones without a mixture). skin: the neighbour skin [m].
+    classes: ClassTable | None = None
+    laws: ClassLaws | None = None
+    skin: float | None = None
 
     @property
     def timestep_rayleigh_fraction(self) -> float:
@@ -58,7 +64,19 @@ class CaseParameters:
     def to_dict(self) -> dict:
         out = asdict(self)
         out["timestep_rayleigh_fraction"] = self.timestep_rayleigh_fraction
+        # a single class repeats pair and wall: only a mixture lists its classes and laws
+        out.pop("classes"), out.pop("laws")
+        if self.classes is not None and self.classes.count > 1:
+            out["classes"] = [{"type": c.atom_type, "species": c.species_name, "diameter": c.diameter,
+                               "number_fraction": c.number_fraction, "material": c.material.name}
+                              for c in self.classes.classes]
+            out["laws"] = asdict(self.laws)
         return out
+
+
+def largest_diameter(case: Case) -> float:
+    """The diameter of the largest particle class [m] (particles.diameter without a mixture)."""
+    return case.particles.diameter if case.mixture is None else particle_classes(case).largest.diameter
 
 
 def release_height(case: Case) -> float:
@@ -75,19 +93,22 @@ def largest_impact_speed(case: Case) -> float:
 
 
 def geometry(case: Case) -> Geometry:
-    """Container, box and insertion region of a case in metres."""
+    """Container, box and insertion region of a case in metres: the container in units of
+    particles.diameter, the inlet and the margins sized for the largest particle."""
     d = case.particles.diameter
-    r = d / 2.0
     c, f = case.container, case.filling
     half = c.width_in_diameters * d / 2.0
     height = c.height_in_diameters * d
+    top = f.drop_height_in_diameters * d
+    fill_top = f.fill_height_in_diameters * d
+    d = largest_diameter(case)
+    r = d / 2.0
     margin = d
     box = ((-half - margin, half + margin), (-half - margin, half + margin), (-margin, height + margin))
-    top = f.drop_height_in_diameters * d
     if f.method == "in_volume":
         # all_in yes keeps every sphere inside the region, so the region may touch the walls
         return Geometry(c.shape, half, height, box, "cylinder" if c.shape == "cylinder" else "block",
-                        half, (0.0, f.fill_height_in_diameters * d))
+                        half, (0.0, fill_top))
     if f.method == "centric":
         # a short cylinder on the axis, a little wider than one sphere so that all_in can place it
         # The inlet must be long enough that the previous sphere, moving at the inlet speed, has
@@ -112,27 +133,29 @@ def centric_insert_every_steps(case: Case, params: CaseParameters) -> int:
 
 
 def contact_laws(case: Case) -> tuple[ContactLaw, ContactLaw]:
-    """The particle-particle and particle-wall laws of a case (derive's pair and wall), without
-    the time-step limit and the model hertz calibration that derive also integrates."""
-    p = case.particles
-    formula = case.contact.effective_modulus
-    tangential_damping = case.has("tangential_damping")
-    pair = physics.contact_law("pair", p.material, p.material, p.radius,
-                               p.friction if case.has("friction") else 0.0, formula, tangential_damping)
-    wall = physics.contact_law("wall", p.material, case.walls.material, p.radius,
-                               case.walls.friction if case.has("friction") else 0.0, formula, tangential_damping)
-    return pair, wall
+    """The particle-particle and particle-wall laws of a case's first class (derive's pair and
+    wall; the only class without a mixture), without the time-step limit and the model hertz
+    calibration that derive also integrates."""
+    laws = class_laws(case, particle_classes(case))
+    return laws.pair[0][0], laws.wall[0]
 
 
 def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
     """Every derived number of a case. Refuses a time step above the stability limit unless
     the case allows it (numerics.allow_unstable_timestep) or check_timestep is False."""
     p = case.particles
-    pair, wall = contact_laws(case)
-    t_r = physics.rayleigh_time(p.radius, p.material)
+    table = particle_classes(case)
+    laws = class_laws(case, table)
+    pair, wall = laws.pair[0][0], laws.wall[0]
+    # the fastest class (the smallest, or the stiffest and lightest material) sets the Rayleigh time
+    fastest = min(table.classes, key=lambda c: physics.rayleigh_time(c.radius, c.material))
+    t_r = physics.rayleigh_time(fastest.radius, fastest.material)
     dt = case.numerics.timestep if case.numerics.timestep is not None else case.numerics.timestep_rayleigh_fraction * t_r
     v = largest_impact_speed(case)
-    limit = physics.timestep_limit([pair, wall] if case.has("walls") else [pair], p.material, p.radius, v)
+    k = laws.count
+    pair_laws = [laws.pair[a][b] for a in range(k) for b in range(a, k)]
+    limit = physics.timestep_limit(pair_laws + list(laws.wall) if case.has("walls") else pair_laws,
+                                   fastest.material, fastest.radius, v)
     if check_timestep:
         _check_timestep(case, dt, limit)
     check_every = max(1, round(case.numerics.check_interval / dt))
@@ -151,6 +174,7 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
         insertion_steps=int(math.ceil(insertion_time / dt)),
         geometry=geometry(case),
         hertz_restitution=e_hertz, hertz_restitution_wall=e_hertz_wall, hertz_restitution_target=targets,
+        classes=table, laws=laws, skin=case.numerics.skin_in_diameters * largest_diameter(case),
     )
 
 

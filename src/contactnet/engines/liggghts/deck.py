@@ -96,6 +96,7 @@ def _environment_for(directory: Path) -> jinja2.Environment:
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
                              keep_trailing_newline=True, finalize=deck_value)
     env.filters["g"] = _g
+    env.filters["gs"] = lambda values: " ".join(_g(v) for v in values)
     env.filters["comment"] = comment_text
     env.filters["expression"] = expression
     return env
@@ -150,6 +151,8 @@ def _header(case: Case, params: CaseParameters) -> list[str]:
         lines.append(f"model hertz coefficientRestitution pair {params.hertz_restitution:.6g}, wall "
                      f"{params.hertz_restitution_wall:.6g}: rebounds like Kuwabara-Kono ({pair_t:.4g}, {wall_t:.4g}) "
                      f"at {case.contact.restitution_speed:g} m/s")
+    if case.mixture is not None:
+        lines += params.classes.describe()
     lim = params.timestep_limit
     lines.append(f"t_R = {params.rayleigh_time:.6g} s, dt = {params.timestep:.6g} s = {params.timestep_rayleigh_fraction:.4f} t_R, "
                  f"stability limit {lim.limit:.6g} s = {lim.limit / params.rayleigh_time:.4f} t_R")
@@ -172,17 +175,45 @@ def _model_keywords(case: Case) -> str:
             f"tangential_damping {'on' if case.has('tangential_damping') else 'off'}")
 
 
-def _matrix(pair_value: float, wall_value: float) -> str:
-    # 11 particle-particle, 12 = 21 particle-wall; 22 (wall-wall) never occurs, wall value keeps it valid
-    return " ".join(_g(v) for v in (pair_value, wall_value, wall_value, wall_value))
+def _matrix(pair_values, wall_values) -> str:
+    """A peratomtypepair matrix, row-major over the K particle types and the wall type K + 1:
+    (a, b) particle-particle, (a, K+1) = (K+1, a) particle-wall; (K+1, K+1) never occurs and
+    takes the first wall value to stay valid. pair_values (K, K) and wall_values (K,), or one
+    number each for a single type."""
+    pair = np.atleast_2d(np.asarray(pair_values, float))
+    wall = np.atleast_1d(np.asarray(wall_values, float))
+    k = wall.size
+    full = np.empty((k + 1, k + 1))
+    full[:k, :k], full[:k, k], full[k, :k], full[k, k] = pair, wall, wall, wall[0]
+    return " ".join(_g(v) for v in full.ravel())
 
 
-def _youngs(case: Case) -> tuple[float, float]:
-    """youngsModulus per type for check/timestep/gran. A rigid wall cannot be written as inf:
-    it gets the particle's modulus, which only affects that check (hertz/stiffness ignores it)."""
-    e_p = case.particles.material.youngs_modulus
+def _law_matrix(params: CaseParameters, attr: str) -> str:
+    """The matrix of one ContactLaw attribute over every class pair and class-wall contact."""
+    return _matrix(params.laws.pair_array(attr), params.laws.wall_array(attr))
+
+
+def _youngs(case: Case, params: CaseParameters) -> tuple[float, ...]:
+    """youngsModulus per type (the classes, then the walls) for check/timestep/gran. A rigid wall
+    cannot be written as inf: it gets the first class's modulus, which only affects that check
+    (hertz/stiffness ignores it)."""
+    e_p = [c.material.youngs_modulus for c in params.classes.classes]
     e_w = case.walls.material.youngs_modulus
-    return e_p, e_w if math.isfinite(e_w) else e_p
+    return (*e_p, e_w if math.isfinite(e_w) else e_p[0])
+
+
+def _poisson(case: Case, params: CaseParameters) -> tuple[float, ...]:
+    return (*(c.material.poisson_ratio for c in params.classes.classes), case.walls.material.poisson_ratio)
+
+
+def _templates(params: CaseParameters, seeds: tuple[int, ...]) -> list[dict]:
+    """One particletemplate/sphere per class: its fix ID, seed, type, density, radius and number
+    fraction (a single class keeps the ID `pts` and the first seed of the decks before mixtures)."""
+    classes = params.classes.classes
+    template_seeds = (seeds[0],) + seeds[3:]
+    return [{"id": "pts" if len(classes) == 1 else f"pts{c.atom_type}", "seed": template_seeds[k], "type": c.atom_type,
+             "density": c.material.density, "radius": c.radius, "fraction": c.number_fraction}
+            for k, c in enumerate(classes)]
 
 
 def _centric_schedule(case: Case, params: CaseParameters) -> dict:
@@ -201,24 +232,26 @@ def _is_prime(n: int) -> bool:
     return all(n % f for f in range(2, math.isqrt(n) + 1))
 
 
-def _seeds(seed: int) -> tuple[int, int, int]:
-    """Three distinct seeds for the particle template, distribution and insertion generators.
+def _seeds(seed: int, count: int = 3) -> tuple[int, ...]:
+    """Distinct seeds for the particle template, distribution and insertion generators (and,
+    beyond three, the templates of further particle classes).
 
     LIGGGHTS refuses a seed that is not a prime > 10000 ("Random number generation: It is
     required that the random seed value is > 10000 and a prime number") and one above INT_MAX.
     A seed above 10000 starts the search for primes at itself, so seeds more than a prime gap
     apart (under 300 below 2e9; paper.SEED_STRIDE is 1000) give distinct generators. A small
     seed s starts at 10000 + 2000 s, so distinct small seeds do too (gaps near 2e7 are < 300).
-    case.MAX_SEED keeps all three below INT_MAX.
+    case.MAX_SEED keeps all three below INT_MAX, and the 26 of the most size classes (about 600
+    numbers apart at 2e9) too.
     """
     out: list[int] = []
     seed = int(seed)
     n = seed if seed > SMALL_SEED_LIMIT else SMALL_SEED_LIMIT + 2000 * seed
-    while len(out) < 3:
+    while len(out) < count:
         if _is_prime(n):
             out.append(n)
         n += 1
-    return out[0], out[1], out[2]
+    return tuple(out)
 
 
 def _data_file(case: Case, params: CaseParameters, initial: InitialState) -> str:
@@ -306,21 +339,25 @@ def _context(case: Case, params: CaseParameters, initial: InitialState | None) -
     """The template variables every deck has (the filling or initial set adds its own)."""
     geo = params.geometry
     pair_columns, pair_format = _pair_dump_layout()
-    youngs = _youngs(case)
+    youngs = _youngs(case, params)
+    k = params.classes.count
+    seeds = _seeds(case.seed, 2 + k)
     return {
         "case": case, "params": params, "geometry": geo, "box": geo.box,
         "source": case.source or "<in memory>", "version": _version,
-        "header": _header(case, params), "skin": case.numerics.skin_in_diameters * case.particles.diameter,
+        "header": _header(case, params), "skin": params.skin,
         "youngs": youngs,
-        "poisson": (case.particles.material.poisson_ratio, case.walls.material.poisson_ratio),
-        "pairmatrix": lambda attr: _matrix(getattr(params.pair, attr), getattr(params.wall, attr)),
+        "poisson": _poisson(case, params), "ntypes": k + 1, "wall_type": k + 1,
+        "templates": _templates(params, seeds),
+        "template_weights": " ".join(f"{t['id']} {_g(t['fraction'])}" for t in _templates(params, seeds)),
+        "pairmatrix": lambda attr: _law_matrix(params, attr),
         "restitution_matrix": _matrix(params.hertz_restitution or 0.0, params.hertz_restitution_wall or 0.0),
         "soft_particles": min(youngs) < HERTZ_MIN_YOUNGS_MODULUS,
         "hard_particles": max(youngs) > HARD_PARTICLES_YOUNGS_MODULUS,
-        "rolling_matrix": _matrix(case.particles.rolling_friction, case.particles.rolling_friction),
+        "rolling_matrix": _matrix(np.full((k, k), case.particles.rolling_friction), np.full(k, case.particles.rolling_friction)),
         "normal_model": "hertz/stiffness" if case.contact.model == "kuwabara_kono" else "hertz",
         "submodels": _submodels(case), "model_keywords": _model_keywords(case),
-        "seeds": _seeds(case.seed),
+        "seeds": seeds,
         "atom_columns": " ".join(ATOM_COLUMNS), "atom_format": _atom_format(),
         "pair_keywords": " ".join(PAIR_KEYWORDS), "pair_columns": pair_columns, "pair_format": pair_format,
         "output_every": output_every_steps(case, params),

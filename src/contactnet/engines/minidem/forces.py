@@ -14,12 +14,12 @@ Torques are -cr (n x Ft) with cr = R - d/2 (LIGGGHTS surface_model_default.h).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Protocol
 
 import numpy as np
 
-from contactnet.physics import ContactLaw
+from contactnet.physics.class_laws import ClassLaws
 from contactnet.physics.contact_law import kk_normal_force, mindlin_history_force
 from contactnet.engines.minidem import kernels
 from contactnet.engines.minidem.neighbors import NeighborList
@@ -45,6 +45,30 @@ class Contacts:
     crj: np.ndarray | None
 
 
+@dataclass(frozen=True)
+class LawTable:
+    """The LIGGGHTS numbers of the contact law per particle class: (K, K) arrays over class
+    pairs, or (K,) over classes against the walls; `at` picks those of each contact."""
+
+    kn_ij: np.ndarray
+    kt_ij: np.ndarray
+    gamman_ij: np.ndarray
+    gammat_ij: np.ndarray
+    friction: np.ndarray
+
+    @classmethod
+    def pairs(cls, laws: ClassLaws) -> "LawTable":
+        return cls(*(laws.pair_array(f.name) for f in fields(cls)))
+
+    @classmethod
+    def walls(cls, laws: ClassLaws) -> "LawTable":
+        return cls(*(laws.wall_array(f.name) for f in fields(cls)))
+
+    def at(self, *classes: np.ndarray) -> "LawTable":
+        """The numbers of contacts between the given (0-based) classes (one index array for walls)."""
+        return LawTable(*(getattr(self, f.name)[classes] for f in fields(self)))
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     # np.cross is several times slower than this on (C, 3) arrays
     return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
@@ -63,9 +87,10 @@ def _tangential_kinematics(vr: np.ndarray, n: np.ndarray, spin_arm: np.ndarray) 
     return vn, vr - vn[:, None] * n + _cross(n, spin_arm)
 
 
-def normal_force(law: ContactLaw, c: Contacts, limit_force: bool) -> np.ndarray:
+def normal_force(law, c: Contacts, limit_force: bool) -> np.ndarray:
     """Kuwabara-Kono normal force of each contact as LIGGGHTS hertz/stiffness computes it:
-    k = kn_ij sqrt(R*), c = gamman_ij M* sqrt(R*) per contact (M*, R* of each pair), dx/dt = -vn."""
+    k = kn_ij sqrt(R*), c = gamman_ij M* sqrt(R*) per contact (M*, R* of each pair), dx/dt = -vn.
+    `law` is a ContactLaw or the LawTable.at of the contacts (one value per contact)."""
     root_r = np.sqrt(c.r_eff)
     return kk_normal_force(law.kn_ij * root_r, law.gamman_ij * c.m_eff * root_r, c.overlap, -c.vn, limit_force)
 
@@ -73,17 +98,17 @@ def normal_force(law: ContactLaw, c: Contacts, limit_force: bool) -> np.ndarray:
 class TangentialHistory:
     """The spring-slider of LIGGGHTS `tangential history` with optional tangential damping."""
 
-    def __init__(self, law: ContactLaw, damping: bool):
-        self.law = law
+    def __init__(self, damping: bool):
         self.damping = damping
 
-    def apply(self, c: Contacts, fn: np.ndarray, shear: np.ndarray, dt: float) -> np.ndarray:
-        """Update the shear history (C, 3) in place and return the tangential force on i (C, 3)."""
+    def apply(self, law, c: Contacts, fn: np.ndarray, shear: np.ndarray, dt: float) -> np.ndarray:
+        """Update the shear history (C, 3) in place and return the tangential force on i (C, 3);
+        `law` holds the contacts' numbers (a ContactLaw or a LawTable.at)."""
         poly = np.sqrt(c.r_eff * c.overlap)
-        gammat = self.law.gammat_ij * c.m_eff * poly if self.damping else 0.0
+        gammat = law.gammat_ij * c.m_eff * poly if self.damping else 0.0
         ftx, fty, ftz, hx, hy, hz = mindlin_history_force(
             shear[:, 0], shear[:, 1], shear[:, 2], c.vtr[:, 0], c.vtr[:, 1], c.vtr[:, 2],
-            c.n[:, 0], c.n[:, 1], c.n[:, 2], dt, self.law.kt_ij * poly, gammat, self.law.friction, fn)
+            c.n[:, 0], c.n[:, 1], c.n[:, 2], dt, law.kt_ij * poly, gammat, law.friction, fn)
         shear[:, 0], shear[:, 1], shear[:, 2] = hx, hy, hz
         return np.stack([ftx, fty, ftz], axis=1)
 
@@ -129,7 +154,7 @@ class PairContactTerm:
 
     name = "pair_contact"
 
-    def __init__(self, law: ContactLaw, limit_force: bool, neighbors: NeighborList,
+    def __init__(self, law: LawTable, limit_force: bool, neighbors: NeighborList,
                  tangential: TangentialHistory | None, compiled: bool = False):
         self.law, self.limit_force, self.neighbors, self.tangential = law, limit_force, neighbors, tangential
         self.compiled = compiled and kernels.AVAILABLE
@@ -154,7 +179,7 @@ class PairContactTerm:
         kernels.pair_forces(state.x, state.v, state.omega, state.radius, state.mass, p.i, p.j, p.shear,
                             state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij, law.gammat_ij,
                             law.friction, self.limit_force, tangential,
-                            tangential and self.tangential.damping, dt, touch, f, fn, overlap)
+                            tangential and self.tangential.damping, dt, touch, f, fn, overlap, state.types - 1)
         self._raw = (p.i, p.j, touch, f, fn, overlap)
 
     def contacts(self, state: State) -> tuple[Contacts, np.ndarray]:
@@ -179,7 +204,8 @@ class PairContactTerm:
             return self._compiled_call(state, dt)
         c, rows = self.contacts(state)
         p = self.neighbors.pairs
-        fn = normal_force(self.law, c, self.limit_force)
+        law = self.law.at(state.types[c.i] - 1, state.types[c.j] - 1)
+        fn = normal_force(law, c, self.limit_force)
         f_normal = fn[:, None] * c.n
         f = f_normal
         if self.tangential is not None:
@@ -188,7 +214,7 @@ class PairContactTerm:
             touching[rows] = True
             p.shear[~touching] = 0.0
             shear = p.shear[rows]
-            ft = self.tangential.apply(c, fn, shear, dt)
+            ft = self.tangential.apply(law, c, fn, shear, dt)
             p.shear[rows] = shear
             f = f_normal + ft
             t = _cross(c.n, ft)
@@ -203,7 +229,7 @@ class WallContactTerm:
 
     name = "wall_contact"
 
-    def __init__(self, law: ContactLaw, limit_force: bool, walls: list[Wall], tangential: TangentialHistory | None,
+    def __init__(self, law: LawTable, limit_force: bool, walls: list[Wall], tangential: TangentialHistory | None,
                  compiled: bool = False):
         self.law, self.limit_force, self.walls, self.tangential = law, limit_force, walls, tangential
         self.shear = np.zeros((0, len(walls), 3))
@@ -220,7 +246,7 @@ class WallContactTerm:
             kernels.wall_forces(state.x, state.v, state.omega, state.radius, state.mass, *self._wall_arrays,
                                 self.shear, state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij,
                                 law.gammat_ij, law.friction, self.limit_force, tangential,
-                                tangential and self.tangential.damping, dt)
+                                tangential and self.tangential.damping, dt, state.types - 1)
             return
         for w, wall in enumerate(self.walls):
             dist, normal = wall.gap(state.x)
@@ -235,11 +261,12 @@ class WallContactTerm:
             cri = state.radius[i] - 0.5 * overlap
             vn, vtr = _tangential_kinematics(state.v[i], n, cri[:, None] * state.omega[i])
             c = Contacts(i, None, n, overlap, state.mass[i], state.radius[i], vn, vtr, cri, None)
-            fn = normal_force(self.law, c, self.limit_force)
+            law = self.law.at(state.types[i] - 1)
+            fn = normal_force(law, c, self.limit_force)
             f = fn[:, None] * n
             if self.tangential is not None:
                 shear = self.shear[i, w]
-                ft = self.tangential.apply(c, fn, shear, dt)
+                ft = self.tangential.apply(law, c, fn, shear, dt)
                 self.shear[i, w] = shear
                 f = f + ft
                 # each particle touches a given wall once: plain fancy-index assignment is safe

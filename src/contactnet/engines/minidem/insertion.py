@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from contactnet.case import Case
+from contactnet.case import Case, particle_classes
+from contactnet.case.size_distribution import draw_class_counts
 from contactnet.physics.bodies import free_fall_time
 from contactnet.physics.parameters import CaseParameters, Geometry, centric_insert_every_steps
 from contactnet.engines.minidem.state import State
@@ -50,42 +51,50 @@ class Region:
         return np.stack([rng.uniform(-reach, reach, n), rng.uniform(-reach, reach, n), z], axis=1)
 
 
-def place_without_overlap(rng: np.random.Generator, region: Region, count: int,
+def place_without_overlap(rng: np.random.Generator, region: Region, radii: np.ndarray,
                           existing: np.ndarray, existing_radius: np.ndarray,
                           attempts: int = MAX_ATTEMPTS) -> np.ndarray:
-    """Up to `count` centres in `region` overlapping neither each other nor the existing spheres,
-    each tried `attempts` times (random sequential addition). Returns (k, 3), k <= count."""
-    r = region.radius
-    nearby = existing[np.abs(existing[:, 2] - 0.5 * sum(region.z)) < 0.5 * (region.z[1] - region.z[0]) + 4 * r] \
+    """Centres for spheres of `radii` (in that order) in `region`, each wholly inside it (its own
+    radius from the region's edges) and overlapping neither the others nor the existing spheres,
+    each tried `attempts` times (random sequential addition). Returns the (k,) indices into radii
+    that were placed and their centres (k, 3)."""
+    radii = np.asarray(radii, float)
+    largest = float(radii.max()) if radii.size else region.radius
+    nearby = existing[np.abs(existing[:, 2] - 0.5 * sum(region.z)) < 0.5 * (region.z[1] - region.z[0]) + 4 * largest] \
         if existing.size else existing.reshape(0, 3)
     fixed = cKDTree(nearby) if len(nearby) else None
-    reach_fixed = r + (float(existing_radius.max()) if existing_radius.size else r)
+    most_existing = float(existing_radius.max()) if existing_radius.size else largest
     placed: list[np.ndarray] = []
-    cell = 2.0 * r
+    placed_radius: list[float] = []
+    chosen: list[int] = []
+    cell = 2.0 * largest
     grid: dict[tuple[int, int, int], list[int]] = {}
-    for _ in range(count):
-        for p in region.sample(rng, attempts):
-            if fixed is not None and fixed.query_ball_point(p, reach_fixed, return_length=True) > 0:
+    for k, r in enumerate(radii):
+        own = region if r == region.radius else replace(region, radius=float(r))
+        for p in own.sample(rng, attempts):
+            if fixed is not None and fixed.query_ball_point(p, r + most_existing, return_length=True) > 0:
                 continue
             key = tuple(np.floor(p / cell).astype(int))
-            if not _clashes(p, key, grid, placed, (2.0 * r) ** 2):
+            if not _clashes(p, r, key, grid, placed, placed_radius):
                 grid.setdefault(key, []).append(len(placed))
                 placed.append(p)
+                placed_radius.append(float(r))
+                chosen.append(k)
                 break
-    return np.array(placed).reshape(-1, 3)
+    return np.array(chosen, dtype=np.int64), np.array(placed).reshape(-1, 3)
 
 
 # the 27 grid cells around and including a cell
 _CELL_OFFSETS = tuple(itertools.product((-1, 0, 1), repeat=3))
 
 
-def _clashes(p: np.ndarray, key: tuple[int, ...], grid: dict[tuple[int, int, int], list[int]],
-             placed: list[np.ndarray], min_distance_sq: float) -> bool:
-    """Whether a sphere already placed in the cells around `key` lies closer to p than the
-    squared centre distance min_distance_sq."""
+def _clashes(p: np.ndarray, radius: float, key: tuple[int, ...], grid: dict[tuple[int, int, int], list[int]],
+             placed: list[np.ndarray], placed_radius: list[float]) -> bool:
+    """Whether a sphere already placed in the cells around `key` overlaps a sphere of `radius` at p
+    (cells are as wide as the largest diameter, so no overlapping sphere lies further out)."""
     for dx, dy, dz in _CELL_OFFSETS:
         for k in grid.get((key[0] + dx, key[1] + dy, key[2] + dz), ()):
-            if np.sum((placed[k] - p) ** 2) < min_distance_sq:
+            if np.sum((placed[k] - p) ** 2) < (radius + placed_radius[k]) ** 2:
                 return True
     return False
 
@@ -96,8 +105,12 @@ class Inserter:
 
     def __init__(self, case: Case, params: CaseParameters):
         self.requested = self.count = case.particles.count
-        self.radius = case.particles.radius
-        self.density = case.particles.material.density
+        table = params.classes if params.classes is not None else particle_classes(case)
+        self.fractions = table.number_fractions
+        self.class_radius = np.array([c.radius for c in table.classes])
+        self.class_density = np.array([c.material.density for c in table.classes])
+        self.class_type = np.array([c.atom_type for c in table.classes], np.int64)
+        self.radius = float(self.class_radius.max())
         self.method = case.filling.method
         self.rng = np.random.default_rng(case.seed)
         self.speed = case.filling.initial_speed
@@ -127,8 +140,10 @@ class Inserter:
         want = min(int(self._owed + 1e-9), self.count - self.inserted)
         if want <= 0:
             return None
-        x = place_without_overlap(self.rng, self.region, want, state.x, state.radius,
-                                  MAX_ATTEMPTS_IN_VOLUME if self.method == "in_volume" else MAX_ATTEMPTS)
+        classes = self._classes(want)
+        placed, x = place_without_overlap(self.rng, self.region, self.class_radius[classes], state.x, state.radius,
+                                          MAX_ATTEMPTS_IN_VOLUME if self.method == "in_volume" else MAX_ATTEMPTS)
+        classes = classes[placed]
         if len(x) < want:
             self.failed_events += 1
         self._owed -= len(x)
@@ -139,9 +154,20 @@ class Inserter:
         first = int(state.ids.max(initial=0)) + 1
         v = np.zeros_like(x)
         v[:, 2] = -self.speed
-        new = State.spheres(x, self.radius, self.density, v=v, ids=np.arange(first, first + len(x)))
+        new = State.spheres(x, self.class_radius[classes], self.class_density[classes], v=v,
+                            ids=np.arange(first, first + len(x)), types=self.class_type[classes])
         self.inserted += len(x)
         return new
+
+    def _classes(self, want: int) -> np.ndarray:
+        """The classes (0-based) of the `want` particles of one event, the largest first as
+        LIGGGHTS inserts them; one class draws nothing (the seed's sequence stays the one of
+        the single-size runs)."""
+        if len(self.fractions) == 1:
+            return np.zeros(want, np.int64)
+        counts = draw_class_counts(self.fractions, want, self.rng)
+        by_size = np.argsort(-self.class_radius, kind="stable")
+        return np.repeat(by_size, counts[by_size])
 
 
 def _region(geometry: Geometry, radius: float) -> Region:

@@ -62,12 +62,14 @@ def _contact(nx, ny, nz, overlap, meff, reff, vrx, vry, vrz, sx, sy, sz,
 @_jit
 def pair_forces(x, v, omega, radius, mass, pi, pj, shear, force, torque,
                 kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt,
-                touch, f_out, fn_out, overlap_out):
+                touch, f_out, fn_out, overlap_out, classes):
     """Add the particle-particle contact forces and torques of every touching listed pair.
 
-    touch, f_out (P, 3), fn_out (P, 3), overlap_out (P,) record each pair for the pair dump."""
+    classes (N,): each particle's class (0-based); kn_ij, kt_ij, gamman_ij, gammat_ij, mu: (K, K)
+    per class pair. touch, f_out (P, 3), fn_out (P, 3), overlap_out (P,) record each pair for the pair dump."""
     for k in range(pi.shape[0]):
         i, j = pi[k], pj[k]
+        a, b = classes[i], classes[j]
         dx = x[i, 0] - x[j, 0]
         dy = x[i, 1] - x[j, 1]
         dz = x[i, 2] - x[j, 2]
@@ -90,7 +92,8 @@ def pair_forces(x, v, omega, radius, mass, pi, pj, shear, force, torque,
         sz = cri * omega[i, 2] + crj * omega[j, 2]
         fn, ftx, fty, ftz = _contact(nx, ny, nz, overlap, mi * mj / (mi + mj), ri * rj / (ri + rj),
                                      v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2], sx, sy, sz,
-                                     shear, k, kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt)
+                                     shear, k, kn_ij[a, b], kt_ij[a, b], gamman_ij[a, b], gammat_ij[a, b], mu[a, b],
+                                     limit, tangential, damping, dt)
         fx, fy, fz = fn * nx + ftx, fn * ny + fty, fn * nz + ftz
         force[i, 0] += fx
         force[i, 1] += fy
@@ -115,10 +118,10 @@ def pair_forces(x, v, omega, radius, mass, pi, pj, shear, force, torque,
 
 @_jit
 def wall_forces(x, v, omega, radius, mass, kinds, points, normals, radii, shear, force, torque,
-                kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt):
+                kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt, classes):
     """Add the particle-wall forces of planes (kind 0: point, inward normal) and z cylinders
     (kind 1: radius, axis x = y = 0, pushing away from the surface on either side).
-    shear is (N, walls, 3); wall M* = m, R* = R."""
+    shear is (N, walls, 3); wall M* = m, R* = R; kn_ij ... mu are (K,), one per particle class."""
     for w in range(kinds.shape[0]):
         hist = shear[:, w, :]
         for i in range(x.shape[0]):
@@ -140,11 +143,12 @@ def wall_forces(x, v, omega, radius, mass, kinds, points, normals, radii, shear,
                 continue
             overlap = ri - dist
             cri = ri - 0.5 * overlap
+            a = classes[i]
             fn, ftx, fty, ftz = _contact(nx, ny, nz, overlap, mass[i], ri,
                                          v[i, 0], v[i, 1], v[i, 2],
                                          cri * omega[i, 0], cri * omega[i, 1], cri * omega[i, 2],
-                                         hist, i, kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential,
-                                         damping, dt)
+                                         hist, i, kn_ij[a], kt_ij[a], gamman_ij[a], gammat_ij[a], mu[a], limit,
+                                         tangential, damping, dt)
             force[i, 0] += fn * nx + ftx
             force[i, 1] += fn * ny + fty
             force[i, 2] += fn * nz + ftz

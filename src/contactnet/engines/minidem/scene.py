@@ -9,7 +9,9 @@ from contactnet.case import Case
 from contactnet.errors import ContactnetError, locate
 from contactnet.physics.parameters import CaseParameters, Geometry
 from contactnet.physics import ContactLaw
-from contactnet.engines.minidem.forces import ForceField, GravityTerm, PairContactTerm, TangentialHistory, Term, WallContactTerm
+from contactnet.physics.class_laws import ClassLaws
+from contactnet.engines.minidem.forces import (ForceField, GravityTerm, LawTable, PairContactTerm, TangentialHistory, Term,
+                                               WallContactTerm)
 from contactnet.engines.minidem import kernels
 from contactnet.engines.minidem.neighbors import NeighborList
 from contactnet.engines.minidem.walls import Wall, container_walls
@@ -22,7 +24,9 @@ IMPLEMENTED_MODELS = ("kuwabara_kono",)
 @dataclass(frozen=True)
 class Scene:
     """A resolved mini DEM scene. gravity is None without the gravity effect; walls is empty
-    without the walls effect; friction switches the tangential spring-slider on."""
+    without the walls effect; friction switches the tangential spring-slider on. laws: the law
+    of every particle class pair and class-wall contact (None: pair_law and wall_law for the one
+    class of type 1); density is the one class's (the state carries each particle's mass)."""
 
     dt: float
     pair_law: ContactLaw
@@ -38,6 +42,11 @@ class Scene:
     effects: frozenset[str] = field(default_factory=frozenset)
     # "compiled": the numba loops of kernels.py where numba is installed; "numpy": vectorised numpy
     backend: str = "compiled"
+    laws: ClassLaws | None = None
+
+    @property
+    def class_laws(self) -> ClassLaws:
+        return self.laws if self.laws is not None else ClassLaws(((self.pair_law,),), (self.wall_law,))
 
     def describe(self) -> dict:
         """The scene as plain data, written to scene.json beside the run."""
@@ -53,6 +62,7 @@ class Scene:
             "walls": [w.describe() for w in self.walls],
             "pair_law": self.pair_law.__dict__,
             "wall_law": self.wall_law.__dict__,
+            "classes": self.class_laws.count,
             "integrator": "velocity Verlet (nve/sphere), I = 2/5 m R^2",
             "normal_model": "hertz/stiffness (Kuwabara-Kono)",
             "tangential_model": "history" if self.friction else "off",
@@ -96,7 +106,7 @@ def scene_from_case(case: Case, params: CaseParameters) -> Scene:
     return Scene(
         dt=params.timestep, pair_law=params.pair, wall_law=params.wall,
         density=case.particles.material.density,
-        skin=case.numerics.skin_in_diameters * case.particles.diameter,
+        skin=params.skin if params.skin is not None else case.numerics.skin_in_diameters * case.particles.diameter,
         limit_force=case.contact.limit_force,
         gravity=case.gravity if case.has("gravity") else None,
         walls=tuple(container_walls(params.geometry)) if case.has("walls") else (),
@@ -104,20 +114,20 @@ def scene_from_case(case: Case, params: CaseParameters) -> Scene:
         tangential_damping=case.has("tangential_damping"),
         geometry=params.geometry,
         effects=case.effects,
+        laws=params.laws,
     )
 
 
 def build_force_field(scene: Scene, neighbors: NeighborList) -> ForceField:
     """Compose the force loop from the scene's effects and no others."""
-    def tangential(law: ContactLaw) -> TangentialHistory | None:
-        return TangentialHistory(law, scene.tangential_damping) if scene.friction else None
+    def tangential() -> TangentialHistory | None:
+        return TangentialHistory(scene.tangential_damping) if scene.friction else None
 
     compiled = scene.backend == "compiled"
-    terms: list[Term] = [PairContactTerm(scene.pair_law, scene.limit_force, neighbors, tangential(scene.pair_law),
-                                         compiled)]
+    laws = scene.class_laws
+    terms: list[Term] = [PairContactTerm(LawTable.pairs(laws), scene.limit_force, neighbors, tangential(), compiled)]
     if scene.walls:
-        terms.append(WallContactTerm(scene.wall_law, scene.limit_force, list(scene.walls), tangential(scene.wall_law),
-                                     compiled))
+        terms.append(WallContactTerm(LawTable.walls(laws), scene.limit_force, list(scene.walls), tangential(), compiled))
     if scene.gravity is not None:
         terms.append(GravityTerm(scene.gravity))
     return ForceField(terms)

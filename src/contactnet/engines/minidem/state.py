@@ -53,8 +53,9 @@ class State:
         return cls(np.zeros(0, np.int64), np.zeros(0, np.int64), z3, z3.copy(), z3.copy(), z, z.copy(), z.copy())
 
     @classmethod
-    def spheres(cls, x, radius, density: float, v=None, omega=None, ids=None, types=None) -> "State":
-        """Spheres of one material at positions x (N, 3) with radii (N,) or one radius."""
+    def spheres(cls, x, radius, density, v=None, omega=None, ids=None, types=None) -> "State":
+        """Spheres at positions x (N, 3) with radii and densities (N,) or one each, of types (N,)
+        (the particle classes, 1-based; default 1)."""
         x = np.array(x, dtype=float).reshape(-1, 3)
         n = x.shape[0]
         radius = np.broadcast_to(np.asarray(radius, dtype=float), (n,)).copy()
