@@ -27,6 +27,8 @@ from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
 from contactnet.analysis.measure_plots import measures_figure
 from contactnet.analysis.measures import NetworkMeasures, network_measures
+from contactnet.analysis.mixture import (MIXTURE_MAPS_FILE, MixtureMeasures, mixture_figure, mixture_measures,
+                                        write_mixture_maps)
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
@@ -69,6 +71,7 @@ class AnalysisResult:
     notes: list[str] = field(default_factory=list)
     provenance: Provenance | None = None
     measures: NetworkMeasures | None = None
+    mixture: MixtureMeasures | None = None
 
 
 # --------------------------------------------------------------------------- input files
@@ -257,8 +260,11 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     summary["provenance"] = made_by.to_json()
     if measures is not None:
         summary["network_measures"] = measures.to_json()
+    mixture = mixture_measures(atoms, contacts, forces, bins_deg)
+    if mixture is not None:
+        summary["mixture"] = mixture.to_json()
     result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes,
-                            provenance=made_by, measures=measures)
+                            provenance=made_by, measures=measures, mixture=mixture)
     if out_dir is not None:
         result.files = write_outputs(result, Path(out_dir), phi, theta, figures)
     return result
@@ -307,14 +313,20 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     stems = {"network": f"network_{step}", "density": f"density_{step}"} if figures else {}
     if figures and result.measures is not None:
         stems["measures"] = f"measures_{step}"
+    if figures and result.mixture is not None:
+        stems["mixture"] = f"mixture_{step}"
     planned = [export.MAPS_FILE, export.CONTACTS_FILE, export.PARTICLES_VTU, export.CONTACTS_VTU,
                export.SUMMARY_FILE] + [f"{stem}.{ext}" for stem in stems.values() for ext in plots.FIGURE_FORMATS]
+    if result.mixture is not None:
+        planned.append(MIXTURE_MAPS_FILE)
     take_folder(out_dir, planned)
     made_by = result.provenance
     files = {
         "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map, made_by),
         "contacts": export.write_contacts_csv(out_dir / export.CONTACTS_FILE, result.contacts, phi, theta, made_by),
     }
+    if result.mixture is not None:
+        files["mixture_maps"] = write_mixture_maps(out_dir / MIXTURE_MAPS_FILE, result.mixture)
     particle_arrays, contact_arrays = measure_arrays(result)
     files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
         out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
@@ -331,6 +343,9 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
             mea = measures_figure(result.measures, result.contacts.normal_force, out_dir, footer or "",
                                   stems["measures"])
             files.update({"measures_png": mea[0], "measures_pdf": mea[1]})
+        if result.mixture is not None:
+            mix = mixture_figure(result.mixture, out_dir / stems["mixture"], footer or "")
+            files.update({f"mixture_{p.suffix[1:]}": p for p in mix})
     result.summary["output_files"] = {k: v.name for k, v in files.items()}
     files["summary"] = export.write_summary(out_dir / export.SUMMARY_FILE, result.summary)
     # the set as written (the planned one names the same files; this keeps the manifest exact)

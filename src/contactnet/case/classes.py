@@ -124,6 +124,13 @@ def particle_classes(case: Case) -> ClassTable:
     return ClassTable(tuple(classes), friction, tuple((t.name, disc) for t, disc in zip(mixture.types, discretised)))
 
 
+def mixture_key(case: Case) -> str:
+    """The dotted key a case's mixture is given at, for located errors: particles.size for one
+    type with a size distribution, else the first [types.NAME]."""
+    first = case.mixture.types[0].name if case.mixture is not None else SINGLE_TYPE_NAME
+    return "particles.size" if first == SINGLE_TYPE_NAME else f"types.{first}"
+
+
 def mean_particle_volume(case: Case) -> float:
     """The number-weighted mean volume of a case's particles [m^3] (the one volume without a mixture)."""
     return case.particles.volume if case.mixture is None else particle_classes(case).mean_volume

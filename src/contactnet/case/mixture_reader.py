@@ -20,6 +20,7 @@ import math
 import re
 from typing import Any
 
+from contactnet.case.classes import SINGLE_TYPE_NAME
 from contactnet.case.materials import Material
 from contactnet.case.model import (FRACTION_BASES, MAX_SIZE_CLASSES, MIN_SIZE_CLASSES, SIZE_DISTRIBUTIONS, Mixture,
                                    ParticleType, SizeDistribution)
@@ -184,7 +185,7 @@ def read_mixture(r, particles: dict) -> Mixture | None:
         material = r.material("particles", "rapeseed")
         friction = float(r.positive("particles", "friction", 0.3, allow_zero=True))
         wall = float(r.positive("walls", "friction", friction, allow_zero=True))
-        return Mixture((ParticleType("particles", material, 1.0, size, wall),), ((friction,),))
+        return Mixture((ParticleType(SINGLE_TYPE_NAME, material, 1.0, size, wall),), ((friction,),))
     for key in ("material", "friction", "size"):
         if key in particles:
             raise r.fail("particles", key, f"particles.{key} cannot be given with [types.NAME]: each type has its own",

@@ -312,6 +312,10 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
                 container=container, filling=filling, contact=contact, numerics=numerics, effects=effects,
                 gravity=gravity, output=output, mixture=mixture, source=path, text=text)
     _check_sizes_fit(case, r)
+    if mixture is not None and case.contact.model != "kuwabara_kono":
+        raise r.fail("contact", "model", f"contact.model = {case.contact.model!r} is calibrated for one particle "
+                     "size and material; this case has a size distribution or several types",
+                     "use contact.model = \"kuwabara_kono\" (each class pair gets its own law)")
     _check_capacity(case, r)
     return case
 

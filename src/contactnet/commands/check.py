@@ -41,6 +41,10 @@ def report(case: Case, params: CaseParameters) -> str:
             col = physics.kuwabara_kono_collision(law, v, limit_force=case.contact.limit_force)
             lines.append(f"        at {v:g} m/s: restitution e = {col.restitution:.4f}, contact time "
                          f"{col.contact_time * 1e6:.1f} us, peak overlap {col.peak_overlap * 1e6:.2f} um")
+    if case.mixture is not None:
+        lines.append(f"  {params.classes.count} particle classes (size classes of each type; each its own "
+                     "LIGGGHTS atom type), their contact laws in the deck's per-type-pair matrices:")
+        lines += [f"    {line}" for line in params.classes.describe()]
     if params.hertz_restitution is not None:
         lines.append(f"  model hertz restitution e = {params.hertz_restitution:.4f} "
                      f"(Kuwabara-Kono at {case.contact.restitution_speed:g} m/s)")

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from contactnet.case import Case
+from contactnet.case import Case, key_location
+from contactnet.case.classes import mixture_key
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame
 from contactnet.physics.parameters import Geometry
@@ -104,6 +105,11 @@ def _frame(source: str | Path | AtomFrame, case: Case) -> tuple[AtomFrame, str]:
 
 def read_initial_state(source: str | Path | AtomFrame, case: Case, geometry: Geometry) -> InitialState:
     """The checked initial particle set of a case (see the module docstring for the checks)."""
+    if case.mixture is not None:
+        raise ContactnetError("an initial particle set cannot start a case with a size distribution or several "
+                              "particle types (its particles would need a class each)",
+                              key_location(case, mixture_key(case)),
+                              "run the case from its filling (leave out --initial), or use a case of one type and size")
     frame, where = _frame(source, case)
     n = frame.n
     cols = frame.columns

@@ -179,7 +179,8 @@ def run_limits(case: Case, params: CaseParameters, initial_positions=None, initi
     if initial_positions is None:
         release = filling_release(case)
         bounds = runaway_bounds(case, params, release)
-        m = case.particles.mass
+        # the heaviest class brings the most energy in (the only one without a mixture)
+        m = case.particles.mass if params.classes is None else max(c.mass for c in params.classes.classes)
         per = 0.5 * m * release.speed ** 2 + m * g * release.height
         energy = EnergyBudget(0.0, per, 0.0, ENERGY_GROWTH_TOLERANCE * 0.5 * m * bounds.release_speed ** 2)
         return RunLimits(settle_criterion(case, params, release), bounds, energy, 0.0)
