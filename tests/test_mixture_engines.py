@@ -141,7 +141,7 @@ def _statistics(tmp_path: Path, engine: str) -> dict[str, list[float]]:
         for c in derive(case).classes.classes:
             mine = atoms.columns["type"] == c.atom_type
             assert abs(int(mine.sum()) - case.particles.count * c.number_fraction) < 1.0
-            np.testing.assert_allclose(atoms.radii[mine], c.radius, rtol=1e-12)
+            np.testing.assert_allclose(atoms.radii[mine], c.radius, rtol=DECK_DIGITS)
         summary = analyze_run(run, figures=False, bootstrap=0, progress=lambda *_: None).summary
         for k in STATISTICS:
             values[k].append(float(summary[k]))
@@ -159,3 +159,47 @@ def test_bidisperse_packings_agree_between_the_engines_within_the_seed_noise(tmp
         noise = math.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
         assert noise > 0.0, k      # three seeds do differ
         assert abs(a.mean() - b.mean()) <= NOISE_FACTOR * noise, (k, a, b)
+
+
+LOGNORMAL = """
+name = "lognormal_smoke"
+seed = 15485863
+[particles]
+count = 300
+diameter = 0.002
+material = "rapeseed"
+[particles.size]
+distribution = "lognormal"
+median = 0.002
+log_std = 0.15
+[container]
+shape = "cylinder"
+diameter_in_diameters = 9.6
+height_in_diameters = 14
+[filling]
+method = "in_volume"
+fill_height_in_diameters = 13.5
+[numerics]
+max_time = 3
+"""
+
+
+@pytest.mark.liggghts
+def test_liggghts_inserts_a_discretised_lognormal_class_by_class(tmp_path):
+    """A continuous law in LIGGGHTS: one template per class; an in-volume fill gets each class
+    within one particle of count x fraction (LIGGGHTS's whole shares plus the remainder), each with
+    its class's radius and type; the deck states the discretisation error."""
+    from contactnet.case import parse_case
+    case = parse_case(LOGNORMAL, tmp_path / "lognormal.toml")
+    params = derive(case)
+    assert params.classes.count > 2
+    record = run_case(case, tmp_path / "run", engine="liggghts", progress=False)
+    assert record.status == "settled"
+    deck = (tmp_path / "run" / "in.deck").read_text()
+    assert f"# particles: {params.classes.count} size classes: relative error of mean d" in deck
+    atoms = read_atoms(tmp_path / "run" / "post/atoms_*.dump")
+    for c in params.classes.classes:
+        mine = atoms.columns["type"] == c.atom_type
+        assert abs(int(mine.sum()) - case.particles.count * c.number_fraction) < 1.0, c
+        # the deck gives LIGGGHTS each radius to 12 digits
+        np.testing.assert_allclose(atoms.radii[mine], c.radius, rtol=DECK_DIGITS)
