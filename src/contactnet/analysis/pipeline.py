@@ -428,6 +428,9 @@ def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any
                 case = replace(case, contact=replace(case.contact, effective_modulus=kw["modulus_formula"]))
             kw["material"] = case.particles.material
             kw["law"] = contact_laws(case)[0]
+            if case.mixture is not None:
+                notes.append("forces from overlaps (if used) take the E* of class 1 for every pair, scaled by each "
+                             "pair's R*: the pair dump's forces carry each pair's own law")
         if kw.get("container") is None:
             geo = (record.parameters or {}).get("geometry") or {}
             shape = geo.get("shape") or geometry(case).shape

@@ -84,6 +84,15 @@ class ClassTable:
         """The number-weighted mean particle volume [m^3]."""
         return float(sum(c.number_fraction * c.volume for c in self.classes))
 
+    def extreme_classes(self) -> tuple[int, ...]:
+        """Indices (0-based) of the smallest and the largest class of each particle type: the
+        contacts that bound the time step (within a type, stiffness over mass grows as the size falls)."""
+        out: set[int] = set()
+        for s in {c.species for c in self.classes}:
+            mine = [k for k, c in enumerate(self.classes) if c.species == s]
+            out.update((min(mine, key=lambda k: self.classes[k].diameter), max(mine, key=lambda k: self.classes[k].diameter)))
+        return tuple(sorted(out))
+
     def species_of_type(self) -> dict[int, str]:
         """The particle type's name of each atom type."""
         return {c.atom_type: c.species_name for c in self.classes}

@@ -15,11 +15,12 @@ surface) and the spread are not, and `Discretisation.moment_errors` says by how 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import integrate, stats
+from scipy import stats
 
 from contactnet.case.model import MAX_SIZE_CLASSES, MIN_SIZE_CLASSES, SizeDistribution
 
@@ -74,10 +75,19 @@ def _law(size: SizeDistribution):
     raise ValueError(f"no continuous law {size.kind!r}")
 
 
+# Gauss-Legendre on a smooth density: 16 nodes on each of 32 pieces of an interval integrate
+# d^k p(d) over a cut-off range to ~1e-14 relative (checked against closed forms in the tests),
+# a hundred times faster than adaptive quadrature, which the search over class counts repeats.
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(16)
+_PIECES = 32
+
+
 def _partial_moment(law, k: int, a: float, b: float) -> float:
-    """Integral of d^k p(d) over [a, b] (quadrature of the law's density)."""
-    value, _ = integrate.quad(lambda d: d ** k * law.pdf(d), a, b, epsabs=0.0, epsrel=1e-12, limit=200)
-    return value
+    """Integral of d^k p(d) over [a, b] (composite Gauss-Legendre of the law's density)."""
+    edges = np.linspace(a, b, _PIECES + 1)
+    half = 0.5 * np.diff(edges)
+    d = (0.5 * (edges[:-1] + edges[1:]))[:, None] + half[:, None] * _NODES[None, :]
+    return float(np.sum(half[:, None] * _WEIGHTS[None, :] * d ** k * law.pdf(d)))
 
 
 def law_moment(size: SizeDistribution, k: int) -> float:
@@ -122,10 +132,12 @@ def _worst(errors: dict[str, float]) -> float:
     return max(abs(errors["1"]), abs(errors["2"]), abs(errors["std"]))
 
 
+@functools.lru_cache(maxsize=64)
 def discretise(size: SizeDistribution, density: float = 1.0) -> Discretisation:
     """The size classes of a distribution: a discrete mixture as given (mass fractions turned into
     number fractions with `density`), a continuous law in size.classes bins, or in the fewest bins
-    (MIN_SIZE_CLASSES to MAX_SIZE_CLASSES) whose moment errors stay within MOMENT_TOLERANCE."""
+    (MIN_SIZE_CLASSES to MAX_SIZE_CLASSES) whose moment errors stay within MOMENT_TOLERANCE.
+    Cached: a case's classes are asked for by every part of derive (the result is frozen)."""
     if size.kind == "discrete":
         order = np.argsort(size.diameters)
         d = np.asarray(size.diameters, float)[order]

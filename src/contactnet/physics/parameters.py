@@ -152,9 +152,12 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
     t_r = physics.rayleigh_time(fastest.radius, fastest.material)
     dt = case.numerics.timestep if case.numerics.timestep is not None else case.numerics.timestep_rayleigh_fraction * t_r
     v = largest_impact_speed(case)
-    k = laws.count
-    pair_laws = [laws.pair[a][b] for a in range(k) for b in range(a, k)]
-    limit = physics.timestep_limit(pair_laws + list(laws.wall) if case.has("walls") else pair_laws,
+    # the stability limit from the contacts of the extreme classes of each type (all of them
+    # without a mixture): a size between two others lies between them in stiffness and mass too
+    extremes = table.extreme_classes()
+    pair_laws = [laws.pair[a][b] for a in extremes for b in extremes if a <= b]
+    wall_laws = [laws.wall[a] for a in extremes]
+    limit = physics.timestep_limit(pair_laws + wall_laws if case.has("walls") else pair_laws,
                                    fastest.material, fastest.radius, v)
     if check_timestep:
         _check_timestep(case, dt, limit)
