@@ -81,6 +81,8 @@ def test_summary_has_the_mixture_only_for_a_mixture():
     mixed = analyze_frames(chain, None, None, bootstrap=0, figures=False, progress=lambda *_: None)
     assert mixed.summary["mixture"]["type_pairs"]["partial_coordination"]["2-2"] == pytest.approx(4 / 3)
     assert mixed.summary["mixture"]["segregation"] is not None
+    # geometric contacts with forces from overlaps: one E* serves every type pair, and it says so
+    assert mixed.contacts.force_source == "overlap" and any("one E* for every type pair" in n for n in mixed.notes)
     one = _frame(chain.positions, np.full(6, R_SMALL), np.ones(6))
     assert "mixture" not in analyze_frames(one, None, None, bootstrap=0, figures=False,
                                            progress=lambda *_: None).summary

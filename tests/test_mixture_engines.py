@@ -143,6 +143,7 @@ def _statistics(tmp_path: Path, engine: str) -> dict[str, list[float]]:
             assert abs(int(mine.sum()) - case.particles.count * c.number_fraction) < 1.0
             np.testing.assert_allclose(atoms.radii[mine], c.radius, rtol=DECK_DIGITS)
         summary = analyze_run(run, figures=False, bootstrap=0, progress=lambda *_: None).summary
+        assert summary["mixture"]["type_names"] == {"1": "small", "2": "large"}
         for k in STATISTICS:
             values[k].append(float(summary[k]))
         values["segregation"].append(summary["mixture"]["segregation"]["index"])

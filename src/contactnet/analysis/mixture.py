@@ -150,16 +150,19 @@ class MixtureMeasures:
 
     pairs: TypePairs | None
     segregation: Segregation | None
+    type_names: dict[int, str] | None = None
 
     def to_json(self) -> dict:
+        names = None if self.type_names is None else {str(t): n for t, n in sorted(self.type_names.items())}
         return {"type_pairs": None if self.pairs is None else self.pairs.to_json(),
-                "segregation": None if self.segregation is None else self.segregation.to_json()}
+                "segregation": None if self.segregation is None else self.segregation.to_json(),
+                "type_names": names}
 
 
 def mixture_measures(atoms: AtomFrame, contacts: ContactSet, normal_force: np.ndarray | None,
-                     bins_deg: float = 2.0) -> MixtureMeasures | None:
+                     bins_deg: float = 2.0, type_names: dict[int, str] | None = None) -> MixtureMeasures | None:
     """The mixture analysis of a frame, or None when it has one type and one size (or the
-    contacts do not know their particles)."""
+    contacts do not know their particles); type_names (the case's type of each dump type) label it."""
     types = atoms.columns.get("type")
     several = types is not None and len(np.unique(types)) > 1
     indexed = contacts.n == 0 or bool(np.all(contacts.index_i >= 0))
@@ -167,7 +170,7 @@ def mixture_measures(atoms: AtomFrame, contacts: ContactSet, normal_force: np.nd
     seg = segregation(atoms.positions, atoms.radii) if atoms.n else None
     if pairs is None and seg is None:
         return None
-    return MixtureMeasures(pairs, seg)
+    return MixtureMeasures(pairs, seg, type_names)
 
 
 def write_mixture_maps(path: Path, measures: MixtureMeasures) -> Path:
@@ -178,6 +181,14 @@ def write_mixture_maps(path: Path, measures: MixtureMeasures) -> Path:
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
     return Path(path)
+
+
+def _label(pair: str, names: dict[int, str] | None) -> str:
+    """'1-2' as '1-2 (small-large)' when the types have names."""
+    if not names:
+        return pair
+    a, b = (int(t) for t in pair.split("-"))
+    return f"{pair} ({names.get(a, a)}-{names.get(b, b)})"
 
 
 def mixture_figure(measures: MixtureMeasures, out_stem: Path, footer: str = "") -> tuple[Path, ...]:
@@ -200,7 +211,7 @@ def mixture_figure(measures: MixtureMeasures, out_stem: Path, footer: str = "") 
         a = axes[0, k]
         extent = (0.0, 360.0, 180.0, 0.0)
         image = a.imshow(cmap.probability, extent=extent, aspect="auto", cmap="viridis")
-        a.set_title(f"types {name}: {cmap.total // 2} contacts", fontsize=10)
+        a.set_title(f"types {_label(name, measures.type_names)}: {cmap.total // 2} contacts", fontsize=10)
         a.set_xlabel("φ [deg]")
         a.set_ylabel("θ [deg]")
         fig.colorbar(image, ax=a, label="P")

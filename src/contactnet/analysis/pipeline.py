@@ -200,8 +200,10 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
                    relative_tolerance: float | str = DEFAULT_RELATIVE_TOLERANCE, bins_deg: float = 2.0,
                    bootstrap: int = 200, seed: int = 1, figures: bool = True,
                    inputs: dict[str, list[str]] | None = None, notes: list[str] | None = None,
-                   progress: Progress = _stderr, provenance: Provenance | None = None) -> AnalysisResult:
+                   progress: Progress = _stderr, provenance: Provenance | None = None,
+                   type_names: dict[int, str] | None = None) -> AnalysisResult:
     """Contacts, maps, statistics, and (when out_dir is given) files and figures of one frame.
+    type_names: the case's particle type of each dump type, for the mixture analysis.
 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
@@ -224,6 +226,9 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     contacts = build_contacts(atoms, pairs, contacts_from=contacts_from, force_from=force_from, law=law,
                               relative_tolerance=relative_tolerance)
     progress(f"contacts: {contacts.n} from {contacts.source}, forces from {contacts.force_source}")
+    if contacts.force_source == "overlap" and len(np.unique(atoms.columns.get("type", [1]))) > 1:
+        notes.append("forces from overlaps take one E* for every type pair (scaled by each pair's R*); "
+                     "a pair dump's forces carry each pair's own law")
     try:
         grid = binning(bins_deg)
     except ValueError as exc:
@@ -260,7 +265,7 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     summary["provenance"] = made_by.to_json()
     if measures is not None:
         summary["network_measures"] = measures.to_json()
-    mixture = mixture_measures(atoms, contacts, forces, bins_deg)
+    mixture = mixture_measures(atoms, contacts, forces, bins_deg, type_names)
     if mixture is not None:
         summary["mixture"] = mixture.to_json()
     result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes,
@@ -405,7 +410,7 @@ def analyze_run(run_dir: str | Path, out_dir: str | Path | None = None, **kw: An
 def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any]]:
     """The dump paths of a run folder and the analysis keywords its run.json implies (pair
     keywords, material, contact law, container, provenance), keywords already given kept."""
-    from contactnet.case import parse_case
+    from contactnet.case import parse_case, particle_classes
     from contactnet.physics.parameters import contact_laws, geometry
 
     run_dir = Path(run_dir)
@@ -429,8 +434,7 @@ def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any
             kw["material"] = case.particles.material
             kw["law"] = contact_laws(case)[0]
             if case.mixture is not None:
-                notes.append("forces from overlaps (if used) take the E* of class 1 for every pair, scaled by each "
-                             "pair's R*: the pair dump's forces carry each pair's own law")
+                kw.setdefault("type_names", particle_classes(case).species_of_type())
         if kw.get("container") is None:
             geo = (record.parameters or {}).get("geometry") or {}
             shape = geo.get("shape") or geometry(case).shape
