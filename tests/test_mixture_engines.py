@@ -204,3 +204,36 @@ def test_liggghts_inserts_a_discretised_lognormal_class_by_class(tmp_path):
         assert abs(int(mine.sum()) - case.particles.count * c.number_fraction) < 1.0, c
         # the deck gives LIGGGHTS each radius to 12 digits
         np.testing.assert_allclose(atoms.radii[mine], c.radius, rtol=DECK_DIGITS)
+
+
+def test_minidem_keeps_the_class_of_a_particle_that_found_no_room(monkeypatch):
+    """A centric fill whose inlet has no room for the large spheres at every other event: each
+    waits with its class for the next event instead of being redrawn (which would favour the
+    small ones), so the counts keep the 50/50 fractions within binomial noise (4 sigma)."""
+    from contactnet.case import parse_case
+    from contactnet.engines.minidem import insertion
+    text = SMOKE.read_text().replace('method = "in_volume"', 'method = "centric"').replace(
+        "fill_height_in_diameters = 13.5", "drop_height_in_diameters = 13").replace("count = 300", "count = 2000")
+    case = parse_case(text.replace("height_in_diameters = 14", "height_in_diameters = 40")
+                      .replace("drop_height_in_diameters = 13", "drop_height_in_diameters = 39"), SMOKE)
+    params = derive(case)
+    large = max(c.radius for c in params.classes.classes)
+    real = insertion.place_without_overlap
+    events = {"n": 0}
+
+    def crowded(rng, region, radii, existing, existing_radius, attempts):
+        events["n"] += 1
+        room = np.flatnonzero(radii < large) if events["n"] % 2 else np.arange(len(radii))
+        placed, x = real(rng, region, radii[room], np.zeros((0, 3)), np.zeros(0), attempts)
+        return room[placed], x
+    monkeypatch.setattr(insertion, "place_without_overlap", crowded)
+    inserter = Inserter(case, params)
+    types = []
+    for event in range(4000):
+        new = inserter.due(event * inserter.interval, State.empty())
+        if new is not None:
+            types += new.types.tolist()
+    n = len(types)
+    assert n == case.particles.count
+    share = types.count(2) / n
+    assert abs(share - 0.5) <= 4.0 * math.sqrt(0.25 / n), share

@@ -128,6 +128,7 @@ class Inserter:
             self.interval = max(1, math.ceil(clear / dt))
             self.per_event = case.filling.rate * self.interval * dt
         self._owed = 0.0
+        self._waiting = np.zeros(0, np.int64)     # classes of particles an event could not place
 
     @property
     def done(self) -> bool:
@@ -143,6 +144,11 @@ class Inserter:
         classes = self._classes(want)
         placed, x = place_without_overlap(self.rng, self.region, self.class_radius[classes], state.x, state.radius,
                                           MAX_ATTEMPTS_IN_VOLUME if self.method == "in_volume" else MAX_ATTEMPTS)
+        # a particle that found no room waits for the next event with its class: redrawing it
+        # would favour the classes that fit more easily (the small ones in a narrow inlet)
+        unplaced = np.ones(len(classes), bool)
+        unplaced[placed] = False
+        self._waiting = classes[unplaced]
         classes = classes[placed]
         if len(x) < want:
             self.failed_events += 1
@@ -161,11 +167,13 @@ class Inserter:
 
     def _classes(self, want: int) -> np.ndarray:
         """The classes (0-based) of the `want` particles of one event, the largest first as
-        LIGGGHTS inserts them; one class draws nothing (the seed's sequence stays the one of
+        LIGGGHTS inserts them: those left waiting by the last event, then new draws; one class draws nothing (the seed's sequence stays the one of
         the single-size runs)."""
         if len(self.fractions) == 1:
             return np.zeros(want, np.int64)
-        counts = draw_class_counts(self.fractions, want, self.rng)
+        waiting = self._waiting[:want]
+        counts = draw_class_counts(self.fractions, want - len(waiting), self.rng) + \
+            np.bincount(waiting, minlength=len(self.fractions))
         by_size = np.argsort(-self.class_radius, kind="stable")
         return np.repeat(by_size, counts[by_size])
 
