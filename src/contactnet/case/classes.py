@@ -68,10 +68,6 @@ class ClassTable:
         return len(self.classes)
 
     @property
-    def smallest(self) -> ParticleClass:
-        return min(self.classes, key=lambda c: c.diameter)
-
-    @property
     def largest(self) -> ParticleClass:
         return max(self.classes, key=lambda c: c.diameter)
 

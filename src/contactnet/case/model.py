@@ -81,11 +81,8 @@ class SizeDistribution:
     classes: int | None = None
 
     @property
-    def smallest(self) -> float:
-        return min(self.diameters) if self.kind == "discrete" else float(self.minimum)
-
-    @property
     def largest(self) -> float:
+        """The largest diameter the distribution gives (its cut-off for a continuous law) [m]."""
         return max(self.diameters) if self.kind == "discrete" else float(self.maximum)
 
 

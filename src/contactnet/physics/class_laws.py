@@ -33,11 +33,6 @@ class ClassLaws:
         """(K,) array of one wall-law attribute."""
         return np.array([getattr(law, attr) for law in self.wall], float)
 
-    def distinct(self) -> list[ContactLaw]:
-        """Each pair law once (a <= b), then the wall laws."""
-        k = self.count
-        return [self.pair[a][b] for a in range(k) for b in range(a, k)] + list(self.wall)
-
 
 def class_laws(case: Case, table: ClassTable) -> ClassLaws:
     """Every pair and wall law of a case's classes (friction 0 without the friction effect)."""
