@@ -1,125 +1,95 @@
-"""Driver overhead of `run_case` over a bare `liggghts -in in.deck` on the same deck.
+"""Driver overhead of a whole `contactnet run` process over a bare `liggghts -in in.deck` process.
 
-For each case the script runs run_case (deck rendering, streaming the output to log.liggghts,
-parsing progress, run.json; analysis off), then the bare binary on a copy of the deck it wrote,
-with the same launcher (mpirun for --np > 1) and its output redirected to a file by the shell,
-and prints overhead = (wall(run_case) - wall(bare)) / wall(run_case). Goal: < 2 %. The runs
-alternate `--repeat` times and the fastest of each are compared (the least disturbed by other
-work on the shared cores; medians are printed too). It also prints the driver's own time,
-run_case minus the wall time of the LIGGGHTS process it launched (run.json wall_time): deck
-rendering, run.json and the checks, which load on the machine barely blurs; and the same
-comparison in CPU seconds (the driver's own CPU plus its children's, against the bare run's
-children), which other jobs on the shared cores disturb far less than wall time.
+Both are whole processes timed from outside, start-up included (the ~1 s of imports a user
+waits for is part of the driver's cost): A is `python -m contactnet.cli run CASE -o DIR --force
+--no-analyze --no-progress --engine liggghts`, B is the LIGGGHTS binary (same launcher: mpirun
+for --np > 1) on a copy of the deck A wrote, its output redirected to a file. A and B run in
+turn, A B B A A B ... (`repeats` >= 5 each, after one untimed round), and the script prints
+min and median wall and median CPU of each, the ratio B/A, and
+overhead = (wall(A) - wall(B)) / wall(A) on the medians. Goal: < 2 % from 10 s runs up.
 
-    .venv/bin/python benchmarks/bench_driver_overhead.py [--repeat 3] [--paper-np 2] [--paper-max-time 0.15]
+    .venv/bin/python benchmarks/bench_driver_overhead.py [--repeats 5] [--paper] [--paper-np 2] [--paper-max-time 0.15]
 
-The paper case (cases/paper/cylinder_in_volume.toml, 3000 spheres) is run with numerics.max_time
-shortened to --paper-max-time seconds of simulated time (0 = the case's own, to settling): the
-full run takes minutes on shared cores, and the overhead does not depend on how long it runs.
+The paper case (cases/paper/cylinder_in_volume.toml, 3000 spheres; --paper) runs with
+numerics.max_time shortened to --paper-max-time seconds of simulated time (0 = the case's own):
+the full run takes minutes on shared cores, and the overhead does not depend on how long it runs.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import resource
+import os
+import re
 import shutil
 import statistics
-import subprocess
+import sys
 import tempfile
-import time
 from pathlib import Path
 
-from contactnet.case import load_case
-from contactnet.engines import run_case
+from timing import interleaved, report, run_process
+
 from contactnet.engines.liggghts import liggghts_command, require_liggghts
 
 ROOT = Path(__file__).resolve().parents[1]
+DECK_FILES = ("in.deck", "initial.data", "insertion_face.stl")
 
 
-def _children_cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
+def shortened_case(case_path: Path, max_time: float, work: Path) -> Path:
+    """A copy of the case file with numerics.max_time replaced (0: the case file itself)."""
+    if max_time <= 0:
+        return case_path
+    text, n = re.subn(r"(?m)^max_time\s*=.*$", f"max_time = {max_time!r}", case_path.read_text())
+    if n != 1:
+        raise SystemExit(f"{case_path}: expected one 'max_time =' line under [numerics], found {n}")
+    copy = work / case_path.name
+    copy.write_text(text)
+    return copy
 
 
-def _driver(case, out: Path, np: int, shortened: bool) -> tuple[float, float, float, float, Path]:
-    """Wall time of run_case, of the LIGGGHTS process inside it, LIGGGHTS's loop time, and the
-    CPU seconds of run_case (its own and its children's)."""
-    cpu0, children0 = time.process_time(), _children_cpu()
-    start = time.perf_counter()
-    record = run_case(case, out, engine="liggghts", np=np, force=True, progress=False)
-    wall = time.perf_counter() - start
-    cpu = time.process_time() - cpu0 + _children_cpu() - children0
-    if record.status != "settled" and not (shortened and record.status == "time_limit"):
-        raise SystemExit(f"{case.name}: run ended {record.status}: {record.message}")
-    return wall, record.wall_time or 0.0, record.engine_time or 0.0, cpu, out
-
-
-def _bare(run_dir: Path, scratch: Path, np: int) -> tuple[float, float]:
-    """Wall and CPU seconds of the same deck (and its data/mesh files), launched without the driver."""
-    if scratch.exists():
-        shutil.rmtree(scratch)
-    scratch.mkdir(parents=True)
+def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float = 0.0) -> None:
+    case_file = shortened_case(case_path, max_time, work)
+    out = work / f"{case_path.stem}_driver"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    driver = [sys.executable, "-m", "contactnet.cli", "run", str(case_file), "-o", str(out), "--force",
+              "--no-analyze", "--no-progress", "--engine", "liggghts", "--np", str(np)]
+    run_process(driver, env=env)             # writes the deck the bare run copies
+    scratch = work / f"{case_path.stem}_bare"
+    scratch.mkdir()
     (scratch / "post").mkdir()
-    for name in ("in.deck", "initial.data", "insertion_face.stl"):
-        if (run_dir / name).is_file():
-            shutil.copy(run_dir / name, scratch / name)
-    cmd = liggghts_command(require_liggghts(), np)
-    with open(scratch / "log.bare", "w") as log:
-        children0 = _children_cpu()
-        start = time.perf_counter()
-        subprocess.run(cmd, cwd=scratch, stdout=log, stderr=subprocess.STDOUT, check=True)
-        return time.perf_counter() - start, _children_cpu() - children0
+    for name in DECK_FILES:
+        if (out / name).is_file():
+            shutil.copy(out / name, scratch / name)
+    bare = liggghts_command(require_liggghts(), np)
 
+    def bare_run():
+        with open(scratch / "log.bare", "w") as log:
+            return run_process(bare, cwd=scratch, stdout=log)
 
-def measure(case_path: Path, np: int, repeat: int, work: Path, max_time: float = 0.0) -> None:
-    case = load_case(case_path)
-    if max_time > 0:
-        case = dataclasses.replace(case, numerics=dataclasses.replace(case.numerics, max_time=max_time))
-        print(f"{case_path.name}: numerics.max_time shortened to {max_time:g} s", flush=True)
-    drivers, bares, own, driver_cpu, bare_cpu = [], [], [], [], []
-    out = work / f"{case.name}_driver"
-    for i in range(repeat):
-        # alternate which goes first, so a drift in the machine's load favours neither
-        if i % 2:
-            b_wall, b_cpu = _bare(out, work / f"{case.name}_bare", np)
-        wall, process, loop, cpu, out = _driver(case, out, np, max_time > 0)
-        if not i % 2:
-            b_wall, b_cpu = _bare(out, work / f"{case.name}_bare", np)
-        drivers.append(wall)
-        own.append(wall - process)
-        driver_cpu.append(cpu)
-        bares.append(b_wall)
-        bare_cpu.append(b_cpu)
-        print(f"  {case.name} np={np} run {i + 1}: run_case {wall:.3f} s wall / {cpu:.3f} s CPU (LIGGGHTS "
-              f"process {process:.3f} s, loop time {loop:.3f} s), bare liggghts {b_wall:.3f} s wall / "
-              f"{b_cpu:.3f} s CPU", flush=True)
-    name = case_path.relative_to(ROOT)
-    for label, pick in (("fastest", min), ("median", statistics.median)):
-        d, b = pick(drivers), pick(bares)
-        print(f"{name} np={np} {label} of {repeat}: run_case {d:.3f} s, bare {b:.3f} s -> driver overhead "
-              f"(run_case - bare) / run_case = {(d - b) / d * 100:+.2f} %  (goal < 2 %)", flush=True)
-    d, b = statistics.median(driver_cpu), statistics.median(bare_cpu)
-    print(f"{name} np={np} CPU seconds, median of {repeat}: run_case {d:.3f} s, bare {b:.3f} s -> "
-          f"CPU overhead {(d - b) / d * 100:+.2f} %", flush=True)
-    print(f"{name} np={np}: driver's own work (run_case - its LIGGGHTS process) = {min(own) * 1000:.0f} ms "
-          f"= {min(own) / min(drivers) * 100:.2f} % of run_case", flush=True)
+    samples, _ = interleaved({"contactnet run (whole process)": lambda: run_process(driver, env=env),
+                              "bare liggghts (whole process)": bare_run}, repeats)
+    label = f"{case_path.relative_to(ROOT)} np={np}" + (f", max_time {max_time:g} s" if max_time > 0 else "")
+    report(label, samples, "contactnet run (whole process)")
+    a = statistics.median(samples["contactnet run (whole process)"].wall)
+    b = statistics.median(samples["bare liggghts (whole process)"].wall)
+    a_min = min(samples["contactnet run (whole process)"].wall)
+    b_min = min(samples["bare liggghts (whole process)"].wall)
+    print(f"  driver overhead (A - B) / A: median {(a - b) / a * 100:+.2f} %, min {(a_min - b_min) / a_min * 100:+.2f} % "
+          f"({a - b:.3f} s a run; goal < 2 % from 10 s runs up)", flush=True)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=3, help="alternating runs per case (medians compared)")
-    parser.add_argument("--paper-repeat", type=int, default=1, help="runs of the paper case")
+    parser.add_argument("--repeats", type=int, default=5, help="runs of each command (at least 5)")
+    parser.add_argument("--paper", action="store_true", help="also the paper case (minutes)")
     parser.add_argument("--paper-np", type=int, default=2, help="MPI processes for the paper case")
     parser.add_argument("--paper-max-time", type=float, default=0.15,
                         help="simulated seconds of the paper case (0: run it to settling)")
-    parser.add_argument("--skip-paper", action="store_true", help="only the smoke case")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench_driver_") as tmp:
         work = Path(tmp)
-        measure(ROOT / "cases/smoke/cylinder_in_volume.toml", 1, args.repeat, work)
-        if not args.skip_paper:
-            measure(ROOT / "cases/paper/cylinder_in_volume.toml", args.paper_np, args.paper_repeat, work,
+        measure(ROOT / "cases/smoke/cylinder_in_volume.toml", 1, args.repeats, work)
+        if args.paper:
+            measure(ROOT / "cases/paper/cylinder_in_volume.toml", args.paper_np, args.repeats, work,
                     args.paper_max_time)
 
 

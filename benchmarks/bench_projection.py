@@ -1,62 +1,70 @@
-"""Projection + binning of 10 million contact normals vs numpy.histogram2d on the same angles.
+"""Projection + binning of N contact normals against numpy.histogram2d and np.bincount, like for like.
 
-Run: .venv/bin/python benchmarks/bench_projection.py [N]
-Prints the wall times and their ratios (goal: contactnet ≥ 3× faster than histogram2d).
-Two comparisons: (1) contactnet's whole path from normals (angles, cells of n, one np.bincount,
-the -n half added as the mirrored map) against histogram2d given the φ, θ of n and -n already computed;
-(2) binning only, both given the same angles.
+Run: .venv/bin/python benchmarks/bench_projection.py [N] [--repeats 5]
+
+Both sides bin the SAME N entries (the angles of n): contactnet counts n's cells once and adds
+the -n half as the mirrored map, and so does the histogram2d side (histogram2d of n's angles,
+then the same mirror), so neither is charged for entries the other skips. Compared, each
+interleaved and repeated (>= 5), min and median wall and median CPU printed with the ratios:
+  (1) from normals: project() against angles() + histogram2d + mirror;
+  (2) binning only, given the angles: cells + counts_map against histogram2d + mirror;
+  (3) the floor: np.bincount of precomputed flat cells (the issue's goal: within 3x of it).
 """
 
 from __future__ import annotations
 
-import math
-import sys
-import time
+import argparse
 
 import numpy as np
 
-from contactnet.analysis.projection import angles, binning, cells, counts_map, project
+from timing import interleaved, report
+
+from contactnet.analysis.projection import angles, binning, cells, counts_map, mirror_map, project
 
 
-def best_of(repeats: int, fn) -> tuple[float, object]:
-    best, out = math.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
-
-
-def main(n: int = 10_000_000, repeats: int = 3) -> None:
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("n", nargs="?", type=int, default=10_000_000)
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
     rng = np.random.default_rng(2024)
-    normals = rng.normal(size=(n, 3))
+    normals = rng.normal(size=(args.n, 3))
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     grid = binning(2.0)
     phi, theta = angles(normals)
-    # -n's angles for histogram2d: φ+π mod 2π, π-θ
-    phi_both = np.concatenate([phi, np.mod(phi + math.pi, 2 * math.pi)])
-    theta_both = np.concatenate([theta, math.pi - theta])
+    flat = cells(normals, grid, (phi, theta)).index
+    size = grid.n_theta * grid.n_phi
 
-    t_full, cmap = best_of(repeats, lambda: project(normals, bins_deg=2.0))
+    def histogram(phi_, theta_):
+        half = np.histogram2d(theta_, phi_, bins=(grid.theta_edges, grid.phi_edges))[0]
+        return half + mirror_map(half)
 
-    def bin_only():
-        return counts_map(cells(normals, grid, (phi, theta)).index, grid)
+    def histogram_from_normals():
+        return histogram(*angles(normals))
 
-    t_bin, counts = best_of(repeats, bin_only)
-    t_hist, hist = best_of(repeats, lambda: np.histogram2d(theta_both, phi_both,
-                                                           bins=(grid.theta_edges, grid.phi_edges))[0])
-    print(f"normals: {n:,} (each counted as n and -n: {2 * n:,} entries), 2° cells, best of {repeats}")
-    print(f"contactnet project() from normals : {t_full:7.3f} s")
-    print(f"contactnet binning given angles   : {t_bin:7.3f} s")
-    print(f"numpy.histogram2d given angles    : {t_hist:7.3f} s")
-    print(f"ratio histogram2d / project()     : {t_hist / t_full:6.2f}x  (goal >= 3x)")
-    print(f"ratio histogram2d / binning only  : {t_hist / t_bin:6.2f}x")
-    # Same totals; cells may differ only for angles on cell edges (histogram2d bins -n's own
-    # rounded angles, contactnet mirrors n's cell).
-    differing = int(np.sum(cmap.counts != hist))
-    print(f"cells whose counts differ from histogram2d: {differing} of {hist.size} "
-          f"(total {int(cmap.counts.sum()):,} vs {int(hist.sum()):,})")
+    samples, out = interleaved({
+        "contactnet project() from normals": lambda: project(normals, bins_deg=2.0).counts,
+        "angles + histogram2d + mirror": histogram_from_normals,
+        "contactnet cells + counts_map (angles given)": lambda: counts_map(cells(normals, grid, (phi, theta)).index, grid),
+        "histogram2d + mirror (angles given)": lambda: histogram(phi, theta),
+        "np.bincount of flat cells (floor)": lambda: np.bincount(flat, minlength=size + 2),
+    }, args.repeats)
+    print(f"normals: {args.n:,}; each side bins the {args.n:,} angles of n and mirrors for -n; 2° cells")
+    report("(1) from normals", {k: samples[k] for k in ("angles + histogram2d + mirror",
+                                                        "contactnet project() from normals")},
+           "angles + histogram2d + mirror", "goal >= 3x")
+    report("(2) binning given the angles", {k: samples[k] for k in ("histogram2d + mirror (angles given)",
+                                                                    "contactnet cells + counts_map (angles given)")},
+           "histogram2d + mirror (angles given)")
+    report("(3) against the bincount floor", {k: samples[k] for k in ("np.bincount of flat cells (floor)",
+                                                                      "contactnet cells + counts_map (angles given)")},
+           "np.bincount of flat cells (floor)", "goal: ratio >= 1/3 (within 3x of bincount)")
+    # Same totals; cells may differ only for angles within EDGE_SNAP of a cell edge (contactnet
+    # snaps them onto the edge, histogram2d does not).
+    cmap, hist = out["contactnet project() from normals"], out["angles + histogram2d + mirror"]
+    print(f"cells whose counts differ from histogram2d: {int(np.sum(cmap != hist))} of {hist.size} "
+          f"(totals {int(cmap.sum()):,} vs {int(hist.sum()):,})")
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 10_000_000)
+    main()
