@@ -163,8 +163,9 @@ def cells(normals: np.ndarray, grid: Binning, phi_theta: tuple[np.ndarray, np.nd
 
 
 def mirror_map(values: np.ndarray) -> np.ndarray:
-    """A (θ, φ) map seen from the other particle: value at (π - θ, φ + π)."""
-    return np.roll(values[::-1, :], values.shape[1] // 2, axis=1)
+    """A (θ, φ) map seen from the other particle: value at (π - θ, φ + π). Maps may be stacked
+    (..., n_theta, n_phi): each is mirrored."""
+    return np.roll(values[..., ::-1, :], values.shape[-1] // 2, axis=-1)
 
 
 def counts_map(index: np.ndarray, grid: Binning, weights: np.ndarray | None = None) -> np.ndarray:

@@ -31,7 +31,8 @@ from contactnet.analysis.contacts import ContactSet
 from contactnet.case.model import CONTAINER_SHAPES
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame
-from contactnet.analysis.projection import Binning, Cells, counts_map, mirror_map
+from contactnet.analysis.projection import Binning, Cells
+from contactnet.analysis.resample import contact_resamples, particle_resamples
 
 RATTLER_MIN_CONTACTS = 2
 CORE_MARGIN_IN_DIAMETERS = 2.0
@@ -127,6 +128,27 @@ def _volume_below(u: np.ndarray, radius: np.ndarray) -> np.ndarray:
     return math.pi * (radius + u) ** 2 * (2.0 * radius - u) / 3.0
 
 
+def slab_volumes(zc: np.ndarray, radius: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(K,) exact solid volume of spheres (centre heights zc, radii) in each slab between
+    increasing edges (K+1,). O(N) in time and memory: each sphere adds its part to the few
+    slabs it spans (one np.bincount per slab offset), never an N x K table."""
+    n_slabs = edges.shape[0] - 1
+    total = np.zeros(n_slabs)
+    if zc.size == 0:
+        return total
+    # slabs holding the sphere's bottom and top; spheres outside the edges are clipped onto the
+    # end slabs, where their exact part is zero
+    first = np.clip(np.searchsorted(edges, zc - radius, side="right") - 1, 0, n_slabs - 1)
+    last = np.clip(np.searchsorted(edges, zc + radius, side="left") - 1, 0, n_slabs - 1)
+    span = last - first
+    for offset in range(int(span.max()) + 1):
+        spans = np.flatnonzero(span >= offset) if offset else slice(None)
+        slab, z, r = first[spans] + offset, zc[spans], radius[spans]
+        part = _volume_below(edges[slab + 1] - z, r) - _volume_below(edges[slab] - z, r)
+        total += np.bincount(slab, weights=part, minlength=n_slabs)
+    return total
+
+
 def packing_profile(atoms: AtomFrame, container: ContainerGeometry, slab_in_diameters: float = 1.0) -> PackingProfile:
     """Solid fraction of the core region and its profile in horizontal slabs (see module doc)."""
     if atoms.n == 0:
@@ -155,10 +177,9 @@ def packing_profile(atoms: AtomFrame, container: ContainerGeometry, slab_in_diam
     n_slabs = max(1, int(math.floor((z_hi - z_lo) / (slab_in_diameters * d) + 1e-9)))
     edges = np.linspace(z_lo, z_hi, n_slabs + 1)
     zc, r = atoms.positions[inside, 2], atoms.radii[inside]
-    below = _volume_below(edges[None, :] - zc[:, None], r[:, None])     # (n, K+1)
-    per_slab = (below[:, 1:] - below[:, :-1]).sum(axis=0)
-    fraction = per_slab / (area * np.diff(edges))
-    core = float((below[:, -1] - below[:, 0]).sum() / (area * (z_hi - z_lo)))
+    fraction = slab_volumes(zc, r, edges) / (area * np.diff(edges))
+    inside_core = _volume_below(z_hi - zc, r) - _volume_below(z_lo - zc, r)
+    core = float(inside_core.sum() / (area * (z_hi - z_lo)))
     return PackingProfile(core, edges, fraction, (z_lo, z_hi), (hx, hy), container)
 
 
@@ -240,18 +261,6 @@ class ContactOwners:
     n_particles: int
 
 
-def _views_map(index: np.ndarray, grid: Binning, weight_i: np.ndarray, weight_j: np.ndarray) -> np.ndarray:
-    """counts_map with n weighted by weight_i and -n by weight_j (counts_map mirrors one weight)."""
-    size = grid.n_theta * grid.n_phi
-    raw_i = np.bincount(index, weights=weight_i, minlength=size + 2)
-    raw_j = np.bincount(index, weights=weight_j, minlength=size + 2)
-    full = raw_i[:size].reshape(grid.shape) + mirror_map(raw_j[:size].reshape(grid.shape))
-    on_pole = raw_i[size] + raw_i[size + 1] + raw_j[size] + raw_j[size + 1]
-    full[0, 0] += on_pole
-    full[-1, 0] += on_pole
-    return full
-
-
 def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1,
                     owners: ContactOwners | None = None) -> MapNoise:
     """Noise of the P map by resampling with replacement `resamples` times.
@@ -260,7 +269,9 @@ def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1,
     (they share its position in the packing), so drawing N particles from the N, each drawn
     particle bringing its views of its contacts, respects that correlation. Without owners the
     M contacts are resampled (both partners of a drawn contact count). The per-cell std over the
-    resamples measures the map's noise.
+    resamples measures the map's noise. The resamples are drawn on aggregates of the contacts
+    (analysis.resample): over contacts independent of M, over particles one compiled pass of N
+    draws each, with the distributions of drawing contacts or particles one by one.
     """
     grid = grid_cells.binning
     index = grid_cells.index
@@ -269,25 +280,13 @@ def bootstrap_noise(grid_cells: Cells, resamples: int = 200, seed: int = 1,
         zeros = np.zeros(grid.shape)
         return MapNoise(resamples, seed, 0.0, 0.0, np.zeros(grid.n_theta), zeros)
     rng = np.random.default_rng(seed)
-    total = np.zeros(grid.shape)
-    total_sq = np.zeros(grid.shape)
-    rows = np.empty((resamples, grid.n_theta))
-    for b in range(resamples):
-        if owners is not None:
-            drawn = np.bincount(rng.integers(0, owners.n_particles, owners.n_particles),
-                                minlength=owners.n_particles).astype(float)
-            w_i, w_j = drawn[owners.index_i], drawn[owners.index_j]
-            weight = float(w_i.sum() + w_j.sum())
-            p = _views_map(index, grid, w_i, w_j) / weight if weight > 0 else np.zeros(grid.shape)
-        else:
-            pick = rng.integers(0, m, m)
-            p = counts_map(index[pick], grid) / (2.0 * m)
-        total += p
-        total_sq += p * p
-        rows[b] = p.sum(axis=1)
-    mean = total / resamples
-    var = np.maximum(total_sq / resamples - mean * mean, 0.0) * resamples / (resamples - 1)
-    std = np.sqrt(var)
+    if owners is not None:
+        maps = particle_resamples(index, owners.index_i, owners.index_j, owners.n_particles, grid,
+                                  resamples, rng)
+    else:
+        maps = contact_resamples(index, grid, resamples, rng)
+    std = maps.std(axis=0, ddof=1)
+    rows = maps.sum(axis=2)
     density_std = std / grid.cell_solid_angle[:, None]
     profile_std = rows.std(axis=0, ddof=1) / row_solid_angle(grid)
     method = ("bootstrap over particles (each contact's n and -n belong to its two particles)"

@@ -1,0 +1,118 @@
+"""The bootstrap's resamples of the (φ, θ) map, drawn without touching the contacts again.
+
+Both bootstraps of stats.bootstrap_noise are linear in what is drawn, so the contacts are
+aggregated once and each resample works on the aggregate:
+
+- over contacts: drawing M contacts with replacement puts X_k of them in n-cell k, and
+  X ~ Multinomial(M, C/M) with C the n-cell counts: the same distribution as M draws, at
+  O(cells) per resample, independent of M and N.
+- over particles: each particle's views (n of the contacts where it is i, -n where it is j)
+  are aggregated once into (particle, map cell, count) rows sorted by particle; a resample
+  draws N particles with replacement and adds each drawn particle's rows. O(N + views drawn)
+  per resample (the draws themselves are O(N): the model has a weight per particle), in one
+  compiled loop, the resamples shared between the cores. Each resample has its own seed drawn
+  from the caller's generator, so the result does not depend on how threads share the work.
+
+Map cells are flat indices of the full (n_theta, n_phi) map; a view on the pole goes to
+column 0 of its polar row (n up: row 0, its -n: the last row).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from contactnet.analysis.projection import Binning, mirror_map
+
+
+@functools.cache
+def _kernels():
+    """The compiled particle-resampling loop (numba is imported on first use, not at import)."""
+    import numba
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _splitmix(state):
+        state = (state + np.uint64(0x9E3779B97F4A7C15))
+        z = state
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+        return state, z ^ (z >> np.uint64(31))
+
+    @numba.njit(cache=True, parallel=True)
+    def resample_particles(seeds, n_particles, starts, cells, counts, size, out, weights):
+        """out[b] = summed map cells of n_particles particles drawn uniformly with replacement
+        (seeded by seeds[b]); weights[b] = the number of views they bring."""
+        scale = n_particles / 9007199254740992.0      # 2**53: 53 random bits -> [0, n)
+        for b in numba.prange(seeds.shape[0]):
+            state = np.uint64(seeds[b])
+            total = 0.0
+            row = out[b]
+            for _ in range(n_particles):
+                state, bits = _splitmix(state)
+                p = np.int64(np.float64(bits >> np.uint64(11)) * scale)
+                for k in range(starts[p], starts[p + 1]):
+                    row[cells[k]] += counts[k]
+                    total += counts[k]
+            weights[b] = total
+        return out, weights
+
+    return resample_particles
+
+
+def flat_map_cells(index: np.ndarray, grid: Binning) -> tuple[np.ndarray, np.ndarray]:
+    """Full-map flat cells of each contact's n and of its -n, from the n-cells (Cells.index)."""
+    size = grid.n_theta * grid.n_phi
+    last_row = (grid.n_theta - 1) * grid.n_phi
+    row, col = np.divmod(np.minimum(index, size - 1), grid.n_phi)
+    own = index.copy()
+    other = (grid.n_theta - 1 - row) * grid.n_phi + (col + grid.n_phi // 2) % grid.n_phi
+    up, down = index == size, index == size + 1
+    own[up], other[up] = 0, last_row
+    own[down], other[down] = last_row, 0
+    return own, other
+
+
+def contact_resamples(index: np.ndarray, grid: Binning, resamples: int,
+                      rng: np.random.Generator) -> np.ndarray:
+    """(resamples, n_theta, n_phi) P maps of contact bootstrap resamples (multinomial n-cell counts)."""
+    size = grid.n_theta * grid.n_phi
+    m = index.shape[0]
+    counts = np.bincount(index, minlength=size + 2)
+    drawn = rng.multinomial(m, counts / m, size=resamples).astype(np.float64)
+    half = drawn[:, :size].reshape(resamples, *grid.shape)
+    full = half + mirror_map(half)
+    on_pole = drawn[:, size] + drawn[:, size + 1]
+    full[:, 0, 0] += on_pole
+    full[:, -1, 0] += on_pole
+    return full / (2.0 * m)
+
+
+def particle_views(index: np.ndarray, index_i: np.ndarray, index_j: np.ndarray, n_particles: int,
+                   grid: Binning) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each particle's views aggregated: (starts (N+1,), cells, counts), rows sorted by particle."""
+    size = grid.n_theta * grid.n_phi
+    own, other = flat_map_cells(index, grid)
+    key = np.concatenate([np.asarray(index_i, np.int64) * size + own,
+                          np.asarray(index_j, np.int64) * size + other])
+    unique, counts = np.unique(key, return_counts=True)
+    owner, cell = np.divmod(unique, size)
+    starts = np.zeros(n_particles + 1, dtype=np.int64)
+    np.cumsum(np.bincount(owner, minlength=n_particles), out=starts[1:])
+    return starts, cell.astype(np.int64), counts.astype(np.float64)
+
+
+def particle_resamples(index: np.ndarray, index_i: np.ndarray, index_j: np.ndarray, n_particles: int,
+                       grid: Binning, resamples: int, rng: np.random.Generator) -> np.ndarray:
+    """(resamples, n_theta, n_phi) P maps of particle bootstrap resamples (see module doc)."""
+    size = grid.n_theta * grid.n_phi
+    starts, cells, counts = particle_views(index, index_i, index_j, n_particles, grid)
+    seeds = rng.integers(0, np.iinfo(np.int64).max, resamples, dtype=np.int64)
+    out = np.zeros((resamples, size))
+    weights = np.zeros(resamples)
+    _kernels()(seeds, n_particles, starts, cells, counts, size, out, weights)
+    maps = out.reshape(resamples, *grid.shape)
+    positive = weights > 0
+    maps[positive] /= weights[positive, None, None]
+    maps[~positive] = 0.0
+    return maps
