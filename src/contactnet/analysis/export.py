@@ -17,7 +17,6 @@
 
 from __future__ import annotations
 
-import gzip
 import json
 import math
 from pathlib import Path
@@ -25,7 +24,6 @@ from typing import Any
 
 import meshio
 import numpy as np
-import pandas as pd
 
 from contactnet.atomic import atomic_path
 from contactnet.analysis.contacts import ContactSet
@@ -33,6 +31,7 @@ from contactnet.io.frames import AtomFrame
 from contactnet.analysis.projection import ContactMap
 from contactnet.analysis.provenance import Provenance
 from contactnet.engines.run_folder import write_json_atomic
+from contactnet.io.csv_text import write_csv_gz
 
 MAPS_FILE = "maps.npz"
 SUMMARY_FILE = "summary.json"
@@ -87,16 +86,13 @@ def write_summary(path: Path, summary: dict) -> Path:
 def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta: np.ndarray,
                        provenance: Provenance | None = None) -> Path:
     """contacts.csv.gz, one row per contact (φ, θ of n, the normal from i to j), after a
-    '# ' provenance line when one is given."""
-    table = pd.DataFrame({
-        "id_i": contacts.id_i, "id_j": contacts.id_j,
-        "nx": contacts.normal[:, 0], "ny": contacts.normal[:, 1], "nz": contacts.normal[:, 2],
-        "phi": phi, "theta": theta, "overlap": contacts.overlap, "normal_force": contacts.normal_force,
-    }, columns=list(CONTACT_COLUMNS))
-    with atomic_path(path) as tmp, gzip.open(tmp, "wt", encoding="utf-8", newline="") as fh:
-        if provenance is not None:
-            fh.write(f"# {provenance.line()}\n")
-        table.to_csv(fh, index=False, float_format="%.17g")
+    '# ' provenance line when one is given. Every value reads back to the identical float64
+    (io.csv_text: 17 significant digits, NaN as an empty field), gzip level 1 on both cores."""
+    columns = [np.asarray(contacts.id_i, np.int64), np.asarray(contacts.id_j, np.int64),
+               *np.asarray(contacts.normal, np.float64).T, phi, theta, contacts.overlap, contacts.normal_force]
+    header = (f"# {provenance.line()}\n" if provenance is not None else "") + ",".join(CONTACT_COLUMNS) + "\n"
+    with atomic_path(path) as tmp:
+        write_csv_gz(tmp, header, columns)
     return Path(path)
 
 
