@@ -110,3 +110,13 @@ def anchor_python() -> Path | None:
         return None
     probe = subprocess.run([str(BENCHENV_PYTHON), "-c", "import ovito"], capture_output=True)
     return BENCHENV_PYTHON if probe.returncode == 0 else None
+
+
+def ovito(python: Path, *args: str) -> Measured:
+    """One OVITO operation timed inside the anchor process (benchmarks/ovito_anchor.py)."""
+    import json
+
+    script = Path(__file__).with_name("ovito_anchor.py")
+    done = subprocess.run([str(python), str(script), *map(str, args)], capture_output=True, text=True, check=True)
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    return Measured(result["wall"], result["cpu"], result["count"])

@@ -8,7 +8,7 @@ Two sources:
 - 'pairs': the solver's own contact list (a ContactFrame from compute pair/gran/local). The
   normal comes from the pair dump's own positions (pos_j - pos_i) when it has them, else from
   the atom frame's positions looked up by id; the overlap from `delta`, else from geometry.
-- 'positions': eq 7, |xj - xi| <= Ri + Rj + tol, over a cKDTree (never O(N²)). `tol` is for
+- 'positions': eq 7, |xj - xi| <= Ri + Rj + tol, over a cell list (never O(N²)). `tol` is for
   print precision: a pair that touches in the solver can look a hair apart after positions
   were rounded on output. The default, DEFAULT_RELATIVE_TOLERANCE of the mean diameter, suits
   full-precision dumps; `print_precision_tolerance` gives the bound for %g-printed ones.
@@ -24,8 +24,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
+from contactnet.analysis.touching import touching_pairs
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame, ContactFrame
 from contactnet.physics import ContactLaw
@@ -186,9 +186,8 @@ def detect_contacts(atoms: AtomFrame, *, relative_tolerance: float = DEFAULT_REL
                     law: ContactLaw | None = None, force_from: str = "auto") -> ContactSet:
     """Contacts found from positions (eq 7): |xj - xi| <= Ri + Rj + tol (source 'positions').
 
-    tol = relative_tolerance × mean diameter. Candidate pairs come from cKDTree.query_pairs
-    within 2·max radius + tol, then each pair is checked against its own radii. Pairs are
-    ordered id_i < id_j. Forces can only come from overlaps here ('auto' means 'overlap' when
+    tol = relative_tolerance × mean diameter. The pairs come from a compiled cell list
+    (analysis.touching) that tests each candidate against its own radii. Pairs have id_i < id_j and are ordered by (id_i, id_j). Forces can only come from overlaps here ('auto' means 'overlap' when
     a law is given, else none).
     """
     if force_from == "dump":
@@ -197,22 +196,8 @@ def detect_contacts(atoms: AtomFrame, *, relative_tolerance: float = DEFAULT_REL
     positions = np.asarray(atoms.positions, dtype=np.float64)
     radii = np.asarray(atoms.radii, dtype=np.float64)
     tol = float(relative_tolerance) * (2.0 * float(np.mean(radii)) if radii.size else 0.0)
-    if atoms.n < 2:
-        pairs = np.zeros((0, 2), dtype=np.int64)
-    else:
-        tree = cKDTree(positions)
-        pairs = tree.query_pairs(2.0 * float(radii.max()) + tol, output_type="ndarray").astype(np.int64)
-    a, b = pairs[:, 0], pairs[:, 1]
-    separation = positions[b] - positions[a]
-    distance = np.linalg.norm(separation, axis=1)
-    keep = distance <= radii[a] + radii[b] + tol
-    a, b, separation, distance = a[keep], b[keep], separation[keep], distance[keep]
-    # id_i < id_j, so that a contact's n points from the smaller id to the larger
-    swap = atoms.ids[a] > atoms.ids[b]
-    a, b = np.where(swap, b, a), np.where(swap, a, b)
-    separation = np.where(swap[:, None], -separation, separation)
-    order = np.lexsort((atoms.ids[b], atoms.ids[a]))
-    a, b, separation, distance = a[order], b[order], separation[order], distance[order]
+    # the pairs within reach in id order (id of a < id of b), with xb - xa and its length
+    a, b, separation, distance = touching_pairs(positions, radii, atoms.ids, tol)
     normal = separation / np.where(distance > 0, distance, 1.0)[:, None]
     overlap = radii[a] + radii[b] - distance
     source = _choose_force_source(force_from, False, law, True)
