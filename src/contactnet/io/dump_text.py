@@ -16,7 +16,9 @@ from contactnet.io.frame_build import CONTACT_ID_NAMES, build_atom_frame, build_
 from contactnet.io.frames import AtomFrame, ContactFrame, PendingFrame
 from contactnet.io.pair_keywords import resolve_entry_names
 from contactnet.io.text_rows import parse_table, refuse_g_rounded_ids
-from contactnet.io.text_scan import FramePlace, RawFrame, read_frame_at, scan_frames
+from contactnet.errors import ContactnetError
+from contactnet.io.compression import GZIP_MAGIC
+from contactnet.io.text_scan import FramePlace, RawFrame, frame_offsets_from_end, read_frame_at, read_last_frame, scan_frames
 
 ATOMS_SECTION, ENTRIES_SECTION = "ATOMS", "ENTRIES"
 
@@ -59,6 +61,33 @@ def scan_atom_frames(path: Path, radius: float | None = None) -> Iterator[Pendin
 def scan_contact_frames(path: Path, keywords: Sequence[str] | str | None) -> Iterator[PendingFrame]:
     """The frames of a `dump local` text file, each parsed only when loaded."""
     return _scan(path, ENTRIES_SECTION, contacts_from_raw, keywords)
+
+
+def _last(path: Path, section: str, parse, option):
+    """The last frame of a plain text dump, read from the file's end (frame_offsets_from_end),
+    or None where the careful scan must decide: a gzip file (a deflate stream cannot be read
+    backwards: its last frame costs a decompression of the whole file), a last frame cut short,
+    anything irregular, or a parse that raises (the scan gives the message its line numbers)."""
+    with open(path, "rb") as stream:
+        if stream.read(2) == GZIP_MAGIC:
+            return None
+    offset = next(frame_offsets_from_end(path), None)
+    if offset is None or (raw := read_last_frame(path, section, offset)) is None:
+        return None
+    try:
+        return parse(raw, option)
+    except ContactnetError:
+        return None
+
+
+def last_atom_frame(path: Path, radius: float | None = None) -> AtomFrame | None:
+    """The last frame of a plain `dump custom` file without scanning the frames before it (or None)."""
+    return _last(path, ATOMS_SECTION, atoms_from_raw, radius)
+
+
+def last_contact_frame(path: Path, keywords: Sequence[str] | str | None) -> ContactFrame | None:
+    """The last frame of a plain `dump local` file without scanning the frames before it (or None)."""
+    return _last(path, ENTRIES_SECTION, contacts_from_raw, keywords)
 
 
 def section_of(head: bytes) -> str | None:

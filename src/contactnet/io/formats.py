@@ -73,6 +73,8 @@ class Format:
     scan: Scanner
     steps_in_names: bool = False
     gzipped: bool = True
+    # the last frame of a file read without the frames before it, or None where the scan decides
+    last: Callable[[Path, Any], Any] | None = None
 
 
 FORMATS: dict[str, Format] = {}
@@ -86,8 +88,9 @@ def register(fmt: Format) -> Format:
     return fmt
 
 
-def _text_format(name: str, section: str, kind: str, description: str, scan: Scanner) -> Format:
-    return Format(name, kind, (), description, lambda probe: probe.text_section == section, scan)
+def _text_format(name: str, section: str, kind: str, description: str, scan: Scanner,
+                 last: Callable[[Path, Any], Any]) -> Format:
+    return Format(name, kind, (), description, lambda probe: probe.text_section == section, scan, last=last)
 
 
 def _vtk_format(container: str, kind: str, description: str) -> Format:
@@ -98,9 +101,11 @@ def _vtk_format(container: str, kind: str, description: str) -> Format:
 
 
 register(_text_format("dump-atoms", dump_text.ATOMS_SECTION, ATOMS,
-                      "a dump custom (atoms) text file", dump_text.scan_atom_frames))
+                      "a dump custom (atoms) text file", dump_text.scan_atom_frames,
+                      dump_text.last_atom_frame))
 register(_text_format("dump-local", dump_text.ENTRIES_SECTION, CONTACTS,
-                      "a dump local (contacts) text file of compute pair/gran/local", dump_text.scan_contact_frames))
+                      "a dump local (contacts) text file of compute pair/gran/local", dump_text.scan_contact_frames,
+                      dump_text.last_contact_frame))
 register(_vtk_format(vtk.LEGACY, ATOMS, "a legacy VTK file of particles (points with point data, no LINE cells)"))
 register(_vtk_format(vtk.LEGACY, CONTACTS, "a legacy VTK file that holds contacts (LINE cells)"))
 register(_vtk_format(vtk.VTU, ATOMS, "an XML VTK UnstructuredGrid (.vtu) of particles (point data)"))

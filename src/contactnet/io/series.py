@@ -170,8 +170,12 @@ class DumpSeries(Sequence):
 
     def last(self) -> Frame:
         """The last complete frame, reading files from the last backwards: earlier files are not
-        opened once a later one has a frame, and frames before the last are scanned, not parsed."""
+        opened once a later one has a frame. A plain text file's last frame is read from its end
+        (its format's `last`); otherwise, and whenever that cannot decide, the frames before the
+        last are scanned, not parsed."""
         for k in range(len(self.files) - 1, -1, -1):
+            if (frame := self._seek_last(k)) is not None:
+                return frame
             last: PendingFrame | None = None
             for pending in self._scan(k):
                 last = pending
@@ -186,6 +190,16 @@ class DumpSeries(Sequence):
         return self.last() if wanted == "last" else self.frame_at(wanted)
 
     # ------------------------------------------------------------ one file
+
+    def _seek_last(self, k: int) -> Frame | None:
+        """File k's last frame by its format's `last` (read from the end), or None: no such
+        reader, or one that leaves the decision to the scan (which also meets a file too cut
+        to sniff, and reports it as the scan does)."""
+        try:
+            seek = self.format_of(k).last
+        except TruncatedFrame:
+            return None
+        return None if seek is None else seek(self.files[k], self._option)
 
     def format_of(self, k: int) -> Format:
         """The format of the k-th file: the one given, else detected from its content."""

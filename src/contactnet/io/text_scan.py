@@ -92,6 +92,48 @@ def read_frame_at(place: FramePlace) -> RawFrame:
     return frame
 
 
+_TIMESTEP_ITEM = b"ITEM: TIMESTEP"
+_TAIL_BLOCK = 1 << 20
+
+
+def frame_offsets_from_end(path: Path, block: int = _TAIL_BLOCK) -> Iterator[int]:
+    """Byte offsets of the 'ITEM: TIMESTEP' lines of a plain (uncompressed) text dump, the last
+    first, found by reading the file backwards in blocks: the last frame costs the bytes of the
+    last frame, whatever the number of frames before it."""
+    with open(path, "rb") as stream:
+        pos = stream.seek(0, 2)
+        carry = b""                  # the start of the block after: an item split across blocks
+        while pos > 0:
+            start = max(0, pos - block)
+            stream.seek(max(0, start - 1))
+            before = stream.read(1) if start > 0 else b"\n"   # the byte before the block
+            data = stream.read(pos - start) + carry
+            end = len(data)
+            while (k := data.rfind(_TIMESTEP_ITEM, 0, end)) >= 0:
+                if (data[k - 1:k] if k > 0 else before) == b"\n":
+                    yield start + k
+                end = k
+            carry = data[:len(_TIMESTEP_ITEM) - 1]
+            pos = start
+
+
+def read_last_frame(path: Path, section: str, offset: int) -> RawFrame | None:
+    """The frame whose 'ITEM: TIMESTEP' line starts at offset, if it is whole and only blank
+    space follows it; else None (the careful scan then decides, and says where). Its line
+    numbers count from the frame's start: it is for frames that parse without a message."""
+    with open(path, "rb") as stream:
+        stream.seek(offset)
+        lines = LineReader(stream, path, bytes_before=offset)
+        try:
+            frame = _read_frame(lines, path, section, None)
+        except ContactnetError:      # TruncatedFrame included
+            return None
+        rest = lines.readline()
+        while rest is not None and not rest.strip():
+            rest = lines.readline()
+    return frame if frame is not None and rest is None else None
+
+
 def _read_frame(lines: LineReader, path: Path, section: str, previous: RawFrame | None) -> RawFrame | None:
     offset = lines.bytes_read
     first = lines.readline()
