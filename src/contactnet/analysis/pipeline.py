@@ -15,7 +15,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from contactnet.analysis import export, plots
+from contactnet.analysis import export
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
 from contactnet.analysis.folder import take_folder, write_manifest
 from contactnet.errors import ContactnetError
@@ -25,7 +25,6 @@ from contactnet.io.frames import AtomFrame, ContactFrame
 from contactnet.io.series import frame_choice
 from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
-from contactnet.analysis.measure_plots import measures_figure
 from contactnet.analysis.measures import NetworkMeasures, network_measures
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
@@ -303,6 +302,9 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
                   figures: bool = True) -> dict[str, Path]:
     """Every export and figure of one analysis into out_dir (created if needed). The folder is
     the analysis's own: the previous analysis's set is removed first (analysis.folder)."""
+    if figures:  # matplotlib (a second of imports) only for an analysis that draws
+        from contactnet.analysis import plots
+        from contactnet.analysis.measure_plots import measures_figure
     step = result.atoms.timestep
     stems = {"network": f"network_{step}", "density": f"density_{step}"} if figures else {}
     if figures and result.measures is not None:

@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from contactnet.case import Case
 from contactnet.errors import ContactnetError
@@ -75,6 +74,8 @@ def overlapping_pairs(positions: np.ndarray, radii: np.ndarray) -> tuple[np.ndar
     if positions.shape[0] < 2:
         empty = np.zeros(0, np.int64)
         return empty, empty, np.zeros(0)
+    from scipy.spatial import cKDTree  # here: scipy.spatial costs ~0.3-1 s to import, and few commands read initial sets
+
     pairs = cKDTree(positions).query_pairs(2.0 * float(radii.max()), output_type="ndarray").astype(np.int64)
     i, j = pairs[:, 0], pairs[:, 1]
     depth = radii[i] + radii[j] - np.linalg.norm(positions[i] - positions[j], axis=1)

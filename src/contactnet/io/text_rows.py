@@ -15,7 +15,6 @@ import re
 from collections.abc import Sequence
 
 import numpy as np
-import pandas as pd
 
 from contactnet.errors import ContactnetError
 from contactnet.io.fast_path import fastparse_module
@@ -47,7 +46,11 @@ def parse_table(frame: RawFrame) -> tuple[np.ndarray, bytes]:
     return table, canonical
 
 
-def _read_csv(data: bytes, ncol: int, **kwargs) -> pd.DataFrame:
+def _read_csv(data: bytes, ncol: int, **kwargs):
+    """The rows by pandas' C reader (the path without numba, and the careful one): imported here,
+    as the compiled parser serves the common case and pandas costs ~0.3-1 s of start-up."""
+    import pandas as pd
+
     # One spare column takes the empty field after LIGGGHTS's trailing space. Only empty
     # fields become NaN (keep_default_na=False), so text such as 'nan' cannot pose as one.
     return pd.read_csv(io.BytesIO(data), sep=" ", header=None, names=range(ncol + 1), index_col=False,
@@ -144,6 +147,6 @@ def _first_exponent_token(canonical: bytes, count: int, ncol: int, k: int,
         row = int(hits[0])
         return row, canonical[starts[row]:ends[row]].decode("latin-1")
     text = _read_csv(canonical, ncol, usecols=[k], dtype=str).iloc[:, 0].to_numpy()[rows]
-    exponent = np.flatnonzero(pd.Series(text).str.contains("[eE]", regex=True).to_numpy())
+    exponent = np.flatnonzero([("e" in t or "E" in t) for t in text])
     return (int(rows[exponent[0]]), text[exponent[0]]) if exponent.size else None
 

@@ -8,7 +8,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from contactnet.physics.contact_law import (HERTZ_MODEL_MIN_RESTITUTION, HERTZ_TIME_PREFACTOR, ContactLaw,
                                             hertz_contact_time, kk_normal_force, liggghts_hertz_force)
@@ -58,6 +57,8 @@ def integrate_collision(mass: float, force: Callable[[float, float], float], imp
     events = (overlap_gone, turning_point) + ((force_released,) if limit_force else ())
     # Start a hair inside the contact so that x = 0 at t = 0 is not taken for the end.
     t0 = time_scale * 1e-9
+    from scipy.integrate import solve_ivp  # here: scipy.integrate costs ~0.5-1 s to import, and few commands integrate
+
     sol = solve_ivp(rhs, (t0, 50.0 * time_scale), (impact_speed * t0, impact_speed),
                     method="DOP853", rtol=rtol,
                     atol=(impact_speed * time_scale * 1e-14, impact_speed * 1e-14),
