@@ -1,32 +1,47 @@
-"""The whole analysis of one frame (contacts, maps, statistics, bootstrap, every network measure;
-figures and files off) at growing particle counts, and how its time grows with N.
+"""The whole analysis of one frame, step by step, at growing particle counts: time and memory of
+each step, and how they grow with N (1 is linear).
 
-Run: .venv/bin/python benchmarks/bench_analysis_scaling.py [N1 N2 ...]   (default 3000 30000 100000)
+Run: .venv/bin/python benchmarks/bench_analysis_scaling.py [N1 N2 ...] [--million] [--repeats 5]
+(default 3000 30000 300000; --million adds 1 000 000: minutes on the shared machine)
+
 Frames are jittered simple-cubic lattices of touching spheres in a cuboid (each sphere has about
-six contacts, as in a packing), so every measure has work to do. Each size runs `repeats` times,
-interleaved with the others; the script prints min and median per size, the time per particle,
-and each size's growth exponent against the smallest, log(t/t0)/log(N/N0) (1 is linear).
+six contacts, as in a packing), so every measure has work to do. Each repeat runs, for every
+size in turn (interleaved, so that load changes hit every size), the steps analyze_frames runs,
+timed one by one (contacts, projection, coordination, packing profile, fabric and θ profile,
+bootstrap of 200 resamples, network measures), then analyze_frames itself writing every output
+but the figures (maps.npz, summary.json, contacts.csv.gz, particles.vtu, contacts.vtu). Printed:
+min and median of each step per size, the growth exponent of each step against the smallest
+size, log(t/t0)/log(N/N0), and each step's peak of numpy memory (tracemalloc; what numba
+allocates inside its kernels is not traced) and its growth exponent. Goal: 1 M under 15 s.
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import statistics
-import sys
+import tempfile
 import time
+import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
-from contactnet.analysis.pipeline import analyze_frames
-from contactnet.analysis.stats import ContainerGeometry
+from contactnet.analysis.contacts import build_contacts
+from contactnet.analysis.pipeline import analyze_frames, frame_measures
+from contactnet.analysis.projection import angles, binning, cells, project
+from contactnet.analysis.stats import (ContactOwners, ContainerGeometry, bootstrap_noise, coordination, fabric,
+                                       packing_profile, theta_profile)
 from contactnet.io.frames import AtomFrame
 
 RADIUS = 0.001
+RESAMPLES = 200
 
 
 def lattice_frame(n: int, seed: int = 1) -> tuple[AtomFrame, ContainerGeometry]:
     side = round(n ** (1 / 3))
-    grid = np.array([[i, j, k] for i in range(side) for j in range(side) for k in range(side)], float)
+    g = np.arange(side, dtype=float)
+    grid = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
     rng = np.random.default_rng(seed)
     positions = (grid + 0.5) * (2 * RADIUS * 0.999) + rng.normal(scale=2e-6, size=grid.shape)
     half = side * RADIUS
@@ -35,28 +50,77 @@ def lattice_frame(n: int, seed: int = 1) -> tuple[AtomFrame, ContainerGeometry]:
     return frame, ContainerGeometry.from_geometry("cuboid", half)
 
 
-def main(sizes: list[int], repeats: int = 3) -> None:
+def steps(frame: AtomFrame, box: ContainerGeometry, out: Path) -> list[tuple[str, object]]:
+    """The steps of analyze_frames as (name, callable), each using the results before it."""
+    state: dict = {}
+
+    def contacts():
+        state["c"] = build_contacts(frame, None)
+
+    def projection():
+        c = state["c"]
+        phi, theta = angles(c.normal)
+        state["cells"] = cells(c.normal, binning(2.0), (phi, theta))
+        state["map"] = project(c.normal, None, grid_cells=state["cells"])
+
+    def bootstrap():
+        c = state["c"]
+        bootstrap_noise(state["cells"], RESAMPLES, 1, ContactOwners(c.index_i, c.index_j, frame.n))
+
+    return [("contacts", contacts), ("projection", projection),
+            ("coordination", lambda: coordination(state["c"], frame.n)),
+            ("packing profile", lambda: packing_profile(frame, box)),
+            ("fabric + θ profile", lambda: (fabric(state["c"].normal),
+                                            theta_profile(state["map"].probability, binning(2.0)))),
+            (f"bootstrap ({RESAMPLES})", bootstrap),
+            ("network measures", lambda: frame_measures(frame, None, state["c"], box)),
+            ("analyze_frames, every output", lambda: analyze_frames(
+                frame, None, out, container=box, bootstrap=RESAMPLES, figures=False, progress=lambda _m: None))]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sizes", nargs="*", type=int, default=[3000, 30000, 300000])
+    parser.add_argument("--million", action="store_true", help="add 1 000 000 particles")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args()
+    sizes = args.sizes + ([1_000_000] if args.million else [])
     frames = {n: lattice_frame(n) for n in sizes}
-    times: dict[int, list[float]] = {n: [] for n in sizes}
-    for _ in range(repeats):
-        for n in sizes:                      # interleaved, so that load changes hit every size
-            frame, box = frames[n]
-            t0 = time.perf_counter()
-            result = analyze_frames(frame, None, None, container=box, bootstrap=50, figures=False,
-                                    progress=lambda _m: None)
-            times[n].append(time.perf_counter() - t0)
-            assert result.measures is not None
+    times: dict[int, dict[str, list[float]]] = {n: {} for n in sizes}
+    memory: dict[int, dict[str, int]] = {n: {} for n in sizes}
+    with tempfile.TemporaryDirectory(prefix="bench_scaling_") as tmp:
+        for repeat in range(max(args.repeats, 5) + 1):          # round 0: warm-up (compilation)
+            for n in sizes:
+                frame, box = frames[n]
+                for name, step in steps(frame, box, Path(tmp) / str(n)):
+                    trace = repeat == 1                          # memory once (tracemalloc slows Python)
+                    if trace:
+                        tracemalloc.start()
+                    t0 = time.perf_counter()
+                    step()
+                    elapsed = time.perf_counter() - t0
+                    if trace:
+                        memory[n][name] = tracemalloc.get_traced_memory()[1]
+                        tracemalloc.stop()
+                    elif repeat:
+                        times[n].setdefault(name, []).append(elapsed)
+            print(f"round {repeat} done", flush=True)
     n0 = sizes[0]
-    t0 = min(times[n0])
-    print(f"{'N':>8} {'contacts':>9} {'min s':>8} {'median s':>9} {'µs/particle':>12} {'growth vs N0':>13}")
+    names = list(times[n0])
     for n in sizes:
-        frame, box = frames[n]
-        best, median = min(times[n]), statistics.median(times[n])
-        growth = math.log(best / t0) / math.log(frame.n / frames[n0][0].n) if n != n0 else float("nan")
-        contacts = analyze_frames(frame, None, None, container=box, bootstrap=2, figures=False,
-                                  progress=lambda _m: None).contacts.n
-        print(f"{frame.n:>8} {contacts:>9} {best:>8.3f} {median:>9.3f} {1e6 * best / frame.n:>12.1f} {growth:>13.2f}")
+        print(f"\nN = {frames[n][0].n:,}")
+        print(f"  {'step':<30} {'min s':>8} {'median s':>9} {'time growth':>11} {'peak MB':>8} {'mem growth':>10}")
+        for name in names:
+            best, median = min(times[n][name]), statistics.median(times[n][name])
+            ratio = math.log(frames[n][0].n / frames[n0][0].n)
+            growth = math.log(best / min(times[n0][name])) / ratio if n != n0 else float("nan")
+            mem = memory[n][name] / 1e6
+            mem_growth = math.log(memory[n][name] / max(memory[n0][name], 1)) / ratio if n != n0 else float("nan")
+            print(f"  {name:<30} {best:>8.3f} {median:>9.3f} {growth:>11.2f} {mem:>8.1f} {mem_growth:>10.2f}")
+        total = statistics.median(times[n]["analyze_frames, every output"])
+        if frames[n][0].n >= 1_000_000:
+            print(f"  1 M particles, every output but figures: median {total:.1f} s (goal < 15 s)")
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [3000, 30000, 100000])
+    main()
