@@ -3,7 +3,9 @@
       with the fitted exponential tail;
   (b) σ_zz, (σ_xx + σ_yy)/2 and Janssen's K over the height of the bed;
   (c) the rotational power spectrum S_l of the contact normals against its isotropic noise;
-  (d) q6 against q4 per particle, with the FCC and HCP reference points.
+  (d) q6 against q4 per particle, with the FCC and HCP reference points;
+  (e) the distribution of Voronoi local packing fractions, bulk and wall layer apart;
+  (f) the Voronoi packing fraction over the height.
 """
 
 from __future__ import annotations
@@ -101,14 +103,37 @@ def _order_panel(ax, measures: NetworkMeasures) -> None:
     ax.legend(fontsize=7)
 
 
+def _voronoi_panels(ax_hist, ax_profile, measures: NetworkMeasures) -> None:
+    ax_hist.set_title("(e) Voronoi local packing fraction", fontsize=10)
+    ax_hist.set_xlabel("local packing fraction")
+    ax_hist.set_ylabel("particles")
+    ax_profile.set_title("(f) Voronoi packing fraction over the height", fontsize=10)
+    ax_profile.set_xlabel("packing fraction")
+    ax_profile.set_ylabel("height z [m]")
+    v = measures.voronoi
+    if v is None:
+        for ax in (ax_hist, ax_profile):
+            ax.text(0.5, 0.5, "no Voronoi cells", ha="center", va="center", transform=ax.transAxes)
+        return
+    for name, colour in (("bulk", "tab:blue"), ("wall_layer", "tab:orange")):
+        fraction = v.regions[name]["packing_fraction"]
+        label = name.replace("_", " ") + (f" ({fraction:.3f})" if fraction is not None and np.isfinite(fraction)
+                                           else "")
+        ax_hist.stairs(v.histogram[name], v.histogram_edges, color=colour, label=label)
+    ax_hist.legend(fontsize=7)
+    z = 0.5 * (v.z_edges[1:] + v.z_edges[:-1])
+    ax_profile.plot(v.profile, z, "o-", ms=3)
+
+
 def measures_figure(measures: NetworkMeasures, normal_force: np.ndarray, out_dir: Path,
                     footer: str = "", stem: str = "measures") -> list[Path]:
     """Draw the measures figure into out_dir as PNG and PDF; returns the paths written."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8.5), constrained_layout=True)
+    fig, axes = plt.subplots(2, 3, figsize=(16, 8.5), constrained_layout=True)
     _force_panel(axes[0, 0], normal_force, measures)
     _stress_panel(axes[0, 1], measures)
     _spectrum_panel(axes[1, 0], measures)
     _order_panel(axes[1, 1], measures)
+    _voronoi_panels(axes[0, 2], axes[1, 2], measures)
     if footer:
         fig.get_layout_engine().set(rect=(0, 0.025, 1, 0.975))
         fig.text(0.01, 0.004, footer, fontsize=6, color="0.4", ha="left", va="bottom")

@@ -1,7 +1,8 @@
 """The contact-network measures of one frame, for the whole bed, its bulk and its wall layer:
 contact and force anisotropies with the stress–force–fabric check, the Love–Weber stress and
 Janssen's K over the height, strong and weak networks, local bond order and the rotational
-power spectrum of the normals. Inputs are arrays, so that any contact source serves.
+power spectrum of the normals, and (given the radii) the Voronoi local packing fraction.
+Inputs are arrays, so that any contact source serves.
 """
 
 from __future__ import annotations
@@ -17,6 +18,8 @@ from contactnet.analysis.order import (NEIGHBOUR_CUTOFF_IN_DIAMETERS, BondOrder,
                                       neighbours_within, normal_power_spectrum)
 from contactnet.analysis.regions import Region, base_area, bed_regions
 from contactnet.analysis.stress import StressLayer, janssen_ratio, layer_profile, love_weber, principal
+from contactnet.analysis.voronoi import VoronoiSummary, voronoi_summary
+from contactnet.errors import ContactnetError
 
 # the ordering of a flat wall reaches a few diameters into a packing (PHYSICS.md: "near a wall
 # the density oscillates over a few diameters")
@@ -64,11 +67,14 @@ class NetworkMeasures:
     order: BondOrder
     spectrum: PowerSpectrum
     notes: list[str] = field(default_factory=list)
+    voronoi: VoronoiSummary | None = None
+    voronoi_missing: str | None = None     # why there is no Voronoi packing (for the analysis's notes)
 
     def to_json(self) -> dict:
         return {"wall_layer": self.wall_layer, "regions": {k: v.to_json() for k, v in self.regions.items()},
                 "stress_layers": [layer.to_json() for layer in self.stress_layers],
                 "bond_order": self.order.to_json(), "normal_power_spectrum": self.spectrum.to_json(),
+                "voronoi": self.voronoi.to_json() if self.voronoi is not None else None,
                 "notes": list(self.notes)}
 
 
@@ -94,12 +100,15 @@ def _region_measures(region: Region, normals, normal_force, tangential, force_on
 def network_measures(*, positions: np.ndarray, normals: np.ndarray,
                      branch: np.ndarray, midpoints: np.ndarray, force_on_j: np.ndarray | None,
                      normal_force: np.ndarray, container: Any, bed_top: float, diameter: float,
-                     wall_layer_in_diameters: float = DEFAULT_WALL_LAYER_IN_DIAMETERS) -> NetworkMeasures:
+                     wall_layer_in_diameters: float = DEFAULT_WALL_LAYER_IN_DIAMETERS,
+                     radii: np.ndarray | None = None) -> NetworkMeasures:
     """All measures of one frame: particle centres (N, 3) and its M contacts' unit normals i -> j
     (M, 3), branch vectors (M, 3), midpoints (M, 3), the force on j from i (M, 3; None when only
     normal magnitudes are known, then f_n n is used and tangential measures are zero), normal
     force magnitudes (M,); the container geometry, the bed's top [m] and the mean diameter [m].
-    Bond order uses the neighbours within NEIGHBOUR_CUTOFF_IN_DIAMETERS mean diameters."""
+    Bond order uses the neighbours within NEIGHBOUR_CUTOFF_IN_DIAMETERS mean diameters. With the
+    particles' radii (N,) the Voronoi packing is added; a Voronoi that cannot be had (library
+    missing, centres outside the container) is a note, the other measures stay."""
     notes: list[str] = []
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     normal_force = np.nan_to_num(np.asarray(normal_force, dtype=float), nan=0.0)
@@ -122,5 +131,12 @@ def network_measures(*, positions: np.ndarray, normals: np.ndarray,
     positions = np.asarray(positions, dtype=float).reshape(-1, 3)
     order = bond_order(len(positions), *neighbours_within(positions, cutoff),
                        f"neighbours within {NEIGHBOUR_CUTOFF_IN_DIAMETERS:g} d")
+    voronoi, missing = None, None
+    if radii is not None and len(positions):
+        try:
+            voronoi = voronoi_summary(positions, radii, container, bed_top, layer)
+        except ContactnetError as exc:
+            missing = f"no Voronoi packing fraction: {exc.what} ({exc.fix})"
+            notes.append(missing)
     return NetworkMeasures(layer, per_region, regions["bulk"].inside, layers, order,
-                           normal_power_spectrum(normals), notes)
+                           normal_power_spectrum(normals), notes, voronoi, missing)

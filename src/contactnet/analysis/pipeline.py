@@ -251,6 +251,9 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
               if contacts.n and np.all(contacts.index_i >= 0) else None)
     noise = bootstrap_noise(grid_cells, bootstrap, seed, owners)
     measures = frame_measures(atoms, pairs, contacts, container)
+    if measures is not None and measures.voronoi_missing:
+        notes.append(measures.voronoi_missing)
+        progress(f"note: {measures.voronoi_missing}")
     summary = _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, notes,
                        inputs or {}, bins_deg)
     made_by = _provenance_of(provenance, inputs)
@@ -282,7 +285,7 @@ def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: Conta
                             midpoints=0.5 * (positions[i] + positions[j]), force_on_j=force_on_j,
                             normal_force=normal_force, container=container,
                             bed_top=float(np.max(positions[:, 2] + atoms.radii)),
-                            diameter=2.0 * float(np.mean(atoms.radii)))
+                            diameter=2.0 * float(np.mean(atoms.radii)), radii=np.asarray(atoms.radii, float))
 
 
 def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -294,6 +297,9 @@ def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[
     particle = {"q4": np.nan_to_num(m.order.q4), "q6": np.nan_to_num(m.order.q6),
                 "w6": np.nan_to_num(m.order.w6), "neighbours": m.order.neighbours,
                 "order_kind": np.array([kinds[k] for k in m.order.kind], dtype=np.int64)}
+    if m.voronoi is not None:
+        particle["voronoi_fraction"] = m.voronoi.packing.local_fraction
+        particle["voronoi_volume"] = m.voronoi.packing.cell_volume
     contact = {"strong": m.regions["whole"].networks.strong.astype(np.int64),
                "bulk": m.bulk_contacts.astype(np.int64)}
     return particle, contact

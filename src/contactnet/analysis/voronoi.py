@@ -1,0 +1,247 @@
+"""Voronoi local packing fraction of each particle, bounded by the real container.
+
+A particle's local packing fraction is its volume over the volume of its Voronoi cell:
+φ_i = (4/3)π r_i³ / V_i. The cells tile the container up to the bed's top, so the side walls
+and the floor bound the cells of the particles beside them: a cylinder's wall is a cylinder,
+not its bounding box. The free surface is no wall; the cells of the top layer are closed by a
+lid at the highest particle top, so they belong to the wall layer, never to the bulk.
+
+Library: voro++ through pyvoro2 (a maintained binding; benchmarks/bench_voronoi.py measures it
+against scipy.spatial.Voronoi with mirrored walls and a convex hull per cell). pyvoro2 bounds
+cells by a box only. A cuboid container is that box. A cylinder is its bounding box, and every
+cell that reaches out of the cylinder is clipped by the planes of a regular polygon of
+WALL_FACETS sides whose area equals the circle's: the cells then sum to the container's volume
+exactly, and the polygon departs from the circle by at most `max_radial_deviation`
+(`cylinder_facets`), a few 1e-4 diameters for the paper's cylinder, the bound of any cell's
+error as a thickness.
+
+Coordinates are handed to voro++ in units of the mean diameter, so that its absolute
+tolerances (near-duplicate points within 1e-5) are relative to the particle size.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from contactnet.analysis.regions import bed_regions, side_wall_distance
+from contactnet.errors import ContactnetError
+
+# one facet per degree: the paper's cylinder (R = 10.3 d) departs from it by 4e-4 d at most
+WALL_FACETS = 360
+PROFILE_SLAB_IN_DIAMETERS = 1.0
+HISTOGRAM_EDGES = np.linspace(0.3, 1.0, 36)    # a packing's local fractions lie in 0.4-0.8
+
+
+class VoronoiUnavailable(ContactnetError):
+    """The Voronoi library is not installed."""
+
+
+def _pyvoro2():
+    try:
+        import pyvoro2
+    except ImportError:
+        raise VoronoiUnavailable("the Voronoi packing fraction needs the pyvoro2 package, which is not installed",
+                                 "import pyvoro2",
+                                 "install it: pip install 'pyvoro2>=0.8' (a dependency of contactnet)") from None
+    return pyvoro2
+
+
+@dataclass(frozen=True)
+class PolygonWall:
+    """The regular polygon that stands for a circle of radius R: facet k has the outward unit
+    normal at angle 2πk/K and lies at distance `apothem` from the axis."""
+
+    facets: int
+    apothem: float
+    max_radial_deviation: float
+
+
+def cylinder_facets(radius: float, facets: int = WALL_FACETS) -> PolygonWall:
+    """The K-gon of the same area as the circle, K a tan(π/K) a = π R², and its largest radial
+    distance from the circle (at a facet's middle, R - a, or at a corner, a/cos(π/K) - R)."""
+    half = math.pi / facets
+    apothem = radius * math.sqrt(math.pi / (facets * math.tan(half)))
+    deviation = max(radius - apothem, apothem / math.cos(half) - radius)
+    return PolygonWall(facets, apothem, deviation)
+
+
+def _outward(face: np.ndarray, site: np.ndarray) -> tuple[np.ndarray, float]:
+    """Unit normal (pointing away from the site) and offset of a face's plane, n·x = c (Newell)."""
+    nxt = np.roll(face, -1, axis=0)
+    normal = np.array([np.sum((face[:, 1] - nxt[:, 1]) * (face[:, 2] + nxt[:, 2])),
+                       np.sum((face[:, 2] - nxt[:, 2]) * (face[:, 0] + nxt[:, 0])),
+                       np.sum((face[:, 0] - nxt[:, 0]) * (face[:, 1] + nxt[:, 1]))])
+    normal /= np.linalg.norm(normal)
+    centre = face.mean(axis=0)
+    if np.dot(normal, centre - site) < 0:
+        normal = -normal
+    return normal, float(np.dot(normal, centre))
+
+
+def _clipped_volume(cell: dict, wall: PolygonWall, centre_xy: np.ndarray) -> float:
+    """Volume of one cell inside the polygonal wall (its own volume when it lies inside)."""
+    vertices = np.asarray(cell["vertices"], dtype=float)
+    rel = vertices[:, :2] - centre_xy
+    radius = np.hypot(rel[:, 0], rel[:, 1])
+    angle = np.arctan2(rel[:, 1], rel[:, 0])
+    step = 2.0 * math.pi / wall.facets
+    # a regular polygon's binding facet for a point is the one nearest to it in angle
+    nearest = np.round(angle / step)
+    beyond = radius * np.cos(angle - nearest * step) > wall.apothem * (1.0 + 1e-12)
+    if not beyond.any():
+        return float(cell["volume"])
+    # every facet that some vertex lies beyond: |angle - θ_k| < arccos(a / r)
+    facets: set[int] = set()
+    for r, phi in zip(radius[beyond], angle[beyond]):
+        reach = math.acos(min(wall.apothem / r, 1.0))
+        k_lo, k_hi = math.ceil((phi - reach) / step), math.floor((phi + reach) / step)
+        facets.update(k % wall.facets for k in range(k_lo, k_hi + 1))
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    site = np.asarray(cell["site"], dtype=float)
+    planes = [_outward(vertices[f["vertices"]], site) for f in cell["faces"]]
+    for k in facets:
+        normal = np.array([math.cos(k * step), math.sin(k * step), 0.0])
+        planes.append((normal, wall.apothem + float(np.dot(normal[:2], centre_xy))))
+    halfspaces = np.array([[*n, -c] for n, c in planes])
+    # the site lies inside its cell and, a radius from the wall, inside the polygon
+    points = HalfspaceIntersection(halfspaces, site).intersections
+    return float(ConvexHull(points).volume)
+
+
+@dataclass(frozen=True)
+class VoronoiPacking:
+    """Per-particle Voronoi cell volumes [m³] and local packing fractions; the container
+    volume the cells tile, and (cylinder) the polygon that stands for its wall."""
+
+    cell_volume: np.ndarray        # (N,)
+    local_fraction: np.ndarray     # (N,) (4/3)π r³ / V_cell
+    container_volume: float        # base area (exact for the polygon: it has the circle's) × height
+    lid_z: float
+    wall: PolygonWall | None
+    clipped: int                   # cells clipped by the cylinder wall
+
+
+def voronoi_cells(positions: np.ndarray, radii: np.ndarray, container: Any, lid_z: float) -> VoronoiPacking:
+    """Voronoi cells of particles (N, 3) of radii (N,) in `container` (shape, centre_xy,
+    half_widths, floor_z), closed at z = lid_z (the bed's top)."""
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    radii = np.asarray(radii, dtype=float).reshape(-1)
+    n = len(positions)
+    centre = np.asarray(container.centre_xy, dtype=float)
+    hx, hy = container.half_widths
+    wall = cylinder_facets(hx) if container.shape == "cylinder" else None
+    height = lid_z - container.floor_z
+    area = math.pi * hx * hx if wall is not None else 4.0 * hx * hy
+    inside = side_wall_distance(positions, container) > 0.0
+    inside &= (positions[:, 2] > container.floor_z) & (positions[:, 2] < lid_z)
+    if n and not inside.all():
+        first = int(np.flatnonzero(~inside)[0])
+        raise ContactnetError(
+            f"{int((~inside).sum())} particle centre(s) lie outside the container that bounds the Voronoi cells "
+            f"(first: index {first} at {positions[first].tolist()})",
+            f"container {container.shape}, half widths {container.half_widths}, floor z {container.floor_z}",
+            "give the container the particles were poured into (--container, or the run's record)")
+    if n == 0:
+        return VoronoiPacking(np.zeros(0), np.zeros(0), area * max(height, 0.0), lid_z, wall, 0)
+    pyvoro2 = _pyvoro2()
+    scale = 2.0 * float(np.mean(radii))
+    origin = np.array([centre[0] - hx, centre[1] - hy, container.floor_z])
+    box = pyvoro2.Box(((0.0, 2.0 * hx / scale), (0.0, 2.0 * hy / scale), (0.0, height / scale)))
+    geometry = wall is not None      # only a cylinder's cells need their faces (to be clipped)
+    cells = pyvoro2.compute((positions - origin) / scale, domain=box, output="cells", return_vertices=geometry,
+                            return_faces=geometry, return_adjacency=False)
+    volume = np.zeros(n)
+    clipped = 0
+    local_wall = None if wall is None else PolygonWall(wall.facets, wall.apothem / scale,
+                                                       wall.max_radial_deviation / scale)
+    local_centre = (centre - origin[:2]) / scale
+    for cell in cells:
+        if local_wall is None:
+            volume[cell["id"]] = cell["volume"]
+            continue
+        v = _clipped_volume(cell, local_wall, local_centre)
+        clipped += v != cell["volume"]
+        volume[cell["id"]] = v
+    volume *= scale ** 3
+    fraction = 4.0 / 3.0 * math.pi * radii ** 3 / volume
+    return VoronoiPacking(volume, fraction, area * height, lid_z, wall, int(clipped))
+
+
+@dataclass(frozen=True)
+class VoronoiSummary:
+    """The Voronoi packing of a frame: per region the packing fraction (solid over cell volume
+    of its particles) and the mean and spread of the local fractions; their distribution and
+    height profile."""
+
+    packing: VoronoiPacking
+    regions: dict[str, dict[str, float | int | None]]
+    region_of: dict[str, np.ndarray]       # region -> (N,) bool
+    histogram_edges: np.ndarray
+    histogram: dict[str, np.ndarray]       # region -> counts per bin of local fraction
+    z_edges: np.ndarray
+    profile: np.ndarray                    # (K,) solid / cell volume of particles centred in each slab
+
+    def to_json(self) -> dict:
+        p = self.packing
+        wall = None if p.wall is None else {
+            "facets": p.wall.facets, "apothem_m": p.wall.apothem,
+            "max_radial_deviation_m": p.wall.max_radial_deviation,
+            "definition": "cylinder wall taken as the regular polygon of the circle's area"}
+        return {"definition": "local packing fraction (4/3)π r³ / V_cell; cells bounded by the container's "
+                              "walls and floor and a lid at the bed's top; region fraction = Σ solid / Σ cell",
+                "library": "pyvoro2 (voro++)", "container_volume": p.container_volume,
+                "cell_volume_sum": float(p.cell_volume.sum()), "lid_z": p.lid_z, "cylinder_wall": wall,
+                "clipped_cells": p.clipped,
+                "regions": {name: {k: _finite(v) for k, v in row.items()} for name, row in self.regions.items()},
+                "histogram": {"edges": self.histogram_edges.tolist(),
+                              **{k: v.tolist() for k, v in self.histogram.items()}},
+                "height_profile": {"z_edges": self.z_edges.tolist(), "fraction": [_finite(f) for f in self.profile]}}
+
+
+def _finite(value):
+    """A JSON value: NaN (an empty region or slab) is null."""
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
+def region_fraction(solid: np.ndarray, cell: np.ndarray) -> float:
+    """Σ solid / Σ cell volume: the packing fraction of a set of cells (NaN for none)."""
+    total = float(np.sum(cell))
+    return float(np.sum(solid) / total) if total > 0 else float("nan")
+
+
+def voronoi_summary(positions: np.ndarray, radii: np.ndarray, container: Any, bed_top: float,
+                    wall_layer: float) -> VoronoiSummary:
+    """Voronoi cells and their statistics for the whole bed, its bulk (centres farther than
+    `wall_layer` [m] from every wall, the floor and the top) and its wall layer."""
+    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    radii = np.asarray(radii, dtype=float).reshape(-1)
+    packing = voronoi_cells(positions, radii, container, bed_top)
+    solid = 4.0 / 3.0 * math.pi * radii ** 3
+    regions = bed_regions(positions, container, bed_top, wall_layer)
+    stats: dict[str, dict[str, float | int | None]] = {}
+    histogram: dict[str, np.ndarray] = {}
+    for name, region in regions.items():
+        f = packing.local_fraction[region.inside]
+        stats[name] = {"n_particles": int(region.inside.sum()),
+                       "packing_fraction": region_fraction(solid[region.inside], packing.cell_volume[region.inside]),
+                       "mean_local_fraction": float(f.mean()) if f.size else None,
+                       "std_local_fraction": float(f.std(ddof=1)) if f.size > 1 else None}
+        histogram[name] = np.histogram(f, bins=HISTOGRAM_EDGES)[0]
+    d = 2.0 * float(np.mean(radii)) if len(radii) else 1.0
+    step = PROFILE_SLAB_IN_DIAMETERS * d
+    n_slabs = max(1, math.ceil((bed_top - container.floor_z) / step - 1e-9))
+    edges = container.floor_z + step * np.arange(n_slabs + 1)
+    slab = np.clip(np.searchsorted(edges, positions[:, 2], side="right") - 1, 0, n_slabs - 1)
+    solid_per = np.bincount(slab, weights=solid, minlength=n_slabs)
+    cell_per = np.bincount(slab, weights=packing.cell_volume, minlength=n_slabs)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        profile = np.where(cell_per > 0, solid_per / np.where(cell_per > 0, cell_per, 1.0), np.nan)
+    return VoronoiSummary(packing, stats, {k: r.inside for k, r in regions.items()}, HISTOGRAM_EDGES, histogram,
+                          edges, profile)

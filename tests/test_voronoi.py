@@ -1,0 +1,130 @@
+"""Voronoi local packing fraction (issue 13, item 5) on configurations with a known answer:
+the interior cells of FCC and HCP (π/(3√2) = 0.7405) and simple cubic (π/6) lattices, a lattice
+that fills its box exactly (every cell d³, so the profile and every region are π/6), and the
+cells' volumes summing to the container's, box and cylinder, a cylinder being a cylinder.
+
+Tolerances: the cells are exact polyhedra computed in double precision (voro++ works to about
+1e-10 of a cell's size), so 1e-9 relative bounds rounding; the polygonal cylinder wall has the
+circle's area exactly, so the sum over cells meets π R² H to the same 1e-9.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+
+from contactnet.analysis.stats import ContainerGeometry
+from contactnet.analysis.voronoi import (VoronoiUnavailable, cylinder_facets, voronoi_cells, voronoi_summary)
+from contactnet.errors import ContactnetError
+
+from test_network_measures import central, fcc, hcp, simple_cubic
+
+D = 0.002
+EXACT = 1e-9
+
+
+def _box_around(points: np.ndarray, margin: float) -> tuple[np.ndarray, ContainerGeometry, float]:
+    """Points shifted so that the cuboid [-h, h]² x [0, top] holds them with `margin` to spare."""
+    lo, hi = points.min(axis=0) - margin, points.max(axis=0) + margin
+    shifted = points - lo
+    half = 0.5 * (hi - lo)
+    shifted[:, :2] -= half[:2]
+    box = ContainerGeometry("cuboid", (0.0, 0.0), (float(half[0]), float(half[1])), 0.0)
+    return shifted, box, float(2 * half[2])
+
+
+@pytest.mark.parametrize("lattice", ["fcc", "hcp", "sc"])
+def test_interior_cells_of_lattices_have_their_packing_fraction(lattice):
+    if lattice == "fcc":
+        points, nn, expected = fcc(6, D * math.sqrt(2.0)), D, math.pi / (3 * math.sqrt(2))
+    elif lattice == "hcp":
+        points, nn, expected = hcp(10, D), D, math.pi / (3 * math.sqrt(2))
+    else:
+        points, nn, expected = simple_cubic(8, D), D, math.pi / 6
+    points, box, top = _box_around(points, 0.3 * nn)
+    # spheres touching their nearest neighbours: radius nn/2
+    cells = voronoi_cells(points, np.full(len(points), nn / 2), box, top)
+    # cells within 1.5 neighbour distances of the central particle lie more than 2 from every
+    # surface of the lattice (which spans at least 8 of them), so their neighbours alone bound them
+    inner = np.linalg.norm(points - points[central(points)], axis=1) < 1.5 * nn
+    assert inner.sum() >= 8
+    np.testing.assert_allclose(cells.local_fraction[inner], expected, rtol=EXACT)
+    assert abs(expected - 0.7405) < 5e-5 or lattice == "sc"
+    assert cells.cell_volume.sum() == pytest.approx(cells.container_volume, rel=EXACT)
+
+
+def test_a_lattice_filling_its_box_has_pi_over_6_everywhere_in_every_region_and_slab():
+    cells_per_side = 6
+    points = simple_cubic(cells_per_side, D) + D / 2          # cell centres of a box of side 6 d
+    points[:, :2] -= cells_per_side * D / 2
+    box = ContainerGeometry.from_geometry("cuboid", cells_per_side * D / 2)
+    summary = voronoi_summary(points, np.full(len(points), D / 2), box, cells_per_side * D, wall_layer=D)
+    np.testing.assert_allclose(summary.packing.cell_volume, D ** 3, rtol=EXACT)
+    for name in ("whole", "bulk", "wall_layer"):
+        assert summary.regions[name]["packing_fraction"] == pytest.approx(math.pi / 6, rel=EXACT)
+    # slabs of one diameter hold one lattice layer each
+    assert len(summary.profile) == cells_per_side
+    np.testing.assert_allclose(summary.profile, math.pi / 6, rtol=EXACT)
+    # bulk: centres farther than 1 d from the walls, floor and top: the inner 4 x 4 x 4 layers
+    assert summary.regions["bulk"]["n_particles"] == 4 ** 3
+    assert summary.histogram["whole"].sum() == len(points)
+
+
+def _random_bed(rng, radius_of_container: float, n: int, shape: str) -> tuple[np.ndarray, ContainerGeometry, float]:
+    container = ContainerGeometry.from_geometry(shape, radius_of_container)
+    top = 5 * D
+    points = np.column_stack([rng.uniform(-radius_of_container, radius_of_container, (4 * n, 2)),
+                              rng.uniform(0, top, 4 * n)])
+    inside = np.hypot(points[:, 0], points[:, 1]) < radius_of_container if shape == "cylinder" else \
+        np.all(np.abs(points[:, :2]) < radius_of_container, axis=1)
+    return points[inside][:n], container, top
+
+
+@pytest.mark.parametrize("shape", ["cuboid", "cylinder"])
+def test_cells_sum_to_the_container_volume(shape):
+    rng = np.random.default_rng(4)
+    radius = 5 * D
+    points, container, top = _random_bed(rng, radius, 600, shape)
+    cells = voronoi_cells(points, np.full(len(points), 0.1 * D), container, top)
+    area = math.pi * radius ** 2 if shape == "cylinder" else 4 * radius ** 2
+    assert cells.container_volume == pytest.approx(area * top, rel=1e-15)
+    assert cells.cell_volume.sum() == pytest.approx(area * top, rel=EXACT)
+    assert np.all(cells.cell_volume > 0)
+    assert (cells.clipped > 0) == (shape == "cylinder")
+
+
+def test_a_lone_particle_in_a_cylinder_owns_the_cylinder_not_its_bounding_box():
+    radius, top = 4 * D, 3 * D
+    cylinder = ContainerGeometry.from_geometry("cylinder", radius)
+    cells = voronoi_cells(np.array([[0.3 * D, -0.2 * D, D]]), np.array([D / 2]), cylinder, top)
+    assert cells.clipped == 1
+    assert cells.cell_volume[0] == pytest.approx(math.pi * radius ** 2 * top, rel=EXACT)
+
+
+def test_the_wall_polygon_has_the_circles_area_and_stays_close_to_it():
+    radius = 10.3 * D
+    wall = cylinder_facets(radius)
+    k = wall.facets
+    assert k * wall.apothem ** 2 * math.tan(math.pi / k) == pytest.approx(math.pi * radius ** 2, rel=1e-14)
+    # between the inscribed and circumscribed polygons: the deviation is below the sagitta R (1 - cos π/K)
+    assert 0 < wall.max_radial_deviation < radius * (1 - math.cos(math.pi / k)) / math.cos(math.pi / k)
+    assert wall.max_radial_deviation < 1e-3 * D
+
+
+def test_a_centre_outside_the_container_is_a_located_error():
+    cylinder = ContainerGeometry.from_geometry("cylinder", 3 * D)
+    with pytest.raises(ContactnetError) as info:
+        voronoi_cells(np.array([[0.0, 0.0, D], [2.9 * D, 2.9 * D, D]]), np.full(2, D / 2), cylinder, 2 * D)
+    assert "outside the container" in info.value.what and "index 1" in info.value.what
+    assert "cylinder" in info.value.where
+
+
+def test_without_pyvoro2_the_error_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pyvoro2", None)        # makes `import pyvoro2` fail
+    box = ContainerGeometry.from_geometry("cuboid", 2 * D)
+    with pytest.raises(VoronoiUnavailable) as info:
+        voronoi_cells(np.array([[0.0, 0.0, D]]), np.array([D / 2]), box, 2 * D)
+    assert "pyvoro2" in info.value.what and "pip install" in info.value.fix
