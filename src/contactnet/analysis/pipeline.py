@@ -31,7 +31,8 @@ from contactnet.analysis.projection import ContactMap, angles, binning, cells, p
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
 from contactnet.analysis.stats import (ContainerGeometry, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
-                    ContactOwners, bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
+                    ContactOwners, RATTLER_MIN_CONTACTS, bootstrap_noise, coordination, equator_fraction, fabric,
+                    packing_profile,
                     theta_profile)
 
 Progress = Callable[[str], None]
@@ -157,7 +158,14 @@ def _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, not
         "coordination_number": coord.mean,
         "coordination_number_without_rattlers": coord.mean_without_rattlers,
         "n_rattlers": coord.n_rattlers,
-        "rattler_definition": "fewer than 2 particle-particle contacts, removed iteratively",
+        "rattler_threshold": coord.rattler_threshold,
+        "rattler_fraction": coord.rattler_fraction,
+        "mechanical_coordination_number": coord.mean_without_rattlers,
+        "rattler_definition": (f"fewer than {coord.rattler_threshold} "
+                               + ("contacts (particle and wall)" if coord.wall_contacts_counted
+                                  else "particle-particle contacts") + ", removed iteratively"),
+        "wall_contacts_counted": coord.wall_contacts_counted,
+        "coordination_by_type": coord.by_type.to_json() if coord.by_type is not None else None,
         "packing_fraction_core": packing.core_fraction if packing is not None else None,
         "packing_profile": packing_block,
         "fabric_tensor": fab.tensor,
@@ -197,8 +205,13 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
                    relative_tolerance: float | str = DEFAULT_RELATIVE_TOLERANCE, bins_deg: float = 2.0,
                    bootstrap: int = 200, seed: int = 1, figures: bool = True,
                    inputs: dict[str, list[str]] | None = None, notes: list[str] | None = None,
-                   progress: Progress = _stderr, provenance: Provenance | None = None) -> AnalysisResult:
+                   progress: Progress = _stderr, provenance: Provenance | None = None,
+                   rattler_threshold: int = RATTLER_MIN_CONTACTS,
+                   wall_contacts: np.ndarray | None = None) -> AnalysisResult:
     """Contacts, maps, statistics, and (when out_dir is given) files and figures of one frame.
+
+    rattler_threshold: a particle with fewer contacts is a rattler (stats.coordination);
+    wall_contacts: (N,) particle-wall contacts per atom of the frame, counted in Z when given.
 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
@@ -230,7 +243,11 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     # no force at all (geometric contacts without a law): the force map stays all zero
     forces = contacts.normal_force if contacts.force_source != "none" else None
     cmap = project(contacts.normal, forces, grid_cells=grid_cells)
-    coord = coordination(contacts, atoms.n)
+    types = atoms.columns.get("type")
+    coord = coordination(contacts, atoms.n, rattler_threshold=rattler_threshold, extra_contacts=wall_contacts,
+                         types=types)
+    if types is None:
+        notes.append("no type column in the atom dump: no partial coordination by type")
     if contacts.n == 0:
         notes.append(f"no particle-particle contacts among the {atoms.n} particles: the maps are all zero and "
                      "the fabric, its anisotropy and the equator fraction are undefined (null in summary.json)")

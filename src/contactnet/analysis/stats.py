@@ -1,9 +1,10 @@
 """Statistics of a packing and its contact network, beside the (φ, θ) maps.
 
 Definitions used (each said once, here):
-- Coordination number Z = 2M/N over all particles, and Z without rattlers. Rattlers are
-  particles with fewer than 2 particle-particle contacts, removed ITERATIVELY: removing one
-  lowers its neighbours' counts, which may make them rattlers too. Walls do not count.
+- Coordination number Z = 2M/N over all particles, and the mechanical Z_m without rattlers.
+  Rattlers are particles with fewer than K contacts (K = 2 unless asked), removed ITERATIVELY:
+  removing one lowers its neighbours' counts, which may make them rattlers too. Walls count
+  only where their contacts per particle are given (extra_contacts; Z = (2M + W)/N then).
 - Core region: more than 2 d (d = mean diameter) from every wall and the floor; the top of the
   core is 2 d below the highest particle top (the free surface is not a wall, but the bed
   thins out there). Packing fraction = solid volume inside / core volume, with exact
@@ -49,30 +50,79 @@ def contacts_per_particle(contacts: ContactSet, n_particles: int) -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class TypeCoordination:
+    """Partial coordination by particle type: `partial[a, b]` is the mean number of contacts a
+    particle of type types[a] has with particles of type types[b] (Σ_b partial[a, b] is the mean
+    particle-particle coordination of type a); `with_walls[a]` the mean wall contacts added."""
+
+    types: np.ndarray            # (T,) the type labels, ascending
+    n_particles: np.ndarray      # (T,)
+    partial: np.ndarray          # (T, T)
+    with_walls: np.ndarray       # (T,)
+
+    def to_json(self) -> dict:
+        return {"types": self.types.tolist(), "n_particles": self.n_particles.tolist(),
+                "partial": self.partial.tolist(), "mean": (self.partial.sum(axis=1) + self.with_walls).tolist(),
+                "wall_contacts": self.with_walls.tolist()}
+
+
+@dataclass(frozen=True)
 class Coordination:
-    mean: float                    # 2M/N over all particles
-    mean_without_rattlers: float   # 2M'/N' after iterative rattler removal
+    mean: float                    # Z = (2M + W)/N over all particles (W: wall contacts, when given)
+    mean_without_rattlers: float   # mechanical Z_m = (2M' + W')/N' after iterative rattler removal
     n_rattlers: int
-    per_particle: np.ndarray = field(repr=False)   # (N,)
+    per_particle: np.ndarray = field(repr=False)   # (N,) particle contacts plus wall contacts
+    rattler_threshold: int = RATTLER_MIN_CONTACTS
+    rattler: np.ndarray | None = field(default=None, repr=False)   # (N,) bool
+    by_type: TypeCoordination | None = None
+    wall_contacts_counted: bool = False
+
+    @property
+    def rattler_fraction(self) -> float:
+        n = len(self.per_particle)
+        return self.n_rattlers / n if n else float("nan")
 
 
-def coordination(contacts: ContactSet, n_particles: int) -> Coordination:
-    """Mean coordination with and without rattlers (iterative removal of < 2 contacts)."""
-    per_particle = contacts_per_particle(contacts, n_particles)
-    mean = 2.0 * contacts.n / n_particles if n_particles else 0.0
+def _by_type(contacts: ContactSet, types: np.ndarray, extra: np.ndarray) -> TypeCoordination:
+    labels, code = np.unique(np.asarray(types), return_inverse=True)
+    t = len(labels)
+    counts = np.bincount(code, minlength=t)
+    pair = np.zeros((t, t))
+    # each contact is one contact of i with j's type and one of j with i's type
+    np.add.at(pair, (code[contacts.index_i], code[contacts.index_j]), 1.0)
+    np.add.at(pair, (code[contacts.index_j], code[contacts.index_i]), 1.0)
+    walls = np.bincount(code, weights=extra, minlength=t)
+    return TypeCoordination(labels, counts, pair / counts[:, None], walls / counts)
+
+
+def coordination(contacts: ContactSet, n_particles: int, *, rattler_threshold: int = RATTLER_MIN_CONTACTS,
+                 extra_contacts: np.ndarray | None = None, types: np.ndarray | None = None) -> Coordination:
+    """Mean coordination Z and mechanical Z_m without rattlers: particles with fewer than
+    `rattler_threshold` contacts, removed iteratively (a removed rattler no longer holds its
+    neighbours). `extra_contacts` (N,) are contacts per particle that are not in `contacts`,
+    such as particle-wall contacts: they count toward Z and toward a particle's contacts in the
+    rattler test (a wall never becomes a rattler). `types` (N,) gives the partial coordination
+    by particle type."""
+    extra = np.zeros(n_particles) if extra_contacts is None else np.asarray(extra_contacts, dtype=float)
+    if extra.shape != (n_particles,):
+        raise ValueError(f"extra_contacts must have one count per particle ({n_particles}), not {extra.shape}")
+    per_particle = contacts_per_particle(contacts, n_particles) + extra.astype(np.int64)
+    mean = (2.0 * contacts.n + float(extra.sum())) / n_particles if n_particles else 0.0
     alive = np.ones(n_particles, dtype=bool)
     keep = np.ones(contacts.n, dtype=bool)
     while True:
         z = np.bincount(contacts.index_i[keep], minlength=n_particles) + \
-            np.bincount(contacts.index_j[keep], minlength=n_particles)
-        rattler = alive & (z < RATTLER_MIN_CONTACTS)
+            np.bincount(contacts.index_j[keep], minlength=n_particles) + extra
+        rattler = alive & (z < rattler_threshold)
         if not rattler.any():
             break
         alive &= ~rattler
         keep &= alive[contacts.index_i] & alive[contacts.index_j]
     n_alive = int(alive.sum())
-    mean_nr = 2.0 * int(keep.sum()) / n_alive if n_alive else 0.0
-    return Coordination(mean, mean_nr, n_particles - n_alive, per_particle)
+    mean_nr = (2.0 * int(keep.sum()) + float(extra[alive].sum())) / n_alive if n_alive else 0.0
+    by_type = _by_type(contacts, types, extra) if types is not None and n_particles else None
+    return Coordination(mean, mean_nr, n_particles - n_alive, per_particle, rattler_threshold, ~alive, by_type,
+                        extra_contacts is not None)
 
 
 # --------------------------------------------------------------------------- packing fraction

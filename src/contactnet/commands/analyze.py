@@ -15,6 +15,7 @@ import argparse
 import math
 
 from contactnet.analysis.contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
+from contactnet.analysis.stats import RATTLER_MIN_CONTACTS
 from contactnet.errors import ContactnetError
 from contactnet.commands import at_least
 from contactnet.physics import MODULUS_FORMULAS
@@ -120,6 +121,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="container for the core packing fraction, floor z = 0 and axis x = y = 0: "
                              "cuboid half side H or cylinder radius R in metres (default: from run.json, "
                              "else the particles' bounding box)")
+    parser.add_argument("--rattler-threshold", type=at_least(0), default=RATTLER_MIN_CONTACTS, metavar="K",
+                        help="a particle with fewer than K contacts is a rattler, removed iteratively for the "
+                             "mechanical coordination number Z_m (default %(default)s; recorded in summary.json)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG/PDF figures")
 
 
@@ -135,7 +139,8 @@ def _print_summary(result, out_dir) -> None:
         ("particles", s["n_particles"]),
         ("contacts", f"{s['n_contacts']} ({s['source']}, forces: {s['force_source']})"),
         ("coordination Z", f"{s['coordination_number']:.3f}"),
-        ("Z without rattlers", f"{s['coordination_number_without_rattlers']:.3f} ({s['n_rattlers']} rattlers)"),
+        ("Z without rattlers", f"{s['coordination_number_without_rattlers']:.3f} ({s['n_rattlers']} rattlers, "
+                               f"fewer than {s['rattler_threshold']} contacts)"),
         ("packing fraction (core)", "n/a" if s["packing_fraction_core"] is None else f"{s['packing_fraction_core']:.4f}"),
         ("fabric eigenvalues", " ".join(_number(v, ".4f") for v in s["fabric_eigenvalues"])),
         ("fabric anisotropy a", _number(s["fabric_anisotropy"], ".4f")),
@@ -166,6 +171,7 @@ def main(args: argparse.Namespace) -> int:
     if args.container is not None:
         kw["container"] = args.container
     kw["relative_tolerance"] = args.tolerance
+    kw["rattler_threshold"] = args.rattler_threshold
     if args.frames is not None:
         return _series(args, out_dir, keywords, {**kw, **modulus})
     result = analyze(args.paths, out_dir, frame=args.frame, contacts_from=args.contacts_from,
