@@ -35,7 +35,7 @@ import numpy as np
 
 def deviator(tensor: np.ndarray) -> np.ndarray:
     """The traceless part of a (3, 3) tensor."""
-    return tensor - np.trace(tensor) / 3.0 * np.eye(3)
+    return deviators(tensor)
 
 
 def magnitude(tensor: np.ndarray) -> float:
@@ -83,9 +83,56 @@ class NetworkAnisotropy:
 _ZERO = Anisotropy.of(np.zeros((3, 3)))
 
 
-def _quadratic(a: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """a_ij n_i n_j for each normal."""
-    return np.einsum("ci,ij,cj->c", normals, a, normals)
+def deviators(tensors: np.ndarray) -> np.ndarray:
+    """The traceless parts of a stack of (3, 3) tensors (..., 3, 3)."""
+    return tensors - np.trace(tensors, axis1=-2, axis2=-1)[..., None, None] / 3.0 * np.eye(3)
+
+
+def magnitudes(tensors: np.ndarray) -> np.ndarray:
+    """sqrt(2/3 a:a) of a stack of traceless tensors (..., 3, 3)."""
+    return np.sqrt(2.0 / 3.0 * np.sum(tensors * tensors, axis=(-2, -1)))
+
+
+def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a_ci b_cj of each contact, flattened: (M, 9)."""
+    return (a[:, :, None] * b[:, None, :]).reshape(len(a), 9)
+
+
+def _moments(weights: np.ndarray, outer: np.ndarray) -> np.ndarray:
+    """Σ_c w_c outer_c for each row of weights (B, M) and outer products (M, 9): (B, 3, 3)."""
+    return (weights @ outer).reshape(-1, 3, 3)
+
+
+def anisotropy_tensors(normals: np.ndarray, normal_force: np.ndarray | None, tangential_force: np.ndarray | None,
+                       weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """a^c, a^n, a^t (B, 3, 3) and f0 (B,) of M contacts (module docstring) for each row of
+    contact weights (B, M): one row per bootstrap resample, or a row of ones. A row whose
+    weights sum to nothing, or without positive force, gives zeros where it has no value."""
+    weights = np.atleast_2d(np.asarray(weights, dtype=float))
+    total = weights.sum(axis=1)
+    safe = np.where(total > 0.0, total, 1.0)[:, None, None]
+    zero = np.zeros((len(weights), 3, 3))
+    nn = _outer(normals, normals)
+    a_c = np.where((total > 0.0)[:, None, None], 7.5 * deviators(_moments(weights, nn) / safe), 0.0)
+    if normal_force is None or not np.all(np.isfinite(normal_force)):
+        return a_c, zero, zero.copy(), np.zeros(len(weights))
+    # 1 + a^c:nn is the contact density relative to isotropy; it stays positive for a^c of a
+    # real distribution but a second-order fit can dip below zero for extreme fabrics
+    quadratic = a_c.reshape(-1, 9) @ nn.T
+    density = weights / np.maximum(1.0 + quadratic, 1e-3)
+    fn = np.asarray(normal_force, dtype=float)
+    chi_n = _moments(density * fn, nn) / safe
+    f0 = np.trace(chi_n, axis1=1, axis2=2)
+    loaded = (f0 > 0.0) & (total > 0.0)
+    f0 = np.where(loaded, f0, 0.0)
+    scale = np.where(loaded, f0, 1.0)[:, None, None]
+    a_n = np.where(loaded[:, None, None], 7.5 * deviators(chi_n) / scale, 0.0)
+    a_t = zero
+    if tangential_force is not None:
+        ft = np.asarray(tangential_force, dtype=float).reshape(-1, 3)
+        chi_t = _moments(density, _outer(ft, normals)) / safe
+        a_t = np.where(loaded[:, None, None], 5.0 * deviators(0.5 * (chi_t + chi_t.transpose(0, 2, 1))) / scale, 0.0)
+    return a_c, a_n, a_t, f0
 
 
 def network_anisotropy(normals: np.ndarray, normal_force: np.ndarray | None = None,
@@ -96,25 +143,8 @@ def network_anisotropy(normals: np.ndarray, normal_force: np.ndarray | None = No
     m = normals.shape[0]
     if m == 0:
         return NetworkAnisotropy(0, 0.0, _ZERO, _ZERO, _ZERO)
-    fabric = normals.T @ normals / m
-    a_c = 7.5 * deviator(fabric)
-    if normal_force is None or not np.all(np.isfinite(normal_force)):
-        return NetworkAnisotropy(m, 0.0, Anisotropy.of(a_c), _ZERO, _ZERO)
-    # 1 + a^c:nn is the contact density relative to isotropy; it stays positive for a^c of a
-    # real distribution but a second-order fit can dip below zero for extreme fabrics
-    weight = 1.0 / np.maximum(1.0 + _quadratic(a_c, normals), 1e-3)
-    fn = np.asarray(normal_force, dtype=float)
-    chi_n = np.einsum("c,ci,cj->ij", fn * weight, normals, normals) / m
-    f0 = float(np.trace(chi_n))
-    if f0 <= 0.0:
-        return NetworkAnisotropy(m, 0.0, Anisotropy.of(a_c), _ZERO, _ZERO)
-    a_n = 7.5 * deviator(chi_n) / f0
-    a_t = np.zeros((3, 3))
-    if tangential_force is not None:
-        ft = np.asarray(tangential_force, dtype=float).reshape(-1, 3)
-        chi_t = np.einsum("c,ci,cj->ij", weight, ft, normals) / m
-        a_t = 5.0 * deviator(0.5 * (chi_t + chi_t.T)) / f0
-    return NetworkAnisotropy(m, f0, Anisotropy.of(a_c), Anisotropy.of(a_n), Anisotropy.of(a_t))
+    a_c, a_n, a_t, f0 = anisotropy_tensors(normals, normal_force, tangential_force, np.ones((1, m)))
+    return NetworkAnisotropy(m, float(f0[0]), Anisotropy.of(a_c[0]), Anisotropy.of(a_n[0]), Anisotropy.of(a_t[0]))
 
 
 def stress_force_fabric(anisotropy: NetworkAnisotropy, mean_branch_length: float, volume: float) -> np.ndarray:

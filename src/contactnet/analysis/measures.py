@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from contactnet.analysis.anisotropy import NetworkAnisotropy, network_anisotropy, stress_force_fabric
+from contactnet.analysis.measure_noise import NetworkNoise, network_noise
 from contactnet.analysis.networks import ForceNetworks, force_networks
 from contactnet.analysis.order import (NEIGHBOUR_CUTOFF_IN_DIAMETERS, BondOrder, PowerSpectrum, bond_order,
                                       neighbours_within, normal_power_spectrum)
@@ -69,12 +70,14 @@ class NetworkMeasures:
     notes: list[str] = field(default_factory=list)
     voronoi: VoronoiSummary | None = None
     voronoi_missing: str | None = None     # why there is no Voronoi packing (for the analysis's notes)
+    noise: NetworkNoise | None = None
 
     def to_json(self) -> dict:
         return {"wall_layer": self.wall_layer, "regions": {k: v.to_json() for k, v in self.regions.items()},
                 "stress_layers": [layer.to_json() for layer in self.stress_layers],
                 "bond_order": self.order.to_json(), "normal_power_spectrum": self.spectrum.to_json(),
                 "voronoi": self.voronoi.to_json() if self.voronoi is not None else None,
+                "noise": self.noise.to_json() if self.noise is not None else None,
                 "notes": list(self.notes)}
 
 
@@ -101,14 +104,17 @@ def network_measures(*, positions: np.ndarray, normals: np.ndarray,
                      branch: np.ndarray, midpoints: np.ndarray, force_on_j: np.ndarray | None,
                      normal_force: np.ndarray, container: Any, bed_top: float, diameter: float,
                      wall_layer_in_diameters: float = DEFAULT_WALL_LAYER_IN_DIAMETERS,
-                     radii: np.ndarray | None = None) -> NetworkMeasures:
+                     radii: np.ndarray | None = None, index_i: np.ndarray | None = None,
+                     index_j: np.ndarray | None = None, resamples: int = 0, seed: int = 1) -> NetworkMeasures:
     """All measures of one frame: particle centres (N, 3) and its M contacts' unit normals i -> j
     (M, 3), branch vectors (M, 3), midpoints (M, 3), the force on j from i (M, 3; None when only
     normal magnitudes are known, then f_n n is used and tangential measures are zero), normal
     force magnitudes (M,); the container geometry, the bed's top [m] and the mean diameter [m].
     Bond order uses the neighbours within NEIGHBOUR_CUTOFF_IN_DIAMETERS mean diameters. With the
     particles' radii (N,) the Voronoi packing is added; a Voronoi that cannot be had (library
-    missing, centres outside the container) is a note, the other measures stay."""
+    missing, centres outside the container) is a note, the other measures stay. With the
+    contacts' particle indices index_i, index_j (M,) and resamples >= 2, every measure gets a
+    standard error that respects the correlation of a particle's contacts (measure_noise)."""
     notes: list[str] = []
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     normal_force = np.nan_to_num(np.asarray(normal_force, dtype=float), nan=0.0)
@@ -138,5 +144,20 @@ def network_measures(*, positions: np.ndarray, normals: np.ndarray,
         except ContactnetError as exc:
             missing = f"no Voronoi packing fraction: {exc.what} ({exc.fix})"
             notes.append(missing)
+    noise = None
+    if index_i is not None and index_j is not None and resamples >= 2:
+        z = np.asarray(midpoints, dtype=float).reshape(-1, 3)[:, 2]
+        in_layer = np.searchsorted(edges, z, side="right") - 1
+        in_layer = np.where((in_layer >= 0) & (in_layer < len(layers)), in_layer, -1)
+        particle_regions = voronoi.region_of if voronoi is not None else None
+        noise = network_noise(
+            index_i=index_i, index_j=index_j, n_particles=len(positions), normals=normals,
+            normal_force=normal_force, tangential=tangential,
+            terms=np.einsum("ci,cj->cij", force_on_j, branch), contact_regions={k: r.inside for k, r in regions.items()},
+            layer=in_layer, n_layers=len(layers), q6=order.q6, kind=order.kind, particle_regions=particle_regions,
+            solid=None if voronoi is None else 4.0 / 3.0 * np.pi * np.asarray(radii, float) ** 3,
+            cell_volume=None if voronoi is None else voronoi.packing.cell_volume,
+            local_fraction=None if voronoi is None else voronoi.packing.local_fraction,
+            resamples=resamples, seed=seed)
     return NetworkMeasures(layer, per_region, regions["bulk"].inside, layers, order,
-                           normal_power_spectrum(normals), notes, voronoi, missing)
+                           normal_power_spectrum(normals), notes, voronoi, missing, noise)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from contactnet.analysis.anisotropy import deviator, magnitude
+from contactnet.analysis.anisotropy import deviator, deviators, magnitude, magnitudes
 
 
 @dataclass(frozen=True)
@@ -64,6 +64,29 @@ def exponential_tail(x: np.ndarray, start: float = 1.0) -> tuple[float, float, i
     return beta, beta / np.sqrt(n), n
 
 
+def strong_shares(normal_force: np.ndarray, stress_terms: np.ndarray,
+                  weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For each row of contact weights (B, M) (a bootstrap's resamples, or a row of ones): the
+    weighted mean normal force (B,), the strong contacts above it (B, M), and the strong
+    network's shares of the mean stress and of the deviator magnitude (B,); NaN where the total
+    has none. stress_terms: the contacts' f ⊗ l (M, 3, 3)."""
+    fn = np.asarray(normal_force, dtype=float)
+    w = np.atleast_2d(np.asarray(weights, dtype=float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = (w @ fn) / w.sum(axis=1)
+    strong = fn[None, :] > mean[:, None]
+    flat = stress_terms.reshape(len(fn), 9)
+    total = (w @ flat).reshape(-1, 3, 3)
+    part = ((w * strong) @ flat).reshape(-1, 3, 3)
+    p_total = np.trace(total, axis1=1, axis2=2)
+    dev_total = magnitudes(deviators(0.5 * (total + total.transpose(0, 2, 1))))
+    dev_part = magnitudes(deviators(0.5 * (part + part.transpose(0, 2, 1))))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pressure = np.where(p_total != 0.0, np.trace(part, axis1=1, axis2=2) / p_total, np.nan)
+        dev = np.where(dev_total > 0.0, dev_part / dev_total, np.nan)
+    return mean, strong, pressure, dev
+
+
 def force_networks(normals: np.ndarray, normal_force: np.ndarray, stress_terms: np.ndarray) -> ForceNetworks:
     """Split contacts at the mean normal force. `stress_terms` (M, 3, 3) are the contacts' f ⊗ l
     (their Love–Weber terms before the division by the volume, which cancels in the shares)."""
@@ -73,14 +96,8 @@ def force_networks(normals: np.ndarray, normal_force: np.ndarray, stress_terms: 
     if m == 0 or not np.all(np.isfinite(fn)):
         nan = float("nan")
         return ForceNetworks(nan, np.zeros(m, bool), nan, nan, nan, nan, nan, nan, nan, 0)
-    mean = float(fn.mean())
-    strong = fn > mean
-    total = stress_terms.sum(axis=0)
-    part = stress_terms[strong].sum(axis=0)
-    p_total = np.trace(total)
-    dev_total = magnitude(deviator(0.5 * (total + total.T)))
-    pressure_share = float(np.trace(part) / p_total) if p_total != 0.0 else float("nan")
-    deviator_share = float(magnitude(deviator(0.5 * (part + part.T))) / dev_total) if dev_total > 0.0 else float("nan")
+    means, strongs, pressures, deviators = strong_shares(fn, stress_terms, np.ones((1, m)))
+    mean, strong, pressure_share, deviator_share = float(means[0]), strongs[0], float(pressures[0]), float(deviators[0])
     beta, beta_err, n_tail = exponential_tail(fn / mean) if mean > 0.0 else (float("nan"), float("nan"), 0)
     return ForceNetworks(mean, strong, float(strong.mean()), pressure_share, deviator_share,
                          _fabric_anisotropy(normals[strong]), _fabric_anisotropy(normals[~strong]),

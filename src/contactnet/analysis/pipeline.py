@@ -267,7 +267,7 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     owners = (ContactOwners(contacts.index_i, contacts.index_j, atoms.n)
               if contacts.n and np.all(contacts.index_i >= 0) else None)
     noise = bootstrap_noise(grid_cells, bootstrap, seed, owners)
-    measures = frame_measures(atoms, pairs, contacts, container)
+    measures = frame_measures(atoms, pairs, contacts, container, bootstrap, seed)
     if measures is not None and measures.voronoi_missing:
         notes.append(measures.voronoi_missing)
         progress(f"note: {measures.voronoi_missing}")
@@ -285,9 +285,10 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
 
 
 def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: ContactSet,
-                   container: ContainerGeometry | None) -> NetworkMeasures | None:
+                   container: ContainerGeometry | None, resamples: int = 0, seed: int = 1) -> NetworkMeasures | None:
     """The network measures of one frame (analysis.measures), with the solver's force vectors
-    where the pair dump has them. None without particles or container."""
+    where the pair dump has them, and their standard errors from `resamples` particle
+    bootstrap resamples (none below 2). None without particles or container."""
     if atoms.n == 0 or container is None:
         return None
     positions = np.asarray(atoms.positions, dtype=float)
@@ -302,7 +303,8 @@ def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: Conta
                             midpoints=0.5 * (positions[i] + positions[j]), force_on_j=force_on_j,
                             normal_force=normal_force, container=container,
                             bed_top=float(np.max(positions[:, 2] + atoms.radii)),
-                            diameter=2.0 * float(np.mean(atoms.radii)), radii=np.asarray(atoms.radii, float))
+                            diameter=2.0 * float(np.mean(atoms.radii)), radii=np.asarray(atoms.radii, float),
+                            index_i=i, index_j=j, resamples=resamples, seed=seed)
 
 
 def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:

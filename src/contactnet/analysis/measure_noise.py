@@ -1,0 +1,219 @@
+"""Standard errors of the network measures that respect the correlation of contacts (issue 13,
+item 7): contacts of one particle share its place in the packing, so they are not independent
+draws, and a bootstrap over contacts understates the noise.
+
+Per-particle measures (mean q6, FCC and HCP fractions, Voronoi packing) are resampled by
+particle: N particles drawn with replacement, each drawn particle counting once per draw.
+
+A contact belongs to two particles, so contact measures are dyadic data (Fafchamps & Gubert
+2007, Aronow, Samii & Assenova 2015): the variance of a sum Σ_c y_c is Σ over the pairs of
+contacts that share a particle of y_c y_c', which is A - C with
+
+    A = Σ_p (Σ_{c ∋ p} y_c)²   (each particle's contacts summed, squared)
+    C = Σ_c y_c²
+
+(A counts a contact with itself twice, once through each of its particles). A bootstrap gives
+both: particle draws w_p (counts of N draws, variance 1) with contact weights
+u_c = w_i + w_j - 1 have Var(Σ u_c y_c) = A, contact draws have C. The standard error of a
+contact measure is sqrt(Var_particles - Var_contacts) over the same number of resamples
+(clipped at 0). Independent contacts give A = 2C, so the error equals the contact bootstrap's;
+a particle whose k contacts move together gives k times its variance. The band is the
+estimate ± 1.96 standard errors.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from contactnet.analysis.anisotropy import anisotropy_tensors, magnitudes
+from contactnet.analysis.networks import strong_shares
+
+Z_95 = 1.959964
+
+
+@dataclass(frozen=True)
+class Spread:
+    """A measure, its standard error, and (contact measures) the contact bootstrap's error."""
+
+    value: float
+    se: float
+    se_contacts: float | None = None
+
+    def to_json(self) -> dict:
+        def clean(v):
+            return float(v) if v is not None and np.isfinite(v) else None
+        band = [clean(self.value - Z_95 * self.se), clean(self.value + Z_95 * self.se)]
+        out = {"value": clean(self.value), "se": clean(self.se), "band_95": band}
+        if self.se_contacts is not None:
+            out["se_contact_bootstrap"] = clean(self.se_contacts)
+        return out
+
+
+def _variance(samples: np.ndarray) -> np.ndarray:
+    """Per column variance over the finite resamples (a resample can leave a region empty)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)     # a column with under two values is NaN
+        return np.nanvar(samples, axis=0, ddof=1)
+
+
+# weights of a batch of resamples are held at once: a few million numbers at most
+BATCH_NUMBERS = 2_000_000
+
+
+def _batches(resamples: int, size: int):
+    step = max(1, BATCH_NUMBERS // max(size, 1))
+    for start in range(0, resamples, step):
+        yield min(step, resamples - start)
+
+
+def _draws(rng: np.random.Generator, batch: int, n: int) -> np.ndarray:
+    """(batch, n) counts of n draws with replacement among n, one row per resample."""
+    picks = rng.integers(0, n, (batch, n)) + n * np.arange(batch)[:, None]
+    return np.bincount(picks.ravel(), minlength=batch * n).reshape(batch, n).astype(float)
+
+
+def dyadic_bootstrap(statistic: Callable[[np.ndarray], np.ndarray], index_i: np.ndarray, index_j: np.ndarray,
+                     n_particles: int, resamples: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Standard errors of `statistic(weights (B, M)) -> (B, K)` of M contacts between particles
+    index_i, index_j: by particle (dyadic, module docstring) and by contact."""
+    index_i = np.asarray(index_i, dtype=np.int64)
+    index_j = np.asarray(index_j, dtype=np.int64)
+    m = len(index_i)
+    rng = np.random.default_rng(seed)
+    by_particle, by_contact = [], []
+    for batch in _batches(resamples, max(m, n_particles)):
+        w = _draws(rng, batch, n_particles)
+        by_particle.append(statistic(w[:, index_i] + w[:, index_j] - 1.0))
+        by_contact.append(statistic(_draws(rng, batch, m)))
+    var_p, var_c = _variance(np.concatenate(by_particle)), _variance(np.concatenate(by_contact))
+    return np.sqrt(np.maximum(var_p - var_c, 0.0)), np.sqrt(var_c)
+
+
+def particle_bootstrap(statistic: Callable[[np.ndarray], np.ndarray], n_particles: int, resamples: int,
+                       seed: int) -> np.ndarray:
+    """Standard errors of `statistic(weights (B, N)) -> (B, K)` of per-particle values, resampling particles."""
+    rng = np.random.default_rng(seed)
+    samples = [statistic(_draws(rng, batch, n_particles)) for batch in _batches(resamples, n_particles)]
+    return np.sqrt(_variance(np.concatenate(samples)))
+
+
+def weighted_mean(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Σ w v / Σ w for each row of weights (B, N): (B,), NaN where the weights sum to nothing."""
+    return _ratio(weights @ values, weights.sum(axis=1))
+
+
+def _ratio(numerator: np.ndarray, denominator: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(denominator > 0, numerator / np.where(denominator > 0, denominator, 1.0), np.nan)
+
+
+CONTACT_MEASURES = ("a_c", "a_n", "a_t", "strong_pressure_share", "strong_deviator_share")
+
+
+def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
+                       layer: np.ndarray, n_layers: int) -> Callable[[np.ndarray], np.ndarray]:
+    """The contact measures of every region and Janssen's K of every layer, as one row per
+    row of contact weights (B, M)."""
+    subsets = {name: np.flatnonzero(inside) for name, inside in regions.items()}
+    diagonal = np.einsum("cii->ci", terms)
+    # (M, L) indicator of each contact's layer, so that a batch's layer sums are one product
+    in_layer = np.zeros((len(layer), n_layers))
+    placed = layer >= 0
+    in_layer[np.flatnonzero(placed), layer[placed]] = 1.0
+
+    def statistic(u: np.ndarray) -> np.ndarray:
+        out = []
+        for sub in subsets.values():
+            if len(sub) == 0:
+                out.append(np.full((len(u), len(CONTACT_MEASURES)), np.nan))
+                continue
+            uu = u[:, sub]
+            a_c, a_n, a_t, _ = anisotropy_tensors(normals[sub], normal_force[sub], tangential[sub], uu)
+            _, _, pressure, deviator_share = strong_shares(normal_force[sub], terms[sub], uu)
+            columns = np.column_stack([magnitudes(a_c), magnitudes(a_n), magnitudes(a_t), pressure, deviator_share])
+            columns[uu.sum(axis=1) <= 0] = np.nan
+            out.append(columns)
+        sums = [(u * diagonal[:, k]) @ in_layer for k in range(3)]
+        out.append(_ratio(sums[0] + sums[1], 2.0 * sums[2]) if n_layers else np.zeros((len(u), 0)))
+        return np.concatenate(out, axis=1)
+    return statistic
+
+
+@dataclass(frozen=True)
+class NetworkNoise:
+    """Standard errors of the network measures (module docstring): per region the contact
+    measures, Janssen's K per stress layer, the bond order's mean q6 and FCC/HCP fractions, and
+    per region the Voronoi packing fraction and mean local fraction."""
+
+    resamples: int
+    seed: int
+    regions: dict[str, dict[str, Spread]]
+    janssen_layers: list[Spread]
+    bond_order: dict[str, Spread]
+    voronoi: dict[str, dict[str, Spread]] | None
+
+    def to_json(self) -> dict:
+        def block(d: dict[str, Spread]) -> dict:
+            return {k: v.to_json() for k, v in d.items()}
+        return {"method": "contact measures: particle (dyadic) bootstrap, sqrt(Var_particles - Var_contacts); "
+                          "per-particle measures: bootstrap over particles; band = value ± 1.96 se",
+                "resamples": self.resamples, "seed": self.seed,
+                "regions": {k: block(v) for k, v in self.regions.items()},
+                "janssen_ratio_layers": [s.to_json() for s in self.janssen_layers],
+                "bond_order": block(self.bond_order),
+                "voronoi": None if self.voronoi is None else {k: block(v) for k, v in self.voronoi.items()}}
+
+
+def network_noise(*, index_i: np.ndarray, index_j: np.ndarray, n_particles: int, normals: np.ndarray,
+                  normal_force: np.ndarray, tangential: np.ndarray, terms: np.ndarray,
+                  contact_regions: dict[str, np.ndarray], layer: np.ndarray, n_layers: int,
+                  q6: np.ndarray, kind: np.ndarray, particle_regions: dict[str, np.ndarray] | None,
+                  solid: np.ndarray | None, cell_volume: np.ndarray | None,
+                  local_fraction: np.ndarray | None, resamples: int, seed: int) -> NetworkNoise:
+    """Standard errors of every network measure of one frame: contacts (M,) between index_i and
+    index_j with unit normals, normal forces, tangential forces (M, 3) and Love–Weber terms
+    f ⊗ l (M, 3, 3); their regions (name -> (M,) bool) and stress layer (M,) (-1: none) of
+    n_layers; per particle (N,) q6 and order kind, and the Voronoi solid and cell volumes and
+    local fractions with the particles' regions (None without a Voronoi)."""
+    statistic = _contact_statistic(contact_regions, normals, normal_force, tangential, terms, layer, n_layers)
+    m = len(index_i)
+    ones = np.ones(m)
+    value = statistic(ones[None, :])[0]
+    if m and resamples >= 2:
+        se, se_c = dyadic_bootstrap(statistic, index_i, index_j, n_particles, resamples, seed)
+    else:
+        se = se_c = np.full(len(value), np.nan)
+    spreads = [Spread(float(v), float(s), float(c)) for v, s, c in zip(value, se, se_c)]
+    k = len(CONTACT_MEASURES)
+    regions = {name: dict(zip(CONTACT_MEASURES, spreads[r * k:(r + 1) * k])) for r, name in enumerate(contact_regions)}
+    layers = spreads[len(contact_regions) * k:]
+
+    has = np.isfinite(q6)
+    q6_clean = np.nan_to_num(q6)
+    fcc, hcp = (kind == "fcc").astype(float), (kind == "hcp").astype(float)
+    particle_regions = particle_regions or {}
+    with_voronoi = solid is not None and cell_volume is not None and local_fraction is not None
+    masks = [mask.astype(float) for mask in particle_regions.values()] if with_voronoi else []
+
+    def particle_statistic(w: np.ndarray) -> np.ndarray:
+        wh = w * has
+        out = [weighted_mean(q6_clean, wh), weighted_mean(fcc, wh), weighted_mean(hcp, wh)]
+        for mask in masks:
+            wm = w * mask
+            out.extend([_ratio(wm @ solid, wm @ cell_volume), weighted_mean(local_fraction, wm)])
+        return np.column_stack(out)
+
+    p_value = particle_statistic(np.ones((1, n_particles)))[0]
+    p_se = (particle_bootstrap(particle_statistic, n_particles, resamples, seed + 1)
+            if n_particles and resamples >= 2 else np.full(len(p_value), np.nan))
+    p_spreads = [Spread(float(v), float(s)) for v, s in zip(p_value, p_se)]
+    bond = dict(zip(("mean_q6", "fcc_fraction", "hcp_fraction"), p_spreads[:3]))
+    voronoi = None
+    if with_voronoi:
+        voronoi = {name: {"packing_fraction": p_spreads[3 + 2 * r], "mean_local_fraction": p_spreads[4 + 2 * r]}
+                   for r, name in enumerate(particle_regions)}
+    return NetworkNoise(resamples, seed, regions, layers, bond, voronoi)
