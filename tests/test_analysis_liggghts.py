@@ -92,3 +92,23 @@ def test_run_folder_analysis_is_a_plausible_poured_bed(run_dir):
     print(f"{run_dir.parent.name}: phi_core={s['packing_fraction_core']:.4f} Z={s['coordination_number']:.3f} "
           f"Z_nr={s['coordination_number_without_rattlers']:.3f} eq={s['equator_fraction']:.4f} "
           f"a={s['fabric_anisotropy']:.4f} contacts={s['n_contacts']}")
+
+
+def test_stress_force_fabric_meets_the_direct_stress_to_what_it_neglects(run_dir):
+    """The first-order stress–force–fabric relation against the Love–Weber sum on a settled
+    LIGGGHTS bed (issue 13, item 2). It neglects (anisotropy module docstring) the second-order
+    products of the anisotropies, the antisymmetric part of the summed σ, the branch lengths'
+    spread about l̄, and the distributions' harmonics of degree 4 and more. The first three are
+    computed; the last is not, and is allowed as much again as the other three together: the
+    difference must stay below twice their sum. The second-order term is of order a² (about
+    1 % of p for a_c, a_n ≈ 0.16); the smoke beds show 0.8-1.2 % differences (second-order terms 0.5-0.7 %)."""
+    result = analyze_run(run_dir, bootstrap=2, figures=False, progress=_quiet)
+    whole = result.summary["network_measures"]["regions"]["whole"]
+    check = whole["stress_force_fabric_check"]
+    neglected = check["second_order_term"] + check["antisymmetric_part"] + check["branch_length_departure"]
+    assert 0 < whole["stress_force_fabric_difference"] < 2 * neglected
+    # the stress is compressive and the anisotropies are those of a poured bed (not a lattice)
+    assert np.trace(np.array(whole["stress"])) > 0
+    assert 0.02 < whole["anisotropy"]["a_c"]["magnitude"] < 0.5
+    print(f"{run_dir.parent.name}: SFF difference {whole['stress_force_fabric_difference']:.4f} p, "
+          + ", ".join(f"{k} {v:.4f}" for k, v in check.items()))

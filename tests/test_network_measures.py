@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy import stats as scipy_stats
 
-from contactnet.analysis.anisotropy import network_anisotropy, stress_force_fabric
+from contactnet.analysis.anisotropy import network_anisotropy, sff_second_order, stress_force_fabric
 from contactnet.analysis.networks import exponential_tail, force_networks
 from contactnet.analysis.order import bond_order, neighbours_within, normal_power_spectrum, wigner_3j
 from contactnet.analysis.stress import janssen_ratio, layer_profile, love_weber
@@ -169,6 +169,8 @@ def test_known_anisotropies_are_recovered_and_stress_force_fabric_holds():
               + 2 * (a_t @ a_c) / 15 - (2 * np.sum(a_c * a_t) * identity + 4 * (a_c @ a_t + a_t @ a_c)) / 105)
     scale = np.trace(sigma) / 3
     assert np.max(np.abs(predicted + m * d * f0 / volume * second - sigma)) < 0.01 * scale
+    # the library's second-order term (computed from the estimated tensors) meets the same bound
+    assert np.max(np.abs(predicted + sff_second_order(result, d, volume) - sigma)) < 0.01 * scale
     # without it the first-order prediction is off by the size of the second-order term (4.5 % on zz)
     assert np.max(np.abs(predicted - sigma)) > 0.03 * scale
     # and the sign and size of the deviator match: both are compression along z

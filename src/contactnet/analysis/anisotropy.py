@@ -21,6 +21,16 @@ order in the anisotropies (stress_force_fabric):
 
     σ_ij = N_c l̄ f0 / (3 V) [δ_ij + 2/5 (a^c_ij + a^n_ij) + 3/5 a^t_ij]
 
+The exact integral of the second-order distributions has one more term, of second order in the
+anisotropies (A = a^c, B = a^n, C = a^t; with the sixth moment (1/4π)∮ n_i n_j n_k n_l n_p n_q
+dΩ = (the 15 pairings of δ)/105), which the first-order relation neglects (sff_second_order):
+
+    N_c l̄ f0 / V { [2 (A:B) δ + 4 (AB + BA)]/105 + 2 CA/15 - [2 (A:C) δ + 4 (AC + CA)]/105 }
+
+Beyond it, the relation neglects harmonics of degree 4 and more in the distributions, the
+spread of branch lengths about l̄ (correlated with direction or force) and the antisymmetric
+part of the directly summed σ (it predicts a symmetric tensor).
+
 The scalar magnitude of each tensor is sqrt(2/3 a:a): for an axisymmetric
 a = a·diag(-1/2, -1/2, 1) it is a, the convention of the papers above. Each contact enters
 once; n and -n give the same tensors.
@@ -145,6 +155,16 @@ def network_anisotropy(normals: np.ndarray, normal_force: np.ndarray | None = No
         return NetworkAnisotropy(0, 0.0, _ZERO, _ZERO, _ZERO)
     a_c, a_n, a_t, f0 = anisotropy_tensors(normals, normal_force, tangential_force, np.ones((1, m)))
     return NetworkAnisotropy(m, float(f0[0]), Anisotropy.of(a_c[0]), Anisotropy.of(a_n[0]), Anisotropy.of(a_t[0]))
+
+
+def sff_second_order(anisotropy: NetworkAnisotropy, mean_branch_length: float, volume: float) -> np.ndarray:
+    """The second-order term (3, 3) [Pa] that stress_force_fabric neglects (module docstring)."""
+    a = anisotropy
+    c, n, t = a.contact.tensor, a.normal_force.tensor, a.tangential_force.tensor
+    eye = np.eye(3)
+    term = ((2.0 * np.sum(c * n) * eye + 4.0 * (c @ n + n @ c)) / 105.0 + 2.0 * (t @ c) / 15.0
+            - (2.0 * np.sum(c * t) * eye + 4.0 * (c @ t + t @ c)) / 105.0)
+    return a.n_contacts * mean_branch_length * a.f0 / volume * term
 
 
 def stress_force_fabric(anisotropy: NetworkAnisotropy, mean_branch_length: float, volume: float) -> np.ndarray:

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from contactnet.analysis.anisotropy import NetworkAnisotropy, network_anisotropy, stress_force_fabric
+from contactnet.analysis.anisotropy import NetworkAnisotropy, network_anisotropy, sff_second_order, stress_force_fabric
 from contactnet.analysis.measure_noise import NetworkNoise, network_noise
 from contactnet.analysis.networks import ForceNetworks, force_networks
 from contactnet.analysis.order import (NEIGHBOUR_CUTOFF_IN_DIAMETERS, BondOrder, PowerSpectrum, bond_order,
@@ -46,6 +46,7 @@ class RegionMeasures:
     stress_predicted: np.ndarray     # from the anisotropies (stress–force–fabric) [Pa]
     sff_difference: float            # max |predicted - direct| / mean direct stress; NaN when unstressed
     networks: ForceNetworks
+    sff_check: dict[str, float] = field(default_factory=dict)   # the terms the relation neglects (sff_terms)
 
     def to_json(self) -> dict:
         def clean(v: float) -> float | None:
@@ -54,7 +55,9 @@ class RegionMeasures:
                 "anisotropy": self.anisotropy.to_json(), "stress": _matrix(self.stress),
                 "stress_principal": np.nan_to_num(self.stress_principal).tolist(),
                 "janssen_ratio": clean(self.janssen_ratio), "stress_predicted": _matrix(self.stress_predicted),
-                "stress_force_fabric_difference": clean(self.sff_difference), "networks": self.networks.to_json()}
+                "stress_force_fabric_difference": clean(self.sff_difference),
+                "stress_force_fabric_check": {k: clean(v) for k, v in self.sff_check.items()},
+                "networks": self.networks.to_json()}
 
 
 @dataclass(frozen=True)
@@ -86,10 +89,13 @@ def _region_measures(region: Region, normals, normal_force, tangential, force_on
     n = normals[inside]
     anisotropy = network_anisotropy(n, normal_force[inside], tangential[inside])
     volume = region.volume
+    second = np.zeros((3, 3))
+    lengths = np.linalg.norm(branch[inside], axis=1)
     if volume > 0.0 and inside.any():
         sigma = love_weber(force_on_j[inside], branch[inside], volume)
-        mean_length = float(np.linalg.norm(branch[inside], axis=1).mean())
+        mean_length = float(lengths.mean())
         predicted = stress_force_fabric(anisotropy, mean_length, volume)
+        second = sff_second_order(anisotropy, mean_length, volume)
     else:
         sigma = predicted = np.zeros((3, 3))
     scale = float(np.trace(sigma) / 3.0)
@@ -97,7 +103,23 @@ def _region_measures(region: Region, normals, normal_force, tangential, force_on
     terms = np.einsum("ci,cj->cij", force_on_j[inside], branch[inside])
     return RegionMeasures(region.name, volume, int(inside.sum()), anisotropy, sigma,
                           principal(sigma)[0], janssen_ratio(sigma), predicted, difference,
-                          force_networks(n, normal_force[inside], terms))
+                          force_networks(n, normal_force[inside], terms),
+                          sff_terms(sigma, predicted, second, lengths))
+
+
+def sff_terms(sigma: np.ndarray, predicted: np.ndarray, second: np.ndarray, lengths: np.ndarray) -> dict[str, float]:
+    """The stress–force–fabric check against what the relation neglects, each as the largest
+    component over the mean stress p = tr σ / 3 (anisotropy module docstring): the second-order
+    term, the residual once it is added, σ's antisymmetric part and the branch lengths' largest
+    relative departure from their mean (the relation takes every branch as l̄)."""
+    p = float(np.trace(sigma) / 3.0)
+    if not p > 0.0:
+        return {}
+    mean_length = float(lengths.mean())
+    return {"second_order_term": float(np.max(np.abs(second))) / p,
+            "difference_with_second_order": float(np.max(np.abs(predicted + second - sigma))) / p,
+            "antisymmetric_part": float(np.max(np.abs(0.5 * (sigma - sigma.T)))) / p,
+            "branch_length_departure": float(np.max(np.abs(lengths - mean_length))) / mean_length}
 
 
 def network_measures(*, positions: np.ndarray, normals: np.ndarray,
