@@ -128,3 +128,45 @@ def test_without_pyvoro2_the_error_says_what_to_install(monkeypatch):
     with pytest.raises(VoronoiUnavailable) as info:
         voronoi_cells(np.array([[0.0, 0.0, D]]), np.array([D / 2]), box, 2 * D)
     assert "pyvoro2" in info.value.what and "pip install" in info.value.fix
+
+
+def _filled_box_frame():
+    from contactnet.io.frames import AtomFrame
+
+    cells_per_side = 5
+    points = simple_cubic(cells_per_side, D) + D / 2
+    points[:, :2] -= cells_per_side * D / 2
+    # touching spheres: the bed's top (the lid) is the top of the last layer of cells, each cell d³
+    atoms = AtomFrame(3, np.arange(1, len(points) + 1), points, np.full(len(points), D / 2))
+    return atoms, ContainerGeometry.from_geometry("cuboid", cells_per_side * D / 2)
+
+
+def test_an_analysis_carries_the_voronoi_fraction_to_summary_and_paraview(tmp_path):
+    import json
+
+    import meshio
+
+    from contactnet.analysis.pipeline import analyze_frames
+
+    atoms, box = _filled_box_frame()
+    analyze_frames(atoms, None, tmp_path, container=box, bootstrap=2, figures=False, progress=lambda _m: None)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    voronoi = summary["network_measures"]["voronoi"]
+    assert voronoi["regions"]["whole"]["packing_fraction"] == pytest.approx(math.pi / 6, rel=EXACT)
+    assert voronoi["cell_volume_sum"] == pytest.approx(voronoi["container_volume"], rel=EXACT)
+    particles = meshio.read(tmp_path / "particles.vtu")
+    np.testing.assert_allclose(particles.point_data["voronoi_fraction"], math.pi / 6, rtol=EXACT)
+    np.testing.assert_allclose(particles.point_data["voronoi_volume"], D ** 3, rtol=EXACT)
+
+
+def test_without_pyvoro2_an_analysis_notes_it_and_keeps_the_other_measures(monkeypatch):
+    from contactnet.analysis.pipeline import analyze_frames
+
+    monkeypatch.setitem(sys.modules, "pyvoro2", None)
+    atoms, box = _filled_box_frame()
+    messages = []
+    result = analyze_frames(atoms, None, None, container=box, bootstrap=2, figures=False, progress=messages.append)
+    assert result.measures.voronoi is None and result.summary["network_measures"]["voronoi"] is None
+    assert any("pyvoro2" in note and "pip install" in note for note in result.notes)
+    assert any("pyvoro2" in m for m in messages)
+    assert result.summary["network_measures"]["bond_order"]["mean_q6"] is not None
