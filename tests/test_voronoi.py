@@ -170,3 +170,22 @@ def test_without_pyvoro2_an_analysis_notes_it_and_keeps_the_other_measures(monke
     assert any("pyvoro2" in note and "pip install" in note for note in result.notes)
     assert any("pyvoro2" in m for m in messages)
     assert result.summary["network_measures"]["bond_order"]["mean_q6"] is not None
+
+
+def test_a_time_series_has_the_voronoi_fraction_and_mechanical_coordination_per_frame(tmp_path):
+    from dataclasses import replace
+
+    from contactnet.analysis.timeseries import analyze_series
+    from contactnet.io import write_atom_dump
+
+    atoms, box = _filled_box_frame()
+    dump = tmp_path / "atoms.dump"
+    for k, step in enumerate((10, 20)):
+        write_atom_dump(dump, replace(atoms, timestep=step), columns=("id", "x", "y", "z", "radius"), append=k > 0)
+    series = analyze_series([dump], tmp_path / "series", container=box, figures=False, show_progress=False)
+    table = series.table
+    assert table["timestep"].tolist() == [10, 20]
+    np.testing.assert_allclose(table["voronoi_packing_fraction"], math.pi / 6, rtol=EXACT)
+    # a 5³ simple cubic lattice: every site has at least 3 contacts, no rattler at the default 2
+    assert table["rattler_fraction"].tolist() == [0.0, 0.0]
+    np.testing.assert_allclose(table["mechanical_coordination_number"], 2 * 3 * 25 * 4 / 125, rtol=1e-12)

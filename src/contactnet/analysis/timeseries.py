@@ -52,7 +52,8 @@ SERIES_BOOTSTRAP = 0
 # A narrow band at the equator, where the paper sees the ring of wall-ordered contacts.
 EQUATOR_EXCESS_BAND_DEG = (88.0, 92.0)
 COLUMNS = ("timestep", "time", "n_particles", "n_contacts", "coordination_number", "packing_fraction_core",
-           "equator_excess", "a_c", "mean_q6", "fcc_fraction", "hcp_fraction", "mean_normal_force")
+           "equator_excess", "a_c", "mean_q6", "fcc_fraction", "hcp_fraction", "mean_normal_force",
+           "mechanical_coordination_number", "rattler_fraction", "voronoi_packing_fraction")
 # (column, axis label) of the figure's panels, top to bottom
 PLOTTED = (("coordination_number", "Z"), ("packing_fraction_core", "packing fraction (core)"),
            ("equator_excess", "equator excess 88–92°"), ("a_c", "fabric anisotropy a_c"),
@@ -129,6 +130,10 @@ def frame_row(result: AnalysisResult, time_step: float | None) -> dict[str, Any]
         "fcc_fraction": order["fractions"]["fcc"] if order else nan,
         "hcp_fraction": order["fractions"]["hcp"] if order else nan,
         "mean_normal_force": float(np.nanmean(forces)) if forces is not None else nan,
+        "mechanical_coordination_number": result.coordination.mean_without_rattlers,
+        "rattler_fraction": result.coordination.rattler_fraction,
+        "voronoi_packing_fraction": (measures.voronoi.regions["whole"]["packing_fraction"]
+                                     if measures is not None and measures.voronoi is not None else nan),
     }
 
 
