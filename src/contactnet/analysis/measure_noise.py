@@ -19,6 +19,14 @@ contact measure is sqrt(Var_particles - Var_contacts) over the same number of re
 (clipped at 0). Independent contacts give A = 2C, so the error equals the contact bootstrap's;
 a particle whose k contacts move together gives k times its variance. The band is the
 estimate ± 1.96 standard errors.
+
+The correlation can be negative too: a particle's contacts exclude each other sterically and
+point apart, so the fabric of a particle varies less than that of k independent contacts. On
+the settled 300-sphere LIGGGHTS bed (cases/smoke/cylinder_in_volume) the fabric components'
+dyadic variance is 0.24-0.58 of the contact bootstrap's, the normal-force anisotropy's about 1
+(2000 resamples). As a difference of two variances each known to sqrt(2/B), the dyadic one is
+uncertain by about ±0.15 of the contact variance at the default B = 200, so a small one can
+come out as 0 (clipped): a figure for a paper wants `--bootstrap 2000`.
 """
 
 from __future__ import annotations
