@@ -2,7 +2,7 @@
 analysis.voronoi uses) against scipy.spatial.Voronoi (Qhull) with the walls made by mirror
 images and each cell's volume from a convex hull, the do-it-yourself alternative.
 
-Run: .venv/bin/python benchmarks/bench_voronoi.py [N1 N2 ...]   (default 3000 100000)
+Run: .venv/bin/python benchmarks/bench_voronoi.py [--repeats R] [N1 N2 ...]   (default 3 repeats, 3000 100000)
 Frames are jittered simple-cubic lattices of spheres in a cuboid, and the same lattice cut to a
 cylinder (pyvoro2 + the polygonal wall clipping). Each method runs `repeats` times, interleaved;
 the script prints min and median, and checks that both methods give the same volumes.
@@ -92,4 +92,8 @@ def main(sizes: list[int], repeats: int = 3) -> None:
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [3000, 100000])
+    args = sys.argv[1:]
+    repeats = 3
+    if args[:1] == ["--repeats"]:
+        repeats, args = int(args[1]), args[2:]
+    main([int(a) for a in args] or [3000, 100000], repeats)
