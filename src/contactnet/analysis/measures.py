@@ -177,7 +177,7 @@ def network_measures(*, positions: np.ndarray, normals: np.ndarray,
             normal_force=normal_force, tangential=tangential,
             terms=np.einsum("ci,cj->cij", force_on_j, branch), contact_regions={k: r.inside for k, r in regions.items()},
             layer=in_layer, n_layers=len(layers), q6=order.q6, kind=order.kind, particle_regions=particle_regions,
-            solid=None if voronoi is None else 4.0 / 3.0 * np.pi * np.asarray(radii, float) ** 3,
+            solid=None if voronoi is None else voronoi.packing.solid_volume,
             cell_volume=None if voronoi is None else voronoi.packing.cell_volume,
             local_fraction=None if voronoi is None else voronoi.packing.local_fraction,
             resamples=resamples, seed=seed)

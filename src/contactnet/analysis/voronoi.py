@@ -119,7 +119,8 @@ class VoronoiPacking:
     volume the cells tile, and (cylinder) the polygon that stands for its wall."""
 
     cell_volume: np.ndarray        # (N,)
-    local_fraction: np.ndarray     # (N,) (4/3)π r³ / V_cell
+    solid_volume: np.ndarray       # (N,) (4/3)π r³
+    local_fraction: np.ndarray     # (N,) solid / cell volume
     container_volume: float        # base area (exact for the polygon: it has the circle's) × height
     lid_z: float
     wall: PolygonWall | None
@@ -147,7 +148,7 @@ def voronoi_cells(positions: np.ndarray, radii: np.ndarray, container: Any, lid_
             f"container {container.shape}, half widths {container.half_widths}, floor z {container.floor_z}",
             "give the container the particles were poured into (--container, or the run's record)")
     if n == 0:
-        return VoronoiPacking(np.zeros(0), np.zeros(0), area * max(height, 0.0), lid_z, wall, 0)
+        return VoronoiPacking(np.zeros(0), np.zeros(0), np.zeros(0), area * max(height, 0.0), lid_z, wall, 0)
     pyvoro2 = _pyvoro2()
     scale = 2.0 * float(np.mean(radii))
     origin = np.array([centre[0] - hx, centre[1] - hy, container.floor_z])
@@ -168,8 +169,8 @@ def voronoi_cells(positions: np.ndarray, radii: np.ndarray, container: Any, lid_
         clipped += v != cell["volume"]
         volume[cell["id"]] = v
     volume *= scale ** 3
-    fraction = 4.0 / 3.0 * math.pi * radii ** 3 / volume
-    return VoronoiPacking(volume, fraction, area * height, lid_z, wall, int(clipped))
+    solid = 4.0 / 3.0 * math.pi * radii ** 3
+    return VoronoiPacking(volume, solid, solid / volume, area * height, lid_z, wall, int(clipped))
 
 
 @dataclass(frozen=True)
@@ -223,7 +224,7 @@ def voronoi_summary(positions: np.ndarray, radii: np.ndarray, container: Any, be
     positions = np.asarray(positions, dtype=float).reshape(-1, 3)
     radii = np.asarray(radii, dtype=float).reshape(-1)
     packing = voronoi_cells(positions, radii, container, bed_top)
-    solid = 4.0 / 3.0 * math.pi * radii ** 3
+    solid = packing.solid_volume
     regions = bed_regions(positions, container, bed_top, wall_layer)
     stats: dict[str, dict[str, float | int | None]] = {}
     histogram: dict[str, np.ndarray] = {}
