@@ -33,7 +33,8 @@ from contactnet.errors import ContactnetError
 # one facet per degree: the paper's cylinder (R = 10.3 d) departs from it by 4e-4 d at most
 WALL_FACETS = 360
 PROFILE_SLAB_IN_DIAMETERS = 1.0
-HISTOGRAM_EDGES = np.linspace(0.3, 1.0, 36)    # a packing's local fractions lie in 0.4-0.8
+# bins of 0.02 over 0-1: the bulk of a packing lies in 0.5-0.75, its surface reaches far below
+HISTOGRAM_EDGES = np.linspace(0.0, 1.0, 51)
 
 
 class VoronoiUnavailable(ContactnetError):
@@ -234,7 +235,8 @@ def voronoi_summary(positions: np.ndarray, radii: np.ndarray, container: Any, be
                        "packing_fraction": region_fraction(solid[region.inside], packing.cell_volume[region.inside]),
                        "mean_local_fraction": float(f.mean()) if f.size else None,
                        "std_local_fraction": float(f.std(ddof=1)) if f.size > 1 else None}
-        histogram[name] = np.histogram(f, bins=HISTOGRAM_EDGES)[0]
+        # a sphere overlapping its neighbours can exceed its cell by a hair: counted in the last bin
+        histogram[name] = np.histogram(np.clip(f, 0.0, 1.0), bins=HISTOGRAM_EDGES)[0]
     d = 2.0 * float(np.mean(radii)) if len(radii) else 1.0
     step = PROFILE_SLAB_IN_DIAMETERS * d
     n_slabs = max(1, math.ceil((bed_top - container.floor_z) / step - 1e-9))
