@@ -32,7 +32,8 @@ from contactnet.analysis.projection import ContactMap, angles, binning, cells, p
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
 from contactnet.analysis.stats import (ContainerGeometry, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
-                    ContactOwners, bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
+                    ContactOwners, RATTLER_MIN_CONTACTS, bootstrap_noise, coordination, equator_fraction, fabric,
+                    packing_profile,
                     theta_profile)
 
 Progress = Callable[[str], None]
@@ -159,7 +160,14 @@ def _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, not
         "coordination_number": coord.mean,
         "coordination_number_without_rattlers": coord.mean_without_rattlers,
         "n_rattlers": coord.n_rattlers,
-        "rattler_definition": "fewer than 2 particle-particle contacts, removed iteratively",
+        "rattler_threshold": coord.rattler_threshold,
+        "rattler_fraction": coord.rattler_fraction,
+        "mechanical_coordination_number": coord.mean_without_rattlers,
+        "rattler_definition": (f"fewer than {coord.rattler_threshold} "
+                               + ("contacts (particle and wall)" if coord.wall_contacts_counted
+                                  else "particle-particle contacts") + ", removed iteratively"),
+        "wall_contacts_counted": coord.wall_contacts_counted,
+        "coordination_by_type": coord.by_type.to_json() if coord.by_type is not None else None,
         "packing_fraction_core": packing.core_fraction if packing is not None else None,
         "packing_profile": packing_block,
         "fabric_tensor": fab.tensor,
@@ -200,9 +208,14 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
                    bootstrap: int = 200, seed: int = 1, figures: bool = True,
                    inputs: dict[str, list[str]] | None = None, notes: list[str] | None = None,
                    progress: Progress = _stderr, provenance: Provenance | None = None,
-                   type_names: dict[int, str] | None = None) -> AnalysisResult:
+                   type_names: dict[int, str] | None = None,
+                   rattler_threshold: int = RATTLER_MIN_CONTACTS,
+                   wall_contacts: np.ndarray | None = None) -> AnalysisResult:
     """Contacts, maps, statistics, and (when out_dir is given) files and figures of one frame.
     type_names: the case's particle type of each dump type, for the mixture analysis.
+
+    rattler_threshold: a particle with fewer contacts is a rattler (stats.coordination);
+    wall_contacts: (N,) particle-wall contacts per atom of the frame, counted in Z when given.
 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
@@ -237,7 +250,11 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     # no force at all (geometric contacts without a law): the force map stays all zero
     forces = contacts.normal_force if contacts.force_source != "none" else None
     cmap = project(contacts.normal, forces, grid_cells=grid_cells)
-    coord = coordination(contacts, atoms.n)
+    types = atoms.columns.get("type")
+    coord = coordination(contacts, atoms.n, rattler_threshold=rattler_threshold, extra_contacts=wall_contacts,
+                         types=types)
+    if types is None:
+        notes.append("no type column in the atom dump: no partial coordination by type")
     if contacts.n == 0:
         notes.append(f"no particle-particle contacts among the {atoms.n} particles: the maps are all zero and "
                      "the fabric, its anisotropy and the equator fraction are undefined (null in summary.json)")
@@ -257,7 +274,10 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     owners = (ContactOwners(contacts.index_i, contacts.index_j, atoms.n)
               if contacts.n and np.all(contacts.index_i >= 0) else None)
     noise = bootstrap_noise(grid_cells, bootstrap, seed, owners)
-    measures = frame_measures(atoms, pairs, contacts, container)
+    measures = frame_measures(atoms, pairs, contacts, container, bootstrap, seed)
+    if measures is not None and measures.voronoi_missing:
+        notes.append(measures.voronoi_missing)
+        progress(f"note: {measures.voronoi_missing}")
     summary = _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, notes,
                        inputs or {}, bins_deg)
     made_by = _provenance_of(provenance, inputs)
@@ -275,9 +295,10 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
 
 
 def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: ContactSet,
-                   container: ContainerGeometry | None) -> NetworkMeasures | None:
+                   container: ContainerGeometry | None, resamples: int = 0, seed: int = 1) -> NetworkMeasures | None:
     """The network measures of one frame (analysis.measures), with the solver's force vectors
-    where the pair dump has them. None without particles or container."""
+    where the pair dump has them, and their standard errors from `resamples` particle
+    bootstrap resamples (none below 2). None without particles or container."""
     if atoms.n == 0 or container is None:
         return None
     positions = np.asarray(atoms.positions, dtype=float)
@@ -292,7 +313,8 @@ def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: Conta
                             midpoints=0.5 * (positions[i] + positions[j]), force_on_j=force_on_j,
                             normal_force=normal_force, container=container,
                             bed_top=float(np.max(positions[:, 2] + atoms.radii)),
-                            diameter=2.0 * float(np.mean(atoms.radii)))
+                            diameter=2.0 * float(np.mean(atoms.radii)), radii=np.asarray(atoms.radii, float),
+                            index_i=i, index_j=j, resamples=resamples, seed=seed)
 
 
 def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
@@ -304,6 +326,9 @@ def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[
     particle = {"q4": np.nan_to_num(m.order.q4), "q6": np.nan_to_num(m.order.q6),
                 "w6": np.nan_to_num(m.order.w6), "neighbours": m.order.neighbours,
                 "order_kind": np.array([kinds[k] for k in m.order.kind], dtype=np.int64)}
+    if m.voronoi is not None:
+        particle["voronoi_fraction"] = m.voronoi.packing.local_fraction
+        particle["voronoi_volume"] = m.voronoi.packing.cell_volume
     contact = {"strong": m.regions["whole"].networks.strong.astype(np.int64),
                "bulk": m.bulk_contacts.astype(np.int64)}
     return particle, contact
