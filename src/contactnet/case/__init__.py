@@ -3,8 +3,8 @@ named materials. `load_case(path)` is the entry point."""
 
 from contactnet.case.materials import NAMED_MATERIALS, RAPESEED, RIGID, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
-                                   MAX_PARTICLES, MAX_SEED, POURED_PACKING, RANDOM_CLOSE_PACKING, Case, Contact,
-                                   Container, Filling, Numerics, Output, Particles, Walls, capacity,
+                                   MAX_PARTICLES, MAX_SEED, POURED_PACKING, RANDOM_CLOSE_PACKING, WALL_KINDS, Case,
+                                   Contact, Container, Filling, Numerics, Output, Particles, Walls, capacity,
                                    expected_fill_height)
 from contactnet.case.reader import key_location, load_case, parse_case
 
@@ -12,5 +12,5 @@ __all__ = [
     "NAMED_MATERIALS", "RAPESEED", "RIGID", "Material",
     "CONTACT_MODELS", "CONTAINER_SHAPES", "DUMP_KINDS", "EFFECTS", "FILLING_METHODS", "MAX_PARTICLES", "MAX_SEED",
     "POURED_PACKING", "RANDOM_CLOSE_PACKING", "Case", "Contact", "Container", "Filling", "Numerics",
-    "Output", "Particles", "Walls", "capacity", "expected_fill_height", "key_location", "load_case", "parse_case",
+    "Output", "Particles", "WALL_KINDS", "Walls", "capacity", "expected_fill_height", "key_location", "load_case", "parse_case",
 ]

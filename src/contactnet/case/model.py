@@ -10,9 +10,13 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from contactnet.case.container_mesh import TriangleMesh, enclosed_volume
 from contactnet.case.materials import Material
 
-CONTAINER_SHAPES = ("cuboid", "cylinder")
+CONTAINER_SHAPES = ("cuboid", "cylinder", "mesh")
+# How LIGGGHTS builds the container walls: analytic planes and cylinders, or triangle meshes
+# (needed for particle-wall contacts, compute wall/gran/local). A user's mesh is always "mesh".
+WALL_KINDS = ("primitive", "mesh")
 FILLING_METHODS = ("centric", "dispersed", "in_volume")
 CONTACT_MODELS = ("kuwabara_kono", "hertz_restitution")
 EFFECTS = ("gravity", "walls", "friction", "tangential_damping", "rolling_resistance")
@@ -60,21 +64,35 @@ class Walls:
 
 @dataclass(frozen=True)
 class Container:
-    """A flat-floored container, axis z, floor at z = 0, centred on x = y = 0.
+    """A container, axis z, floor (lowest point) at z = 0, centred on x = y = 0.
 
-    width_in_diameters is the side of a cuboid's square base or a cylinder's diameter.
+    width_in_diameters is the side of a cuboid's square base or a cylinder's diameter; for a
+    user's mesh (shape "mesh") the diameter of the smallest cylinder on the axis around it.
+    walls: "primitive" or "mesh" (WALL_KINDS). mesh: a user's mesh in metres, moved to the
+    conventions above; mesh_file: where it was read from (as the case file gives it).
     """
 
     shape: str
     width_in_diameters: float
     height_in_diameters: float
+    walls: str = "primitive"
+    mesh: TriangleMesh | None = field(default=None, repr=False, compare=False)
+    mesh_file: str | None = None
 
     def base_area(self, d: float) -> float:
+        """Cross-section [m²]; a user's mesh: that of its enclosing cylinder (its top for a silo)."""
         w = self.width_in_diameters * d
         return w * w if self.shape == "cuboid" else math.pi * w * w / 4.0
 
     def volume(self, d: float) -> float:
+        if self.mesh is not None:
+            return enclosed_volume(self.mesh)
         return self.base_area(d) * self.height_in_diameters * d
+
+    @property
+    def mesh_walls(self) -> bool:
+        """Whether LIGGGHTS builds the walls from triangles (and can report wall contacts)."""
+        return self.walls == "mesh"
 
 
 @dataclass(frozen=True)

@@ -15,10 +15,13 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from contactnet.case.materials import NAMED_MATERIALS, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
-                                   MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, Case, Contact, Container,
-                                   Filling, Numerics, Output, Particles, Walls, capacity)
+                                   MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, WALL_KINDS, Case, Contact,
+                                   Container, Filling, Numerics, Output, Particles, Walls, capacity)
+from contactnet.case.user_mesh import MESH_UNITS, load_user_mesh
 from contactnet.case.safe_text import comment_problem, control_characters
 from contactnet.errors import ContactnetError, locate
 
@@ -29,7 +32,8 @@ _SCHEMA: dict[str, dict[str, type | tuple[type, ...]]] = {
                   "friction": (int, float), "rolling_friction": (int, float)},
     "walls": {"material": (str, dict), "friction": (int, float)},
     "container": {"shape": str, "side_in_diameters": (int, float),
-                  "diameter_in_diameters": (int, float), "height_in_diameters": (int, float)},
+                  "diameter_in_diameters": (int, float), "height_in_diameters": (int, float),
+                  "walls": str, "file": str, "units": str},
     "filling": {"method": str, "rate": (int, float), "drop_height_in_diameters": (int, float),
                 "initial_speed": (int, float), "stream_fraction": (int, float),
                 "fill_height_in_diameters": (int, float)},
@@ -295,7 +299,7 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
     particles = _particles(r)
     walls = Walls(material=r.material("walls", particles.material),
                   friction=float(r.positive("walls", "friction", particles.friction, allow_zero=True)))
-    container = _container(r)
+    container = _container(r, particles.diameter)
     filling, contact, numerics = _filling(r, container), _contact(r), _numerics(r)
     effects, output = _effects(r, particles), _output(r)
     name, description = _name(r, path), _description(r)
@@ -369,15 +373,22 @@ def _particles(r: _Reader) -> Particles:
     )
 
 
-def _container(r: _Reader) -> Container:
+def _container(r: _Reader, diameter: float) -> Container:
     shape = r.choice("container", "shape", CONTAINER_SHAPES)
+    if shape == "mesh":
+        return _mesh_container(r, diameter)
+    for key in ("file", "units"):
+        if key in r.table("container"):
+            raise r.fail("container", key, f"'{key}' applies to a container given as a mesh file only",
+                         f"remove '{key}', or set shape = \"mesh\" and give the file")
+    walls = r.choice("container", "walls", WALL_KINDS, "primitive")
     width_key = "side_in_diameters" if shape == "cuboid" else "diameter_in_diameters"
     other_key = "diameter_in_diameters" if shape == "cuboid" else "side_in_diameters"
     if other_key in r.table("container"):
         raise r.fail("container", other_key, f"'{other_key}' does not apply to a {shape}",
                      f"a {shape} takes '{width_key}'")
     container = Container(shape, float(r.positive("container", width_key, required=True)),
-                          float(r.positive("container", "height_in_diameters", required=True)))
+                          float(r.positive("container", "height_in_diameters", required=True)), walls=walls)
     if container.width_in_diameters < 1.0:
         raise r.fail("container", width_key, f"'{width_key}' = {container.width_in_diameters} is narrower than one particle",
                      "the container must be at least 1 particle diameter wide")
@@ -386,6 +397,25 @@ def _container(r: _Reader) -> Container:
                      f"'height_in_diameters' = {container.height_in_diameters} is lower than one particle",
                      f"the container must be at least {MIN_HEIGHT_IN_DIAMETERS:g} particle diameter high")
     return container
+
+
+def _mesh_container(r: _Reader, diameter: float) -> Container:
+    """A user's mesh: its size follows from the file (in container.units), its walls are mesh walls."""
+    for key in ("side_in_diameters", "diameter_in_diameters", "height_in_diameters"):
+        if key in r.table("container"):
+            raise r.fail("container", key, f"'{key}' does not apply to a mesh: its size comes from the file",
+                         f"remove '{key}'")
+    if r.get("container", "walls", "mesh") != "mesh":
+        raise r.fail("container", "walls", "a container given as a mesh file has mesh walls",
+                     "remove 'walls' or set walls = \"mesh\"")
+    file = r.get("container", "file", required=True)
+    units = r.choice("container", "units", tuple(MESH_UNITS), "m")
+    path = Path(file) if Path(file).is_absolute() else r.path.parent / file
+    mesh = load_user_mesh(path, units, diameter,
+                          lambda key: locate(r.path, r.line_of("container", key), f"container.{key}"))
+    width = 2.0 * float(np.hypot(mesh.points[:, 0], mesh.points[:, 1]).max())
+    return Container("mesh", width / diameter, float(mesh.points[:, 2].max()) / diameter, walls="mesh",
+                     mesh=mesh, mesh_file=str(file))
 
 
 def _filling(r: _Reader, container: Container) -> Filling:

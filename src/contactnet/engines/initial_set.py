@@ -62,7 +62,7 @@ def inside_container(x: np.ndarray, radius: np.ndarray, geometry: Geometry, tole
     """Mask of spheres lying inside the container (above the floor, within the side walls),
     allowing an overlap of `tolerance` [m] with each wall."""
     ok = x[:, 2] - radius >= -tolerance
-    if geometry.shape == "cylinder":
+    if geometry.shape in ("cylinder", "mesh"):   # a mesh: its enclosing cylinder
         ok &= np.hypot(x[:, 0], x[:, 1]) + radius <= geometry.half_width + tolerance
     else:
         ok &= np.all(np.abs(x[:, :2]) + radius[:, None] <= geometry.half_width + tolerance, axis=1)

@@ -5,11 +5,13 @@ What a run folder holds (RUN_FOLDER_CONTRACT; the analysis relies on nothing els
     run.json            RunRecord below
     in.deck | scene.json  the LIGGGHTS deck, or the mini DEM's scene description
     initial.data, insertion_face.stl   the deck's data file (--initial) and insertion mesh (dispersed)
+    container.stl       the container of mesh walls
     log.liggghts | log.minidem          the engine's log
     restart_forced_liggghts_<step>.data  what LIGGGHTS writes when a signal stops it
     post/               everything the engine dumps:
         atoms_<step>.dump   dump custom frames (id type x y z vx vy vz fx fy fz omegax omegay omegaz radius)
         pairs_<step>.dump   dump local frames of compute pair/gran/local (keywords in run.json)
+        walls_<step>.dump   dump local frames of compute wall/gran/local (mesh walls only)
         atoms_<step>.vtu    VTK frames (output.vtk), final.restart (LIGGGHTS)
     analysis/           what `contactnet analyze` / `run` made of the dumps: tables, maps, figures
 `run --force` removes all of these (post/ and analysis/ whole), and the temporary files of
@@ -36,10 +38,18 @@ POST_DIR = "post"
 ANALYSIS_DIR = "analysis"
 ATOMS_PATTERN = "post/atoms_*.dump"
 PAIRS_PATTERN = "post/pairs_*.dump"
+# particle-wall contacts of compute wall/gran/local (LIGGGHTS with mesh walls), same keywords as
+# the pairs; run.json names them in extra["walls_pattern"] and extra["wall_keywords"]
+WALLS_PATTERN = "post/walls_*.dump"
 PAIR_KEYWORDS = ("pos", "id", "force", "force_normal", "delta")
 ATOM_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz",
                 "omegax", "omegay", "omegaz", "radius")
 
+
+
+def wall_contacts_dumped(case: Any) -> bool:
+    """Whether a LIGGGHTS run of the case dumps particle-wall contacts: mesh walls and pair dumps."""
+    return case.container.mesh_walls and case.has("walls") and "pairs" in case.output.dumps
 
 
 @dataclass(frozen=True)
@@ -58,6 +68,7 @@ RUN_FOLDER_CONTRACT: tuple[RunFile, ...] = (
     RunFile("in.deck", "liggghts", "the LIGGGHTS deck"),
     RunFile("initial.data", "liggghts", "the read_data file of an --initial particle set"),
     RunFile("insertion_face.stl", "liggghts", "the insertion face of a dispersed fill"),
+    RunFile("container.stl", "liggghts", "the container of mesh walls (container.walls = \"mesh\")"),
     RunFile("log.liggghts", "liggghts", "LIGGGHTS's output, as it printed it"),
     # LIGGGHTS answers SIGTERM (mpirun's, when another rank died) by writing this restart
     RunFile("restart_forced_liggghts_*.data", "liggghts", "the restart LIGGGHTS writes when a signal stops it"),

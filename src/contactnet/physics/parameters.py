@@ -9,8 +9,11 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+import numpy as np
+
 from contactnet import physics
 from contactnet.case import Case, expected_fill_height, key_location
+from contactnet.case.container_mesh import radius_profile
 from contactnet.errors import ContactnetError
 from contactnet.physics import ContactLaw, TimestepLimit
 
@@ -84,6 +87,9 @@ def geometry(case: Case) -> Geometry:
     margin = d
     box = ((-half - margin, half + margin), (-half - margin, half + margin), (-margin, height + margin))
     top = f.drop_height_in_diameters * d
+    if f.method == "in_volume" and c.mesh is not None:
+        radius, z_lo = _mesh_fill_region(case)
+        return Geometry(c.shape, half, height, box, "cylinder", radius, (z_lo, f.fill_height_in_diameters * d))
     if f.method == "in_volume":
         # all_in yes keeps every sphere inside the region, so the region may touch the walls
         return Geometry(c.shape, half, height, box, "cylinder" if c.shape == "cylinder" else "block",
@@ -99,6 +105,34 @@ def geometry(case: Case) -> Geometry:
     width = min(width, half - r)
     return Geometry(c.shape, half, height, box, "cylinder" if c.shape == "cylinder" else "block",
                     width, (top - 2.0 * d, top))
+
+
+# Heights at which a mesh container's cross-section is sampled for an in-volume fill region,
+# and the share of its widest radius above which it counts as the straight part (a silo's
+# shaft): 400 samples resolve a hopper's slope to 0.25 % of the height.
+MESH_PROFILE_SAMPLES = 400
+STRAIGHT_FRACTION = 0.98
+
+
+def _mesh_fill_region(case: Case) -> tuple[float, float]:
+    """(radius, lowest z) of the cylinder an in-volume fill of a mesh container fills: the part of
+    the container below the fill height where it is nearly as wide as at its widest (a silo's shaft
+    above the hopper), narrowed to the smallest radius found there."""
+    mesh, d = case.container.mesh, case.particles.diameter
+    top = case.filling.fill_height_in_diameters * d
+    z = np.linspace(0.0, top, MESH_PROFILE_SAMPLES)
+    r = radius_profile(mesh, z)
+    straight = np.nan_to_num(r, nan=0.0) >= STRAIGHT_FRACTION * np.nanmax(r)
+    # the highest sample below which the profile stops being straight
+    narrow = np.flatnonzero(~straight)
+    first = int(narrow[-1]) + 1 if narrow.size else 0
+    if first >= z.size - 1 or top - z[first] < d:
+        raise ContactnetError(
+            f"an in-volume fill fills the straight part of a mesh container below the fill height, and the container "
+            f"{case.container.mesh_file!r} has less than one diameter of it below {top:.4g} m",
+            key_location(case, "filling.fill_height_in_diameters"),
+            "raise filling.fill_height_in_diameters above the hopper, or use filling.method = \"dispersed\"")
+    return float(np.min(r[first:])), float(z[first])
 
 
 def output_every_steps(case: Case, params: CaseParameters) -> int | None:

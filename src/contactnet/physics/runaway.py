@@ -79,7 +79,7 @@ class RunawayBounds:
         if self.container_half_width is None:
             return np.zeros(0, np.int64)
         h = self.container_half_width
-        if self.container_shape == "cylinder":
+        if self.container_shape in ("cylinder", "mesh"):   # a mesh: its enclosing cylinder
             side = np.hypot(x[:, 0], x[:, 1]) > h
         else:
             side = (np.abs(x[:, 0]) > h) | (np.abs(x[:, 1]) > h)

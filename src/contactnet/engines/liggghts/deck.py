@@ -26,7 +26,8 @@ from contactnet.engines.limits import check_run_limits
 from contactnet.engines.liggghts.deck_values import DeckValueError, comment_text, deck_value, expression, refuse
 from contactnet.errors import ContactnetError
 from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
-from contactnet.engines.liggghts.meshes import write_insertion_face
+from contactnet.engines.liggghts.meshes import CONTAINER_MESH_NAME, container_mesh, write_insertion_face
+from contactnet.case.container_mesh import write_stl
 from contactnet.physics import HERTZ_MODEL_MIN_RESTITUTION
 from contactnet.physics.parameters import CaseParameters, centric_insert_every_steps, output_every_steps
 from contactnet.physics.runaway import run_limits
@@ -101,8 +102,8 @@ def _environment_for(directory: Path) -> jinja2.Environment:
     return env
 
 
-def _pair_dump_layout() -> tuple[str, str]:
-    """The `c_pairs[k]` columns of the pair dump and their whole-line format.
+def _pair_dump_layout(compute: str = "pairs") -> tuple[str, str]:
+    """The `c_<compute>[k]` columns of the pair (or wall-contact) dump and their whole-line format.
 
     Every pair/gran/local value is a double, so `%d` prints garbage (checked with this
     LIGGGHTS); `%.0f` prints ids exactly at any size, `%.16g` keeps the other values whole.
@@ -110,7 +111,7 @@ def _pair_dump_layout() -> tuple[str, str]:
     columns, formats = [], []
     for keyword in normalize_keywords(PAIR_KEYWORDS):     # LIGGGHTS's fixed column order
         for _ in PAIR_KEYWORD_COLUMNS[keyword]:
-            columns.append(f"c_pairs[{len(columns) + 1}]")
+            columns.append(f"c_{compute}[{len(columns) + 1}]")
             formats.append("%.0f" if keyword in INTEGER_KEYWORDS else "%.16g")
     return " ".join(columns), " ".join(formats)
 
@@ -323,10 +324,21 @@ def _context(case: Case, params: CaseParameters, initial: InitialState | None) -
         "seeds": _seeds(case.seed),
         "atom_columns": " ".join(ATOM_COLUMNS), "atom_format": _atom_format(),
         "pair_keywords": " ".join(PAIR_KEYWORDS), "pair_columns": pair_columns, "pair_format": pair_format,
+        "wall_columns": _pair_dump_layout("wall_contacts")[0], "container_mesh": _container_mesh_context(case, params),
         "output_every": output_every_steps(case, params),
         "count": case.particles.count, "initial": None,
         **_settle_context(case, params, initial),
     }
+
+
+def _container_mesh_context(case: Case, params: CaseParameters) -> dict | None:
+    """What container_mesh.j2 says about the mesh walls (None with primitive walls)."""
+    if not case.container.mesh_walls:
+        return None
+    what = (f"container mesh {case.container.mesh_file}" if case.container.shape == "mesh"
+            else f"{case.container.shape} container generated as a mesh, open top, floor at z = 0")
+    return {"file": CONTAINER_MESH_NAME, "what": what,
+            "triangles": int(container_mesh(case, params.geometry).triangles.shape[0])}
 
 
 def _filling_context(case: Case, params: CaseParameters) -> dict:
@@ -348,7 +360,15 @@ def _filling_context(case: Case, params: CaseParameters) -> dict:
 
 def _write_side_files(case: Case, params: CaseParameters, run_dir: Path,
                       initial: InitialState | None) -> list[Path]:
-    """The files a deck reads besides itself: the initial set's data file or a stream's face."""
+    """The files a deck reads besides itself: the container mesh, and the initial set's data file
+    or a stream's face."""
+    files = []
+    if case.container.mesh_walls and case.has("walls"):
+        files.append(write_stl(run_dir / CONTAINER_MESH_NAME, container_mesh(case, params.geometry)))
+    return files + _filling_files(case, params, run_dir, initial)
+
+
+def _filling_files(case: Case, params: CaseParameters, run_dir: Path, initial: InitialState | None) -> list[Path]:
     if initial is not None:
         data_path = run_dir / INITIAL_DATA_NAME
         write_text_atomic(data_path, _data_file(case, params, initial))

@@ -1,14 +1,16 @@
-"""STL meshes for LIGGGHTS: the planar insertion face of a dispersed fill (`fix mesh/surface`)."""
+"""STL meshes for LIGGGHTS (`fix mesh/surface`): the planar insertion face of a dispersed fill and
+the container of mesh walls."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-import meshio
 import numpy as np
 
-from contactnet.atomic import atomic_path
+from contactnet.case import Case
+from contactnet.case.container_mesh import TriangleMesh, cuboid_mesh, cylinder_mesh, write_stl
+from contactnet.physics.parameters import Geometry
 
 # A disc is a fan of this many triangles: its area is within 0.3 % of the circle's,
 # (n/2pi) sin(2pi/n) = 0.9971 for n = 48, close enough for a stream's footprint.
@@ -35,8 +37,18 @@ def insertion_face(shape: str, half_width: float, z: float,
 
 def write_insertion_face(path: str | Path, shape: str, half_width: float, z: float) -> Path:
     """Write the insertion face as an ASCII STL (LIGGGHTS reads ASCII STL) via a temporary name."""
-    path = Path(path)
     points, cells = insertion_face(shape, half_width, z)
-    with atomic_path(path) as tmp:
-        meshio.write_points_cells(str(tmp), points, [("triangle", cells)], file_format="stl", binary=False)
-    return path
+    return write_stl(path, TriangleMesh(points, cells))
+
+
+CONTAINER_MESH_NAME = "container.stl"
+
+
+def container_mesh(case: Case, geometry: Geometry) -> TriangleMesh:
+    """The container of a case as triangles for mesh walls: the user's mesh, or the cuboid or
+    cylinder of its geometry generated (the same meshio path writes all of them)."""
+    if case.container.mesh is not None:
+        return case.container.mesh
+    if geometry.shape == "cylinder":
+        return cylinder_mesh(geometry.half_width, geometry.height)
+    return cuboid_mesh(geometry.half_width, geometry.height)

@@ -29,7 +29,7 @@ from contactnet.engines.liggghts.deck import RenderedDeck, render_deck
 from contactnet.engines.liggghts.log_scan import LogScan, deck_line_numbers
 from contactnet.engines.process import run_streaming
 from contactnet.engines.progress import RunProgress, estimated_steps
-from contactnet.engines.run_folder import POST_DIR, RunRecord
+from contactnet.engines.run_folder import PAIR_KEYWORDS, POST_DIR, WALLS_PATTERN, RunRecord, wall_contacts_dumped
 from contactnet.errors import ContactnetError, RunError, SetupError, locate
 from contactnet.physics.parameters import CaseParameters
 from contactnet.physics.runaway import RUNAWAY_FIX
@@ -96,6 +96,8 @@ class LiggghtsEngine(Engine):
         run.record.particles_requested = rendered.particles
         run.record.extra["deck"] = rendered.path.name
         run.record.extra["files"] = [p.name for p in rendered.files]
+        if wall_contacts_dumped(run.case):
+            run.record.extra.update(walls_pattern=WALLS_PATTERN, wall_keywords=list(PAIR_KEYWORDS))
 
     def execute(self, run: RunContext) -> None:
         rendered, scan = run.work.rendered, run.work.scan

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from contactnet.case import Case
+from contactnet.case import Case, key_location
 from contactnet.errors import ContactnetError, locate
 from contactnet.physics.parameters import CaseParameters, Geometry
 from contactnet.physics import ContactLaw
@@ -84,6 +84,11 @@ def refuse_unsupported(case: Case) -> None:
             f"(it implements {', '.join(IMPLEMENTED_MODELS)})",
             locate(where, key="contact.model"),
             "use contact.model = 'kuwabara_kono', or run with the LIGGGHTS engine (--engine liggghts)")
+    if case.container.shape == "mesh":
+        raise ContactnetError(
+            f"the mini DEM has analytic walls only (floor, planes, cylinder) and cannot run the container mesh "
+            f"{case.container.mesh_file!r}", key_location(case, "container.file"),
+            "run this case with LIGGGHTS (--engine liggghts), or use shape = \"cuboid\" or \"cylinder\"")
     if case.output.vtk:
         raise ContactnetError("the mini DEM does not write VTK dumps (output.vtk = true)",
                               locate(where, key="output.vtk"),

@@ -1,0 +1,175 @@
+"""Containers as triangle meshes: the cuboid and the cylinder generated, a hopper silo, reading and
+writing STL through meshio (one path for all), and the geometry a mesh implies (open edges,
+enclosed volume, cross-section radius).
+
+Conventions: axis z, floor (the lowest point) at z = 0, centred on x = y = 0 (case.model's
+Container). Triangles are oriented with their normals pointing out of the container, so that
+the signed volume below the rim is positive; an open top is the one hole a container may have.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import meshio
+import numpy as np
+
+from contactnet.atomic import atomic_path
+
+# A cylinder's circle is a polygon of this many sides. Its inscribed radius is R cos(pi/n),
+# 0.9981 R for n = 48: a particle at the wall is then at most 0.2 % of R closer to the axis
+# than on the true cylinder, less than 1 % of a diameter in every case the paper runs (R <= 10 d).
+CIRCLE_SEGMENTS = 48
+
+
+@dataclass(frozen=True)
+class TriangleMesh:
+    """points (P, 3) [m], triangles (T, 3) point indices."""
+
+    points: np.ndarray
+    triangles: np.ndarray
+
+    def scaled(self, factor: float) -> "TriangleMesh":
+        return TriangleMesh(self.points * factor, self.triangles)
+
+    def translated(self, shift: np.ndarray) -> "TriangleMesh":
+        return TriangleMesh(self.points + np.asarray(shift, dtype=float), self.triangles)
+
+    def area_vectors(self) -> np.ndarray:
+        """(T, 3): each triangle's normal times its area (right-hand rule of its point order)."""
+        a, b, c = (self.points[self.triangles[:, k]] for k in range(3))
+        return 0.5 * np.cross(b - a, c - a)
+
+    def extent(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.points.min(axis=0), self.points.max(axis=0)
+
+
+def _ring(radius: float, z: float, n: int) -> np.ndarray:
+    angles = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    return np.column_stack([radius * np.cos(angles), radius * np.sin(angles), np.full(n, z)])
+
+
+def _band(lower: int, upper: int, n: int) -> list[list[int]]:
+    """Triangles joining two rings of n points starting at `lower` and `upper`, normals outward
+    for rings counter-clockwise seen from above with the lower ring first."""
+    out = []
+    for i in range(n):
+        j = (i + 1) % n
+        out += [[lower + i, lower + j, upper + j], [lower + i, upper + j, upper + i]]
+    return out
+
+
+def _disc(centre: int, ring: int, n: int, downward: bool) -> list[list[int]]:
+    """A fan closing a ring; downward: normals point to -z (a floor seen from outside)."""
+    return [[centre, ring + (i + 1) % n, ring + i] if downward else [centre, ring + i, ring + (i + 1) % n]
+            for i in range(n)]
+
+
+def cylinder_mesh(radius: float, height: float, segments: int = CIRCLE_SEGMENTS) -> TriangleMesh:
+    """An open-topped cylinder: floor disc at z = 0 and side wall up to `height`."""
+    points = np.vstack([[0.0, 0.0, 0.0], _ring(radius, 0.0, segments), _ring(radius, height, segments)])
+    tris = _disc(0, 1, segments, downward=True) + _band(1, 1 + segments, segments)
+    return TriangleMesh(points, np.array(tris, dtype=np.int64))
+
+
+def cuboid_mesh(half_width: float, height: float) -> TriangleMesh:
+    """An open-topped box of square base 2 half_width: floor at z = 0 and four side walls.
+    It is a 'cylinder' of four segments, rotated so that its sides are parallel to x and y."""
+    h = half_width
+    corners = np.array([[h, -h], [h, h], [-h, h], [-h, -h]])   # counter-clockwise from above
+    low = np.column_stack([corners, np.zeros(4)])
+    high = np.column_stack([corners, np.full(4, height)])
+    points = np.vstack([[0.0, 0.0, 0.0], low, high])
+    tris = _disc(0, 1, 4, downward=True) + _band(1, 5, 4)
+    return TriangleMesh(points, np.array(tris, dtype=np.int64))
+
+
+def hopper_silo_mesh(radius: float, height: float, hopper_height: float, outlet_radius: float,
+                     segments: int = CIRCLE_SEGMENTS) -> TriangleMesh:
+    """A cylindrical silo of `radius` whose conical hopper (from the outlet at z = 0 up to
+    `hopper_height`) narrows to a closed outlet disc of `outlet_radius`; open top at `height`."""
+    if not 0.0 < outlet_radius < radius or not 0.0 < hopper_height < height:
+        raise ValueError("a hopper silo needs 0 < outlet_radius < radius and 0 < hopper_height < height")
+    n = segments
+    points = np.vstack([[0.0, 0.0, 0.0], _ring(outlet_radius, 0.0, n), _ring(radius, hopper_height, n),
+                        _ring(radius, height, n)])
+    tris = _disc(0, 1, n, downward=True) + _band(1, 1 + n, n) + _band(1 + n, 1 + 2 * n, n)
+    return TriangleMesh(points, np.array(tris, dtype=np.int64))
+
+
+def write_stl(path: str | Path, mesh: TriangleMesh, *, binary: bool = False) -> Path:
+    """Write a mesh as STL through a temporary name (LIGGGHTS reads ASCII STL)."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        meshio.write_points_cells(str(tmp), mesh.points, [("triangle", mesh.triangles)],
+                                  file_format="stl", binary=binary)
+    return path
+
+
+def read_mesh(path: str | Path) -> TriangleMesh:
+    """The triangles of a mesh file meshio reads (STL ASCII or binary, and the others it knows),
+    with coincident points merged (STL repeats every point per facet). Raises OSError or
+    meshio's errors on a file it cannot read; case.reader turns them into located errors."""
+    m = meshio.read(str(path))
+    tris = [c.data for c in m.cells if c.type == "triangle"]
+    if not tris:
+        raise ValueError("the file holds no triangles")
+    points = np.asarray(m.points, dtype=float)
+    # merge points equal to 1e-9 of the mesh size (STL's float32 coordinates repeat exactly)
+    scale = float(np.ptp(points, axis=0).max()) or 1.0
+    keys = np.round(points / (scale * 1e-9)).astype(np.int64)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    return TriangleMesh(points[first], inverse.reshape(-1)[np.concatenate(tris)].astype(np.int64))
+
+
+def open_edges(mesh: TriangleMesh) -> np.ndarray:
+    """(E, 2) point pairs of the edges that only one triangle has (the rims of holes)."""
+    edges = np.sort(np.concatenate([mesh.triangles[:, [0, 1]], mesh.triangles[:, [1, 2]],
+                                    mesh.triangles[:, [2, 0]]]), axis=1)
+    unique, counts = np.unique(edges, axis=0, return_counts=True)
+    return unique[counts == 1]
+
+
+def misoriented_edges(mesh: TriangleMesh) -> int:
+    """How many edges two triangles traverse in the same direction (their normals disagree)."""
+    directed = np.concatenate([mesh.triangles[:, [0, 1]], mesh.triangles[:, [1, 2]], mesh.triangles[:, [2, 0]]])
+    _, counts = np.unique(directed, axis=0, return_counts=True)
+    return int(np.sum(counts > 1))
+
+
+def rim_height(mesh: TriangleMesh) -> float:
+    return float(mesh.points[:, 2].max())
+
+
+def enclosed_volume(mesh: TriangleMesh) -> float:
+    """Volume [m³] a container mesh holds below its rim (the highest z), open top allowed.
+
+    With the top closed by a lid at the rim, V = ∮ (z_rim − z)(−n_z) dA: the lid adds nothing
+    (z = z_rim there), and z is linear on a triangle, so its centroid's z integrates it exactly.
+    The sign is taken off, so either consistent orientation gives the volume."""
+    top = rim_height(mesh)
+    centroid_z = mesh.points[mesh.triangles, 2].mean(axis=1)
+    return abs(float(np.sum((top - centroid_z) * -mesh.area_vectors()[:, 2])))
+
+
+def radius_profile(mesh: TriangleMesh, heights: np.ndarray) -> np.ndarray:
+    """The radius of the largest disc on the axis that fits inside the walls at each height:
+    the smallest distance from the axis to where the mesh's edges and triangles cross the
+    plane z = h (nan where nothing crosses it)."""
+    heights = np.asarray(heights, dtype=float)
+    p = mesh.points[mesh.triangles]                       # (T, 3, 3)
+    out = np.full(heights.shape, np.nan)
+    for k, h in enumerate(heights):
+        best = math.inf
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            za, zb = p[:, a, 2], p[:, b, 2]
+            crossing = (np.minimum(za, zb) <= h) & (np.maximum(za, zb) >= h) & (za != zb)
+            if np.any(crossing):
+                t = (h - za[crossing]) / (zb[crossing] - za[crossing])
+                xy = p[crossing, a, :2] + t[:, None] * (p[crossing, b, :2] - p[crossing, a, :2])
+                best = min(best, float(np.hypot(xy[:, 0], xy[:, 1]).min()))
+        if math.isfinite(best):
+            out[k] = best
+    return out
