@@ -10,6 +10,7 @@ the signed volume below the rim is positive; an open top is the one hole a conta
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -112,7 +113,10 @@ def read_mesh(path: str | Path) -> TriangleMesh:
     """The triangles of a mesh file meshio reads (STL ASCII or binary, and the others it knows),
     with coincident points merged (STL repeats every point per facet). Raises OSError or
     meshio's errors on a file it cannot read; case.reader turns them into located errors."""
-    m = meshio.read(str(path))
+    with warnings.catch_warnings():
+        # meshio's STL reader tests for the binary layout with a product that overflows on ASCII files
+        warnings.simplefilter("ignore", RuntimeWarning)
+        m = meshio.read(str(path))
     tris = [c.data for c in m.cells if c.type == "triangle"]
     if not tris:
         raise ValueError("the file holds no triangles")

@@ -8,7 +8,6 @@ the reverse), and an outlet or a container narrower than the particles.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -46,10 +45,7 @@ def _read(path: Path, where: str) -> TriangleMesh:
         raise ContactnetError(f"the container mesh {str(path)!r} does not exist", where,
                               "give container.file relative to the case file (e.g. file = \"silo.stl\")")
     try:
-        with warnings.catch_warnings():
-            # meshio's STL reader tests for the binary layout with a product that overflows on ASCII files
-            warnings.simplefilter("ignore", RuntimeWarning)
-            return read_mesh(path)
+        return read_mesh(path)
     except Exception as exc:     # meshio raises many types (ReadError, ValueError, struct.error)
         raise ContactnetError(f"cannot read the container mesh {str(path)!r}: {exc}", where,
                               "give an STL file (ASCII or binary) of the container's triangles") from None

@@ -1,0 +1,134 @@
+"""Containers as meshes: generated cuboid and cylinder, a user's STL checked (holes, units, outlet),
+the mini DEM's refusal, and the Janssen fit on a synthetic wall-stress profile."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from contactnet.analysis.janssen import fit_janssen, janssen_stress
+from contactnet.case import load_case
+from contactnet.case.container_mesh import (TriangleMesh, cuboid_mesh, cylinder_mesh, enclosed_volume,
+                                            hopper_silo_mesh, open_edges, radius_profile, read_mesh, write_stl)
+from contactnet.errors import ContactnetError
+
+CASE = """name = "silo"
+seed = 15485863
+[particles]
+count = {count}
+diameter = 0.002
+material = "rapeseed"
+friction = 0.3
+[container]
+shape = "mesh"
+file = "{file}"
+units = "{units}"
+[filling]
+method = "in_volume"
+fill_height_in_diameters = {fill}
+[effects]
+enabled = ["gravity", "walls", "friction"]
+"""
+
+
+def _case(tmp_path: Path, mesh: TriangleMesh, units: str = "m", count: int = 100, fill: float = 20) -> Path:
+    write_stl(tmp_path / "silo.stl", mesh)
+    path = tmp_path / "silo.toml"
+    path.write_text(CASE.format(count=count, file="silo.stl", units=units, fill=fill))
+    return path
+
+
+def test_generated_containers_are_closed_but_for_the_top_and_hold_their_volume(tmp_path):
+    cyl = cylinder_mesh(0.01, 0.03)
+    # a 48-gon's area is (n/2π) sin(2π/n) of the circle's: 0.99715, exact for the polygon
+    polygon = 48 / (2 * math.pi) * math.sin(2 * math.pi / 48)
+    assert enclosed_volume(cyl) == pytest.approx(math.pi * 0.01 ** 2 * 0.03 * polygon, rel=1e-12)
+    assert enclosed_volume(cuboid_mesh(0.01, 0.03)) == pytest.approx(0.02 ** 2 * 0.03, rel=1e-12)
+    rim = cyl.points[open_edges(cyl)][:, :, 2]
+    assert np.all(rim == 0.03)                 # the only hole is the open top
+    back = read_mesh(write_stl(tmp_path / "c.stl", cyl))
+    assert back.triangles.shape == cyl.triangles.shape and len(open_edges(back)) == 48
+    assert enclosed_volume(back) == pytest.approx(enclosed_volume(cyl), rel=1e-6)   # STL is float32
+
+
+def test_hopper_radius_profile_follows_the_cone():
+    silo = hopper_silo_mesh(0.01, 0.05, 0.01, 0.003)
+    r = radius_profile(silo, np.array([0.0, 0.005, 0.03]))
+    # crossings on the cone's edges: the linear radius from 3 mm to 10 mm (chords of the 48-gon
+    # are within cos(π/48) = 0.9979 of it)
+    assert r[0] == pytest.approx(0.003, rel=1e-9)
+    assert r[1] == pytest.approx(0.0065, rel=3e-3)
+    assert r[2] == pytest.approx(0.01, rel=3e-3)
+
+
+def test_user_mesh_case_reads_moves_and_sizes_the_container(tmp_path):
+    silo = hopper_silo_mesh(0.01, 0.05, 0.01, 0.003).translated([0.1, -0.2, 0.3])
+    case = load_case(_case(tmp_path, silo.scaled(1000.0), units="mm"))
+    c = case.container
+    assert c.shape == "mesh" and c.mesh_walls and c.mesh_file == "silo.stl"
+    assert c.mesh.points[:, 2].min() == pytest.approx(0.0, abs=1e-9)
+    assert c.height_in_diameters == pytest.approx(25.0, rel=1e-6)
+    assert c.width_in_diameters == pytest.approx(10.0, rel=1e-6)
+
+
+def test_open_mesh_is_refused_with_the_hole(tmp_path):
+    silo = hopper_silo_mesh(0.01, 0.05, 0.01, 0.003)
+    holed = TriangleMesh(silo.points, silo.triangles[1:])      # the outlet plate loses a triangle
+    with pytest.raises(ContactnetError) as err:
+        load_case(_case(tmp_path, holed))
+    assert "open below its rim" in err.value.what and "container.file" in err.value.where
+    assert "close the mesh" in err.value.fix
+
+
+def test_mesh_in_wrong_units_is_refused(tmp_path):
+    silo = hopper_silo_mesh(0.01, 0.05, 0.01, 0.003)
+    with pytest.raises(ContactnetError) as err:
+        load_case(_case(tmp_path, silo.scaled(1000.0), units="m"))     # drawn in mm, read as m
+    assert "too large" in err.value.what and "container.units" in err.value.where
+    assert 'units = "mm"' in err.value.fix
+    with pytest.raises(ContactnetError) as err:
+        load_case(_case(tmp_path, silo, units="mm"))                 # drawn in m, read as mm
+    assert "too small" in err.value.what
+
+
+def test_particles_larger_than_the_outlet_are_refused(tmp_path):
+    silo = hopper_silo_mesh(0.01, 0.05, 0.01, 0.0009)     # outlet 1.8 mm across, particles 2 mm
+    with pytest.raises(ContactnetError) as err:
+        load_case(_case(tmp_path, silo))
+    assert "outlet" in err.value.what and "narrower than one particle" in err.value.what
+    assert "container.file" in err.value.where
+
+
+def test_missing_mesh_file_is_located(tmp_path):
+    path = tmp_path / "silo.toml"
+    path.write_text(CASE.format(count=10, file="nowhere.stl", units="m", fill=20))
+    with pytest.raises(ContactnetError) as err:
+        load_case(path)
+    assert "does not exist" in err.value.what and "line 10" in err.value.where
+
+
+def test_minidem_refuses_a_user_mesh_by_name(tmp_path):
+    from contactnet.engines.minidem.scene import refuse_unsupported
+    case = load_case(_case(tmp_path, hopper_silo_mesh(0.01, 0.05, 0.01, 0.003)))
+    with pytest.raises(ContactnetError) as err:
+        refuse_unsupported(case)
+    assert "silo.stl" in err.value.what and "container.file" in err.value.where
+
+
+def test_janssen_fit_recovers_K_and_wall_friction_from_noisy_profile():
+    K, mu_w, rho_b, g, r_h = 0.45, 0.3, 600.0, 9.81, 0.005
+    depth = np.linspace(0.002, 0.2, 40)          # 40 bands down to 12 decay lengths (z0 = 37 mm)
+    exact = janssen_stress(depth, K, mu_w, rho_b, g, r_h)
+    noisy = exact * (1.0 + 0.02 * np.random.default_rng(7).standard_normal(depth.size))
+    fit = fit_janssen(depth, noisy, rho_b, g, r_h)
+    # 2 % noise on 40 points: the fitted σ_∞ is good to ~0.5 %, z0 to ~2 %; 5 % on K and 2 % on
+    # mu_w are several standard errors, and the fit's own errors must say so
+    assert fit.mu_w == pytest.approx(mu_w, rel=0.02)
+    assert fit.K == pytest.approx(K, rel=0.05)
+    assert abs(fit.K - K) < 4 * fit.K_error and abs(fit.mu_w - mu_w) < 4 * fit.mu_w_error
+    assert fit.saturation_depth == pytest.approx(math.log(20) * r_h / (K * mu_w), rel=0.05)
+    exact_fit = fit_janssen(depth, exact, rho_b, g, r_h)
+    assert exact_fit.K == pytest.approx(K, rel=1e-6) and exact_fit.mu_w == pytest.approx(mu_w, rel=1e-6)
