@@ -29,6 +29,9 @@ from contactnet.analysis.measure_plots import measures_figure
 from contactnet.analysis.measures import NetworkMeasures, network_measures
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
+from contactnet.analysis.wall_plots import wall_figure
+from contactnet.analysis.walls import (NEEDS_MESH_WALLS, WALL_CONTACTS_VTU, WALL_MAP_FILE, WallAnalysis, WallInputs,
+                                       analyze_walls, hydraulic_radius, write_wall_files)
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
 from contactnet.analysis.stats import (ContainerGeometry, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
                     ContactOwners, bootstrap_noise, coordination, equator_fraction, fabric, packing_profile,
@@ -69,6 +72,7 @@ class AnalysisResult:
     notes: list[str] = field(default_factory=list)
     provenance: Provenance | None = None
     measures: NetworkMeasures | None = None
+    walls: WallAnalysis | None = None
 
 
 # --------------------------------------------------------------------------- input files
@@ -197,8 +201,11 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
                    relative_tolerance: float | str = DEFAULT_RELATIVE_TOLERANCE, bins_deg: float = 2.0,
                    bootstrap: int = 200, seed: int = 1, figures: bool = True,
                    inputs: dict[str, list[str]] | None = None, notes: list[str] | None = None,
-                   progress: Progress = _stderr, provenance: Provenance | None = None) -> AnalysisResult:
+                   progress: Progress = _stderr, provenance: Provenance | None = None,
+                   walls: WallInputs | str | None = None) -> AnalysisResult:
     """Contacts, maps, statistics, and (when out_dir is given) files and figures of one frame.
+
+    walls: where the run's particle-wall contacts are (analysis.walls), or why it has none.
 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
@@ -230,7 +237,11 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     # no force at all (geometric contacts without a law): the force map stays all zero
     forces = contacts.normal_force if contacts.force_source != "none" else None
     cmap = project(contacts.normal, forces, grid_cells=grid_cells)
-    coord = coordination(contacts, atoms.n)
+    wall_analysis = None
+    if isinstance(walls, WallInputs) and atoms.n:
+        progress(f"reading wall contacts from {walls.pattern}")
+        wall_analysis = analyze_walls(atoms, walls, bins_deg)
+    coord = coordination(contacts, atoms.n, wall_analysis.per_particle if wall_analysis is not None else None)
     if contacts.n == 0:
         notes.append(f"no particle-particle contacts among the {atoms.n} particles: the maps are all zero and "
                      "the fabric, its anisotropy and the equator fraction are undefined (null in summary.json)")
@@ -257,8 +268,11 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     summary["provenance"] = made_by.to_json()
     if measures is not None:
         summary["network_measures"] = measures.to_json()
+    summary["walls"] = (wall_analysis.summary() if wall_analysis is not None else
+                        {"available": False, "why": walls if isinstance(walls, str) else NEEDS_MESH_WALLS})
+    summary["coordination_wall_contacts"] = coord.wall_contacts
     result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes,
-                            provenance=made_by, measures=measures)
+                            provenance=made_by, measures=measures, walls=wall_analysis)
     if out_dir is not None:
         result.files = write_outputs(result, Path(out_dir), phi, theta, figures)
     return result
@@ -307,8 +321,12 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     stems = {"network": f"network_{step}", "density": f"density_{step}"} if figures else {}
     if figures and result.measures is not None:
         stems["measures"] = f"measures_{step}"
+    if figures and result.walls is not None:
+        stems["walls"] = f"wall_loads_{step}"
     planned = [export.MAPS_FILE, export.CONTACTS_FILE, export.PARTICLES_VTU, export.CONTACTS_VTU,
                export.SUMMARY_FILE] + [f"{stem}.{ext}" for stem in stems.values() for ext in plots.FIGURE_FORMATS]
+    if result.walls is not None:
+        planned += [WALL_CONTACTS_VTU, WALL_MAP_FILE]
     take_folder(out_dir, planned)
     made_by = result.provenance
     files = {
@@ -318,6 +336,8 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     particle_arrays, contact_arrays = measure_arrays(result)
     files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
         out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
+    if result.walls is not None:
+        files.update(write_wall_files(out_dir, result.walls))
     if figures:
         title = (f"step {step}: {result.atoms.n} particles, {result.contacts.n} contacts "
                  f"({result.contacts.source}), Z = {result.coordination.mean:.2f}")
@@ -331,6 +351,9 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
             mea = measures_figure(result.measures, result.contacts.normal_force, out_dir, footer or "",
                                   stems["measures"])
             files.update({"measures_png": mea[0], "measures_pdf": mea[1]})
+        if result.walls is not None:
+            wal = wall_figure(result.walls, title, out_dir / stems["walls"], footer)
+            files.update({"walls_png": wal[0], "walls_pdf": wal[1]})
     result.summary["output_files"] = {k: v.name for k, v in files.items()}
     files["summary"] = export.write_summary(out_dir / export.SUMMARY_FILE, result.summary)
     # the set as written (the planned one names the same files; this keeps the manifest exact)
@@ -418,6 +441,23 @@ def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any
             shape = geo.get("shape") or geometry(case).shape
             half = geo.get("half_width") or geometry(case).half_width
             kw["container"] = ContainerGeometry.from_geometry(shape, float(half))
+        kw.setdefault("walls", _wall_inputs(run_dir, record, case))
     kw["notes"] = list(kw.get("notes") or []) + notes
     kw.setdefault("provenance", of_run(run_dir, record))
     return paths, kw
+
+
+def _wall_inputs(run_dir: Path, record: Any, case: Any) -> WallInputs | str:
+    """The wall contacts of a run (LIGGGHTS with mesh walls), or why it has none."""
+    from contactnet.engines.liggghts.meshes import CONTAINER_MESH_NAME
+    from contactnet.physics.parameters import geometry
+
+    pattern = record.extra.get("walls_pattern")
+    if not pattern:
+        return NEEDS_MESH_WALLS
+    if not any(run_dir.glob(pattern)) or not (run_dir / CONTAINER_MESH_NAME).is_file():
+        return f"the run names wall contacts ({pattern}) and {CONTAINER_MESH_NAME}, but they are not in {run_dir}"
+    geo = geometry(case)
+    return WallInputs(str(run_dir / pattern), tuple(record.extra.get("wall_keywords") or PAIR_KEYWORDS),
+                      run_dir / CONTAINER_MESH_NAME, case.particles.material.density,
+                      case.gravity if case.has("gravity") else 0.0, hydraulic_radius(geo.shape, geo.half_width))

@@ -54,25 +54,31 @@ class Coordination:
     mean_without_rattlers: float   # 2M'/N' after iterative rattler removal
     n_rattlers: int
     per_particle: np.ndarray = field(repr=False)   # (N,)
+    wall_contacts: int = 0         # particle-wall contacts counted in the above (mesh walls only)
 
 
-def coordination(contacts: ContactSet, n_particles: int) -> Coordination:
-    """Mean coordination with and without rattlers (iterative removal of < 2 contacts)."""
-    per_particle = contacts_per_particle(contacts, n_particles)
-    mean = 2.0 * contacts.n / n_particles if n_particles else 0.0
+def coordination(contacts: ContactSet, n_particles: int, wall_contacts: np.ndarray | None = None) -> Coordination:
+    """Mean coordination with and without rattlers (iterative removal of < 2 contacts).
+
+    wall_contacts: (N,) particle-wall contacts of each particle (where the run has them, mesh
+    walls): each counts once toward its particle's contacts and its rattler test, as a
+    particle-particle contact counts once for each of its two particles."""
+    walls = np.zeros(n_particles, dtype=np.int64) if wall_contacts is None else np.asarray(wall_contacts, np.int64)
+    per_particle = contacts_per_particle(contacts, n_particles) + walls
+    mean = (2.0 * contacts.n + int(walls.sum())) / n_particles if n_particles else 0.0
     alive = np.ones(n_particles, dtype=bool)
     keep = np.ones(contacts.n, dtype=bool)
     while True:
         z = np.bincount(contacts.index_i[keep], minlength=n_particles) + \
-            np.bincount(contacts.index_j[keep], minlength=n_particles)
+            np.bincount(contacts.index_j[keep], minlength=n_particles) + walls
         rattler = alive & (z < RATTLER_MIN_CONTACTS)
         if not rattler.any():
             break
         alive &= ~rattler
         keep &= alive[contacts.index_i] & alive[contacts.index_j]
     n_alive = int(alive.sum())
-    mean_nr = 2.0 * int(keep.sum()) / n_alive if n_alive else 0.0
-    return Coordination(mean, mean_nr, n_particles - n_alive, per_particle)
+    mean_nr = (2.0 * int(keep.sum()) + int(walls[alive].sum())) / n_alive if n_alive else 0.0
+    return Coordination(mean, mean_nr, n_particles - n_alive, per_particle, int(walls.sum()))
 
 
 # --------------------------------------------------------------------------- packing fraction
@@ -90,7 +96,11 @@ class ContainerGeometry:
 
     @classmethod
     def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters") -> "ContainerGeometry":
-        """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry)."""
+        """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry). A user's
+        mesh is taken as its enclosing cylinder (half_width its radius), and `assumed` says so."""
+        if shape == "mesh":
+            return cls("cylinder", (0.0, 0.0), (half_width, half_width), 0.0,
+                       f"{assumed}: the enclosing cylinder of the container mesh (a hopper's cone counted as cylinder)")
         if shape not in CONTAINER_SHAPES:
             raise ContactnetError(f"unknown container shape {shape!r}", "container",
                                   f"choose one of {', '.join(CONTAINER_SHAPES)}")

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from contactnet.analysis.janssen import JanssenFit, fit_janssen
-from contactnet.case.container_mesh import TriangleMesh
+from contactnet.case.container_mesh import TriangleMesh, clip_polygon, polygon_area
 from contactnet.errors import ContactnetError
 from contactnet.io.wall_contacts import WallContactFrame
 
@@ -35,30 +35,6 @@ def triangle_normals(mesh: TriangleMesh) -> np.ndarray:
     return a / np.maximum(np.linalg.norm(a, axis=1, keepdims=True), 1e-300)
 
 
-def _clip(polygon: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
-    """The part of a convex polygon (K, 3) where normal·x >= offset (Sutherland-Hodgman)."""
-    if polygon.shape[0] == 0:
-        return polygon
-    side = polygon @ normal - offset
-    out = []
-    for k in range(polygon.shape[0]):
-        p, q, sp, sq = polygon[k], polygon[(k + 1) % polygon.shape[0]], side[k], side[(k + 1) % polygon.shape[0]]
-        if sp >= 0:
-            out.append(p)
-        if (sp >= 0) != (sq >= 0):
-            out.append(p + (q - p) * (sp / (sp - sq)))
-    return np.array(out).reshape(-1, 3)
-
-
-def _polygon_area(polygon: np.ndarray) -> float:
-    if polygon.shape[0] < 3:
-        return 0.0
-    total = np.zeros(3)
-    for k in range(1, polygon.shape[0] - 1):
-        total += np.cross(polygon[k] - polygon[0], polygon[k + 1] - polygon[0])
-    return 0.5 * float(np.linalg.norm(total))
-
-
 def band_sector_areas(mesh: TriangleMesh, chosen: np.ndarray, z_edges: np.ndarray, sectors: int) -> np.ndarray:
     """(bands, sectors) area [m²] of the chosen triangles in each band of height and each angular
     sector (sector k spans angles 2πk/S to 2π(k+1)/S about the z axis), clipped exactly."""
@@ -67,22 +43,22 @@ def band_sector_areas(mesh: TriangleMesh, chosen: np.ndarray, z_edges: np.ndarra
     for t in np.flatnonzero(chosen):
         tri = mesh.points[mesh.triangles[t]]
         for b in range(len(z_edges) - 1):
-            piece = _clip(_clip(tri, up, z_edges[b]), -up, -z_edges[b + 1])
+            piece = clip_polygon(clip_polygon(tri, up, z_edges[b]), -up, -z_edges[b + 1])
             if piece.shape[0] < 3:
                 continue
             for s in range(sectors):
-                areas[b, s] += _polygon_area(_sector_clip(piece, s, sectors))
+                areas[b, s] += polygon_area(_sectorclip_polygon(piece, s, sectors))
     return areas
 
 
-def _sector_clip(polygon: np.ndarray, sector: int, sectors: int) -> np.ndarray:
+def _sectorclip_polygon(polygon: np.ndarray, sector: int, sectors: int) -> np.ndarray:
     """The part of a polygon in one angular sector (sectors >= 2, so a sector is at most π wide
     and is the intersection of two half-planes through the z axis)."""
     a0, a1 = 2.0 * math.pi * sector / sectors, 2.0 * math.pi * (sector + 1) / sectors
     # inside: counter-clockwise of the ray at a0 and clockwise of the ray at a1
     n0 = np.array([-math.sin(a0), math.cos(a0), 0.0])
     n1 = np.array([math.sin(a1), -math.cos(a1), 0.0])
-    return _clip(_clip(polygon, n0, 0.0), n1, 0.0)
+    return clip_polygon(clip_polygon(polygon, n0, 0.0), n1, 0.0)
 
 
 @dataclass(frozen=True)
@@ -117,7 +93,8 @@ class WallLoads:
 
     @property
     def balance(self) -> float:
-        return (self.floor_load + self.wall_load) / self.weight - 1.0
+        # without gravity there is no weight to balance
+        return (self.floor_load + self.wall_load) / self.weight - 1.0 if self.weight > 0 else float("nan")
 
     @property
     def depth(self) -> np.ndarray:

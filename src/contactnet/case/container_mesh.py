@@ -153,7 +153,10 @@ def enclosed_volume(mesh: TriangleMesh) -> float:
     With the top closed by a lid at the rim, V = ∮ (z_rim − z)(−n_z) dA: the lid adds nothing
     (z = z_rim there), and z is linear on a triangle, so its centroid's z integrates it exactly.
     The sign is taken off, so either consistent orientation gives the volume."""
-    top = rim_height(mesh)
+    return _volume_under_lid(mesh, rim_height(mesh))
+
+
+def _volume_under_lid(mesh: TriangleMesh, top: float) -> float:
     centroid_z = mesh.points[mesh.triangles, 2].mean(axis=1)
     return abs(float(np.sum((top - centroid_z) * -mesh.area_vectors()[:, 2])))
 
@@ -177,3 +180,43 @@ def radius_profile(mesh: TriangleMesh, heights: np.ndarray) -> np.ndarray:
         if math.isfinite(best):
             out[k] = best
     return out
+
+
+def clip_polygon(polygon: np.ndarray, normal: np.ndarray, offset: float) -> np.ndarray:
+    """The part of a convex polygon (K, 3) where normal·x >= offset (Sutherland-Hodgman)."""
+    if polygon.shape[0] == 0:
+        return polygon
+    side = polygon @ normal - offset
+    out = []
+    for k in range(polygon.shape[0]):
+        p, q, sp, sq = polygon[k], polygon[(k + 1) % polygon.shape[0]], side[k], side[(k + 1) % polygon.shape[0]]
+        if sp >= 0:
+            out.append(p)
+        if (sp >= 0) != (sq >= 0):
+            out.append(p + (q - p) * (sp / (sp - sq)))
+    return np.array(out).reshape(-1, 3)
+
+
+def polygon_area(polygon: np.ndarray) -> float:
+    """Area [m²] of a planar convex polygon (K, 3)."""
+    if polygon.shape[0] < 3:
+        return 0.0
+    total = np.zeros(3)
+    for k in range(1, polygon.shape[0] - 1):
+        total += np.cross(polygon[k] - polygon[0], polygon[k + 1] - polygon[0])
+    return 0.5 * float(np.linalg.norm(total))
+
+
+def volume_below(mesh: TriangleMesh, height: float) -> float:
+    """Volume [m³] of the container below `height`: its triangles clipped there, the cut closed by
+    the lid that enclosed_volume's formula does not need."""
+    down = np.array([0.0, 0.0, -1.0])
+    pieces = []
+    for tri in mesh.points[mesh.triangles]:
+        piece = clip_polygon(tri, down, -height)
+        pieces += [[piece[0], piece[k], piece[k + 1]] for k in range(1, piece.shape[0] - 1)]
+    if not pieces:
+        return 0.0
+    points = np.array(pieces).reshape(-1, 3)
+    # the lid of the cut is at `height`, where the formula's integrand vanishes
+    return _volume_under_lid(TriangleMesh(points, np.arange(points.shape[0], dtype=np.int64).reshape(-1, 3)), height)

@@ -14,16 +14,30 @@ import json
 import math
 from typing import Any
 
-from contactnet.case.model import Case
+import numpy as np
+
+from contactnet.case.model import Case, Container
 
 # fields that label a case without changing what is simulated
 LABEL_FIELDS = ("name", "description", "source", "text")
+# fields added after cases were first hashed: at their default they are left out, so that the
+# hash of every earlier case (and the reuse of its runs) stays as it was
+LATER_FIELDS = {Container: {"walls": "primitive", "mesh": None, "mesh_file": None}}
+
+
+def _at_default(value: Any, default: Any) -> bool:
+    return value is None if default is None else value == default
 
 
 def _plain(value: Any) -> Any:
     """JSON-ready form of a case value: dataclasses as dicts, sets sorted, floats exact (repr)."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        later = LATER_FIELDS.get(type(value), {})
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)
+                if not (f.name in later and _at_default(getattr(value, f.name), later[f.name]))}
+    if isinstance(value, np.ndarray):
+        # a mesh's points and triangles: their bytes identify them (any change of the file changes it)
+        return hashlib.sha256(np.ascontiguousarray(value).tobytes()).hexdigest()
     if isinstance(value, (frozenset, set)):
         return sorted(_plain(v) for v in value)
     if isinstance(value, (list, tuple)):
