@@ -37,7 +37,8 @@ def triangle_normals(mesh: TriangleMesh) -> np.ndarray:
 
 def band_sector_areas(mesh: TriangleMesh, chosen: np.ndarray, z_edges: np.ndarray, sectors: int) -> np.ndarray:
     """(bands, sectors) area [m²] of the chosen triangles in each band of height and each angular
-    sector (sector k spans angles 2πk/S to 2π(k+1)/S about the z axis), clipped exactly."""
+    sector (sector k spans angles 2πk/S to 2π(k+1)/S about the z axis; S = 1: the whole band),
+    clipped exactly."""
     areas = np.zeros((len(z_edges) - 1, sectors))
     up = np.array([0.0, 0.0, 1.0])
     for t in np.flatnonzero(chosen):
@@ -46,12 +47,15 @@ def band_sector_areas(mesh: TriangleMesh, chosen: np.ndarray, z_edges: np.ndarra
             piece = clip_polygon(clip_polygon(tri, up, z_edges[b]), -up, -z_edges[b + 1])
             if piece.shape[0] < 3:
                 continue
+            if sectors == 1:
+                areas[b, 0] += polygon_area(piece)
+                continue
             for s in range(sectors):
-                areas[b, s] += polygon_area(_sectorclip_polygon(piece, s, sectors))
+                areas[b, s] += polygon_area(_sector_clip(piece, s, sectors))
     return areas
 
 
-def _sectorclip_polygon(polygon: np.ndarray, sector: int, sectors: int) -> np.ndarray:
+def _sector_clip(polygon: np.ndarray, sector: int, sectors: int) -> np.ndarray:
     """The part of a polygon in one angular sector (sectors >= 2, so a sector is at most π wide
     and is the intersection of two half-planes through the z axis)."""
     a0, a1 = 2.0 * math.pi * sector / sectors, 2.0 * math.pi * (sector + 1) / sectors

@@ -47,8 +47,15 @@ class TriangleMesh:
         return self.points.min(axis=0), self.points.max(axis=0)
 
 
-def _ring(radius: float, z: float, n: int) -> np.ndarray:
-    angles = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+# LIGGGHTS refuses triangles with an angle below its `curvature` (fix mesh/surface: "minimum
+# angle ... lower than the specified curvature"), and a tall thin side triangle is such a one:
+# walls are cut into rings no taller than this many widths of a segment (smallest angle
+# atan(1/8) = 7°; a 120 mm wall of 0.5 mm segments uncut, 0.26°, was refused).
+RING_ASPECT = 8.0
+
+
+def _ring(radius: float, z: float, n: int, phase: float = 0.0) -> np.ndarray:
+    angles = phase + np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
     return np.column_stack([radius * np.cos(angles), radius * np.sin(angles), np.full(n, z)])
 
 
@@ -62,29 +69,32 @@ def _band(lower: int, upper: int, n: int) -> list[list[int]]:
     return out
 
 
-def _disc(centre: int, ring: int, n: int, downward: bool) -> list[list[int]]:
-    """A fan closing a ring; downward: normals point to -z (a floor seen from outside)."""
-    return [[centre, ring + (i + 1) % n, ring + i] if downward else [centre, ring + i, ring + (i + 1) % n]
-            for i in range(n)]
+def _revolve(profile: list[tuple[float, float]], n: int, phase: float = 0.0) -> TriangleMesh:
+    """A container of revolution: the (radius, z) profile from the floor's rim up to the top rim,
+    swept as an n-gon, its first ring closed by a floor disc, its top open. Each profile segment
+    is cut into rings of at most RING_ASPECT segment widths."""
+    chord = 2.0 * max(r for r, _ in profile) * math.sin(math.pi / n)
+    rings = [profile[0]]
+    for (r0, z0), (r1, z1) in zip(profile[:-1], profile[1:]):
+        pieces = max(1, math.ceil(math.hypot(r1 - r0, z1 - z0) / (RING_ASPECT * chord)))
+        rings += [(r0 + (r1 - r0) * k / pieces, z0 + (z1 - z0) * k / pieces) for k in range(1, pieces + 1)]
+    z_floor = profile[0][1]
+    points = [np.array([[0.0, 0.0, z_floor]])] + [_ring(r, z, n, phase) for r, z in rings]
+    tris = [[0, 1 + (i + 1) % n, 1 + i] for i in range(n)]         # the floor, normals down
+    for k in range(len(rings) - 1):
+        tris += _band(1 + k * n, 1 + (k + 1) * n, n)
+    return TriangleMesh(np.vstack(points), np.array(tris, dtype=np.int64))
 
 
 def cylinder_mesh(radius: float, height: float, segments: int = CIRCLE_SEGMENTS) -> TriangleMesh:
     """An open-topped cylinder: floor disc at z = 0 and side wall up to `height`."""
-    points = np.vstack([[0.0, 0.0, 0.0], _ring(radius, 0.0, segments), _ring(radius, height, segments)])
-    tris = _disc(0, 1, segments, downward=True) + _band(1, 1 + segments, segments)
-    return TriangleMesh(points, np.array(tris, dtype=np.int64))
+    return _revolve([(radius, 0.0), (radius, height)], segments)
 
 
 def cuboid_mesh(half_width: float, height: float) -> TriangleMesh:
-    """An open-topped box of square base 2 half_width: floor at z = 0 and four side walls.
-    It is a 'cylinder' of four segments, rotated so that its sides are parallel to x and y."""
-    h = half_width
-    corners = np.array([[h, -h], [h, h], [-h, h], [-h, -h]])   # counter-clockwise from above
-    low = np.column_stack([corners, np.zeros(4)])
-    high = np.column_stack([corners, np.full(4, height)])
-    points = np.vstack([[0.0, 0.0, 0.0], low, high])
-    tris = _disc(0, 1, 4, downward=True) + _band(1, 5, 4)
-    return TriangleMesh(points, np.array(tris, dtype=np.int64))
+    """An open-topped box of square base 2 half_width: floor at z = 0 and four side walls, a
+    'cylinder' of four segments turned by 45° so that its sides are parallel to x and y."""
+    return _revolve([(half_width * math.sqrt(2.0), 0.0), (half_width * math.sqrt(2.0), height)], 4, math.pi / 4)
 
 
 def hopper_silo_mesh(radius: float, height: float, hopper_height: float, outlet_radius: float,
@@ -93,11 +103,7 @@ def hopper_silo_mesh(radius: float, height: float, hopper_height: float, outlet_
     `hopper_height`) narrows to a closed outlet disc of `outlet_radius`; open top at `height`."""
     if not 0.0 < outlet_radius < radius or not 0.0 < hopper_height < height:
         raise ValueError("a hopper silo needs 0 < outlet_radius < radius and 0 < hopper_height < height")
-    n = segments
-    points = np.vstack([[0.0, 0.0, 0.0], _ring(outlet_radius, 0.0, n), _ring(radius, hopper_height, n),
-                        _ring(radius, height, n)])
-    tris = _disc(0, 1, n, downward=True) + _band(1, 1 + n, n) + _band(1 + n, 1 + 2 * n, n)
-    return TriangleMesh(points, np.array(tris, dtype=np.int64))
+    return _revolve([(outlet_radius, 0.0), (radius, hopper_height), (radius, height)], segments)
 
 
 def write_stl(path: str | Path, mesh: TriangleMesh, *, binary: bool = False) -> Path:
