@@ -42,8 +42,9 @@ def _line_of(text: str, needle: str) -> int:
     return next(i for i, line in enumerate(text.splitlines(), start=1) if needle in line)
 
 
-def test_all_twelve_shipped_cases_load_and_derive():
-    assert len(SHIPPED) == 12
+def test_all_fourteen_shipped_cases_load_and_derive():
+    # 6 paper cases, 7 smoke cases (the hopper silo among them) and the hopper-silo example
+    assert len(SHIPPED) == 14
     for path in SHIPPED:
         case = load_case(path)
         params = derive(case)
