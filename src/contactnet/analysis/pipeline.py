@@ -240,7 +240,7 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     wall_analysis = None
     if isinstance(walls, WallInputs) and atoms.n:
         progress(f"reading wall contacts from {walls.pattern}")
-        wall_analysis = analyze_walls(atoms, walls, bins_deg)
+        wall_analysis = analyze_walls(atoms, walls)
     coord = coordination(contacts, atoms.n, wall_analysis.per_particle if wall_analysis is not None else None)
     if contacts.n == 0:
         notes.append(f"no particle-particle contacts among the {atoms.n} particles: the maps are all zero and "

@@ -31,6 +31,9 @@ NEEDS_MESH_WALLS = ("wall contacts and wall loads need mesh walls: run the case 
 # diameters hold about one layer of wall contacts per band (a wall contact per ~1 d² of wall).
 BAND_IN_DIAMETERS = 2.0
 SECTORS = 4
+# Wall contacts are a few hundred where particle pairs are thousands: their map uses 5° cells
+# (648 of them, 1/5 of the pair map's 2° grid resolution in each angle) so that cells hold counts.
+WALL_MAP_BINS_DEG = 5.0
 
 
 @dataclass(frozen=True)
@@ -67,7 +70,7 @@ def hydraulic_radius(shape: str, half_width: float) -> float:
     return half_width / 2.0
 
 
-def analyze_walls(atoms: AtomFrame, inputs: WallInputs, bins_deg: float = 2.0) -> WallAnalysis:
+def analyze_walls(atoms: AtomFrame, inputs: WallInputs, bins_deg: float = WALL_MAP_BINS_DEG) -> WallAnalysis:
     """Everything the module doc lists for the frame `atoms` (wall contacts of its timestep)."""
     contacts = read_wall_contacts(inputs.pattern, keywords=inputs.keywords, frame=atoms.timestep)
     index = {int(i): k for k, i in enumerate(atoms.ids)}
