@@ -35,7 +35,7 @@ def main() -> None:
         case.write_text(variant(CASE.read_text(), walls, args.time))
         run = args.out / walls
         subprocess.run([sys.executable, "-m", "contactnet.cli", "run", str(case), "-o", str(run), "--force",
-                        "--no-analyze", "--no-progress"], check=True, stdout=subprocess.DEVNULL)
+                        "--no-analyze", "--no-progress"], stdout=subprocess.DEVNULL)   # a time limit exits 1: expected
         record = json.loads((run / "run.json").read_text())
         per_step[walls] = float(record["engine_time"]) / int(record["steps"])
         print(f"{walls:9s}: {record['steps']} steps, loop {float(record['engine_time']):.2f} s, "
