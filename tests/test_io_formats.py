@@ -10,6 +10,7 @@ from contactnet.errors import ContactnetError
 from contactnet.io import (ATOMS, CONTACTS, FORMATS, detect, kind_of, names_compute_columns, read_atoms,
                            read_contacts)
 from contactnet.io.formats import Format, Probe, register
+from contactnet.io.frames import WALLS
 from test_io_support import (atom_frame_text, atom_table, compute_header, frame_text, legacy_vtk_atoms,
                              legacy_vtk_contacts, vtp_contacts, vtu_atoms, write)
 
@@ -34,6 +35,8 @@ def _files(tmp_path) -> dict[str, tuple]:
         "vtk-contacts": (write(tmp_path / "atoms_5.vtk", legacy_vtk_contacts(pos_i, pos_j, arrays)), CONTACTS),
         "vtu-atoms": (write(tmp_path / "local_5.vtu", vtu_atoms(points, ids, radius, v)), ATOMS),
         "vtp-contacts": (write(tmp_path / "particles_5.vtp", vtp_contacts(pos_i, pos_j, arrays)), CONTACTS),
+        # compute wall/gran/local under contactnet's compute name (io.wall_contacts)
+        "dump-walls": (write(tmp_path / "pairs_5.dump", pairs.replace("c_pgl[", "c_wall_contacts[")), WALLS),
     }
 
 
@@ -137,4 +140,4 @@ def test_every_format_is_registered_with_a_sniffer_that_claims_only_its_own(tmp_
     for name, (path, _) in _files(tmp_path).items():
         probe = Probe(path)
         assert [f.name for f in FORMATS.values() if f.sniff(probe)] == [name]
-    assert {f.kind for f in FORMATS.values()} == {ATOMS, CONTACTS}
+    assert {f.kind for f in FORMATS.values()} == {ATOMS, CONTACTS, WALLS}

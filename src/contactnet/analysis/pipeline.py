@@ -394,6 +394,9 @@ def analyze(paths: Sequence[str | Path], out_dir: str | Path | None, *, frame: s
                                       radius=radius, skip_incomplete=skip_incomplete, progress=progress,
                                       detected=dumps.formats)
     inputs = {"atoms": [str(p) for p in dumps.atoms], "pairs": [str(p) for p in pair_files_used]}
+    if dumps.walls:
+        kw.setdefault("walls", f"{len(dumps.walls)} wall-contact dump(s) given without their run folder: the wall "
+                               "loads need the run's container.stl and case (analyse the run folder)")
     kw["notes"] = list(kw.get("notes") or []) + notes
     return analyze_frames(atoms, pairs, out_dir, contacts_from=contacts_from, force_from=force_from,
                           material=material, bins_deg=bins_deg, bootstrap=bootstrap, seed=seed,

@@ -19,14 +19,18 @@ from typing import Any
 from contactnet.errors import ContactnetError
 from contactnet.io import dump_text, vtk
 from contactnet.io.compression import GZIP_SUFFIX, read_head, strip_gzip_suffix
-from contactnet.io.frames import ATOMS, CONTACTS, PendingFrame
+from contactnet.io.frames import ATOMS, CONTACTS, WALLS, PendingFrame
 from contactnet.io.problems import TruncatedFrame
 
 # Enough for the header of a text dump's first frame (about ten lines) and an XML file's
 # opening tags, however long the lines of a damaged file.
 HEAD_BYTES = 1 << 16
-READERS = {ATOMS: "read_atoms / iter_atom_frames", CONTACTS: "read_contacts / iter_contact_frames"}
-_KIND_WORDS = {ATOMS: "an atom dump", CONTACTS: "a contact (pair) dump"}
+READERS = {ATOMS: "read_atoms / iter_atom_frames", CONTACTS: "read_contacts / iter_contact_frames",
+           WALLS: "io.wall_contacts.read_wall_contacts"}
+_KIND_WORDS = {ATOMS: "an atom dump", CONTACTS: "a contact (pair) dump", WALLS: "a particle-wall contact dump"}
+# The compute name contactnet's decks give wall/gran/local: its columns tell a wall-contact dump
+# from a pair dump (both are dump local ENTRIES); a dump of another compute name needs format=.
+WALL_COMPUTE = "wall_contacts"
 
 
 class Probe:
@@ -99,8 +103,16 @@ def _vtk_format(container: str, kind: str, description: str) -> Format:
 
 register(_text_format("dump-atoms", dump_text.ATOMS_SECTION, ATOMS,
                       "a dump custom (atoms) text file", dump_text.scan_atom_frames))
-register(_text_format("dump-local", dump_text.ENTRIES_SECTION, CONTACTS,
-                      "a dump local (contacts) text file of compute pair/gran/local", dump_text.scan_contact_frames))
+def _names_wall_compute(probe: Probe) -> bool:
+    return f"c_{WALL_COMPUTE}[".encode() in probe.head
+
+
+register(Format("dump-local", CONTACTS, (), "a dump local (contacts) text file of compute pair/gran/local",
+                lambda probe: probe.text_section == dump_text.ENTRIES_SECTION and not _names_wall_compute(probe),
+                dump_text.scan_contact_frames))
+register(Format("dump-walls", WALLS, (), f"a dump local text file of compute wall/gran/local (c_{WALL_COMPUTE}[k])",
+                lambda probe: probe.text_section == dump_text.ENTRIES_SECTION and _names_wall_compute(probe),
+                dump_text.scan_contact_frames))
 register(_vtk_format(vtk.LEGACY, ATOMS, "a legacy VTK file of particles (points with point data, no LINE cells)"))
 register(_vtk_format(vtk.LEGACY, CONTACTS, "a legacy VTK file that holds contacts (LINE cells)"))
 register(_vtk_format(vtk.VTU, ATOMS, "an XML VTK UnstructuredGrid (.vtu) of particles (point data)"))

@@ -15,6 +15,9 @@ import numpy as np
 # What a dump holds: particles (dump custom, custom/vtk) or contacts (dump local of compute
 # pair/gran/local, local/gran/vtk).
 ATOMS, CONTACTS = "atoms", "contacts"
+# particle-wall contacts (dump local of compute wall/gran/local): read like contacts, kept apart
+# so that they never mix with the particle pairs (io.wall_contacts)
+WALLS = "walls"
 
 
 @dataclass

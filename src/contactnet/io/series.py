@@ -12,14 +12,14 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from contactnet.errors import ContactnetError, locate
 from contactnet.io.formats import Format, detect, named
-from contactnet.io.frames import ATOMS, CONTACTS, AtomFrame, ContactFrame, PendingFrame
+from contactnet.io.frames import ATOMS, CONTACTS, WALLS, AtomFrame, ContactFrame, PendingFrame
 from contactnet.io.paths import PathsLike, describe, expand_paths
 from contactnet.io.problems import TruncatedFrame
 from contactnet.io.timestep_names import timestep_from_name
@@ -56,8 +56,8 @@ class DumpSeries(Sequence):
                  radius: float | None = None, keywords: Sequence[str] | str | None = None,
                  skip_incomplete: bool = False, steps_from: str = "auto",
                  detected: Mapping[Path, Format] | None = None):
-        if kind not in (ATOMS, CONTACTS):
-            raise ContactnetError(f"a dump series holds '{ATOMS}' or '{CONTACTS}', not {kind!r}", "kind=")
+        if kind not in (ATOMS, CONTACTS, WALLS):
+            raise ContactnetError(f"a dump series holds '{ATOMS}' or '{CONTACTS}' (or '{WALLS}'), not {kind!r}", "kind=")
         if steps_from not in STEPS_FROM:
             raise ContactnetError(f"steps_from must be one of {', '.join(STEPS_FROM)}, not {steps_from!r}",
                                   "steps_from=")
@@ -265,10 +265,12 @@ class SortedDumps:
     atoms: list[Path]
     contacts: list[Path]
     formats: dict[Path, Format]
+    walls: list[Path] = field(default_factory=list)    # particle-wall contacts (io.wall_contacts)
 
 
 def sort_by_kind(paths: PathsLike) -> SortedDumps:
     """Expand files and patterns and sort them into atom and contact dumps by their content."""
     formats = {path: detect(path) for path in expand_paths(paths)}
     return SortedDumps([p for p, f in formats.items() if f.kind == ATOMS],
-                       [p for p, f in formats.items() if f.kind == CONTACTS], formats)
+                       [p for p, f in formats.items() if f.kind == CONTACTS], formats,
+                       [p for p, f in formats.items() if f.kind == WALLS])

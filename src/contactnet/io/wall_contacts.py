@@ -16,10 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from contactnet.errors import ContactnetError
-from contactnet.io.frames import ContactFrame
+from contactnet.io.frames import WALLS, ContactFrame
 from contactnet.io.paths import PathsLike
 from contactnet.io.series import DumpSeries
-from contactnet.io.frames import CONTACTS
 
 
 @dataclass
@@ -63,7 +62,9 @@ def wall_contacts_from(frame: ContactFrame) -> WallContactFrame:
 
 
 def read_wall_contacts(paths: PathsLike, *, keywords: Sequence[str] | str, frame: int | str = "last",
-                       skip_incomplete: bool = False) -> WallContactFrame:
-    """Read one WallContactFrame (frame='last' or a timestep) from wall/gran/local dumps, text or .gz."""
-    series = DumpSeries(paths, CONTACTS, keywords=keywords, skip_incomplete=skip_incomplete, format="dump-local")
+                       skip_incomplete: bool = False, format: str | None = "dump-walls") -> WallContactFrame:
+    """Read one WallContactFrame (frame='last' or a timestep) from wall/gran/local dumps, text or .gz.
+    format: 'dump-walls' (the default: the compute may have any name), or None to detect it
+    (io.formats tells it from a pair dump by contactnet's compute name)."""
+    series = DumpSeries(paths, WALLS, keywords=keywords, skip_incomplete=skip_incomplete, format=format)
     return wall_contacts_from(series.select(frame))
