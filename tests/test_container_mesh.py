@@ -132,3 +132,19 @@ def test_janssen_fit_recovers_K_and_wall_friction_from_noisy_profile():
     assert fit.saturation_depth == pytest.approx(math.log(20) * r_h / (K * mu_w), rel=0.05)
     exact_fit = fit_janssen(depth, exact, rho_b, g, r_h)
     assert exact_fit.K == pytest.approx(K, rel=1e-6) and exact_fit.mu_w == pytest.approx(mu_w, rel=1e-6)
+
+
+def test_expected_fill_height_of_a_hopper_counts_the_cone(tmp_path):
+    from contactnet.case import expected_fill_height
+    from contactnet.case.model import POURED_PACKING
+    silo = hopper_silo_mesh(12.0, 60.0, 15.0, 4.0)        # mm
+    case = load_case(_case(tmp_path, silo, units="mm", count=300))
+    bed = 300 * math.pi / 6 * 0.002 ** 3 / POURED_PACKING
+    # the frustum of the cone holds π h (r² + r R + R²)/3, the 48-gon's share of it
+    polygon = 48 / (2 * math.pi) * math.sin(2 * math.pi / 48)
+    frustum = math.pi * 0.015 * (0.004 ** 2 + 0.004 * 0.012 + 0.012 ** 2) / 3 * polygon
+    assert bed < frustum
+    h = expected_fill_height(case)
+    # the frustum up to h: radius r + (R - r) h / H; the bisection stops at 1e-6 of the height
+    r_h = 0.004 + 0.008 * h / 0.015
+    assert math.pi * h * (0.004 ** 2 + 0.004 * r_h + r_h ** 2) / 3 * polygon == pytest.approx(bed, rel=1e-4)

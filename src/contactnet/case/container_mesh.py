@@ -226,3 +226,15 @@ def volume_below(mesh: TriangleMesh, height: float) -> float:
     points = np.array(pieces).reshape(-1, 3)
     # the lid of the cut is at `height`, where the formula's integrand vanishes
     return _volume_under_lid(TriangleMesh(points, np.arange(points.shape[0], dtype=np.int64).reshape(-1, 3)), height)
+
+
+def height_holding(mesh: TriangleMesh, volume: float) -> float:
+    """The height [m] below which the container holds `volume` [m³] (bisection on volume_below,
+    to 1e-6 of the container's height); its rim height if it holds less."""
+    lo, hi = 0.0, rim_height(mesh)
+    if volume_below(mesh, hi) <= volume:
+        return hi
+    while hi - lo > 1e-6 * rim_height(mesh):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if volume_below(mesh, mid) < volume else (lo, mid)
+    return 0.5 * (lo + hi)

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from contactnet.case.container_mesh import TriangleMesh, enclosed_volume
+from contactnet.case.container_mesh import TriangleMesh, enclosed_volume, height_holding
 from contactnet.case.materials import Material
 
 CONTAINER_SHAPES = ("cuboid", "cylinder", "mesh")
@@ -179,4 +179,7 @@ def capacity(case: Case, packing_fraction: float = RANDOM_CLOSE_PACKING) -> int:
 def expected_fill_height(case: Case, packing_fraction: float = POURED_PACKING) -> float:
     """Bed height [m] of the requested particles at a poured packing fraction."""
     d = case.particles.diameter
-    return case.particles.count * case.particles.volume / (packing_fraction * case.container.base_area(d))
+    bed = case.particles.count * case.particles.volume / packing_fraction
+    if case.container.mesh is not None:
+        return height_holding(case.container.mesh, bed)
+    return bed / case.container.base_area(d)
