@@ -148,3 +148,30 @@ def test_expected_fill_height_of_a_hopper_counts_the_cone(tmp_path):
     # the frustum up to h: radius r + (R - r) h / H; the bisection stops at 1e-6 of the height
     r_h = 0.004 + 0.008 * h / 0.015
     assert math.pi * h * (0.004 ** 2 + 0.004 * r_h + r_h ** 2) / 3 * polygon == pytest.approx(bed, rel=1e-4)
+
+
+def test_wall_loads_of_known_contacts_on_a_cylinder():
+    from contactnet.analysis.wall_loads import wall_loads
+    from contactnet.io.wall_contacts import WallContactFrame
+    R, H, r = 0.01, 0.04, 0.001
+    mesh = cylinder_mesh(R, H)                 # triangles 0..47: the floor; then the side wall
+    a = math.radians(30.0)                     # sector 0 of 4 (0-90°), band 1 of 4 (10-20 mm)
+    side_point = np.array([R * math.cos(a), R * math.sin(a), 0.015])
+    centre = side_point - r * np.array([math.cos(a), math.sin(a), 0.0])
+    F, tau, floor = 2e-3, 5e-4, 7e-3           # N: pressed on the wall, held up by it, on the floor
+    contacts = WallContactFrame(
+        1, np.array([1, 2]), np.array([60, 3]), np.array([0, 0]),
+        np.array([side_point, [0.0, 0.0, 0.0]]), np.array([centre, [0.0, 0.0, r]]),
+        np.array([[-F * math.cos(a), -F * math.sin(a), tau], [0.0, 0.0, floor]]))
+    loads = wall_loads(contacts, mesh, weight=floor + tau, surface=0.04, band_height=0.01, sectors=4)
+    # a quarter of the 48-gon's perimeter times the band height
+    area = 48 * 2 * R * math.sin(math.pi / 48) * 0.01 / 4
+    assert loads.area[1] == pytest.approx([area] * 4, rel=1e-12)
+    assert loads.normal_stress[1, 0] == pytest.approx(F / area, rel=1e-12)
+    assert loads.shear_stress[1, 0] == pytest.approx(tau / area, rel=1e-12)
+    assert np.all(loads.normal_stress[[0, 2, 3]] == 0) and np.all(loads.normal_stress[1, 1:] == 0)
+    assert loads.band_normal_stress[1] == pytest.approx(F / (4 * area), rel=1e-12)
+    assert loads.floor_load == pytest.approx(floor) and loads.wall_load == pytest.approx(tau)
+    assert loads.balance == pytest.approx(0.0, abs=1e-12)
+    assert loads.mobilised_friction == pytest.approx(tau / F, rel=1e-12)
+    assert loads.floor_area == pytest.approx(math.pi * R ** 2 * 48 / (2 * math.pi) * math.sin(2 * math.pi / 48))

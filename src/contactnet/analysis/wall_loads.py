@@ -13,7 +13,7 @@ mesh's own, clipped exactly, so a hopper's cone and a cuboid's corners are count
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -93,7 +93,6 @@ class WallLoads:
     mobilised_friction: float
     janssen: JanssenFit | None = None
     janssen_problem: str | None = None
-    extra: dict = field(default_factory=dict)
 
     @property
     def balance(self) -> float:
@@ -118,7 +117,7 @@ class WallLoads:
                 "band_shear_stress_Pa": _listed(self.band_shear_stress),
                 "normal_stress_Pa": [_listed(r) for r in self.normal_stress],
                 "shear_stress_Pa": [_listed(r) for r in self.shear_stress],
-                "janssen": fit, "janssen_problem": self.janssen_problem, **self.extra}
+                "janssen": fit, "janssen_problem": self.janssen_problem}
 
 
 def _listed(values: np.ndarray) -> list:
