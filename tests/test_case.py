@@ -43,7 +43,7 @@ def _line_of(text: str, needle: str) -> int:
 
 
 def test_all_fourteen_shipped_cases_load_and_derive():
-    # 6 paper cases, 7 smoke cases (the hopper silo among them) and the hopper-silo example
+    # 6 paper cases, 6 smoke cases and the hopper-silo example with its smoke version
     assert len(SHIPPED) == 14
     for path in SHIPPED:
         case = load_case(path)

@@ -13,7 +13,7 @@ from contactnet.case.container_mesh import TriangleMesh, hopper_silo_mesh, write
 pytestmark = pytest.mark.reliability
 
 ROOT = Path(__file__).resolve().parents[1]
-SMOKE = (ROOT / "cases/smoke/hopper_silo.toml").read_text()
+SMOKE = (ROOT / "cases/examples/hopper_silo_smoke.toml").read_text()
 SILO = hopper_silo_mesh(12.0, 60.0, 15.0, 4.0)          # the smoke silo, in mm
 
 
@@ -48,7 +48,7 @@ def test_bad_mesh_is_refused_with_key_and_fix(tmp_path, capsys, name, mesh, unit
     else:
         write_stl(stl, mesh)
     case = tmp_path / "bad.toml"
-    case.write_text(SMOKE.replace('file = "../examples/hopper_silo_smoke.stl"', 'file = "silo.stl"')
+    case.write_text(SMOKE.replace('file = "hopper_silo_smoke.stl"', 'file = "silo.stl"')
                     .replace('units = "mm"', f'units = "{units}"'))
     args = [command, str(case)] + (["-o", str(tmp_path / "run"), "--engine", "minidem", "--no-progress"]
                                    if command == "run" else [])

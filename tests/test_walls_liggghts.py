@@ -100,7 +100,7 @@ def test_primitive_walls_say_why_there_are_no_wall_loads(tmp_path):
 
 @pytest.mark.slow
 def test_hopper_silo_runs_with_its_stl(tmp_path):
-    case = load_case(ROOT / "cases/smoke/hopper_silo.toml")
+    case = load_case(ROOT / "cases/examples/hopper_silo_smoke.toml")
     record = run_case(case, tmp_path / "run", engine="liggghts", progress=False)
     assert record.status == "settled" and record.particles_final == case.particles.count
     result = analyze_run(tmp_path / "run", figures=False, bootstrap=5, progress=lambda _m: None)
