@@ -4,6 +4,9 @@ volume (3000 spheres, 20.6 d wide) for a fixed simulated time (default 0.25 s, a
 Both runs use the same case but container.walls; the cost is the engine's loop time per step
 (run.json engine_time / steps), so a run that settles earlier is not favoured. Run:
     PYTHONPATH=src python benchmarks/bench_mesh_walls.py [--time 0.25] [--out /tmp/bench_mesh_walls]
+
+Measured here (one core each, the 2-core machine shared with other work, 29692 steps each):
+primitive 1296 us/step, mesh 1791 us/step, mesh / primitive = 1.38.
 """
 
 from __future__ import annotations
