@@ -42,9 +42,10 @@ def _line_of(text: str, needle: str) -> int:
     return next(i for i, line in enumerate(text.splitlines(), start=1) if needle in line)
 
 
-def test_all_twelve_shipped_cases_load_and_derive():
-    # the paper's six and their smoke versions; cases/examples/ (mixtures, meshes) load here too
+def test_all_shipped_cases_load_and_derive():
+    # the paper's six and their smoke versions, plus cases/examples/ (mixtures, meshes: each loads here too)
     assert len([p for p in SHIPPED if p.parent.name != "examples"]) == 12
+    assert len([p for p in SHIPPED if p.parent.name == "examples"]) >= 2
     for path in SHIPPED:
         case = load_case(path)
         params = derive(case)

@@ -77,6 +77,7 @@ class Coordination:
     rattler: np.ndarray | None = field(default=None, repr=False)   # (N,) bool
     by_type: TypeCoordination | None = None
     wall_contacts_counted: bool = False
+    wall_contacts: int = 0         # particle-wall contacts counted in the above (mesh walls only)
 
     @property
     def rattler_fraction(self) -> float:
@@ -123,7 +124,7 @@ def coordination(contacts: ContactSet, n_particles: int, *, rattler_threshold: i
     mean_nr = (2.0 * int(keep.sum()) + float(extra[alive].sum())) / n_alive if n_alive else 0.0
     by_type = _by_type(contacts, types, extra) if types is not None and n_particles else None
     return Coordination(mean, mean_nr, n_particles - n_alive, per_particle, rattler_threshold, ~alive, by_type,
-                        extra_contacts is not None)
+                        extra_contacts is not None, int(extra.sum()))
 
 
 # --------------------------------------------------------------------------- packing fraction
@@ -141,7 +142,11 @@ class ContainerGeometry:
 
     @classmethod
     def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters") -> "ContainerGeometry":
-        """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry)."""
+        """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry). A user's
+        mesh is taken as its enclosing cylinder (half_width its radius), and `assumed` says so."""
+        if shape == "mesh":
+            return cls("cylinder", (0.0, 0.0), (half_width, half_width), 0.0,
+                       f"{assumed}: the enclosing cylinder of the container mesh (a hopper's cone counted as cylinder)")
         if shape not in CONTAINER_SHAPES:
             raise ContactnetError(f"unknown container shape {shape!r}", "container",
                                   f"choose one of {', '.join(CONTAINER_SHAPES)}")

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contactnet.case.container_mesh import height_holding
 from contactnet.case.materials import Material
 from contactnet.case.model import POURED_PACKING, RANDOM_CLOSE_PACKING, Case, Mixture, ParticleType, SizeDistribution
 from contactnet.case.size_distribution import Discretisation, discretise
@@ -150,4 +151,8 @@ def capacity(case: Case, packing_fraction: float = RANDOM_CLOSE_PACKING) -> int:
 def expected_fill_height(case: Case, packing_fraction: float = POURED_PACKING) -> float:
     """Bed height [m] of the requested particles at a poured packing fraction."""
     d = case.particles.diameter
-    return case.particles.count * mean_particle_volume(case) / (packing_fraction * case.container.base_area(d))
+    bed = case.particles.count * mean_particle_volume(case) / packing_fraction
+    if case.container.mesh is not None:
+        # a user's mesh (a hopper): the height that holds the bed's volume, not volume / base area
+        return height_holding(case.container.mesh, bed)
+    return bed / case.container.base_area(d)
