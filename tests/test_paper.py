@@ -84,7 +84,10 @@ def test_claims_json_is_complete(reproduction):
     data = json.loads((out / "claims.json").read_text())
     keys = {c["key"] for c in data["claims"]}
     assert keys == {"equator_excess", "bands", "azimuthal_order", "wall_lines", "ordering",
-                    "force_density", "effective_modulus"}
+                    "force_density", "effective_modulus",
+                    # the statements about single figures (issue 18)
+                    "circles", "strong_spots", "forces_at_concentrations", "equator_weakest",
+                    "wall_line_pairs", "cylinder_more_diffuse", "band_strength"}
     for claim in data["claims"]:
         if claim["key"] != "effective_modulus":
             assert set(claim["cells"]) == set(data["cases"])

@@ -45,7 +45,11 @@ def test_claims_json_has_every_claim_for_every_case(smoke_reproduction):
     assert len(data["cases"]) == 6
     keys = [c["key"] for c in data["claims"]]
     assert keys == ["equator_excess", "bands", "azimuthal_order", "wall_lines", "ordering",
-                    "force_density", "effective_modulus"]
+                    "force_density",
+                    # the statements about single figures (issue 18)
+                    "circles", "strong_spots", "forces_at_concentrations", "equator_weakest",
+                    "wall_line_pairs", "cylinder_more_diffuse", "band_strength",
+                    "effective_modulus"]
     for claim in data["claims"][:-1]:
         assert set(claim["cells"]) == set(data["cases"]), claim["key"]
         for cell in claim["cells"].values():
@@ -58,6 +62,10 @@ def test_every_run_settled_and_was_measured(smoke_reproduction):
     assert len(runs) == 6 and data["command"]["jobs"] == 2
     for run in runs:
         assert run["status"] == "settled" and run["measures"] is not None, run
+        # the measures a map cannot give: the particle-resampling ring test (contacts.csv.gz)
+        # and the bond-order crystal fraction (summary.json)
+        assert 0.0 <= run["measures"]["ring_robust_p"] <= 1.0, run["measures"]
+        assert 0.0 <= run["measures"]["crystal_fraction"] <= 1.0, run["measures"]
 
 
 def test_flat_floor_concentrates_normals_at_the_equator(smoke_reproduction):

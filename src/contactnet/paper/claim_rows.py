@@ -10,8 +10,9 @@ import math
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
-from scipy import stats as scipy_stats
 
+from contactnet.case.materials import RAPESEED, Material
+from contactnet.physics.contact_law import effective_modulus
 from contactnet.paper.measures import (LOWER_BAND_DEG, PERIODOGRAM_ALPHA, UPPER_BAND_DEG, RunMeasures,
                                        _max_exponential_p)
 from contactnet.paper.verdicts import (DECISION_SIGMAS, NOT_APPLICABLE, NOT_REPRODUCED, REPRODUCED, UNDECIDABLE,
@@ -79,37 +80,57 @@ def claim_bands(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[st
 PAPER_RING_HARMONIC = {CaseKind("cuboid", "centric"): 24, CaseKind("cylinder", "centric"): 6}
 
 
+ROBUST_KEYS = ("ring_robust_dominant", "ring_robust_p")
+
+
+def seed_ring_verdict(dominant: int, p_value: float, target: int) -> str:
+    """One seed's ring verdict: significant with the paper's m, significant with another m, or not."""
+    if p_value >= PERIODOGRAM_ALPHA:
+        return UNDECIDABLE
+    return REPRODUCED if dominant == target else NOT_REPRODUCED
+
+
+def majority_verdict(seed_verdicts: Sequence[str]) -> str:
+    """A case from its seeds: the verdict more than half of them share, else undecidable."""
+    for verdict in (REPRODUCED, NOT_REPRODUCED):
+        if sum(v == verdict for v in seed_verdicts) * 2 > len(seed_verdicts):
+            return verdict
+    return UNDECIDABLE
+
+
 def claim_ring(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str, CaseKind]) -> Claim:
     claim = Claim("azimuthal_order",
                   "Cuboid centric: equator spots every π/12; cylinder centric: every 2π/3.",
-                  "dominant harmonic m (period 2π/m) of the equator ring's (88°-92°) φ profile by "
-                  "Fourier transform; the ±n symmetry allows only even m, so 2π/3 is tested as "
-                  "its symmetric image π/3 (m = 6, a hexagonal layer); π/12 is m = 24",
-                  f"summed periodogram significant (p < {PERIODOGRAM_ALPHA:g}) and dominant m equal to "
-                  "the paper's ⇒ reproduced; significant with another m ⇒ not reproduced; "
-                  "not significant ⇒ undecidable")
+                  "dominant harmonic m (period 2π/m) of the equator ring's (88°-92°) φ profile, per seed; "
+                  "the ±n symmetry allows only even m, so 2π/3 is tested as its symmetric image π/3 "
+                  "(m = 6, a hexagonal layer); π/12 is m = 24. Null: the variance of resampling whole "
+                  "particles (contacts of one particle correlated; ring_null.py); runs without their "
+                  "contact list fall back to Schuster's test (independent contacts)",
+                  f"per seed: largest z significant (p < {PERIODOGRAM_ALPHA:g}, max over the even m) with "
+                  "the paper's m ⇒ agrees; significant with another m ⇒ disagrees; case: the verdict of "
+                  "more than half the seeds, else undecidable. The summed Schuster periodogram is shown "
+                  "only for reference (its p-values assume independent contacts)")
     for case, runs in per_case.items():
+        target = PAPER_RING_HARMONIC.get(kinds[case])
+        robust = all(k in r.values for r in runs for k in ROBUST_KEYS)
+        if robust:
+            seeds = [(int(r.values["ring_robust_dominant"]), r.values["ring_robust_p"]) for r in runs]
+        else:
+            seeds = [(r.ring_dominant, r.ring_p_value) for r in runs]
         power = np.sum([r.ring_power for r in runs], axis=0)
         even = np.arange(2, power.size, 2)
         dominant = int(even[np.argmax(power[even])])
-        p = _max_exponential_p(float(power[dominant]), len(even), len(runs))
-        seeds_m = [r.ring_dominant for r in runs]
-        target = PAPER_RING_HARMONIC.get(kinds[case])
-        significant = p < PERIODOGRAM_ALPHA
+        p_summed = _max_exponential_p(float(power[dominant]), len(even), len(runs))
+        seed_text = ", ".join(f"m = {m} (p = {p:.2g})" for m, p in seeds)
+        null = "particle-resampling null" if robust else "Schuster null (independent contacts: no contact list)"
         if target is None:
-            verdict = NOT_APPLICABLE
-        elif not significant:
-            verdict = UNDECIDABLE
+            verdict, agree = NOT_APPLICABLE, ""
         else:
-            verdict = REPRODUCED if dominant == target else NOT_REPRODUCED
-        target_text = ""
-        if target:
-            # The paper's harmonic tested alone (pre-specified: no search over m, one Gamma tail).
-            p_target = float(scipy_stats.gamma.sf(power[target], len(runs)))
-            target_text = (f"; paper's m = {target}: power {power[target] / len(runs):.1f}/seed "
-                           f"(null 1), p = {p_target:.2g} alone")
-        text = (f"m = {dominant} (period {360.0 / dominant:.1f}°), p = {p:.2g}; per seed m = "
-                f"{seeds_m}{target_text}")
+            verdicts = [seed_ring_verdict(m, p, target) for m, p in seeds]
+            verdict = majority_verdict(verdicts)
+            agree = f"{sum(v == REPRODUCED for v in verdicts)} of {len(runs)} seeds agree with m = {target}; "
+        text = (f"{agree}per seed ({null}): {seed_text}; summed Schuster periodogram m = {dominant}, "
+                f"p = {p_summed:.2g} (assumes independent contacts)")
         claim.cells[case] = Cell(float(dominant), 0.0, 0.0, len(runs), verdict, text)
     claim.verdict = combine(c.verdict for c in claim.cells.values())
     return claim
@@ -125,44 +146,86 @@ def claim_wall_lines(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mappi
 
 
 FILL_ORDER = ("centric", "in_volume", "dispersed")
+# The steps of the fill ranking the paper states, per container. "Centric filling of both
+# containers generated material of a high degree of ordering, while in-volume filling resulted in
+# a more chaotic structure. The structure closest to the random packing was obtained by dispersed
+# filling of the cylindrical container." The paper shows no cuboid dispersed fill: the cuboid's
+# in-volume/dispersed step is reported as a number and carries no verdict.
+RANKED_STEPS = {"cuboid": (("centric", "in_volume"),),
+                "cylinder": (("centric", "in_volume"), ("in_volume", "dispersed"))}
+# The rotation-invariant order measure beside the map's: the fraction of FCC- or HCP-like
+# particles by local bond order (analysis/order.py), which no orientation of a crystal changes.
+CRYSTAL_KEY = "crystal_fraction"
 
 
 def _ranking_verdict(cells: Mapping[str, Cell], kinds: Mapping[str, CaseKind], container: str) -> tuple[str, str]:
-    """centric > in_volume > dispersed for one container, each step decided at 2σ. The cases
-    are found by their content; two cases of one kind make the ranking ambiguous (n/a)."""
-    order = []
+    """The paper's ranking steps for one container (RANKED_STEPS), each decided at 2σ; the
+    unstated cuboid step is reported. The cases are found by their content; two cases of one
+    kind make the ranking ambiguous (n/a)."""
+    found: dict[str, str] = {}
     for method in FILL_ORDER:
-        found = [c for c in cells if kinds[c] == CaseKind(container, method)]
-        if len(found) != 1:
-            why = "not all three fills" if not found else f"{len(found)} {method} cases"
-            return NOT_APPLICABLE, f"{container}: {why}"
-        order.append(found[0])
-    steps = []
-    for hi, lo in zip(order, order[1:]):
-        diff = cells[hi].mean - cells[lo].mean
-        sigma = math.hypot(cells[hi].sigma, cells[lo].sigma)
-        steps.append(signed_verdict(diff, 0.0, sigma, True))
-    text = f"{container}: " + " > ".join(f"{kinds[c].filling} {cells[c].mean:.3g}" for c in order)
+        cases = [c for c in cells if kinds[c] == CaseKind(container, method)]
+        if len(cases) > 1:
+            return NOT_APPLICABLE, f"{container}: {len(cases)} {method} cases"
+        if cases:
+            found[method] = cases[0]
+    steps, parts = [], []
+    for hi, lo in zip(FILL_ORDER, FILL_ORDER[1:]):
+        if hi not in found or lo not in found:
+            continue
+        a, b = cells[found[hi]], cells[found[lo]]
+        diff, sigma = a.mean - b.mean, math.hypot(a.sigma, b.sigma)
+        if (hi, lo) in RANKED_STEPS[container]:
+            step = signed_verdict(diff, 0.0, sigma, True)
+            steps.append(step)
+            parts.append(f"{hi} − {lo} = {diff:+.3g} (σ {sigma:.2g}) [{step}]")
+        else:
+            parts.append(f"{hi} − {lo} = {diff:+.3g} (σ {sigma:.2g}) [no verdict: not a claim of the paper]")
+    if not steps:
+        return NOT_APPLICABLE, f"{container}: not all ranked fills"
+    text = (f"{container}: " + " > ".join(f"{kinds[found[m]].filling} {cells[found[m]].mean:.3g}"
+                                          for m in FILL_ORDER if m in found) + "; " + "; ".join(parts))
     return combine(steps), text
+
+
+def _order_cells(per_case: Mapping[str, Sequence[RunMeasures]], key: str) -> dict[str, Cell]:
+    cells = {}
+    for case, runs in per_case.items():
+        if all(key in r.values for r in runs):
+            mean, std, sigma = summarise(runs, key)
+            cells[case] = Cell(mean, std, sigma, len(runs), NOT_APPLICABLE, spread_text(mean, std, sigma, len(runs)))
+    return cells
 
 
 def claim_ordering(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str, CaseKind]) -> Claim:
     claim = Claim("ordering",
-                  "Centric filling gives the most ordered network, in-volume less, dispersed "
-                  "(cylinder) the most random.",
-                  "chi-square divergence of the map from isotropy (mean square of density/isotropic - 1, "
-                  "Poisson noise subtracted, upper hemisphere, θ 10°-90°); isotropic 0. Chosen over the "
-                  "fabric deviator because lattice spots are high harmonics the fabric tensor cannot see",
-                  "each step centric > in-volume > dispersed decided at 2σ (σ of a difference: "
-                  "quadrature sum) ⇒ reproduced; a step reversed beyond 2σ ⇒ not reproduced")
-    for case, runs in per_case.items():
-        mean, std, sigma = summarise(runs, "order_divergence")
-        claim.cells[case] = Cell(mean, std, sigma, len(runs), NOT_APPLICABLE, spread_text(mean, std, sigma, len(runs)))
+                  "Centric filling of both containers gives a high degree of ordering, in-volume filling a "
+                  "more chaotic structure; dispersed filling of the cylinder is closest to random.",
+                  "(1) chi-square divergence of the map from isotropy (mean square of density/isotropic - 1, "
+                  "Poisson noise subtracted, upper hemisphere, θ 10°-90°; isotropic 0), chosen over the "
+                  "fabric deviator because lattice spots are high harmonics the fabric tensor cannot see; "
+                  "(2) beside it, rotation-invariant: the fraction of FCC/HCP-like particles by local "
+                  "bond order q4, q6 (analysis/order.py)",
+                  "the paper's steps (cuboid: centric > in-volume; cylinder: centric > in-volume > "
+                  "dispersed), each decided at 2σ for each measure (σ of a difference: quadrature sum) ⇒ "
+                  "reproduced; a step reversed beyond 2σ ⇒ not reproduced. The cuboid's in-volume vs "
+                  "dispersed step is reported without a verdict (the paper has no cuboid dispersed fill). "
+                  "The dispersed stream's rate, which the paper does not give, decides the cylinder's "
+                  "second step: a dilute stream lets spheres crystallise")
+    claim.cells = _order_cells(per_case, "order_divergence")
+    crystal = _order_cells(per_case, CRYSTAL_KEY)
+    for case, cell in crystal.items():
+        claim.cells[case].text += f"; crystal-like particles {cell.text}"
     verdicts, texts = [], []
-    for container in ("cuboid", "cylinder"):
-        v, t = _ranking_verdict(claim.cells, kinds, container)
-        verdicts.append(v)
-        texts.append(f"{t} [{v}]")
+    for label, cells in (("map χ²", claim.cells), ("crystal fraction", crystal)):
+        if not cells:
+            texts.append(f"{label}: not measured (awaits the next reproduction)")
+            continue
+        for container in ("cuboid", "cylinder"):
+            v, t = _ranking_verdict(cells, kinds, container)
+            if v != NOT_APPLICABLE:
+                verdicts.append(v)
+            texts.append(f"{t} [{v}]" if label == "map χ²" else f"{label}, {t} [{v}]")
     claim.verdict = combine(verdicts)
     claim.summary = "; ".join(texts)
     return claim
@@ -170,12 +233,33 @@ def claim_ordering(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping
 
 def claim_force(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str, CaseKind]) -> Claim:
     claim = Claim("force_density",
-                  "Contact forces are higher where contacts are denser in the cuboid; no such effect "
-                  "in the cylinder.",
-                  "Pearson correlation of the force map (mean normal force per cell) with P over "
-                  "occupied cells; σ of one run 1/sqrt(K-3)",
-                  "cuboid: r > 2σ ⇒ reproduced; cylinder (claimed absent): |r| <= 2σ ⇒ reproduced")
-    return _fill_signed(claim, per_case, "force_density_correlation", _cuboid_only(kinds))
+                  "Contact forces are higher where contacts are denser in the cuboid (Fig. 5: "
+                  "'densifications ... are accompanied by increased values of the contact forces'); no such "
+                  "effect in the cylinder (Fig. 6: 'do not perfectly follow'; Fig. 7: 'with no increase').",
+                  "dense cells (>= 2x their θ row's mean count, >= 2 contacts) against the other occupied "
+                  "cells of their own row: dense-minus-other mean force of their contacts over the mean force, "
+                  "rows 10°-90° (the mirror counted once), combined by inverse variance; null σ from the "
+                  "spread of cell means within rows (analysis of variance). The Pearson r over all cells, dominated by θ, is shown for reference",
+                  "cuboid: contrast > 2σ ⇒ reproduced; cylinder (claimed absent): |contrast| <= 2σ ⇒ reproduced")
+    for case, runs in per_case.items():
+        if not all("force_row_contrast" in r.values for r in runs):
+            claim.cells[case] = Cell(math.nan, math.nan, math.nan, len(runs), NOT_APPLICABLE,
+                                     "not measured (awaits the next reproduction)")
+            continue
+        _fill_signed(claim, {case: runs}, "force_row_contrast", _cuboid_only(kinds))
+        r, r_std, r_sigma = summarise(runs, "force_density_correlation")
+        claim.cells[case].text += f"; Pearson r over all cells {spread_text(r, r_std, r_sigma, len(runs))}"
+    claim.verdict = combine(c.verdict for c in claim.cells.values())
+    return claim
+
+
+def modulus_difference_text(material: Material = RAPESEED) -> str:
+    """How the 'standard' E* differs from the printed one for a material, from the formulas
+    themselves (physics.contact_law), e.g. '14.5 % softer; the printed formula is 17 % stiffer'."""
+    paper = effective_modulus(material, material, "paper")
+    standard = effective_modulus(material, material, "standard")
+    return (f"{100.0 * (1.0 - standard / paper):.1f} % softer for ν = {material.poisson_ratio:g}; "
+            f"the printed formula is {100.0 * (paper / standard - 1.0):.0f} % stiffer")
 
 
 MODULUS_KEYS = ("equator_excess", "upper_band_contrast", "wall_line_excess", "order_divergence",
@@ -186,7 +270,7 @@ def claim_modulus(case: str, paper_runs: Sequence[RunMeasures],
                    standard_runs: Sequence[RunMeasures]) -> Claim:
     claim = Claim("effective_modulus",
                   "(Not a claim of the paper.) Effect of the printed E*, B* formulas ('paper') "
-                  "against Hertz's ('standard', 17 % stiffer for ν = 0.17) on these numbers.",
+                  f"against Hertz's ('standard', {modulus_difference_text()}) on these numbers.",
                   f"standard - paper for {case}, per measure",
                   "a difference > 2σ (quadrature σ) ⇒ the formula matters for that measure")
     parts, decided = [], []

@@ -11,7 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
-from contactnet.paper.claim_rows import CLAIM_ROWS, PAPER_RING_HARMONIC, claim_modulus
+from contactnet.paper import claim_rows, figure_claims
+from contactnet.paper.claim_rows import PAPER_RING_HARMONIC, claim_modulus
 from contactnet.paper.measures import (BOOTSTRAP_SAMPLES, EQUATOR_DEG, LOWER_BAND_DEG, LOWER_FLANKS_DEG,
                                        LOWER_SEARCH_DEG, MEASURES, PERIODOGRAM_ALPHA, UPPER_BAND_DEG,
                                        UPPER_FLANKS_DEG, UPPER_SEARCH_DEG, RingSpectrum, RunMeasures,
@@ -41,6 +42,10 @@ class ClaimsTable:
     def from_json(cls, data: dict[str, Any]) -> "ClaimsTable":
         return cls(list(data["cases"]), [Claim.from_json(c) for c in data["claims"]], data["decision_rule"])
 
+
+# The rows in the order the report shows them (the modulus row is added apart): the first
+# statements (claim_rows), then those about single figures (figure_claims).
+CLAIM_ROWS = claim_rows.CLAIM_ROWS + figure_claims.FIGURE_ROWS
 
 DECISION_RULE = (
     "Per case, mean ± std over seeds; σ = max(seed std, median noise of one run), the noise of one "

@@ -17,6 +17,7 @@ from scipy import stats as scipy_stats
 
 from contactnet.analysis.projection import ContactMap, binning, density_from_probability
 from contactnet.analysis.stats import row_solid_angle, theta_profile
+from contactnet.paper import patterns
 
 # Significance level of the ring periodogram test (same ~95 % as 2σ).
 PERIODOGRAM_ALPHA = 0.05
@@ -150,8 +151,12 @@ def _max_exponential_p(z: float, n_harmonics: int, n_runs: int) -> float:
     return float(1.0 - (1.0 - single) ** n_harmonics)
 
 
-def wall_line_excess(cmap: ContactMap) -> float:
-    """Relative excess of density in the φ-columns at φ = kπ/2 (k = 0..3), off the equator.
+WALL_LINES_DEG = (0.0, 90.0, 180.0, 270.0)
+
+
+def wall_line_excess(cmap: ContactMap, lines_deg: tuple[float, ...] = WALL_LINES_DEG) -> float:
+    """Relative excess of density in the φ-columns at the given lines (default φ = kπ/2,
+    k = 0..3), off the equator.
 
     (counts in those columns / their expected share at the same θ-rows) - 1; comparing with
     the same rows cancels any θ dependence, so an isotropic or φ-uniform network gives 0.
@@ -164,7 +169,7 @@ def wall_line_excess(cmap: ContactMap) -> float:
     if total == 0:
         return 0.0
     phi_deg = np.degrees(cmap.binning.phi_centres)
-    to_line = np.abs(((phi_deg + 45.0) % 90.0) - 45.0)    # angular distance to the nearest kπ/2
+    to_line = np.min([np.abs((phi_deg - line + 180.0) % 360.0 - 180.0) for line in lines_deg], axis=0)
     columns = to_line < WALL_LINE_HALF_WIDTH_DEG
     return float(sub[:, columns].sum() / (total * columns.mean()) - 1.0)
 
@@ -252,6 +257,10 @@ MEASURES: dict[str, MeasureFn] = {
     "upper_band_peak_deg": lambda m: band_peak_deg(m, UPPER_SEARCH_DEG),
     "lower_band_peak_deg": lambda m: band_peak_deg(m, LOWER_SEARCH_DEG),
     "wall_line_excess": wall_line_excess,
+    # the lines through the walls facing x (φ = 0, π) and y (φ = π/2, 3π/2) apart
+    "wall_lines_x": lambda m: wall_line_excess(m, (0.0, 180.0)),
+    "wall_lines_y": lambda m: wall_line_excess(m, (90.0, 270.0)),
+    **patterns.BOOTSTRAPPED,
 }
 
 
@@ -297,6 +306,9 @@ def measure_map(cmap: ContactMap, *, seed: int = 0, samples: int = BOOTSTRAP_SAM
     sigmas["order_divergence"] = order_divergence_sigma(cmap)
     values["force_density_correlation"] = force_density_correlation(cmap)
     sigmas["force_density_correlation"] = correlation_sigma(cmap)
+    force_values, force_sigmas = patterns.force_measures(cmap)
+    values.update(force_values)
+    sigmas.update(force_sigmas)
     spectrum = ring_spectrum(cmap)
     values["ring_dominant_harmonic"] = float(spectrum.dominant)
     sigmas["ring_dominant_harmonic"] = 0.0

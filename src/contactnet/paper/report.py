@@ -27,6 +27,7 @@ from contactnet.analysis.projection import ISOTROPIC_DENSITY, ContactMap  # noqa
 from contactnet.analysis.stats import theta_profile  # noqa: E402
 from contactnet.case.fingerprint import case_hash  # noqa: E402
 from contactnet.paper.results import PAPER_FIGURE  # noqa: E402
+from contactnet.paper.sentences import SENTENCES  # noqa: E402
 
 if TYPE_CHECKING:
     from contactnet.paper.results import PaperResult
@@ -203,6 +204,7 @@ def _context(result: "PaperResult", out_dir: Path) -> dict[str, Any]:
         "run_time": run_wall_time(result),
         "cases": cases, "case_names": table.cases, "claims": table.claims,
         "decision_rule": table.decision_rule, "variant": variant,
+        "sentences": [sentence.to_json() for sentence in SENTENCES],
         "comparison": rel(result.comparison_figure), "not_run": result.not_run, "notes": list(o.notes),
         "seeds": o.seeds, "siblings": siblings, "stat_keys": STAT_KEYS,
         "parent": "../report.html" if (out_dir.parent / "report.html").is_file() else None,

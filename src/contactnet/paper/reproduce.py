@@ -23,6 +23,7 @@ other cases or fingerprints is written over only with `force`.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import sys
@@ -160,6 +161,30 @@ def _load_summary(analysis_dir: Path) -> dict[str, Any]:
         return {}
 
 
+def add_particle_measures(measures: claims_mod.RunMeasures, analysis_dir: Path, summary: dict[str, Any]) -> None:
+    """The measures a map cannot give, added to a run's: the ring test with the particle-resampling
+    null (from contacts.csv.gz: which particles share a contact) and the fraction of crystal-like
+    particles by bond order (from summary.json's network measures). Missing inputs add nothing:
+    the claims table then says the measure awaits a reproduction."""
+    from contactnet.analysis.export import CONTACTS_FILE
+    from contactnet.paper.ring_null import load_contacts, robust_ring_test
+    contacts = Path(analysis_dir) / CONTACTS_FILE
+    if contacts.is_file():
+        ring = robust_ring_test(*load_contacts(contacts))
+        measures.values.update({"ring_robust_dominant": float(ring.dominant), "ring_robust_p": ring.p_value,
+                                "ring_robust_z": ring.z})
+        measures.sigmas.update({"ring_robust_dominant": 0.0, "ring_robust_p": 0.0, "ring_robust_z": 0.0})
+    order = (summary.get("network_measures") or {}).get("bond_order") or {}
+    fractions = order.get("fractions")
+    if fractions:
+        crystal = float(fractions.get("fcc", 0.0)) + float(fractions.get("hcp", 0.0))
+        n = max(int(summary.get("n_particles") or 0), 1)
+        measures.values["crystal_fraction"] = crystal
+        # binomial σ over particles: a floor only (neighbouring particles are correlated); with
+        # several seeds their spread decides (verdicts.summarise takes the larger)
+        measures.sigmas["crystal_fraction"] = math.sqrt(crystal * (1.0 - crystal) / n)
+
+
 def _run(seeded_case: Case, run_dir: Path, options: PaperOptions, engine: str,
          run_case: Callable[..., Any]) -> None:
     """Run one seed and stamp its fingerprint with the outcome; a run error is stamped too
@@ -206,8 +231,10 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
             analyze_run(run_dir, analysis_dir)
         cmap = load_map(analysis_dir)
         measures = claims_mod.measure_map(cmap, seed=seeded_case.seed)
+        summary = _load_summary(analysis_dir)
+        add_particle_measures(measures, analysis_dir, summary)
         return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,
-                       record.wall_time, reused, _load_summary(analysis_dir), measures,
+                       record.wall_time, reused, summary, measures,
                        _figure_of(analysis_dir), processes=record.processes,
                        provenance=provenance.of_run(run_dir, record), redone_because=redone)
     except Exception as exc:    # noqa: BLE001 - one failed seed must not lose an hour of others
@@ -421,6 +448,7 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
     """
     from contactnet import __version__
     from contactnet.paper import report
+    from contactnet.paper.sentences import sentences_json
 
     o = result.options
     groups = list(result.cases) + ([result.variant] if result.variant else [])
@@ -437,4 +465,5 @@ def claims_json(result: PaperResult) -> dict[str, Any]:
             "machine": result.machine,
             "runs": [r.to_json() for r in result.cases],
             "modulus_variant": result.variant.to_json() if result.variant else None,
-            "not_run": result.not_run, "failed": result.failed, "notes": list(o.notes), **result.table.to_dict()}
+            "not_run": result.not_run, "failed": result.failed, "notes": list(o.notes),
+            "paper_sentences": sentences_json(), **result.table.to_dict()}
