@@ -147,9 +147,11 @@ def _summary(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, not
             "z_edges": packing.z_edges, "fraction": packing.fraction, "core_z": packing.core_z,
             "core_half_widths": packing.core_half_widths, "container_shape": packing.container.shape,
             "container_half_widths": packing.container.half_widths,
-            "container_from": packing.container.assumed,
+            "container_from": packing.container.assumed, "core_top_from": packing.core_top_from,
             "definition": "solid fraction more than 2 d from every wall and the floor, core top 2 d "
-                          "below the highest particle top; exact sphere-slab caps in z, centres laterally",
+                          "below the free surface (the median of the highest particle tops of "
+                          "1 d columns over the core; 2 d below the highest particle top when the bed "
+                          "is too shallow, see core_top_from); exact sphere-slab caps in z, centres laterally",
         }
     return {
         "n_particles": atoms.n,

@@ -5,8 +5,13 @@ Definitions used (each said once, here):
   particles with fewer than 2 particle-particle contacts, removed ITERATIVELY: removing one
   lowers its neighbours' counts, which may make them rattlers too. Walls do not count.
 - Core region: more than 2 d (d = mean diameter) from every wall and the floor; the top of the
-  core is 2 d below the highest particle top (the free surface is not a wall, but the bed
-  thins out there). Packing fraction = solid volume inside / core volume, with exact
+  core is 2 d below the free surface (not a wall, but the bed thins out there). The surface is
+  taken where the bed is, not at its highest particle: the core's cross-section is cut into
+  columns 1 d wide, each column's top is its highest particle top, and the surface is the
+  SURFACE_QUANTILE of those tops, so a heap (a cone of repose) does not put its loose flanks
+  inside the core. A bed too shallow for any core 2 d below that surface (a smoke-size bed of a
+  few diameters) falls back to 2 d below its highest particle top, and says so
+  (PackingProfile.core_top_from). Packing fraction = solid volume inside / core volume, with exact
   sphere-slab volumes in z (spherical caps) and, laterally, a sphere counted when its centre
   lies inside the core cross-section (unbiased for a bed of uniform density; exact for a
   lattice whose cells align with the core edge).
@@ -35,6 +40,10 @@ from contactnet.analysis.projection import Binning, Cells, counts_map, mirror_ma
 
 RATTLER_MIN_CONTACTS = 2
 CORE_MARGIN_IN_DIAMETERS = 2.0
+# The median column top: the surface where the bed is over half its cross-section (a lower
+# quantile would be safer against a heap, but the lowest column moves with one missing sphere).
+SURFACE_QUANTILE = 0.5
+SURFACE_COLUMN_IN_DIAMETERS = 1.0
 EQUATOR_BAND_DEG = (80.0, 100.0)
 
 
@@ -119,12 +128,28 @@ class PackingProfile:
     core_z: tuple[float, float]
     core_half_widths: tuple[float, float]
     container: ContainerGeometry
+    core_top_from: str = "surface"       # or "highest particle" (bed too shallow: see module doc)
 
 
 def _volume_below(u: np.ndarray, radius: np.ndarray) -> np.ndarray:
     """Volume of a sphere below a plane at height u above its centre (cap of height R + u)."""
     u = np.clip(u, -radius, radius)
     return math.pi * (radius + u) ** 2 * (2.0 * radius - u) / 3.0
+
+
+def surface_height(atoms: AtomFrame, inside: np.ndarray, dx: np.ndarray, dy: np.ndarray, d: float) -> float:
+    """Height of the free surface over the particles `inside` a cross-section: the
+    SURFACE_QUANTILE of the highest particle tops of its columns 1 d wide (see module doc).
+    dx, dy are the particles' offsets from the container axis."""
+    width = SURFACE_COLUMN_IN_DIAMETERS * d
+    tops = atoms.positions[inside, 2] + atoms.radii[inside]
+    if tops.size == 0:
+        return float(np.max(atoms.positions[:, 2] + atoms.radii))
+    column = (np.floor(dx[inside] / width).astype(np.int64), np.floor(dy[inside] / width).astype(np.int64))
+    _, index = np.unique(np.column_stack(column), axis=0, return_inverse=True)
+    highest = np.full(int(index.max()) + 1, -np.inf)
+    np.maximum.at(highest, index.ravel(), tops)
+    return float(np.quantile(highest, SURFACE_QUANTILE))
 
 
 def packing_profile(atoms: AtomFrame, container: ContainerGeometry, slab_in_diameters: float = 1.0) -> PackingProfile:
@@ -136,12 +161,6 @@ def packing_profile(atoms: AtomFrame, container: ContainerGeometry, slab_in_diam
     margin = CORE_MARGIN_IN_DIAMETERS * d
     hx, hy = (w - margin for w in container.half_widths)
     z_lo = container.floor_z + margin
-    z_hi = float(np.max(atoms.positions[:, 2] + atoms.radii)) - margin
-    if hx <= 0 or hy <= 0 or z_hi <= z_lo:
-        raise ContactnetError(
-            "the packing has no core region more than 2 diameters from every wall, floor and the top",
-            f"container {container.shape} half width {container.half_widths}, bed top {z_hi + margin:.4g} m",
-            "analyse a larger packing, or give the right container geometry")
     dx = atoms.positions[:, 0] - container.centre_xy[0]
     dy = atoms.positions[:, 1] - container.centre_xy[1]
     if container.shape == "cylinder":
@@ -150,6 +169,16 @@ def packing_profile(atoms: AtomFrame, container: ContainerGeometry, slab_in_diam
     else:
         inside = (np.abs(dx) < hx) & (np.abs(dy) < hy)
         area = 4.0 * hx * hy
+    z_hi = surface_height(atoms, inside, dx, dy, d) - margin
+    top_from = "surface"
+    if z_hi <= z_lo:
+        z_hi = float(np.max(atoms.positions[:, 2] + atoms.radii)) - margin
+        top_from = "highest particle"
+    if hx <= 0 or hy <= 0 or z_hi <= z_lo:
+        raise ContactnetError(
+            "the packing has no core region more than 2 diameters from every wall, floor and the top",
+            f"container {container.shape} half width {container.half_widths}, bed surface {z_hi + margin:.4g} m",
+            "analyse a larger packing, or give the right container geometry")
     # whole slabs of about the asked thickness, stretched to end at the core top (the 1e-9
     # keeps a core of exactly k slabs from losing one to rounding)
     n_slabs = max(1, int(math.floor((z_hi - z_lo) / (slab_in_diameters * d) + 1e-9)))
@@ -159,7 +188,7 @@ def packing_profile(atoms: AtomFrame, container: ContainerGeometry, slab_in_diam
     per_slab = (below[:, 1:] - below[:, :-1]).sum(axis=0)
     fraction = per_slab / (area * np.diff(edges))
     core = float((below[:, -1] - below[:, 0]).sum() / (area * (z_hi - z_lo)))
-    return PackingProfile(core, edges, fraction, (z_lo, z_hi), (hx, hy), container)
+    return PackingProfile(core, edges, fraction, (z_lo, z_hi), (hx, hy), container, top_from)
 
 
 # --------------------------------------------------------------------------- fabric

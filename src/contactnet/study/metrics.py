@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from statistics import NormalDist
 from typing import Callable, Hashable, Mapping, Sequence
 
 import numpy as np
@@ -21,6 +22,13 @@ from contactnet.analysis.projection import Binning, binning
 # A setting differs from the reference when the difference exceeds this many seed-to-seed
 # noise units (the brief's rule; about a 95 % two-sided band for a normal scatter).
 FREE_NOISE_FACTOR = 2.0
+# The probability with which a difference must be seen for the study to claim it could see it
+# (the usual 80 % of a power calculation).
+DETECTION_POWER = 0.8
+# A stated accuracy of the single contact: a setting whose engine collision misses the exact
+# Kuwabara-Kono restitution by more than this is never "free", whatever the packing measures say
+# (a small packing's seed noise can hide a wrong contact law; the contact law is the model).
+SINGLE_CONTACT_TOLERANCE = 0.10
 
 
 def _grid_of(p_map: np.ndarray) -> Binning:
@@ -98,6 +106,34 @@ class Verdict:
         if self.free is None:
             return "n/a"
         return "free" if self.free else "changes"
+
+
+def detectable_difference(noise: float | None, n_seeds: int, n_reference_seeds: int,
+                          power: float = DETECTION_POWER) -> float | None:
+    """The smallest true difference the rule flags with probability `power`.
+
+    The rule calls a difference when |mean - reference mean| > FREE_NOISE_FACTOR x noise; the
+    difference of the two means scatters with standard error noise·sqrt(1/n + 1/n_ref), so a
+    true difference D is flagged with probability Φ((D - 2 noise) / se): D = 2 noise + z_power·se.
+    A "free" verdict means no difference of this size or larger, not no difference at all.
+    """
+    if noise is None or not math.isfinite(noise) or n_seeds < 1 or n_reference_seeds < 1:
+        return None
+    se = noise * math.sqrt(1.0 / n_seeds + 1.0 / n_reference_seeds)
+    return FREE_NOISE_FACTOR * noise + NormalDist().inv_cdf(power) * se
+
+
+def not_free_because(above_limit: bool, restitution_error: float | None,
+                     tolerance: float = SINGLE_CONTACT_TOLERANCE) -> str:
+    """Why a setting may not be called free whatever its packing measures ('' if it may): a
+    step above the stability limit, or a single contact off by more than the stated tolerance."""
+    if above_limit:
+        return "above the stability limit"
+    # 1e-9: a setting's error is the mean of its points' (equal) collision errors, which
+    # float rounding may put a hair above an error exactly at the tolerance
+    if restitution_error is not None and math.isfinite(restitution_error) and restitution_error > tolerance + 1e-9:
+        return f"collision e error {restitution_error:.1%} > {tolerance:.0%}"
+    return ""
 
 
 def judge(measure: str, difference: float | None, noise: float | None) -> Verdict:

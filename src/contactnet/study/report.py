@@ -21,8 +21,9 @@ from contactnet.engines.run_folder import write_json_atomic
 from contactnet.study.results import FAILED, SETUP_FAILED, TaskResult
 from contactnet.study.runner import find_setting, results_of_kind
 from contactnet.study.grid import PARAMETERS, Axis, Point, point_label, reference_setting, setting_of
-from contactnet.study.metrics import (FREE_NOISE_FACTOR, Verdict, judge, map_l1, pooled_pair_distance, pooled_seed_std,
-                            profile_rms, relative_error)
+from contactnet.study.metrics import (DETECTION_POWER, FREE_NOISE_FACTOR, SINGLE_CONTACT_TOLERANCE, Verdict,
+                                     detectable_difference, judge, map_l1, not_free_because, pooled_pair_distance,
+                                     pooled_seed_std, profile_rms, relative_error)
 
 # Scalars of the analysis summary compared between settings: (column, summary key, label).
 PACKING_SCALARS = (("packing_fraction_core", "packing_fraction_core", "packing fraction (core)"),
@@ -153,10 +154,13 @@ def setting_table(points: pd.DataFrame, noise: dict[str, float | None], axes: li
         for name in ("restitution", "restitution_error", "peak_overlap_error", "peak_overlap_vs_ref", "energy_error"):
             row[name] = _mean(g[name])
         verdicts: list[Verdict] = []
+        n_ref = int(ref[ref.columns[0]].count()) if ref is not None else 0
         for column, _, _ in PACKING_SCALARS:
             m, mr = _mean(good[column]), (_mean(ref[column]) if ref is not None else None)
             row[column] = m
             verdicts.append(judge(column, None if m is None or mr is None else m - mr, noise.get(column)))
+            # the power beside the verdict: what the seeds of this setting and the reference could see
+            row[f"{column}_detectable"] = detectable_difference(noise.get(column), int(good[column].count()), n_ref)
         for column, _, _ in DISTANCES:
             verdicts.append(judge(column, _mean(good[column]), noise.get(column)))
         for v in verdicts:
@@ -171,7 +175,13 @@ def setting_table(points: pd.DataFrame, noise: dict[str, float | None], axes: li
             row["verdict"] = "n/a (one seed)"
         else:
             changed = [v.measure for v in verdicts if v.free is False]
-            row["verdict"] = "free" if not changed else "changes: " + ", ".join(changed)
+            barred = not_free_because(row["above_limit"], row["restitution_error"])
+            if changed:
+                row["verdict"] = "changes: " + ", ".join(changed) + (f" ({barred})" if barred else "")
+            elif barred:
+                row["verdict"] = f"not free: {barred}; no packing change seen"
+            else:
+                row["verdict"] = "free"
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -192,7 +202,7 @@ def markdown_table(settings: pd.DataFrame, noise: dict[str, float | None], pictu
     """The study.md text: the table of settings, the noise levels and the rule."""
     head = ("| setting | dt/t_R | above limit | steps | wall time [s] | speed-up (wall, steps) | e error | "
             "overlap vs ref | energy error | Δφ_core /noise | ΔZ /noise | ΔF /noise | P(θ) RMS /noise | "
-            "map L1 /noise | verdict |")
+            "map L1 /noise | verdict | smallest Δφ_core seen |")
     lines = [head, "|" + "|".join(["---"] * (head.count("|") - 1)) + "|"]
     for _, s in settings.iterrows():
         lines.append("| " + " | ".join([
@@ -203,7 +213,8 @@ def markdown_table(settings: pd.DataFrame, noise: dict[str, float | None], pictu
             _fmt(s["restitution_error"], ".1%"), _fmt(s["peak_overlap_vs_ref"], ".1%"), _fmt(s["energy_error"], ".1e"),
             _fmt(s.get("packing_fraction_core_in_noise"), ".2f"), _fmt(s.get("coordination_number_in_noise"), ".2f"),
             _fmt(s.get("mean_force_in_noise"), ".2f"), _fmt(s.get("theta_profile_rms_in_noise"), ".2f"),
-            _fmt(s.get("map_l1_in_noise"), ".2f"), str(s["verdict"])]) + " |")
+            _fmt(s.get("map_l1_in_noise"), ".2f"), str(s["verdict"]),
+            _fmt(s.get("packing_fraction_core_detectable"), ".2g")]) + " |")
     noise_text = ", ".join(f"{k} {_fmt(v)}" for k, v in noise.items())
     out = []
     if picture:
@@ -218,7 +229,13 @@ def markdown_table(settings: pd.DataFrame, noise: dict[str, float | None], pictu
                f"seeds of one setting): {noise_text}. e error and energy error (|e²−1| with c = 0) are the engine's "
                "single collision against the exact Kuwabara-Kono integration at the point's own material; "
                "'overlap vs ref' compares its peak overlap with the reference setting's. Speed-up is the reference "
-               "wall time over the setting's.")
+               "wall time over the setting's. "
+               f"A setting above the time-step stability limit, or whose single collision misses the exact "
+               f"restitution by more than {SINGLE_CONTACT_TOLERANCE:.0%}, is never free. 'Smallest Δφ_core seen' "
+               f"is the power beside the verdict: the smallest true change of the core packing fraction this "
+               f"rule would flag with {DETECTION_POWER:.0%} probability at these seed counts ("
+               f"{FREE_NOISE_FACTOR:g}·noise + z·noise·sqrt(1/n + 1/n_ref)); 'free' means no change of that "
+               "size, not no change.")
     return "\n".join(out) + "\n"
 
 
