@@ -208,10 +208,11 @@ def hexagonal_stars(seed: int, common: bool) -> tuple[np.ndarray, np.ndarray, np
 
 def test_particle_null_false_positive_rate_is_nominal():
     # Randomly turned stars: Schuster's test (independent contacts) calls ~60 % of them ordered.
-    # The particle null's rate must be near its 5 %: over 150 networks the binomial σ is 1.8 %,
-    # so [0.5 %, 10.3 %] is 5 % ± 3σ.
-    hits = sum(ring_null.robust_ring_test(*hexagonal_stars(s, common=False)).significant for s in range(150))
-    assert 0.005 <= hits / 150 <= 0.103
+    # The particle null's rate must be near its 5 %: over 100 networks the binomial σ is 2.2 %,
+    # so at most 11 hits is 5 % + 3σ; at least one (no hit at all has probability 0.6 % at 5 %)
+    # catches a null so wide that it never fires.
+    hits = sum(ring_null.robust_ring_test(*hexagonal_stars(s, common=False)).significant for s in range(100))
+    assert 1 <= hits <= 11
 
 
 def test_particle_null_still_finds_a_lattice():

@@ -36,6 +36,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--modulus-seeds", type=at_least(0), default=1, help="seeds of the modulus variant (default 1)")
     parser.add_argument("--note", action="append", default=[],
                         help="a note for the report (repeatable), e.g. why a case was not run")
+    parser.add_argument("--sweep", type=Path, default=None, metavar="FILE",
+                        help="sweep the fill settings of a sweep file (e.g. studies/paper_fill_settings.toml) "
+                             "instead: -o gets sweep.md and sweep.json (which verdicts change)")
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -48,6 +51,8 @@ def main(args: argparse.Namespace) -> int:
                            engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
                            modulus_seeds=args.modulus_seeds, progress=not args.quiet,
                            notes=tuple(args.note), jobs=args.jobs, no_rerun=args.no_rerun, force=args.force)
+    if args.sweep is not None:
+        return sweep_main(args.sweep, options)
     result = reproduce(options)
     table = result.table
     width = max(len(c.key) for c in table.claims)
@@ -56,6 +61,20 @@ def main(args: argparse.Namespace) -> int:
     if result.engine == "minidem":
         print("NOTE: made by the built-in mini DEM, not LIGGGHTS (the report says so in its header)")
     print(f"claims.json and report.html in {args.out} ({result.wall_time:.0f} s)")
+    if result.failed:
+        print(f"{len(result.failed)} run(s) failed:", file=sys.stderr)
+        for line in result.failed:
+            print(f"  {line}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def sweep_main(path: Path, options) -> int:
+    """`contactnet paper --sweep FILE -o DIR`: run the sweep and print sweep.md."""
+    from contactnet.paper.fill_sweep import load_sweep, run_sweep
+
+    result = run_sweep(load_sweep(path), options.out_dir, options)
+    print((Path(options.out_dir) / "sweep.md").read_text(encoding="utf-8"))
     if result.failed:
         print(f"{len(result.failed)} run(s) failed:", file=sys.stderr)
         for line in result.failed:

@@ -16,7 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from contactnet.analysis.projection import Binning, ContactMap
+from contactnet.analysis.projection import Binning, ContactMap, binning
 
 # Upper hemisphere without the polar caps (φ is meaningless there, and cells are up to 57x
 # smaller) and without the equator ring (its lattice spots are the ring claim's).
@@ -78,18 +78,27 @@ def row_relative_ratio(cmap: ContactMap, mask: np.ndarray) -> float:
     return float(cmap.counts[mask].sum()) / expected if expected > 0 else 1.0
 
 
-def circle_pair_excess(cmap: ContactMap, phi0_deg: float) -> float:
-    """Row-relative density on the circles of radius π/3 around the equator point φ0 and its
-    mirror φ0 + π, minus that of their flanks (upper hemisphere; φ-uniform map: 0).
-
-    Circle and mirror: the cells at 60° from c = (φ0, equator) and those at 120° from it.
-    """
-    grid = cmap.binning
+@lru_cache(maxsize=512)
+def _circle_masks(n_theta: int, n_phi: int, phi0_deg: float) -> tuple[np.ndarray, np.ndarray]:
+    """(annulus, flanks) cell masks of the circle pair centred at the equator point φ0."""
+    grid = binning(180.0 / n_theta)
     rows = _row_mask(grid, *PATTERN_ROWS_DEG)[:, None]
     to_c = _angle_to(grid, 90.0, phi0_deg)
     off = np.minimum(np.abs(to_c - CIRCLE_RADIUS_DEG), np.abs(to_c - (180.0 - CIRCLE_RADIUS_DEG)))
     annulus = rows & (off <= CIRCLE_HALF_WIDTH_DEG)
     flanks = rows & (off > CIRCLE_HALF_WIDTH_DEG) & (off <= CIRCLE_HALF_WIDTH_DEG + CIRCLE_FLANK_DEG)
+    return annulus, flanks
+
+
+def circle_pair_excess(cmap: ContactMap, phi0_deg: float) -> float:
+    """Row-relative density on the circles of radius π/3 around the equator point φ0 and its
+    mirror φ0 + π, minus that of their flanks (upper hemisphere; φ-uniform map: 0).
+
+    Circle and mirror: the cells at 60° from c = (φ0, equator) and those at 120° from it. φ0 is
+    rounded to a whole degree (half a cell), which lets the masks be reused.
+    """
+    grid = cmap.binning
+    annulus, flanks = _circle_masks(grid.n_theta, grid.n_phi, float(round(phi0_deg) % 360))
     return row_relative_ratio(cmap, annulus) - row_relative_ratio(cmap, flanks)
 
 

@@ -1,0 +1,216 @@
+"""The fill settings the paper leaves open, swept: which verdicts of the claims table change with
+them (issue 18).
+
+The paper gives no centric drop rate or height, no dispersed stream rate or width and no
+in-volume fill height. A sweep file (TOML, e.g. studies/paper_fill_settings.toml) names the
+cases, the seeds and, per setting, the factors on each case's own value:
+
+    cases = "cases/paper"         # relative to the sweep file
+    seeds = 3
+    [[vary]]
+    filling = "dispersed"         # the cases of this filling method get the change
+    parameter = "rate"            # a field of [filling]
+    factors = [0.25, 1.0, 10.0]   # times each case's own value; 1 is the baseline
+
+Settings are varied one at a time around the baseline (every case as its file says): a point
+reruns only the cases of its filling method and takes the others from the baseline, and each
+point's claims table is judged like the reproduction's. Output: sweep.json (every point's table)
+and sweep.md (per claim and case, the verdict at each point; "changes" where any differs).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any, Callable
+
+from contactnet.atomic import write_text_atomic
+from contactnet.case import Case
+from contactnet.case.model import FILLING_METHODS
+from contactnet.engines.run_folder import write_json_atomic
+from contactnet.errors import ContactnetError
+from contactnet.paper import claims as claims_mod
+from contactnet.paper.results import CaseResult, PaperOptions
+
+# The [filling] fields a sweep may scale, and the largest value each may take (None: the
+# container height, which a drop or fill height cannot exceed).
+SWEEPABLE = {"rate": float("inf"), "drop_height_in_diameters": None, "stream_fraction": 1.0,
+             "fill_height_in_diameters": None}
+BASELINE = "baseline"
+
+
+@dataclass(frozen=True)
+class Vary:
+    """One swept setting: the filling method it applies to, the field, the factors."""
+
+    filling: str
+    parameter: str
+    factors: tuple[float, ...]
+    why: str = ""
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A sweep file, read: where its cases are, seeds per point, the settings varied."""
+
+    source: Path
+    cases_dir: Path
+    seeds: int
+    only: tuple[str, ...]
+    vary: tuple[Vary, ...]
+
+
+def _error(path: Path, key: str, what: str, fix: str) -> ContactnetError:
+    return ContactnetError(what, f"{path}: {key}", fix)
+
+
+def load_sweep(path: Path) -> Sweep:
+    """Read and check a sweep file (see the module doc); errors name the file and the key."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ContactnetError(f"cannot read the sweep file: {exc.strerror}", str(path), "give an existing file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise _error(path, "syntax", f"not valid TOML: {exc}", "fix the file's syntax") from None
+    cases = data.get("cases")
+    if not isinstance(cases, str):
+        raise _error(path, "cases", "missing or not a folder name", 'give cases = "cases/paper"')
+    seeds = data.get("seeds", 3)
+    if not isinstance(seeds, int) or seeds < 1:
+        raise _error(path, "seeds", f"{seeds!r} is not a positive integer", "give seeds = 3")
+    only = data.get("only", [])
+    if not isinstance(only, list) or not all(isinstance(x, str) for x in only):
+        raise _error(path, "only", "not a list of case names", 'give only = ["cylinder_dispersed"] or leave it out')
+    vary = []
+    for i, item in enumerate(data.get("vary", [])):
+        key = f"vary[{i}]"
+        filling, parameter, factors = item.get("filling"), item.get("parameter"), item.get("factors")
+        if filling not in FILLING_METHODS:
+            raise _error(path, f"{key}.filling", f"unknown filling method {filling!r}",
+                         f"choose one of {', '.join(FILLING_METHODS)}")
+        if parameter not in SWEEPABLE:
+            raise _error(path, f"{key}.parameter", f"{parameter!r} cannot be swept",
+                         f"choose one of {', '.join(SWEEPABLE)}")
+        if (not isinstance(factors, list) or not factors
+                or not all(isinstance(f, (int, float)) and not isinstance(f, bool) and f > 0 for f in factors)):
+            raise _error(path, f"{key}.factors", f"{factors!r} is not a list of positive numbers",
+                         "give factors = [0.5, 1.0, 2.0]")
+        vary.append(Vary(filling, parameter, tuple(float(f) for f in factors), str(item.get("why", ""))))
+    if not vary:
+        raise _error(path, "vary", "no [[vary]] table: nothing to sweep", "add a [[vary]] table (see the module doc)")
+    return Sweep(path, (path.parent / cases).resolve(), seeds, tuple(only), tuple(vary))
+
+
+def point_label(vary: Vary, factor: float) -> str:
+    """'dispersed rate x10': the point that scales one setting of one filling method."""
+    return f"{vary.filling} {vary.parameter} x{factor:g}"
+
+
+def changed_case(case: Case, vary: Vary, factor: float) -> Case:
+    """The case with its [filling] field scaled by the factor; an impossible value (a drop above
+    the container, a stream wider than the cross-section) is refused with the key to fix."""
+    value = getattr(case.filling, vary.parameter) * factor
+    limit = SWEEPABLE[vary.parameter]
+    limit = case.container.height_in_diameters if limit is None else limit
+    if value > limit:
+        raise ContactnetError(f"{point_label(vary, factor)} gives {case.name} {vary.parameter} = {value:g}, "
+                              f"above its largest possible value {limit:g}", f"{case.name}: filling.{vary.parameter}",
+                              "give a smaller factor in the sweep file")
+    return case.with_changes(filling=replace(case.filling, **{vary.parameter: value}))
+
+
+def sweep_points(sweep: Sweep, cases: list[Case]) -> list[tuple[str, list[Case]]]:
+    """(label, the cases that point reruns) per point; the baseline reruns every case."""
+    points = [(BASELINE, list(cases))]
+    for vary in sweep.vary:
+        targets = [c for c in cases if c.filling.method == vary.filling]
+        for factor in vary.factors:
+            if factor != 1.0 and targets:
+                points.append((point_label(vary, factor), [changed_case(c, vary, factor) for c in targets]))
+    return points
+
+
+@dataclass
+class SweepResult:
+    """Every point's claims table and the verdict rows that compare them."""
+
+    sweep: Sweep
+    tables: dict[str, claims_mod.ClaimsTable]
+    rows: list[dict[str, Any]]
+    failed: list[str]
+
+
+def verdict_rows(tables: dict[str, claims_mod.ClaimsTable]) -> list[dict[str, Any]]:
+    """Per claim and case (and the claim's overall verdict): the verdict at every point, and
+    whether any point's differs from the baseline's."""
+    base = tables[BASELINE]
+    rows = []
+    for claim in base.claims:
+        for case in [*claim.cells, "overall"]:
+            verdicts = {}
+            for label, table in tables.items():
+                other = next((c for c in table.claims if c.key == claim.key), None)
+                if other is None:
+                    continue
+                verdicts[label] = other.verdict if case == "overall" else (
+                    other.cells[case].verdict if case in other.cells else None)
+            changes = any(v is not None and v != verdicts[BASELINE] for v in verdicts.values())
+            rows.append({"claim": claim.key, "case": case, "verdicts": verdicts, "changes": changes})
+    return rows
+
+
+def markdown(result: SweepResult) -> str:
+    """sweep.md: which verdicts change with the fill settings."""
+    labels = list(result.tables)
+    head = "| claim | case | " + " | ".join(labels) + " | changes |"
+    lines = [head, "|" + "---|" * (len(labels) + 3)]
+    for row in result.rows:
+        cells = [row["verdicts"].get(label) or "–" for label in labels]
+        lines.append(f"| {row['claim']} | {row['case']} | " + " | ".join(cells)
+                     + f" | {'**changes**' if row['changes'] else ''} |")
+    settings = "\n".join(f"- {v.filling} {v.parameter}: factors {', '.join(f'{f:g}' for f in v.factors)}"
+                         + (f" ({v.why})" if v.why else "") for v in result.sweep.vary)
+    changed = sorted({f"{r['claim']} ({r['case']})" for r in result.rows if r["changes"]})
+    return (f"# Fill-settings sweep: {result.sweep.source.name}\n\nCases {result.sweep.cases_dir}, "
+            f"{result.sweep.seeds} seed(s) per point; one setting varied at a time around the baseline "
+            f"(each case as its file says):\n{settings}\n\n" + "\n".join(lines)
+            + "\n\nVerdicts that change with a fill setting: " + (", ".join(changed) or "none") + "\n")
+
+
+def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: Callable[..., Any] | None = None,
+              analyze_run: Callable[..., Any] | None = None) -> SweepResult:
+    """Run every point (reusing finished runs), judge each point's claims, write sweep.json and
+    sweep.md in out_dir. `options` gives the engine, np, jobs and reuse flags of the runs."""
+    from contactnet.paper.reproduce import _default_backends, load_cases, require_engine, resolve_engine, run_all_seeds
+    engine = resolve_engine(options)
+    if run_case is None:
+        require_engine(engine)
+    if run_case is None or analyze_run is None:
+        default_run, default_analyze = _default_backends()
+        run_case, analyze_run = run_case or default_run, analyze_run or default_analyze
+    out = Path(out_dir)
+    cases = load_cases(sweep.cases_dir, sweep.only)
+    kinds = {c.name: claims_mod.CaseKind.of(c) for c in cases}
+    baseline: dict[str, CaseResult] = {}
+    tables: dict[str, claims_mod.ClaimsTable] = {}
+    failed: list[str] = []
+    for label, point_cases in sweep_points(sweep, cases):
+        runs_dir = out / "points" / label.replace(" ", "_") / "runs"
+        results = run_all_seeds([(c, sweep.seeds) for c in point_cases], runs_dir, options, run_case, analyze_run,
+                                engine)
+        failed += [f"{label}: {r.name} seed{s.seed_index}: {s.error}" for r in results for s in r.runs if s.error]
+        if label == BASELINE:
+            baseline = {r.name: r for r in results}
+        merged = {**baseline, **{r.name: r for r in results}}
+        per_case = {name: r.measures() for name, r in merged.items()}
+        tables[label] = claims_mod.claims_table(per_case, kinds)
+    result = SweepResult(sweep, tables, verdict_rows(tables), failed)
+    out.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(out / "sweep.json", {"sweep": str(sweep.source), "cases": str(sweep.cases_dir),
+                                           "seeds": sweep.seeds, "rows": result.rows, "failed": failed,
+                                           "tables": {k: t.to_json() for k, t in tables.items()}})
+    write_text_atomic(out / "sweep.md", markdown(result))
+    return result
+
