@@ -183,9 +183,10 @@ def _ranking_verdict(cells: Mapping[str, Cell], kinds: Mapping[str, CaseKind], c
             parts.append(f"{hi} − {lo} = {diff:+.3g} (σ {sigma:.2g}) [no verdict: not a claim of the paper]")
     if not steps:
         return NOT_APPLICABLE, f"{container}: not all ranked fills"
-    text = (f"{container}: " + " > ".join(f"{kinds[found[m]].filling} {cells[found[m]].mean:.3g}"
-                                          for m in FILL_ORDER if m in found) + "; " + "; ".join(parts))
-    return combine(steps), text
+    verdict = combine(steps)
+    text = (f"{container}: " + ", ".join(f"{kinds[found[m]].filling} {cells[found[m]].mean:.3g}"
+                                         for m in FILL_ORDER if m in found) + f" [{verdict}]: " + "; ".join(parts))
+    return verdict, text
 
 
 def _order_cells(per_case: Mapping[str, Sequence[RunMeasures]], key: str) -> dict[str, Cell]:
@@ -225,7 +226,7 @@ def claim_ordering(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping
             v, t = _ranking_verdict(cells, kinds, container)
             if v != NOT_APPLICABLE:
                 verdicts.append(v)
-            texts.append(f"{t} [{v}]" if label == "map χ²" else f"{label}, {t} [{v}]")
+            texts.append(t if label == "map χ²" else f"{label}, {t}")
     claim.verdict = combine(verdicts)
     claim.summary = "; ".join(texts)
     return claim
