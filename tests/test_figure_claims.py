@@ -265,3 +265,32 @@ def test_every_sentence_names_existing_rows_and_every_row_is_named(isotropic):
     assert keys - {"effective_modulus"} <= named
     for s in sentences.SENTENCES:
         assert s.claims or s.not_testable, s.quote       # each tested or said why not
+
+
+def layered_normals(interlayer_phis_deg: tuple[float, ...], rotation_deg: float, seed: int) -> np.ndarray:
+    """A hexagonal floor layer (in-layer bonds every 60°) whose upward bonds at θ = 35.26° point
+    to the given φ (and downward ones to their mirrors): a known band-to-equator offset."""
+    rng = np.random.default_rng(seed)
+    theta_up = math.acos(math.sqrt(2.0 / 3.0))
+    dirs = [(math.pi / 2, math.radians(a)) for a in (0, 60, 120)]
+    dirs += [(theta_up, math.radians(a)) for a in interlayer_phis_deg]
+    choice = rng.integers(0, len(dirs), N_CONTACTS)
+    theta = np.array([dirs[i][0] for i in choice])
+    phi = np.array([dirs[i][1] for i in choice]) + math.radians(rotation_deg)
+    n = np.column_stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)])
+    n += rng.normal(scale=math.radians(1.0), size=n.shape)
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def test_band_spot_offset_tells_aligned_spots_from_hollow_sites():
+    # close-packed (FCC): upward bonds at 30°, 150°, 270°, halfway between in-layer bonds -> 30°
+    hollow = project(layered_normals((30.0, 150.0, 270.0), rotation_deg=11.0, seed=61))
+    assert patterns.band_spot_offset_deg(hollow) == pytest.approx(30.0, abs=1.0)    # the 2° cells' half width
+    # upward bonds at the in-layer directions 0°, 120°, 240° (the paper's reading) -> 0°
+    aligned = project(layered_normals((0.0, 120.0, 240.0), rotation_deg=11.0, seed=62))
+    assert patterns.band_spot_offset_deg(aligned) == pytest.approx(0.0, abs=1.0)
+    kinds = {"h": CYLINDER_CENTRIC, "a": CYLINDER_CENTRIC}
+    table = claims.claims_table({"h": [claims.measure_map(hollow, seed=63)], "a": [claims.measure_map(aligned, seed=64)]},
+                                kinds)
+    row = {c.key: c for c in table.claims}["band_spot_offset"]
+    assert row.cells["h"].verdict == NOT_REPRODUCED and row.cells["a"].verdict == REPRODUCED

@@ -87,7 +87,7 @@ def test_claims_json_is_complete(reproduction):
                     "force_density", "effective_modulus",
                     # the statements about single figures (issue 18)
                     "circles", "strong_spots", "forces_at_concentrations", "equator_weakest",
-                    "wall_line_pairs", "cylinder_more_diffuse", "band_strength"}
+                    "wall_line_pairs", "cylinder_more_diffuse", "band_strength", "band_spot_offset"}
     for claim in data["claims"]:
         if claim["key"] != "effective_modulus":
             assert set(claim["cells"]) == set(data["cases"])

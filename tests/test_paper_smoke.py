@@ -48,7 +48,7 @@ def test_claims_json_has_every_claim_for_every_case(smoke_reproduction):
                     "force_density",
                     # the statements about single figures (issue 18)
                     "circles", "strong_spots", "forces_at_concentrations", "equator_weakest",
-                    "wall_line_pairs", "cylinder_more_diffuse", "band_strength",
+                    "wall_line_pairs", "cylinder_more_diffuse", "band_strength", "band_spot_offset",
                     "effective_modulus"]
     for claim in data["claims"][:-1]:
         assert set(claim["cells"]) == set(data["cases"]), claim["key"]

@@ -239,6 +239,34 @@ def claim_band_strength(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Ma
     return _pairwise(claim, per_case, kinds, "upper_band_contrast", pairs)
 
 
+# Folded offsets run from 0° (aligned) to 30° (halfway): 15° is the midpoint between the readings.
+OFFSET_MIDPOINT_DEG = 15.0
+
+
+def claim_band_spot_offset(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str, CaseKind]) -> Claim:
+    """Fig. 6: the band's spots 'at the horizontal angle rotated by π/3' from the equator's."""
+    claim = Claim("band_spot_offset",
+                  "Fig. 6 (cylinder centric): densifications at θ ≈ 7π/36 'at the horizontal angle rotated by "
+                  "π/3 as compared to the densification at the equator' (every 2π/3).",
+                  "φ offset of the upper band's (30°-36°) m = 3 spots from the equator ring's m = 6 spots, "
+                  "folded to 0°-30°. The map holds n and -n, so spots every 2π/3 at the equator come with "
+                  "their mirrors (every π/3): 'rotated by π/3' puts the band's spots at the φ of equator "
+                  "spots (offset 0°); a close-packed layer's interlayer bonds sit halfway (30°)",
+                  "cylinder centric: offset + 2σ < 15° ⇒ reproduced; offset - 2σ > 15° ⇒ not reproduced; "
+                  "otherwise undecidable; other cases: not stated (n/a)")
+    for case, runs in per_case.items():
+        if not measured(runs, "band_spot_offset_deg"):
+            claim.cells[case] = _not_measured(runs)
+            continue
+        mean, std, sigma = summarise(runs, "band_spot_offset_deg")
+        verdict = NOT_APPLICABLE
+        if kinds[case] == CaseKind("cylinder", "centric"):
+            verdict = signed_verdict(OFFSET_MIDPOINT_DEG - mean, 0.0, sigma, True)
+        claim.cells[case] = Cell(mean, std, sigma, len(runs), verdict, spread_text(mean, std, sigma, len(runs)) + "°")
+    claim.verdict = combine(c.verdict for c in claim.cells.values())
+    return claim
+
+
 FIGURE_ROWS = (claim_circles, claim_spots, claim_forces_at_concentrations, claim_equator_weakest,
-               claim_wall_line_pairs, claim_cylinder_more_diffuse, claim_band_strength)
+               claim_wall_line_pairs, claim_cylinder_more_diffuse, claim_band_strength, claim_band_spot_offset)
 

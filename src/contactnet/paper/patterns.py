@@ -110,6 +110,25 @@ def ring_phase_deg(cmap: ContactMap, harmonic: int = 6) -> float:
     return float(np.degrees(-np.angle(coeff) / harmonic) % (360.0 / harmonic))
 
 
+BAND_SPOT_ROWS_DEG = (30.0, 36.0)     # the upper band (UPPER_BAND_DEG of the bands claim)
+
+
+def band_spot_offset_deg(cmap: ContactMap) -> float:
+    """How far (degrees, 0-30) the band's spots sit in φ from the equator's spots.
+
+    The upper band (30°-36°, one hemisphere, so odd harmonics survive) has its m = 3 maximum at
+    φ_b; the ring's spots are every 60° from its m = 6 maximum φ_e. The offset (φ_b - φ_e) mod
+    60°, folded to [0°, 30°], is 0 when the band's spots lie at the φ of equator spots and 30°
+    when they sit halfway between, as a close-packed layer's interlayer bonds do (hollow sites).
+    """
+    rows = _row_mask(cmap.binning, *BAND_SPOT_ROWS_DEG)
+    profile = cmap.counts[rows].sum(axis=0)
+    coeff = np.sum(profile * np.exp(-3j * cmap.binning.phi_centres))
+    band = float(np.degrees(-np.angle(coeff) / 3.0))
+    offset = (band - ring_phase_deg(cmap)) % 60.0
+    return float(min(offset, 60.0 - offset))
+
+
 def circle_candidates_deg(cmap: ContactMap) -> tuple[float, float, float]:
     """The three circle-pair centres of a hexagonal first layer: the ring's m = 6 spot and the
     spots 60° and 120° on (the other three spots are their mirrors). In a cylinder the layer's
@@ -249,6 +268,7 @@ BOOTSTRAPPED = {
     "circle_best": best_circle_excess,
     "spot_90": lambda m: spot_excess(m, SPOT_PHIS_DEG[0]),
     "spot_270": lambda m: spot_excess(m, SPOT_PHIS_DEG[1]),
+    "band_spot_offset_deg": band_spot_offset_deg,
 }
 
 

@@ -102,11 +102,9 @@ SENTENCES: tuple[Sentence, ...] = (
              "regular distance of every 2π/3.", ("azimuthal_order",)),
     Sentence("Results ¶4", "Similar densifications might be observed at the lines at θ of approximately 7π/36 and "
              "27π/36 only and at the horizontal angle rotated by π/3 as compared to the densification at the "
-             "equator.", ("bands",),
-             "the bands are tested; the φ offset of the band's spots from the equator's (π/3) has no row yet: "
-             "in a centrally symmetric map spots every 2π/3 at the equator come with their mirrors, every π/3, "
-             "so 'rotated by π/3' coincides with the mirrored spots and the statement needs the paper's figure "
-             "to be read unambiguously; 27π/36 (135°) is presumably a misprint for 29π/36 (the symmetric band)"),
+             "equator.", ("bands", "band_spot_offset"),
+             "27π/36 (135°) is presumably a misprint for 29π/36, the symmetric band; 'only' (no other lines) "
+             "is not judged apart from the bands' contrast"),
     Sentence("Results ¶4", "Now only two circles are visible (basic and resulting from the symmetry).", ("circles",)),
     Sentence("Results ¶4", "The centres of these circles representing orientation of the structure of the assembly "
              "are not uniquely tied with the horizontal coordinates.", ("circles",),
