@@ -120,3 +120,15 @@ def test_sweep_runs_at_smoke_size_through_the_cli(tmp_path):
     for row in data["rows"]:
         assert set(row["verdicts"]) == {BASELINE, "dispersed rate x4"}
     assert "dispersed rate x4" in done.stdout
+
+
+@pytest.mark.reliability
+def test_a_bad_sweep_file_through_the_cli_exits_2_with_the_key(tmp_path):
+    import subprocess
+    import sys
+    path = _write(tmp_path, f'cases = "{ROOT / "cases" / "smoke"}"\n[[vary]]\nfilling = "poured"\n'
+                            'parameter = "rate"\nfactors = [2.0]\n')
+    done = subprocess.run([sys.executable, "-m", "contactnet.cli", "paper", "--sweep", str(path), "-o",
+                           str(tmp_path / "out")], capture_output=True, text=True, timeout=120, cwd=ROOT)
+    assert done.returncode == 2
+    assert "vary[0].filling" in done.stderr and "Traceback" not in done.stderr
