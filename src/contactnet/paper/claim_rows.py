@@ -7,14 +7,12 @@ method), never from its name.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from typing import Callable, Mapping, Sequence
-
-import numpy as np
 
 from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics.contact_law import effective_modulus
-from contactnet.paper.measures import (LOWER_BAND_DEG, PERIODOGRAM_ALPHA, UPPER_BAND_DEG, RunMeasures,
-                                       _max_exponential_p)
+from contactnet.paper.measures import LOWER_BAND_DEG, PERIODOGRAM_ALPHA, UPPER_BAND_DEG, RunMeasures
 from contactnet.paper.verdicts import (DECISION_SIGMAS, NOT_APPLICABLE, NOT_REPRODUCED, REPRODUCED, UNDECIDABLE,
                                        CaseKind, Cell, Claim, combine, signed_verdict, spread_text, summarise)
 
@@ -108,8 +106,7 @@ def claim_ring(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str
                   "contact list fall back to Schuster's test (independent contacts)",
                   f"per seed: largest z significant (p < {PERIODOGRAM_ALPHA:g}, max over the even m) with "
                   "the paper's m ⇒ agrees; significant with another m ⇒ disagrees; case: the verdict of "
-                  "more than half the seeds, else undecidable. The summed Schuster periodogram is shown "
-                  "only for reference (its p-values assume independent contacts)")
+                  "more than half the seeds, else undecidable")
     for case, runs in per_case.items():
         target = PAPER_RING_HARMONIC.get(kinds[case])
         robust = all(k in r.values for r in runs for k in ROBUST_KEYS)
@@ -117,20 +114,18 @@ def claim_ring(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str
             seeds = [(int(r.values["ring_robust_dominant"]), r.values["ring_robust_p"]) for r in runs]
         else:
             seeds = [(r.ring_dominant, r.ring_p_value) for r in runs]
-        power = np.sum([r.ring_power for r in runs], axis=0)
-        even = np.arange(2, power.size, 2)
-        dominant = int(even[np.argmax(power[even])])
-        p_summed = _max_exponential_p(float(power[dominant]), len(even), len(runs))
+        # the case's m: the one most seeds peak at (a sum over seeds would let one seed dominate)
+        dominant = Counter(m for m, _ in seeds).most_common(1)[0][0]
         seed_text = ", ".join(f"m = {m} (p = {p:.2g})" for m, p in seeds)
-        null = "particle-resampling null" if robust else "Schuster null (independent contacts: no contact list)"
+        null = ("particle-resampling null" if robust else
+                "no contact list: Schuster's null, which assumes independent contacts")
         if target is None:
             verdict, agree = NOT_APPLICABLE, ""
         else:
             verdicts = [seed_ring_verdict(m, p, target) for m, p in seeds]
             verdict = majority_verdict(verdicts)
             agree = f"{sum(v == REPRODUCED for v in verdicts)} of {len(runs)} seeds agree with m = {target}; "
-        text = (f"{agree}per seed ({null}): {seed_text}; summed Schuster periodogram m = {dominant}, "
-                f"p = {p_summed:.2g} (assumes independent contacts)")
+        text = f"{agree}per seed ({null}): {seed_text}"
         claim.cells[case] = Cell(float(dominant), 0.0, 0.0, len(runs), verdict, text)
     claim.verdict = combine(c.verdict for c in claim.cells.values())
     return claim

@@ -50,11 +50,14 @@ CLAIM_ROWS = claim_rows.CLAIM_ROWS + figure_claims.FIGURE_ROWS
 DECISION_RULE = (
     "Per case, mean ± std over seeds; σ = max(seed std, median noise of one run), the noise of one "
     f"run being the std over {BOOTSTRAP_SAMPLES} bootstrap resamples of its contacts (equator, bands, "
-    "wall lines), the exact isotropic Poisson σ (order divergence) or Fisher's 1/sqrt(K-3) "
+    "wall lines, circles, spots), the exact isotropic Poisson σ (order divergence), the null σ of the "
+    "forces from the spread of cell means within θ rows (force measures) or Fisher's 1/sqrt(K-3) "
     f"(correlation). An effect is decided when |value - null| > {DECISION_SIGMAS:g}σ: 'reproduced' if it "
     "has the paper's sign/position, 'not reproduced' otherwise; not decided: 'undecidable' (for a "
-    "claimed absence: 'reproduced'). Ring order: Schuster periodogram of the equator ring, seed "
-    f"powers summed, significant at p < {PERIODOGRAM_ALPHA:g} for the largest of the even harmonics. "
+    "claimed absence: 'reproduced'). Ring order: decided per seed, the largest even harmonic of the "
+    "equator ring against the variance of resampling whole particles (contacts of one particle "
+    f"correlated), significant at p < {PERIODOGRAM_ALPHA:g} for the largest of the even harmonics; a "
+    "case takes the verdict of more than half its seeds. "
     "Which claim applies to a case follows from its container shape and filling method, not its name.")
 
 
