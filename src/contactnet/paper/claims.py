@@ -11,7 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
-from contactnet.paper.claim_rows import CLAIM_ROWS, PAPER_RING_HARMONIC, claim_modulus
+from contactnet.paper import claim_rows, figure_claims
+from contactnet.paper.claim_rows import PAPER_RING_HARMONIC, claim_modulus
 from contactnet.paper.measures import (BOOTSTRAP_SAMPLES, EQUATOR_DEG, LOWER_BAND_DEG, LOWER_FLANKS_DEG,
                                        LOWER_SEARCH_DEG, MEASURES, PERIODOGRAM_ALPHA, UPPER_BAND_DEG,
                                        UPPER_FLANKS_DEG, UPPER_SEARCH_DEG, RingSpectrum, RunMeasures,
@@ -42,14 +43,21 @@ class ClaimsTable:
         return cls(list(data["cases"]), [Claim.from_json(c) for c in data["claims"]], data["decision_rule"])
 
 
+# The rows in the order the report shows them (the modulus row is added apart): the first
+# statements (claim_rows), then those about single figures (figure_claims).
+CLAIM_ROWS = claim_rows.CLAIM_ROWS + figure_claims.FIGURE_ROWS
+
 DECISION_RULE = (
     "Per case, mean ± std over seeds; σ = max(seed std, median noise of one run), the noise of one "
     f"run being the std over {BOOTSTRAP_SAMPLES} bootstrap resamples of its contacts (equator, bands, "
-    "wall lines), the exact isotropic Poisson σ (order divergence) or Fisher's 1/sqrt(K-3) "
+    "wall lines, circles, spots), the exact isotropic Poisson σ (order divergence), the null σ of the "
+    "forces from the spread of cell means within θ rows (force measures) or Fisher's 1/sqrt(K-3) "
     f"(correlation). An effect is decided when |value - null| > {DECISION_SIGMAS:g}σ: 'reproduced' if it "
     "has the paper's sign/position, 'not reproduced' otherwise; not decided: 'undecidable' (for a "
-    "claimed absence: 'reproduced'). Ring order: Schuster periodogram of the equator ring, seed "
-    f"powers summed, significant at p < {PERIODOGRAM_ALPHA:g} for the largest of the even harmonics. "
+    "claimed absence: 'reproduced'). Ring order: decided per seed, the largest even harmonic of the "
+    "equator ring against the variance of resampling whole particles (contacts of one particle "
+    f"correlated), significant at p < {PERIODOGRAM_ALPHA:g} for the largest of the even harmonics; a "
+    "case takes the verdict of more than half its seeds. "
     "Which claim applies to a case follows from its container shape and filling method, not its name.")
 
 
