@@ -24,7 +24,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("engines",),
     ("analysis",),
     ("study", "paper"),
-    ("commands", "cli"),
+    ("commands", "cli", "__main__", "api"),
 ]
 
 

@@ -37,7 +37,7 @@ class FakeBackends:
         write_record(out_dir, RunRecord(case.name, str(case.source), case.text, "fake", "0", [], case.seed, {},
                                         status="settled", wall_time=0.5))
 
-    def analyze_run(self, run_dir, out_dir):
+    def analyze_run(self, run_dir, out_dir, bins_deg=2.0):
         record = read_record(run_dir)
         seed = record.seed % 10_000
         if "centric" in record.case_name:
@@ -147,7 +147,7 @@ def test_a_run_with_another_seed_is_not_reused(tmp_path):
 def test_a_failing_seed_is_reported_and_the_others_finish(tmp_path):
     fake = FakeBackends()
 
-    def analyze(run_dir, out_dir):
+    def analyze(run_dir, out_dir, bins_deg=2.0):
         if "cuboid_centric" in str(run_dir):
             raise RuntimeError("broken analysis")
         fake.analyze_run(run_dir, out_dir)

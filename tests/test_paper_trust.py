@@ -179,7 +179,7 @@ def test_a_setup_failure_is_retried_and_a_run_error_is_kept(tmp_path):
 def test_cli_exits_2_and_names_the_failed_runs(tmp_path, monkeypatch, capsys):
     fake = FakeBackends()
 
-    def analyze(run_dir, out_dir):
+    def analyze(run_dir, out_dir, bins_deg=2.0):
         raise ContactnetError("corrupt dump", str(run_dir), "rerun")
 
     monkeypatch.setattr("contactnet.paper.reproduce._default_backends", lambda: (fake.run_case, analyze))

@@ -1,8 +1,12 @@
-"""The `contactnet` command line: check, generate, run, analyze, study, paper.
+"""The `contactnet` command line: check, generate, run, analyze, study, paper, cases.
 
 Each subcommand is a thin layer over a module; user errors (ContactnetError), operating-system
 failures (a full disk, a read-only folder) and interruptions (Ctrl-C, SIGTERM, SIGHUP) are
 printed without a traceback, as what happened, where and how to go on, and give exit status 2.
+
+Only the module of the subcommand asked for is imported (and nothing heavy here), so that
+`contactnet --help` and `contactnet --version` answer at once: numpy, scipy, pandas, numba and
+matplotlib are loaded by the commands that need them.
 """
 
 from __future__ import annotations
@@ -11,8 +15,8 @@ import argparse
 import sys
 from typing import Sequence
 
-from contactnet.engines.faults import setup_error
-from contactnet.engines.interrupt import Interrupted, signals_interrupt
+from contactnet import __version__
+from contactnet.commands.common_options import require_out
 from contactnet.errors import ContactnetError
 
 # The subcommands: name -> (module, help). Each module provides `add_arguments(parser)` and
@@ -24,35 +28,50 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "analyze": ("contactnet.commands.analyze", "analyse LIGGGHTS dumps: contact-network maps and statistics"),
     "study": ("contactnet.commands.study", "measure what accuracy costs in time"),
     "paper": ("contactnet.commands.paper", "reproduce the paper's six cases and test its claims"),
+    "cases": ("contactnet.commands.cases", "list the shipped case files, or copy them into a folder"),
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _requested(argv: Sequence[str]) -> str | None:
+    """The subcommand named on the command line (the first word that is one), if any."""
+    return next((word for word in argv if word in _COMMANDS), None)
+
+
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The parser of every subcommand; given argv, only the subcommand it names gets its options
+    (and its module imported), the others are listed by name and help alone."""
     import importlib
 
+    wanted = None if argv is None else _requested(argv)
     parser = argparse.ArgumentParser(prog="contactnet", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"contactnet {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     for name, (module_name, help_text) in _COMMANDS.items():
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:
-            if exc.name != module_name:
-                raise
-            continue    # a command whose module does not exist yet is simply not offered
         p = sub.add_parser(name, help=help_text, description=help_text)
+        if argv is not None and name != wanted:
+            continue
+        module = importlib.import_module(module_name)
         module.add_arguments(p)
-        p.set_defaults(_main=module.main)
+        p.set_defaults(_main=module.main, _parser=p)
     return parser
 
 
 def interrupted_message(exc: KeyboardInterrupt) -> str:
     """What an interruption stopped, where, and how to go on."""
+    from contactnet.engines.interrupt import Interrupted
+
     return (exc if isinstance(exc, Interrupted) else Interrupted()).report()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    """Run one subcommand; its exit status (2 for an error a user can cause, printed without a traceback)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(argv)
     args = parser.parse_args(argv)
+    require_out(args._parser, args)
+    from contactnet.engines.faults import setup_error
+    from contactnet.engines.interrupt import signals_interrupt
+
     try:
         with signals_interrupt():
             return int(args._main(args) or 0)

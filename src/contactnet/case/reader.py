@@ -19,6 +19,7 @@ from contactnet.case.materials import NAMED_MATERIALS, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
                                    MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, Case, Contact, Container,
                                    Filling, Numerics, Output, Particles, Walls, capacity)
+from contactnet.case.shipped import HOW_TO_SEE
 from contactnet.case.safe_text import comment_problem, control_characters
 from contactnet.errors import ContactnetError, locate
 
@@ -280,7 +281,7 @@ def load_case(path: str | Path) -> Case:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ContactnetError(f"case file not found: {path}", str(path),
-                              "check the path; the shipped cases are under cases/paper and cases/smoke") from None
+                              f"check the path; {HOW_TO_SEE}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ContactnetError(f"cannot read case file: {exc}", str(path), "make sure it is a UTF-8 text file") from None
     return parse_case(text, path)

@@ -17,6 +17,7 @@ import math
 from contactnet.analysis.contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
 from contactnet.errors import ContactnetError
 from contactnet.commands import at_least
+from contactnet.commands.common_options import add_bins, add_out
 from contactnet.physics import MODULUS_FORMULAS
 
 
@@ -36,16 +37,6 @@ def _finite(text: str, option: str) -> float:
         raise argparse.ArgumentTypeError(f"{option} takes a number, not {text!r}") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{option} takes a finite number, not {text!r}")
-    return value
-
-
-def _bins(text: str) -> float:
-    """--bins: a cell size in degrees that divides 180 (checked here, so a bad one never reaches the analysis)."""
-    value = _finite(text, "--bins")
-    cells = 180.0 / value if value > 0 else 0.0
-    if value <= 0 or value > 180 or abs(cells - round(cells)) > 1e-9:
-        raise argparse.ArgumentTypeError(f"--bins takes a cell size in degrees that divides 180 (e.g. 2, 3, 5, 10), "
-                                         f"not {text!r}")
     return value
 
 
@@ -85,8 +76,7 @@ def _container(text: str):
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("paths", nargs="+", metavar="PATH",
                         help="a run folder, or atom and pair dump files / quoted glob patterns")
-    parser.add_argument("-o", "--output", metavar="DIR", default=None,
-                        help="output folder (default: RUN/analysis for a run folder; required for files)")
+    add_out(parser, "output folder (default: RUN/analysis for a run folder; required for files)")
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--frame", type=_frame, default="last", metavar="last|STEP",
                        help="which timestep to analyse (default: the last one both dumps have)")
@@ -112,7 +102,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--tolerance", type=_tolerance, default=DEFAULT_RELATIVE_TOLERANCE, metavar="REL|print",
                         help="contact tolerance for --contacts-from positions, relative to the diameter; "
                              "'print' covers positions printed with %%g's 6 digits")
-    parser.add_argument("--bins", type=_bins, default=2.0, metavar="DEG", help="cell size in degrees (divides 180)")
+    add_bins(parser)
     parser.add_argument("--bootstrap", type=at_least(2), default=200, metavar="N",
                         help="bootstrap resamples for the noise (at least 2: the noise is their std)")
     parser.add_argument("--seed", type=at_least(0), default=1, help="seed of the bootstrap (a whole number >= 0)")
@@ -157,9 +147,9 @@ def main(args: argparse.Namespace) -> int:
     from contactnet.engines.run_folder import is_run_folder
 
     run_folder = len(args.paths) == 1 and is_run_folder(Path(args.paths[0]))
-    if args.output is None and not run_folder:
+    if args.out is None and not run_folder:
         raise ContactnetError("no output folder given", "-o", "add -o DIR (only a run folder has a default)")
-    out_dir = Path(args.output) if args.output else Path(args.paths[0]) / "analysis"
+    out_dir = args.out if args.out else Path(args.paths[0]) / "analysis"
     keywords = [k.strip() for k in args.pair_keywords.split(",") if k.strip()] if args.pair_keywords else None
     modulus = {} if args.modulus is None else {"modulus_formula": args.modulus}
     kw = {}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from contactnet.case import load_case
+from contactnet.commands.common_options import add_out
 from contactnet.engines.faults import setup_error
 from contactnet.engines.liggghts.deck import render_deck
 from contactnet.engines.run_folder import claim_run_folder
@@ -13,7 +14,7 @@ from contactnet.physics.parameters import derive
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
-    parser.add_argument("-o", "--output", metavar="DIR", required=True, help="folder for in.deck and meshes")
+    add_out(parser, "folder for in.deck and meshes (required)", required=True)
     parser.add_argument("--initial", metavar="FILE", default=None,
                         help="a LIGGGHTS dump custom file whose particles replace the filling")
     parser.add_argument("--force", action="store_true", help="overwrite the outputs of a previous run in DIR")
@@ -23,7 +24,7 @@ def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
     params = derive(case)
     # the folder is locked while the deck is written: a run into it cannot interleave
-    with claim_run_folder(args.output, args.force) as out:
+    with claim_run_folder(args.out, args.force) as out:
         try:
             rendered = render_deck(case, params, out, initial=args.initial)
         except OSError as exc:

@@ -6,22 +6,26 @@ import argparse
 import sys
 from pathlib import Path
 
-from contactnet.engines import ENGINES
+from contactnet.case.shipped import resolve_cases_dir
+from contactnet.paper.reproduce import SEED_STRIDE
 from contactnet.commands import at_least
+from contactnet.commands.common_options import add_bins, add_engine, add_jobs, add_np, add_out, add_quiet, jobs_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("-o", "--out", type=Path, default=Path("runs/paper"),
-                        help="output folder: runs/, figures/, claims.json, report.html (default runs/paper, "
-                             "which is not committed; give results/paper explicitly to update the committed report)")
-    parser.add_argument("--cases", type=Path, default=Path("cases/paper"),
-                        help="folder of case files (default cases/paper; cases/smoke for the small ones)")
-    parser.add_argument("--seeds", type=at_least(1), default=3, help="seeds per case: case.seed + k, k = 0..N-1 (default 3)")
-    parser.add_argument("--np", type=at_least(1), default=1, help="LIGGGHTS processes per run (mpirun -np; default 1)")
-    parser.add_argument("--jobs", type=at_least(1), default=1,
-                        help="runs at once, each its own LIGGGHTS process of --np ranks (default 1; "
-                             "--jobs 2 --np 1 keeps both cores of a 2-core machine busy)")
-    parser.add_argument("--engine", choices=ENGINES, default="auto", help="simulation engine (default auto)")
+    add_out(parser, "output folder: runs/, figures/, claims.json, report.html (default runs/paper, "
+                    "which is not committed; give results/paper explicitly to update the committed report)",
+            default=Path("runs/paper"))
+    parser.add_argument("--cases", type=resolve_cases_dir, default="paper", metavar="DIR|SET",
+                        help="a folder of case files, or a shipped set: paper (default) or smoke for the small "
+                             "ones (`contactnet cases list`)")
+    parser.add_argument("--seeds", type=at_least(1), default=3, metavar="N",
+                        help=f"seeds per case: case.seed + {SEED_STRIDE} k, k = 0..N-1 (seeds 1 apart would share "
+                             "LIGGGHTS's primes; default 3)")
+    add_np(parser)
+    add_jobs(parser, "runs")
+    add_engine(parser)
+    add_bins(parser)
     reuse = parser.add_mutually_exclusive_group()
     reuse.add_argument("--rerun", action="store_true", help="rerun cases whose settled runs exist")
     reuse.add_argument("--no-rerun", action="store_true",
@@ -36,7 +40,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--modulus-seeds", type=at_least(0), default=1, help="seeds of the modulus variant (default 1)")
     parser.add_argument("--note", action="append", default=[],
                         help="a note for the report (repeatable), e.g. why a case was not run")
-    parser.add_argument("--quiet", action="store_true", help="no progress output")
+    add_quiet(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -47,7 +51,8 @@ def main(args: argparse.Namespace) -> int:
     options = PaperOptions(out_dir=args.out, cases_dir=args.cases, seeds=args.seeds, np=args.np,
                            engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
                            modulus_seeds=args.modulus_seeds, progress=not args.quiet,
-                           notes=tuple(args.note), jobs=args.jobs, no_rerun=args.no_rerun, force=args.force)
+                           notes=tuple(args.note), jobs=jobs_of(args), no_rerun=args.no_rerun, force=args.force,
+                           bins_deg=args.bins)
     result = reproduce(options)
     table = result.table
     width = max(len(c.key) for c in table.claims)

@@ -9,35 +9,35 @@ import argparse
 import sys
 
 from contactnet.case import load_case
-from contactnet.engines import ENGINES, run_case
+from contactnet.engines import run_case
 from contactnet.engines.launch import LAUNCHERS
-from contactnet.commands import at_least
+from contactnet.commands.common_options import add_bins, add_engine, add_np, add_out, add_quiet
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
-    parser.add_argument("-o", "--output", metavar="DIR", required=True, help="the run folder")
-    parser.add_argument("--np", type=at_least(1), default=1, metavar="N", help="MPI processes for LIGGGHTS (default 1)")
+    add_out(parser, "the run folder (required)", required=True)
+    add_np(parser)
     parser.add_argument("--launcher", choices=sorted(LAUNCHERS), default=None,
                         help="how LIGGGHTS is started on --np processes: mpirun (default for np > 1) or srun "
                              "(inside a Slurm allocation)")
-    parser.add_argument("--engine", choices=ENGINES, default="auto",
-                        help="liggghts, minidem, or auto: LIGGGHTS when installed (default)")
+    add_engine(parser)
     parser.add_argument("--initial", metavar="FILE", default=None,
                         help="a LIGGGHTS dump custom file whose particles replace the filling")
     parser.add_argument("--force", action="store_true", help="overwrite the outputs of a previous run in DIR")
     parser.add_argument("--no-analyze", action="store_true", help="stop after the run, skip the analysis")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_bins(parser)
+    add_quiet(parser)
 
 
 def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
     profile = LAUNCHERS[args.launcher]() if args.launcher else None
-    record = run_case(case, args.output, engine=args.engine, np=args.np, initial=args.initial,
-                      force=args.force, progress=not args.no_progress, profile=profile)
+    record = run_case(case, args.out, engine=args.engine, np=args.np, initial=args.initial,
+                      force=args.force, progress=not args.quiet, profile=profile)
     print(f"{record.engine} {record.engine_version}: {record.status} after {record.steps} steps "
           f"({record.simulated_time:.4g} s simulated, {record.wall_time:.1f} s wall), "
-          f"{record.particles_final} particles, max speed {record.max_speed:.3g} m/s -> {args.output}")
+          f"{record.particles_final} particles, max speed {record.max_speed:.3g} m/s -> {args.out}")
     if record.status == "time_limit":
         print(f"contactnet run: warning: {record.message}\n  fix:   raise numerics.max_time in {case.source} "
               "(or relax numerics.settle_max_speed); the unsettled state is in the run folder", file=sys.stderr)
@@ -45,7 +45,7 @@ def main(args: argparse.Namespace) -> int:
     if args.no_analyze:
         return 0
     from contactnet.analysis.pipeline import analyze_run  # imported here: matplotlib is not needed for --no-analyze
-    result = analyze_run(args.output)
+    result = analyze_run(args.out, bins_deg=args.bins)
     for name, path in result.files.items():
         print(f"  {name}: {path}")
     return 0

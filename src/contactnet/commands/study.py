@@ -7,12 +7,11 @@ import sys
 from pathlib import Path
 
 from contactnet.case import load_case
-from contactnet.study.runner import default_jobs, failed_tasks, run_study
+from contactnet.engines.fingerprint import resolve_engine
+from contactnet.study.runner import failed_tasks, run_study
 from contactnet.study.grid import PARAMETER_HELP, build_axes, expand_grid
 from contactnet.study.report import write_outputs
-from contactnet.commands import at_least
-
-ENGINES = ("liggghts", "minidem")
+from contactnet.commands.common_options import add_engine, add_jobs, add_out, add_quiet, jobs_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -20,14 +19,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--vary", action="append", default=[], metavar="NAME=V1,V2,...",
                         help="a parameter and its values; several flags make a grid. "
                         + "; ".join(f"{k}: {v}" for k, v in PARAMETER_HELP.items()))
-    parser.add_argument("-o", "--output", required=True, help="study folder (rerun to resume)")
-    parser.add_argument("--engine", choices=ENGINES, default="liggghts", help="engine for every point")
-    parser.add_argument("--jobs", type=at_least(1), default=None,
-                        help="points run in parallel (default: one per core)")
+    add_out(parser, "study folder, required (rerun to resume)", required=True)
+    add_engine(parser)
+    add_jobs(parser, "points")
     parser.add_argument("--dry-run", action="store_true", help="list the points and stop")
     parser.add_argument("--no-rerun", action="store_true",
                         help="refuse, instead of redoing, when the study in -o was run with another case or engine")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_quiet(parser)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -37,8 +35,9 @@ def main(args: argparse.Namespace) -> int:
         for point in expand_grid(axes):
             print(point)
         return 0
-    out = Path(args.output)
-    results = run_study(case, axes, out, engine=args.engine, jobs=args.jobs or default_jobs(args.engine),
+    out = args.out
+    engine = resolve_engine(args.engine)    # a study point's fingerprint names the engine that ran it
+    results = run_study(case, axes, out, engine=engine, jobs=jobs_of(args),
                         progress=not args.quiet, no_rerun=args.no_rerun)
     paths = write_outputs(results, axes, out)
     if not args.quiet:

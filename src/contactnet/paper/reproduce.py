@@ -39,6 +39,7 @@ from contactnet.case import Case, load_case
 from contactnet.case.fingerprint import case_hash
 from contactnet.errors import ContactnetError, RunError, SetupError
 from contactnet.analysis.projection import ContactMap
+from contactnet.case.shipped import HOW_TO_SEE
 from contactnet.engines import select_engine
 from contactnet.engines.pool import RESUME, run_calls
 from contactnet.engines.run_folder import is_run_folder, read_record, write_json_atomic
@@ -79,7 +80,7 @@ def load_cases(cases_dir: Path, only: tuple[str, ...] = ()) -> list[Case]:
     files = sorted(cases_dir.glob("*.toml"))
     if not files:
         raise ContactnetError(f"no case files (*.toml) in {cases_dir}", str(cases_dir),
-                              "give --cases a folder such as cases/paper or cases/smoke")
+                              f"give --cases a folder of case files or a shipped set (paper, smoke); {HOW_TO_SEE}")
     cases = [load_case(f) for f in files]
     if only:
         unknown = set(only) - {c.name for c in cases}
@@ -152,6 +153,17 @@ def load_map(analysis_dir: Path) -> ContactMap:
                               "rerun the case with --rerun") from None
 
 
+def _cell_size(analysis_dir: Path) -> float | None:
+    """The cell size in degrees of an analysis' maps (None when unreadable): a reused analysis
+    must have been made at the --bins asked for."""
+    from contactnet.analysis.export import MAPS_FILE
+    try:
+        with np.load(Path(analysis_dir) / MAPS_FILE) as data:
+            return 180.0 / data["counts"].shape[0]
+    except (OSError, KeyError, ValueError, IndexError):
+        return None
+
+
 def _load_summary(analysis_dir: Path) -> dict[str, Any]:
     from contactnet.analysis.export import SUMMARY_FILE
     try:
@@ -200,10 +212,11 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
             kept = " (kept from an earlier invocation; --rerun retries it)" if reused else ""
             raise RunError(f"run ended '{record.status}', not settled: {record.message}{kept}", str(run_dir),
                            "raise numerics.max_time of the case, or look at log.liggghts")
-        fresh = (analysis_dir / MAPS_FILE).is_file() and (analysis_dir / SUMMARY_FILE).is_file()
+        fresh = (analysis_dir / MAPS_FILE).is_file() and (analysis_dir / SUMMARY_FILE).is_file() \
+            and _cell_size(analysis_dir) == options.bins_deg
         if not (reused and fresh):
             _log(options, f"{case.name} seed{k}: analysing")
-            analyze_run(run_dir, analysis_dir)
+            analyze_run(run_dir, analysis_dir, bins_deg=options.bins_deg)
         cmap = load_map(analysis_dir)
         measures = claims_mod.measure_map(cmap, seed=seeded_case.seed)
         return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,

@@ -43,6 +43,7 @@ class PaperOptions:
     jobs: int = 1                   # runs at once, each in its own process (np LIGGGHTS ranks each)
     no_rerun: bool = False          # refuse, rather than redo, runs whose fingerprint differs
     force: bool = False             # write over a report made from other cases or fingerprints
+    bins_deg: float = 2.0           # cell size of each run's maps: the paper's 2°; the claims' windows need it
 
 
 @dataclass
