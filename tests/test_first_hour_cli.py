@@ -108,3 +108,22 @@ def test_readme_shows_the_annotated_example_as_shipped():
     assert f"```toml\n{shipped}```" in readme
     case = load_case(ROOT / "cases/examples/annotated.toml")
     assert case.filling.method == "in_volume" and case.filling.initial_speed == 0.0
+
+
+@pytest.mark.reliability
+@pytest.mark.parametrize("max_time, code", [("1.19", 2), ("1.21", 0)])
+def test_check_refuses_a_max_time_shorter_than_the_insertion(tmp_path, max_time, code):
+    # smoke cylinder_centric: 300 spheres at 250 per second take 1.2 s to insert
+    text = (ROOT / "cases/smoke/cylinder_centric.toml").read_text()
+    assert "max_time = 5" in text and "count = 300" in text and "rate" not in text   # the default rate, 250/s
+    case = tmp_path / "short.toml"
+    case.write_text(text.replace("max_time = 5", f"max_time = {max_time}"))
+    done = _python("-m", "contactnet", "check", str(case), cwd=tmp_path)
+    assert done.returncode == code, done.stderr
+    if code:
+        line = 1 + text.splitlines().index("max_time = 5")
+        assert f"{case}, line {line}, key 'numerics.max_time'" in done.stderr
+        assert "ends before the insertion" in done.stderr and "raise numerics.max_time above 1.2 s" in done.stderr
+        assert "Traceback" not in done.stderr
+    else:
+        assert "ok: max_time leaves room for the whole insertion" in done.stdout

@@ -1,8 +1,9 @@
 """`contactnet check CASE`: validate a case and print every derived number the run will use.
 
 Exits non-zero (through the ContactnetError of parameters.derive) when the time step is above
-the stability limit, or (engines.limits) when the run would take too many steps or write too much,
-after printing the numbers that show why.
+the stability limit, when max_time ends before the filling has inserted every particle, or
+(engines.limits) when the run would take too many steps or write too much, after printing the
+numbers that show why.
 """
 
 from __future__ import annotations
@@ -10,7 +11,8 @@ from __future__ import annotations
 import argparse
 
 from contactnet import physics
-from contactnet.case import Case, load_case
+from contactnet.case import Case, key_location, load_case
+from contactnet.errors import ContactnetError
 from contactnet.physics.parameters import CaseParameters, check_timestep, derive
 from contactnet.engines.limits import check_run_limits
 from contactnet.engines.progress import estimated_steps
@@ -68,12 +70,26 @@ def settle_lines(case: Case, params: CaseParameters) -> list[str]:
              f"    = {limits.runaway.reason()}"])
 
 
+def check_insertion_time(case: Case, params: CaseParameters) -> None:
+    """Refuse a case whose numerics.max_time ends before its filling has inserted every particle:
+    such a run can only stop short (a run reports it afterwards; check says it before)."""
+    insertion = params.insertion_steps * params.timestep
+    if params.max_steps < params.insertion_steps:
+        raise ContactnetError(
+            f"numerics.max_time = {case.numerics.max_time:g} s ends before the insertion does "
+            f"({case.particles.count} particles at {case.filling.rate:g} per second take {insertion:.4g} s)",
+            key_location(case, "numerics.max_time"),
+            f"raise numerics.max_time above {insertion:.4g} s plus the settling time, or raise filling.rate")
+
+
 def main(args: argparse.Namespace) -> int:
     case = load_case(args.case)
     params = derive(case, check_timestep=False)
     print(report(case, params))
     check_timestep(case, params)    # the located error when the time step is above the limit
     print("  ok: the time step is within the stability limit")
+    check_insertion_time(case, params)
+    print("  ok: max_time leaves room for the whole insertion")
     check_run_limits(case, params)  # steps, output size, insertion region, as a run would refuse them
     print("  ok: within the step budget and the output size limit")
     return 0
