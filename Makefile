@@ -2,13 +2,17 @@
 PYTHON ?= python3
 VENV := .venv
 
-.PHONY: demo test setup liggghts
+.PHONY: demo test setup liggghts api-docs
 
 demo: setup
 	$(VENV)/bin/contactnet run cases/smoke/cylinder_in_volume.toml -o runs/demo --force
 
 test: setup
 	$(VENV)/bin/python -m pytest -q
+
+# the API reference (docstrings of contactnet.api) as HTML in build/api (tests/test_api_docs.py builds it too)
+api-docs: setup
+	$(VENV)/bin/python -m pdoc contactnet.api -o build/api
 
 setup: liggghts $(VENV)/.installed
 

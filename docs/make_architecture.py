@@ -24,7 +24,9 @@ LAYERS: list[tuple[str, ...]] = [
     ("engines",),
     ("analysis",),
     ("study", "paper"),
-    ("commands", "cli", "__main__", "api"),
+    ("commands", "api"),
+    ("cli",),
+    ("__main__",),
 ]
 
 

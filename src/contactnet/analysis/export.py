@@ -84,15 +84,21 @@ def write_summary(path: Path, summary: dict) -> Path:
     return Path(path)
 
 
-def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta: np.ndarray,
-                       provenance: Provenance | None = None) -> Path:
-    """contacts.csv.gz, one row per contact (φ, θ of n, the normal from i to j), after a
-    '# ' provenance line when one is given."""
-    table = pd.DataFrame({
+def contacts_table(contacts: ContactSet, phi: np.ndarray, theta: np.ndarray) -> pd.DataFrame:
+    """One row per contact: ids, the normal from i to j, its φ and θ [rad], overlap [m] and
+    normal force [N], in CONTACT_COLUMNS order (the table of contacts.csv.gz)."""
+    return pd.DataFrame({
         "id_i": contacts.id_i, "id_j": contacts.id_j,
         "nx": contacts.normal[:, 0], "ny": contacts.normal[:, 1], "nz": contacts.normal[:, 2],
         "phi": phi, "theta": theta, "overlap": contacts.overlap, "normal_force": contacts.normal_force,
     }, columns=list(CONTACT_COLUMNS))
+
+
+def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta: np.ndarray,
+                       provenance: Provenance | None = None) -> Path:
+    """contacts.csv.gz, one row per contact (φ, θ of n, the normal from i to j), after a
+    '# ' provenance line when one is given."""
+    table = contacts_table(contacts, phi, theta)
     with atomic_path(path) as tmp, gzip.open(tmp, "wt", encoding="utf-8", newline="") as fh:
         if provenance is not None:
             fh.write(f"# {provenance.line()}\n")

@@ -139,6 +139,12 @@ def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, t
                    footer: str | None = None) -> list[Path]:
     """The paper's four panels (a)-(d) for one frame, with an optional provenance footer line;
     returns the PNG and PDF paths."""
+    return save_figure(network_panels(cmap, positions, radii, title, footer), stem)
+
+
+def network_panels(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, title: str,
+                   footer: str | None = None):
+    """The matplotlib Figure of network_figure, not saved (a notebook shows it)."""
     fig = plt.figure(figsize=(14, 10))
     fig.suptitle(title, fontsize=12)
     _map_panel(fig, fig.add_subplot(2, 2, 1), cmap.probability,
@@ -150,7 +156,7 @@ def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, t
     fig.tight_layout(rect=(0, 0.02 if footer else 0.0, 1, 1))   # room for the footer line
     if footer:
         add_footer(fig, footer)
-    return save_figure(fig, stem)
+    return fig
 
 
 def _hemisphere_panel(fig, ax, cmap: ContactMap, upper: bool, vmax: float) -> None:

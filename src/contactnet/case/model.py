@@ -127,8 +127,17 @@ class Output:
     vtk: bool
 
 
+# How Case.replace reads its edited text back: the reader's parse_case, which registers itself
+# here (the reader imports this module, so this module cannot import the reader).
+TEXT_READER: list[Any] = []
+
+
 @dataclass(frozen=True)
 class Case:
+    """A validated case file: the scene (particles, walls, container, filling), the contact law,
+    the numerics, the effects simulated and the outputs; `text` is the file it was read from.
+    Make one with contactnet.load_case, change it with Case.replace."""
+
     name: str
     description: str
     seed: int
@@ -145,11 +154,26 @@ class Case:
     text: str = field(default="", repr=False, compare=False)
 
     def has(self, effect: str) -> bool:
+        """Whether `effect` (gravity, walls, friction, ...) is simulated."""
         return effect in self.effects
 
     def with_changes(self, **sections: Any) -> "Case":
         """A copy with whole sections or top-level fields replaced (used by studies)."""
         return replace(self, **sections)
+
+    def replace(self, changes: "dict[str, Any] | None" = None, /, **top_level: Any) -> "Case":
+        """A new Case with keys of the case file changed, validated as a loaded case is.
+
+        Keys are the file's dotted names, `case.replace({"particles.count": 100,
+        "numerics.max_time": 2.0})`, and top-level keys may be given by name,
+        `case.replace(seed=7)`. The case text is edited (comments kept) and read again, so a bad
+        value raises the ContactnetError a case file with it would, and the text a run records
+        says what was run.
+        """
+        from contactnet.case.edit import edit_text
+
+        text = edit_text(self.text, {**(changes or {}), **top_level})
+        return TEXT_READER[0](text, self.source if self.source is not None else "<case>")
 
 
 def capacity(case: Case, packing_fraction: float = RANDOM_CLOSE_PACKING) -> int:

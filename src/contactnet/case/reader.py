@@ -18,7 +18,7 @@ from typing import Any
 from contactnet.case.materials import NAMED_MATERIALS, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
                                    MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, Case, Contact, Container,
-                                   Filling, Numerics, Output, Particles, Walls, capacity)
+                                   Filling, Numerics, Output, Particles, TEXT_READER, Walls, capacity)
 from contactnet.case.shipped import HOW_TO_SEE
 from contactnet.case.safe_text import comment_problem, control_characters
 from contactnet.errors import ContactnetError, locate
@@ -497,3 +497,7 @@ def _check_capacity(case: Case, r: _Reader) -> None:
                          f"fraction of about 0.3 it fails. The region holds at most {most_in_region} of the "
                          f"{case.particles.count} requested",
                          "raise filling.fill_height_in_diameters (and container.height_in_diameters) or lower the count")
+
+
+# Case.replace reads edited case text with parse_case (see case.model.TEXT_READER)
+TEXT_READER[:] = [parse_case]

@@ -4,13 +4,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from contactnet.case import load_case
-from contactnet.engines.fingerprint import resolve_engine
-from contactnet.study.runner import failed_tasks, run_study
+from contactnet.study.entry import study_case
 from contactnet.study.grid import PARAMETER_HELP, build_axes, expand_grid
-from contactnet.study.report import write_outputs
 from contactnet.commands.common_options import add_engine, add_jobs, add_out, add_quiet, jobs_of
 
 
@@ -35,16 +32,14 @@ def main(args: argparse.Namespace) -> int:
         for point in expand_grid(axes):
             print(point)
         return 0
-    out = args.out
-    engine = resolve_engine(args.engine)    # a study point's fingerprint names the engine that ran it
-    results = run_study(case, axes, out, engine=engine, jobs=jobs_of(args),
-                        progress=not args.quiet, no_rerun=args.no_rerun)
-    paths = write_outputs(results, axes, out)
+    outcome = study_case(case, args.vary, args.out, engine=args.engine, jobs=jobs_of(args),
+                         progress=not args.quiet, no_rerun=args.no_rerun)
+    paths = outcome.files
     if not args.quiet:
         for name, path in paths.items():
             print(f"{name}: {path}", file=sys.stderr)
     print(paths["md"].read_text(encoding="utf-8"))
-    failed = failed_tasks(results)
+    failed = outcome.failed
     if failed:
         print(f"{len(failed)} task(s) failed (set-up failures are retried by the next run):", file=sys.stderr)
         for line in failed:
