@@ -127,3 +127,25 @@ def test_check_refuses_a_max_time_shorter_than_the_insertion(tmp_path, max_time,
         assert "Traceback" not in done.stderr
     else:
         assert "ok: max_time leaves room for the whole insertion" in done.stdout
+
+
+def test_readme_links_stay_inside_the_repository():
+    import re
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    targets = re.findall(r"\]\(([^)#]+)\)", readme) + re.findall(r"`(\.\./[^`]+)`", readme)
+    assert "docs/physics.md" in targets
+    for target in targets:
+        if "://" in target:
+            continue
+        path = (ROOT / target).resolve()
+        assert ROOT in path.parents and path.exists(), f"README links {target}, which is not in the repository"
+
+
+def test_readme_documents_the_environment_variables():
+    from contactnet.engines.liggghts.binary import BINARY_ENV
+    from contactnet.engines.liggghts.deck import TEMPLATES_ENV
+
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for name in (BINARY_ENV, TEMPLATES_ENV):
+        assert f"| `{name}` |" in readme

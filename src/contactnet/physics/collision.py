@@ -1,5 +1,5 @@
 """A high-accuracy single head-on collision under a contact law: the restitution, contact
-time and peak overlap that every engine must reproduce (../shared/PHYSICS.md)."""
+time and peak overlap that every engine must reproduce (docs/physics.md)."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """The contact law, written once: Kuwabara-Kono parameters of a pair or wall contact and
-their LIGGGHTS `hertz/stiffness` mapping (../shared/PHYSICS.md):
+their LIGGGHTS `hertz/stiffness` mapping (docs/physics.md):
 
     F = k x^(3/2) + c x^(1/2) v,   k = 4/3 E* sqrt(R*),   c = 2 B* sqrt(R*)
 
