@@ -2,41 +2,90 @@
 
 The plan is an estimate (insertion plus a settling allowance); when a run outlives it the bar's
 total grows with it rather than overflowing.
+
+A run in a worker process of a pool (`contactnet paper --jobs N`) cannot draw its own bar
+without drawing over the others' bars: given a file instead of True, it writes its progress there
+(a small JSON, at most every STATUS_INTERVAL seconds) and engines.progress_board draws every
+running run's bar from those files in the pool's own process.
 """
 
 from __future__ import annotations
 
+import json
 import sys
+import time
+from pathlib import Path
 
 from tqdm import tqdm
+
+from contactnet.atomic import write_text_atomic
 
 from contactnet.case import Case
 from contactnet.physics.bodies import free_fall_time
 from contactnet.physics.parameters import CaseParameters, release_height
 
 
-class RunProgress:
-    """A tqdm bar over simulation steps that also shows particles inserted of requested."""
+# seconds between two writes of a progress file: a bar a person reads needs no more
+STATUS_INTERVAL = 0.5
 
-    def __init__(self, planned_steps: int, requested: int, label: str, enabled: bool = True):
+
+def read_status(path: Path) -> dict | None:
+    """A progress file's content (label, step, planned, inserted, requested, done), None when
+    it is absent or half-written."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+class RunProgress:
+    """A tqdm bar over simulation steps that also shows particles inserted of requested.
+
+    enabled: True draws the bar on stderr, False nothing; a Path writes the progress to that
+    file instead (read_status reads it)."""
+
+    def __init__(self, planned_steps: int, requested: int, label: str, enabled: bool | Path = True):
         self.requested = requested
+        self.label = label
+        self._status_path = Path(enabled) if isinstance(enabled, (str, Path)) else None
+        self._written_at = -STATUS_INTERVAL
+        # tracked here too: a disabled tqdm bar (the file's case) keeps no count
+        self._step, self._planned, self._inserted = 0, max(1, planned_steps), 0
         self._bar = tqdm(total=max(1, planned_steps), desc=label, unit="step", unit_scale=True,
-                         disable=not enabled, file=sys.stderr, dynamic_ncols=True, leave=True)
+                         disable=enabled is not True, file=sys.stderr, dynamic_ncols=True, leave=True)
         self._bar.set_postfix_str(f"inserted 0/{requested}")
+        self._write_status(force=True)
+
+    def _write_status(self, force: bool = False, done: bool = False) -> None:
+        now = time.monotonic()
+        if self._status_path is None or not (force or now - self._written_at >= STATUS_INTERVAL):
+            return
+        self._written_at = now
+        status = {"label": self.label, "step": self._step, "planned": self._planned,
+                  "inserted": self._inserted, "requested": self.requested, "done": done}
+        try:
+            write_text_atomic(self._status_path, json.dumps(status))
+        except OSError:
+            pass        # a progress display must never stop a run
 
     def update(self, step: int, inserted: int | None = None) -> None:
         """Move the bar to `step` (absolute) and show the inserted count when known."""
+        self._step, self._planned = step, max(self._planned, step)
         if step > self._bar.total:
             self._bar.total = step
         self._bar.update(max(0, step - self._bar.n))
         if inserted is not None:
+            self._inserted = inserted
             self._bar.set_postfix_str(f"inserted {inserted}/{self.requested}", refresh=False)
+        self._write_status()
 
     def close(self) -> None:
         # the run ends where it ends: an estimate that was too generous should not leave the bar short
         self._bar.total = max(self._bar.n, 1)
         self._bar.refresh()
         self._bar.close()
+        self._write_status(force=True, done=True)
 
     def __enter__(self) -> "RunProgress":
         return self

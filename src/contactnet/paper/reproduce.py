@@ -42,6 +42,7 @@ from contactnet.analysis.projection import ContactMap
 from contactnet.case.shipped import HOW_TO_SEE
 from contactnet.engines import select_engine
 from contactnet.engines.pool import RESUME, run_calls
+from contactnet.engines.progress_board import ProgressBoard
 from contactnet.engines.run_folder import is_run_folder, read_record, write_json_atomic
 
 from contactnet.paper.results import (ANALYSIS_DIR, CASE_ORDER, MODULUS_VARIANT_SUFFIX,
@@ -96,6 +97,8 @@ def load_cases(cases_dir: Path, only: tuple[str, ...] = ()) -> list[Case]:
 # primes at or above it (LIGGGHTS wants prime seeds), so neighbouring integers share primes and
 # give identical runs. Prime gaps near 1e7 are below 300, so 1000 apart never share one.
 SEED_STRIDE = 1000
+# where the running seeds write their progress (inside -o; each file goes when its run ends)
+PROGRESS_DIR = ".progress"
 
 
 def seeded(case: Case, k: int) -> Case:
@@ -173,13 +176,12 @@ def _load_summary(analysis_dir: Path) -> dict[str, Any]:
 
 
 def _run(seeded_case: Case, run_dir: Path, options: PaperOptions, engine: str,
-         run_case: Callable[..., Any]) -> None:
+         run_case: Callable[..., Any], progress: Path | bool = False) -> None:
     """Run one seed and stamp its fingerprint with the outcome; a run error is stamped too
-    (an outcome of the case), a set-up failure is not (it is retried next time)."""
-    # parallel runs would draw their progress bars over each other: log lines only
+    (an outcome of the case), a set-up failure is not (it is retried next time). progress: the
+    file the run writes its progress to (the ProgressBoard of run_all_seeds draws it)."""
     try:
-        run_case(seeded_case, run_dir, engine=engine, np=options.np, force=True,
-                 progress=options.progress and options.jobs <= 1)
+        run_case(seeded_case, run_dir, engine=engine, np=options.np, force=True, progress=progress)
     except SetupError:
         raise
     except RunError:
@@ -192,7 +194,8 @@ def _run(seeded_case: Case, run_dir: Path, options: PaperOptions, engine: str,
 
 
 def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
-             run_case: Callable[..., Any], analyze_run: Callable[..., Any], engine: str = "") -> SeedRun:
+             run_case: Callable[..., Any], analyze_run: Callable[..., Any], engine: str = "",
+             progress: Path | bool = False) -> SeedRun:
     """Run (or reuse) and analyse seed k of a case; a failure is recorded, not raised."""
     from contactnet.analysis.export import MAPS_FILE, SUMMARY_FILE
     engine = engine or options.engine
@@ -206,7 +209,7 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
         if not reused:
             why = f" (earlier run not reused: {redone})" if redone else ""
             _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running{why}", always=bool(redone))
-            _run(seeded_case, run_dir, options, engine, run_case)
+            _run(seeded_case, run_dir, options, engine, run_case, progress)
         record = read_record(run_dir)
         if record.status != SETTLED or verdict.outcome == "run_error":
             kept = " (kept from an earlier invocation; --rerun retries it)" if reused else ""
@@ -254,11 +257,15 @@ def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: Paper
     # a centric fill drops one sphere at a time and takes ~10x longer than the others:
     # started first in a pool, it does not leave one core working alone at the end
     order = tasks if serial else sorted(tasks, key=lambda t: t[0].filling.method != "centric")
-    calls = [(case, k, runs_dir / case.name, options, run_case, analyze_run, engine) for case, k in order]
-    # Ctrl-C, SIGTERM or SIGHUP stop every seed at once; the finished ones are reused next time
-    runs = run_calls(run_seed, calls, [f"{case.name} seed{k}" for case, k in order], options.jobs,
-                     what="paper reproduction", where=str(runs_dir), fix=RESUME,
-                     in_process=serial)
+    labels = [f"{case.name} seed{k}" for case, k in order]
+    # every running seed's bar and the overall one, drawn in this process from the runs' progress files
+    with ProgressBoard(runs_dir.parent / PROGRESS_DIR, len(order), "paper runs", enabled=options.progress) as board:
+        calls = [(case, k, runs_dir / case.name, options, run_case, analyze_run, engine,
+                  board.status_path(label.replace(" ", "_")) if options.progress else False)
+                 for (case, k), label in zip(order, labels)]
+        # Ctrl-C, SIGTERM or SIGHUP stop every seed at once; the finished ones are reused next time
+        runs = run_calls(run_seed, calls, labels, options.jobs, what="paper reproduction", where=str(runs_dir),
+                         fix=RESUME, in_process=serial, on_result=board.finished)
     done = {(case.name, k): run for (case, k), run in zip(order, runs)}
     return [CaseResult(case, [done[case.name, k] for k in range(seeds)]) for case, seeds in groups]
 
