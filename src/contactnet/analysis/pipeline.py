@@ -15,7 +15,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from contactnet.analysis import export, plots
+from contactnet.analysis import export, plots, vtk_scene
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
 from contactnet.analysis.folder import take_folder, write_manifest
 from contactnet.errors import ContactnetError
@@ -69,6 +69,8 @@ class AnalysisResult:
     notes: list[str] = field(default_factory=list)
     provenance: Provenance | None = None
     measures: NetworkMeasures | None = None
+    tangential_force: np.ndarray | None = None    # (M, 3) on particle j, from the solver's force (vtk_scene)
+    container: ContainerGeometry | None = None
 
 
 # --------------------------------------------------------------------------- input files
@@ -257,11 +259,23 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     summary["provenance"] = made_by.to_json()
     if measures is not None:
         summary["network_measures"] = measures.to_json()
+    solver_force = pairs.force if contacts.source == "pairs" and pairs is not None else None
     result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes,
-                            provenance=made_by, measures=measures)
+                            provenance=made_by, measures=measures, container=container,
+                            tangential_force=vtk_scene.tangential_force_vectors(contacts.normal, solver_force))
     if out_dir is not None:
         result.files = write_outputs(result, Path(out_dir), phi, theta, figures)
     return result
+
+
+def container_file(result: AnalysisResult, out_dir: Path) -> Path | None:
+    """container.vtu in out_dir: the container's walls up to its height (the run's case), else
+    up to the bed's top; None without a container or particles."""
+    container, atoms = result.container, result.atoms
+    if container is None or atoms.n == 0:
+        return None
+    height = container.height or float(np.max(atoms.positions[:, 2] + atoms.radii)) - container.floor_z
+    return vtk_scene.write_container(Path(out_dir) / vtk_scene.CONTAINER_VTU, container, height)
 
 
 def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: ContactSet,
@@ -286,15 +300,20 @@ def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: Conta
 
 
 def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """Per-particle and per-contact ParaView arrays of the network measures."""
+    """Per-particle and per-contact ParaView arrays: the contact force vectors (on particle j,
+    normal and tangential parts) and the network measures."""
+    contacts = result.contacts
+    vectors = {"normal_force_vector": vtk_scene.normal_force_vectors(contacts.normal, contacts.normal_force),
+               "tangential_force_vector": (result.tangential_force if result.tangential_force is not None
+                                           else np.zeros((contacts.n, 3)))}
     m = result.measures
     if m is None:
-        return {}, {}
+        return {}, vectors
     kinds = {"none": -1, "disordered": 0, "fcc": 1, "hcp": 2}
     particle = {"q4": np.nan_to_num(m.order.q4), "q6": np.nan_to_num(m.order.q6),
                 "w6": np.nan_to_num(m.order.w6), "neighbours": m.order.neighbours,
                 "order_kind": np.array([kinds[k] for k in m.order.kind], dtype=np.int64)}
-    contact = {"strong": m.regions["whole"].networks.strong.astype(np.int64),
+    contact = {**vectors, "strong": m.regions["whole"].networks.strong.astype(np.int64),
                "bulk": m.bulk_contacts.astype(np.int64)}
     return particle, contact
 
@@ -308,7 +327,7 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     if figures and result.measures is not None:
         stems["measures"] = f"measures_{step}"
     planned = [export.MAPS_FILE, export.CONTACTS_FILE, export.PARTICLES_VTU, export.CONTACTS_VTU,
-               export.SUMMARY_FILE] + [f"{stem}.{ext}" for stem in stems.values() for ext in plots.FIGURE_FORMATS]
+               vtk_scene.CONTAINER_VTU, export.SUMMARY_FILE] + [f"{stem}.{ext}" for stem in stems.values() for ext in plots.FIGURE_FORMATS]
     take_folder(out_dir, planned)
     made_by = result.provenance
     files = {
@@ -318,6 +337,9 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     particle_arrays, contact_arrays = measure_arrays(result)
     files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
         out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
+    surface = container_file(result, out_dir)
+    if surface is not None:
+        files["container_vtu"] = surface
     if figures:
         title = (f"step {step}: {result.atoms.n} particles, {result.contacts.n} contacts "
                  f"({result.contacts.source}), Z = {result.coordination.mean:.2f}")
@@ -417,7 +439,8 @@ def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any
             geo = (record.parameters or {}).get("geometry") or {}
             shape = geo.get("shape") or geometry(case).shape
             half = geo.get("half_width") or geometry(case).half_width
-            kw["container"] = ContainerGeometry.from_geometry(shape, float(half))
+            height = geo.get("height") or geometry(case).height
+            kw["container"] = ContainerGeometry.from_geometry(shape, float(half), height=float(height))
     kw["notes"] = list(kw.get("notes") or []) + notes
     kw.setdefault("provenance", of_run(run_dir, record))
     return paths, kw

@@ -87,14 +87,16 @@ class ContainerGeometry:
     half_widths: tuple[float, float]     # cuboid: (hx, hy); cylinder: (R, R)
     floor_z: float
     assumed: str = "given"
+    height: float | None = None          # wall height [m] when known (a run's case); else the bed's top is used
 
     @classmethod
-    def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters") -> "ContainerGeometry":
+    def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters",
+                      height: float | None = None) -> "ContainerGeometry":
         """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry)."""
         if shape not in CONTAINER_SHAPES:
             raise ContactnetError(f"unknown container shape {shape!r}", "container",
                                   f"choose one of {', '.join(CONTAINER_SHAPES)}")
-        return cls(shape, (0.0, 0.0), (half_width, half_width), 0.0, assumed)
+        return cls(shape, (0.0, 0.0), (half_width, half_width), 0.0, assumed, height)
 
     @classmethod
     def from_bounding_box(cls, atoms: AtomFrame) -> "ContainerGeometry":

@@ -28,9 +28,9 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from contactnet.analysis import export, plots
+from contactnet.analysis import export, plots, vtk_scene
 from contactnet.analysis.folder import take_folder
-from contactnet.analysis.pipeline import (AnalysisResult, analyze_frames, default_pair_keywords, measure_arrays,
+from contactnet.analysis.pipeline import (AnalysisResult, analyze_frames, container_file, default_pair_keywords, measure_arrays,
                                           reject_folders, run_inputs)
 from contactnet.analysis.projection import angles
 from contactnet.analysis.provenance import Provenance
@@ -233,7 +233,7 @@ def analyze_series(paths: Sequence[str | Path], out_dir: str | Path, *, frames: 
             notes.append(f"atom frames without a pair frame left out: {list_timesteps(missing)}")
     steps = select_steps(frames, available)
     # the folder is the series' now: the previous analysis set (single frame or series) goes whole
-    take_folder(out_dir, [TIMESERIES_CSV, PARTICLES_PVD, CONTACTS_PVD]
+    take_folder(out_dir, [TIMESERIES_CSV, PARTICLES_PVD, CONTACTS_PVD, vtk_scene.CONTAINER_VTU]
                 + ([f"{TIMESERIES_FIGURE}.{ext}" for ext in plots.FIGURE_FORMATS] if figures else []))
     _clear_frames(out_dir / FRAMES_DIR)
     inputs = {"atoms": [str(p) for p in dumps.atoms], "pairs": [str(p) for p in pair_files]}
@@ -260,6 +260,9 @@ def analyze_series(paths: Sequence[str | Path], out_dir: str | Path, *, frames: 
     files = {"timeseries": write_table(out_dir / TIMESERIES_CSV, table, provenance),
              "particles_pvd": write_pvd(out_dir / PARTICLES_PVD, [f[0] for f in frame_files], times),
              "contacts_pvd": write_pvd(out_dir / CONTACTS_PVD, [f[1] for f in frame_files], times)}
+    surface = container_file(result, out_dir)       # the container does not move: one file for the series
+    if surface is not None:
+        files["container_vtu"] = surface
     if figures:
         png, pdf = series_figure(table, out_dir / TIMESERIES_FIGURE, provenance.line())
         files.update({"timeseries_png": png, "timeseries_pdf": pdf})
