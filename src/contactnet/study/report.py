@@ -247,6 +247,25 @@ def provenance_text(results: list[TaskResult]) -> str:
             f"case {', '.join(cases) or 'unknown'} ({hash_text})")
 
 
+def log_axes_with_labels(ax) -> None:
+    """Log x and y axes whose ticks carry numbers even over less than a decade: majors at 1, 2
+    and 5 times the powers of ten, or at every 1..9 times them where the data spans less than
+    about a decade (else an axis may show one label or none), written plainly (3, 10, 0.02)."""
+    import math
+
+    from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
+
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
+        decades = math.log10(hi / lo) if lo > 0 and hi > lo else 0.0
+        subs = (1.0, 2.0, 5.0) if decades > 1.2 else tuple(float(k) for k in range(1, 10))
+        axis.set_major_locator(LogLocator(base=10, subs=subs, numticks=30))
+        axis.set_major_formatter(StrMethodFormatter("{x:g}"))
+        axis.set_minor_formatter(NullFormatter())
+    ax.tick_params(labelsize=8)
+
+
 def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Path,
                   reference_label: str | None = None, footer: str | None = None) -> None:
     """Error against wall time, one marker per point, labelled by setting; the Pareto front of
@@ -255,15 +274,16 @@ def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Pa
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.ticker import FormatStrFormatter, NullFormatter
-
-    panels = [("restitution_error", "restitution error vs exact KK", None),
-              ("theta_profile_rms", "P(θ) profile RMS vs reference", "theta_profile_rms"),
-              ("d_packing_fraction_core", "|Δ packing fraction (core)| vs reference", "packing_fraction_core")]
+    panels = [("restitution_error", "restitution error vs exact KK", None,
+               "|e − e_exact| / e_exact  [–]"),
+              ("theta_profile_rms", "P(θ) profile RMS vs reference", "theta_profile_rms",
+               "RMS of ΔP(θ) per sr  [units of 1/4π]"),
+              ("d_packing_fraction_core", "|Δ packing fraction (core)| vs reference", "packing_fraction_core",
+               "|Δφ_core|  [–]")]
     fig, axs = plt.subplots(1, len(panels), figsize=(13, 4.2))
     settings = list(dict.fromkeys(points["setting"]))
     colours = plt.cm.viridis(np.linspace(0, 0.9, max(len(settings), 1)))
-    for ax, (column, title, noise_key) in zip(axs, panels):
+    for ax, (column, title, noise_key, ylabel) in zip(axs, panels):
         xs, ys = [], []
         for k, s in enumerate(settings):
             if noise_key and s == reference_label:
@@ -283,13 +303,12 @@ def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Pa
             front = pareto_front(xs, ys)
             ax.plot([xs[i] for i in front], [ys[i] for i in front], "k--", lw=0.8)
         if noise_key and noise.get(noise_key):
-            ax.axhline(FREE_NOISE_FACTOR * noise[noise_key], color="grey", lw=0.8, ls=":",
-                       label=f"{FREE_NOISE_FACTOR:g}× seed noise")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
-        ax.xaxis.set_minor_formatter(NullFormatter())
+            line = ax.axhline(FREE_NOISE_FACTOR * noise[noise_key], color="grey", lw=0.8, ls=":",
+                              label=f"{FREE_NOISE_FACTOR:g}× seed noise")
+            ax.legend(handles=[line], fontsize=6, loc="lower left")
+        log_axes_with_labels(ax)
         ax.set_xlabel("wall time per run [s]")
+        ax.set_ylabel(ylabel, fontsize=8)
         ax.set_title(title, fontsize=9)
     axs[0].legend(fontsize=6, loc="best")
     fig.suptitle("What accuracy costs (one marker per run; x = above the time-step limit; dashed: Pareto front)",

@@ -1,0 +1,48 @@
+"""Figures that read at a glance: log axes with numbers on them, labels with units."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pytest  # noqa: E402
+
+from contactnet.study.report import log_axes_with_labels  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _labels(axis) -> list[str]:
+    lo, hi = sorted(axis.get_view_interval())
+    return [t.get_text() for t in axis.get_ticklabels() if t.get_text() and lo <= t.get_position()[0 if axis.axis_name == "x" else 1] <= hi]
+
+
+@pytest.mark.parametrize("x, y", [((1.2, 2.8), (0.06, 0.1)),        # less than a decade on both axes
+                                  ((2.0, 60.0), (0.007, 0.3))])    # over a decade
+def test_log_axes_carry_at_least_three_numbers(x, y):
+    fig, ax = plt.subplots()
+    ax.scatter(x, y)
+    log_axes_with_labels(ax)
+    fig.canvas.draw()
+    for axis in (ax.xaxis, ax.yaxis):
+        shown = _labels(axis)
+        assert len(shown) >= 3, shown
+        assert all("10^" not in s and "$" not in s for s in shown)      # plain numbers
+    plt.close(fig)
+
+
+def test_committed_study_figures_are_drawn_from_their_tables():
+    sys.path.insert(0, str(ROOT / "docs/study"))
+    try:
+        import make_figures
+    finally:
+        sys.path.pop(0)
+    markdown = (ROOT / "docs/study/timestep.md").read_text(encoding="utf-8")
+    noise = make_figures.stated_noise(markdown)
+    # the numbers the table prints, which the figure's dotted lines are 2x of
+    assert noise["packing_fraction_core"] == 0.0278 and noise["theta_profile_rms"] == 0.47
+    assert make_figures.reference_of(markdown) == "dt=0.02 tR"
