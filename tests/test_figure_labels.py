@@ -46,3 +46,29 @@ def test_committed_study_figures_are_drawn_from_their_tables():
     # the numbers the table prints, which the figure's dotted lines are 2x of
     assert noise["packing_fraction_core"] == 0.0278 and noise["theta_profile_rms"] == 0.47
     assert make_figures.reference_of(markdown) == "dt=0.02 tR"
+
+
+def test_3d_panels_have_short_tick_labels_and_padded_axis_labels():
+    """The collision seen in the 3-D panels came from long tick labels (0.0035, -0.015) under a
+    default label pad: the bars' heights now read in units of 10^e and the deposit in mm."""
+    import numpy as np
+
+    from contactnet.analysis.plots import LABEL_PAD_3D, network_panels
+    from contactnet.analysis.projection import project
+
+    rng = np.random.default_rng(5)
+    normals = rng.normal(size=(3000, 3))
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    positions = rng.uniform([-0.01, -0.01, 0.0], [0.01, 0.01, 0.02], size=(500, 3))
+    fig = network_panels(project(normals, rng.uniform(size=3000)), positions, np.full(500, 0.001), "t")
+    fig.canvas.draw()
+    panels = [ax for ax in fig.axes if ax.name == "3d"]
+    assert len(panels) == 2
+    for ax in panels:
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            shown = [t.get_text() for t in axis.get_ticklabels() if t.get_text()]
+            assert shown and max(len(s) for s in shown) <= 4, shown
+            assert axis.labelpad >= LABEL_PAD_3D
+    bars = panels[1]
+    assert "×$10^{-3}$" in bars.zaxis.label.get_text()      # P per 10° cell of 3000 normals: ~1e-3
+    plt.close(fig)

@@ -77,15 +77,35 @@ def _bars_panel(ax, cmap: ContactMap) -> None:
     y = t_idx.ravel() * step
     h = coarse.ravel()
     colours = plt.cm.viridis(h / h.max() if h.max() > 0 else h)
+    # heights in units of 10^e, so that the z ticks are short numbers (0, 1, 2, 3), not 0.0035
+    exponent = math.floor(math.log10(h.max())) if h.max() > 0 else 0
+    h = h / 10.0 ** exponent
     bars = ax.bar3d(x, y, np.zeros_like(h), 0.9 * step, 0.9 * step, h, color=colours, shade=True, linewidth=0)
     bars.set_rasterized(True)     # thousands of polygons: a PDF stays small and quick to write
     ax.set_xticks(*PHI_TICKS)
     ax.set_yticks(*THETA_TICKS)
     ax.set_xlabel("φ [rad]")
     ax.set_ylabel("θ [rad]")
-    ax.set_zlabel(f"P per {grid.bins_deg * factor:g}° cell")
+    unit = f" [×$10^{{{exponent}}}$]" if exponent else ""
+    ax.set_zlabel(f"P per {grid.bins_deg * factor:g}° cell{unit}")
+    ax.zaxis.set_major_locator(MaxNLocator(4))
+    _space_3d_labels(ax)
     ax.set_title(f"(c) P as bars ({grid.bins_deg * factor:g}°×{grid.bins_deg * factor:g}° cells)", fontsize=10)
     ax.view_init(elev=35, azim=-60)
+
+
+# Distances (points) between a 3-D axis, its tick labels and its label: matplotlib's defaults
+# let the label sit on long tick labels (the z axis above all)
+TICK_PAD_3D = 1.0
+LABEL_PAD_3D = 10.0
+
+
+def _space_3d_labels(ax) -> None:
+    """Keep the axis labels of a 3-D panel clear of its tick labels."""
+    ax.tick_params(axis="both", pad=TICK_PAD_3D, labelsize=8)
+    ax.tick_params(axis="z", pad=TICK_PAD_3D + 2.0, labelsize=8)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.labelpad = LABEL_PAD_3D
 
 
 def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
@@ -96,19 +116,22 @@ def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
     # Marker area in points² from the radius relative to the bed's width: a rough true size.
     span = float(np.ptp(positions[:, 0])) or 1.0
     size = (radii / span * 150.0) ** 2 * math.pi
+    # millimetres: a grain-sized scene reads as 10, 20 rather than 0.010, 0.020
+    positions = positions * 1e3
     points = ax.scatter(positions[:, 0], positions[:, 1], positions[:, 2], s=size, c=positions[:, 2],
                         cmap="plasma", depthshade=True, linewidths=0, rasterized=True)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(4))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_zlabel("z [mm]")
+    _space_3d_labels(ax)
     ax.set_title("(b) deposit, coloured by height", fontsize=10)
     try:
         ax.set_box_aspect(np.ptp(positions, axis=0) + 1e-12)
     except AttributeError:
         pass
-    fig.colorbar(points, ax=ax, label="height z [m]", shrink=0.6, pad=0.12)
+    fig.colorbar(points, ax=ax, label="height z [mm]", shrink=0.6, pad=0.12)
 
 
 FOOTER_FONT_SIZE = 7
