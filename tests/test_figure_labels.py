@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pytest  # noqa: E402
 
-from contactnet.study.report import log_axes_with_labels  # noqa: E402
+from contactnet.analysis.plots import log_axes_with_labels  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -72,3 +72,22 @@ def test_3d_panels_have_short_tick_labels_and_padded_axis_labels():
     bars = panels[1]
     assert "×$10^{-3}$" in bars.zaxis.label.get_text()      # P per 10° cell of 3000 normals: ~1e-3
     plt.close(fig)
+
+
+def test_profile_rows_without_contacts_are_not_drawn_on_a_log_axis():
+    import numpy as np
+
+    from contactnet.analysis.projection import project
+    from contactnet.analysis.stats import theta_profile
+    from contactnet.paper.report import profile_for_log_axis
+
+    # normals only near the equator and the poles: most θ rows hold no contact
+    rng = np.random.default_rng(2)
+    phi = rng.uniform(0, 2 * np.pi, 200)
+    theta = np.concatenate([rng.normal(np.pi / 2, 0.02, 100), rng.uniform(0, 0.1, 100)])
+    normals = np.stack([np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi), np.cos(theta)], axis=1)
+    cmap = project(normals)
+    shown = profile_for_log_axis(cmap.probability, cmap.binning)
+    density = theta_profile(cmap.probability, cmap.binning).density
+    assert np.isnan(shown[density == 0]).all() and (density == 0).sum() > 10
+    np.testing.assert_array_equal(shown[density > 0], density[density > 0])

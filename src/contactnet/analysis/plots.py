@@ -34,6 +34,26 @@ PHI_TICKS = ([0, math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi], ["0", "π/
 THETA_TICKS = ([0, math.pi / 4, math.pi / 2, 3 * math.pi / 4, math.pi], ["0", "π/4", "π/2", "3π/4", "π"])
 
 
+def log_axes_with_labels(ax, which: str = "xy") -> None:
+    """Log axes (`which`: "x", "y" or "xy") whose ticks carry numbers even over less than a decade: majors at 1, 2
+    and 5 times the powers of ten, or at every 1..9 times them where the data spans less than
+    about a decade (else an axis may show one label or none), written plainly (3, 10, 0.02)."""
+    from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
+
+    axes = [(ax.xaxis, ax.set_xscale, ax.get_xlim)] if "x" in which else []
+    axes += [(ax.yaxis, ax.set_yscale, ax.get_ylim)] if "y" in which else []
+    for _, set_scale, _ in axes:
+        set_scale("log")
+    for axis, _, limits in axes:
+        lo, hi = limits()
+        decades = math.log10(hi / lo) if lo > 0 and hi > lo else 0.0
+        subs = (1.0, 2.0, 5.0) if decades > 1.2 else tuple(float(k) for k in range(1, 10))
+        axis.set_major_locator(LogLocator(base=10, subs=subs, numticks=30))
+        axis.set_major_formatter(StrMethodFormatter("{x:g}"))
+        axis.set_minor_formatter(NullFormatter())
+    ax.tick_params(labelsize=8)
+
+
 def _phi_theta_axes(ax, title: str) -> None:
     ax.set_xticks(*PHI_TICKS)
     ax.set_yticks(*THETA_TICKS)

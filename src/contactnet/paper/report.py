@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from contactnet.atomic import atomic_path  # noqa: E402
-from contactnet.analysis.plots import PHI_TICKS, THETA_TICKS, add_footer  # noqa: E402
+from contactnet.analysis.plots import add_footer, log_axes_with_labels  # noqa: E402
 from contactnet.analysis.projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
 from contactnet.analysis.stats import theta_profile  # noqa: E402
 from contactnet.case.fingerprint import case_hash  # noqa: E402
@@ -47,13 +47,27 @@ def pooled_probability(maps: Sequence[ContactMap]) -> tuple[np.ndarray, int]:
     return (counts / total if total else np.zeros(maps[0].counts.shape)), total // 2
 
 
+# the maps' ticks, in degrees like the θ profile below them
+PHI_TICKS_DEG = (0, 90, 180, 270, 360)
+THETA_TICKS_DEG = (0, 45, 90, 135, 180)
+
+
+def profile_for_log_axis(probability: np.ndarray, grid) -> np.ndarray:
+    """The θ profile per steradian with NaN for rows without a contact: on a log axis a zero
+    would be drawn as a vertical drop to the bottom, as if it were a measured dip."""
+    density = theta_profile(probability, grid).density
+    return np.where(density > 0, density, np.nan)
+
+
 def comparison_figure(maps: Mapping[str, Sequence[ContactMap]], path: Path, footer: str | None = None) -> Path:
     """The cases' P maps side by side on ONE colour scale, and their θ profiles per steradian.
 
     Each case's seeds are pooled (pooled_probability): three seeds hold three times the
     contacts of one, so the sheet shows the case rather than one run's noise. Maps in a 2 x 3
     grid (θ downward, as the analysis draws them), then one panel with every case's θ profile
-    and the isotropic 1/4π. Saved as PNG through a temporary name.
+    and the isotropic 1/4π. Angles are in degrees throughout (the maps and the profile share
+    the θ axis the paper's bands are quoted in); θ rows without a contact are left out of the
+    log-scale profile rather than drawn as drops to the axis. Saved as PNG through a temporary name.
     """
     names = list(maps)
     pooled = {name: pooled_probability(runs) for name, runs in maps.items()}
@@ -62,33 +76,36 @@ def comparison_figure(maps: Mapping[str, Sequence[ContactMap]], path: Path, foot
                                SHARED_SCALE_PERCENTILE)) or None
     ncols = 3
     nrows = math.ceil(len(names) / ncols)
-    fig = plt.figure(figsize=(15, 3.6 * nrows + 4.2))
-    # hspace leaves room for each map's title below the φ label of the map above it, wspace for θ labels
-    gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1.0] * nrows + [1.15], hspace=0.6, wspace=0.3)
+    fig = plt.figure(figsize=(15, 3.3 * nrows + 3.6))
+    # hspace leaves room for each map's title below the φ label of the map above it, wspace for θ labels;
+    # the margins are small: the figure is the sheet, with nothing around it
+    gs = fig.add_gridspec(nrows + 1, ncols, height_ratios=[1.0] * nrows + [1.15], hspace=0.55, wspace=0.22,
+                          left=0.05, right=0.9, top=0.95, bottom=0.08 if footer else 0.06)
     image = None
     for i, name in enumerate(names):
         ax = fig.add_subplot(gs[i // ncols, i % ncols])
-        image = ax.imshow(pooled[name][0], origin="upper", extent=(0, 2 * math.pi, math.pi, 0),
+        image = ax.imshow(pooled[name][0], origin="upper", extent=(0, 360, 180, 0),
                           aspect="auto", cmap="viridis", vmin=0.0, vmax=vmax, interpolation="nearest")
-        ax.set_xticks(*PHI_TICKS)
-        ax.set_yticks(*THETA_TICKS)
+        ax.set_xticks(PHI_TICKS_DEG)
+        ax.set_yticks(THETA_TICKS_DEG)
         seeds = len(maps[name])
         ax.set_title(f"{name.replace('_', ' ')}\n({pooled[name][1]} contacts"
                      + (f", {seeds} seeds pooled)" if seeds > 1 else ")"), fontsize=10)
-        ax.set_xlabel("φ [rad]")
-        ax.set_ylabel("θ [rad]")
+        ax.set_xlabel("φ [°]")
+        ax.set_ylabel("θ [°]")
     if image is not None:
         fig.colorbar(image, ax=fig.axes, label=f"P (one scale; clipped at the {SHARED_SCALE_PERCENTILE:g}th percentile)",
-                     shrink=0.6, location="right")
+                     shrink=0.6, location="right", pad=0.02)
     ax = fig.add_subplot(gs[nrows, :])
     for name, (probability, _) in pooled.items():
-        profile = theta_profile(probability, binning[name])
-        ax.plot(np.degrees(binning[name].theta_centres), profile.density, label=name.replace("_", " "), lw=1.2)
+        ax.plot(np.degrees(binning[name].theta_centres), profile_for_log_axis(probability, binning[name]),
+                label=name.replace("_", " "), lw=1.2)
     ax.axhline(ISOTROPIC_DENSITY, color="k", ls="--", lw=0.8, label="isotropic 1/4π")
     for lo, hi in ((30, 35), (145, 150)):
         ax.axvspan(lo, hi, color="grey", alpha=0.15)
-    ax.set_yscale("log")
+    log_axes_with_labels(ax, "y")
     ax.set_xlim(0, 180)
+    ax.set_xticks(range(0, 181, 15))
     ax.set_xlabel("θ [°] (grey: the paper's bands 30-35° and 145-150°)")
     ax.set_ylabel("density per steradian")
     ax.legend(ncol=7, fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.01))  # above: inside it hid the dips

@@ -247,25 +247,6 @@ def provenance_text(results: list[TaskResult]) -> str:
             f"case {', '.join(cases) or 'unknown'} ({hash_text})")
 
 
-def log_axes_with_labels(ax) -> None:
-    """Log x and y axes whose ticks carry numbers even over less than a decade: majors at 1, 2
-    and 5 times the powers of ten, or at every 1..9 times them where the data spans less than
-    about a decade (else an axis may show one label or none), written plainly (3, 10, 0.02)."""
-    import math
-
-    from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
-
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    for axis, (lo, hi) in ((ax.xaxis, ax.get_xlim()), (ax.yaxis, ax.get_ylim())):
-        decades = math.log10(hi / lo) if lo > 0 and hi > lo else 0.0
-        subs = (1.0, 2.0, 5.0) if decades > 1.2 else tuple(float(k) for k in range(1, 10))
-        axis.set_major_locator(LogLocator(base=10, subs=subs, numticks=30))
-        axis.set_major_formatter(StrMethodFormatter("{x:g}"))
-        axis.set_minor_formatter(NullFormatter())
-    ax.tick_params(labelsize=8)
-
-
 def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Path,
                   reference_label: str | None = None, footer: str | None = None) -> None:
     """Error against wall time, one marker per point, labelled by setting; the Pareto front of
@@ -306,6 +287,7 @@ def pareto_figure(points: pd.DataFrame, noise: dict[str, float | None], path: Pa
             line = ax.axhline(FREE_NOISE_FACTOR * noise[noise_key], color="grey", lw=0.8, ls=":",
                               label=f"{FREE_NOISE_FACTOR:g}× seed noise")
             ax.legend(handles=[line], fontsize=6, loc="lower left")
+        from contactnet.analysis.plots import log_axes_with_labels
         log_axes_with_labels(ax)
         ax.set_xlabel("wall time per run [s]")
         ax.set_ylabel(ylabel, fontsize=8)
