@@ -33,15 +33,20 @@ window.addEventListener('load', () => {
   const heads = Array.from(document.querySelectorAll('#claims th.case-column')).map(t => t.textContent.trim());
   const out = document.createElement('pre');
   out.id = 'contactnet-check';
-  out.textContent = JSON.stringify({images: images, heads: heads});
+  const claims = document.querySelector('#claims');
+  const page = document.documentElement;
+  out.textContent = JSON.stringify({images: images, heads: heads,
+                                    claims_right: claims ? claims.getBoundingClientRect().right : null,
+                                    viewport: page.clientWidth, page_width: page.scrollWidth});
   document.body.appendChild(out);
 });
 </script>
 """
 
 
-def browser_check(report: Path, tmp_path: Path) -> dict:
-    """Open a checking copy of `report` (beside it, so relative paths hold) and read the result."""
+def browser_check(report: Path, tmp_path: Path, width: int = 1280) -> dict:
+    """Open a checking copy of `report` (beside it, so relative paths hold) in a window `width`
+    pixels wide and read the result."""
     probe = report.with_name("report_check.html")
     probe.write_text(report.read_text(encoding="utf-8").replace("</body>", CHECK_SCRIPT + "</body>"),
                      encoding="utf-8")
@@ -49,7 +54,7 @@ def browser_check(report: Path, tmp_path: Path) -> dict:
     cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
            "--disable-background-networking", "--disable-component-update", "--disable-sync",
            f"--user-data-dir={profile}", "--allow-file-access-from-files",
-           "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()]
+           "--virtual-time-budget=10000", f"--window-size={width},2000", "--dump-dom", probe.as_uri()]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     match = re.search(r'<pre id="contactnet-check">(.*?)</pre>', done.stdout, re.S)
     assert match, f"the check script did not run; chromium said: {done.stderr[-2000:]}"
@@ -93,3 +98,25 @@ def test_committed_report_loads_in_chromium(tmp_path):
     shutil.copytree(ROOT / "results" / "paper", copy, ignore=shutil.ignore_patterns("runs"))
     cases = json.loads((copy / "claims.json").read_text())["cases"]
     _assert_report_reads(copy / "report.html", cases, tmp_path)
+
+
+@pytest.mark.parametrize("width", [1000, 1600])
+def test_the_claims_table_fits_the_window(tmp_path, width):
+    """No column of the claims table (the last, 'overall', above all) is cut off at 1000 px:
+    the committed report and a freshly rendered one."""
+    import re as _re
+
+    template = (ROOT / "src/contactnet/paper/templates/report.html.j2").read_text(encoding="utf-8")
+    committed = ROOT / "results/paper/report.html"
+    style = _re.compile(r"<style>.*?</style>", _re.S)
+    # the committed page carries the template's styles (its runs are not in the checkout to render it again)
+    assert style.search(committed.read_text(encoding="utf-8")).group(0) == style.search(template).group(0)
+    copy = tmp_path / "committed"
+    shutil.copytree(committed.parent, copy)
+    fresh = tmp_path / "fresh"
+    reproduce(PaperOptions(out_dir=fresh, cases_dir=SMOKE, seeds=1, progress=False),
+              run_case=FakeBackends().run_case, analyze_run=FakeBackends().analyze_run)
+    for report in (copy / "report.html", fresh / "report.html"):
+        seen = browser_check(report, tmp_path, width)
+        assert seen["claims_right"] is not None and seen["claims_right"] <= seen["viewport"], seen
+        assert seen["page_width"] <= seen["viewport"], f"{report}: the page scrolls sideways at {width} px"
