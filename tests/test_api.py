@@ -95,6 +95,7 @@ def test_run_and_analyze_give_typed_results(small_run):
     assert len(contacts) == n and {"phi", "theta", "normal_force"} <= set(contacts.columns)
     assert np.allclose(np.linalg.norm(contacts[["nx", "ny", "nz"]].to_numpy(), axis=1), 1.0)
     assert len(analysis.particles) == 120
+    np.testing.assert_array_equal(analysis.particles[["x", "y", "z"]].to_numpy(), analysis.result.atoms.positions)
     assert analysis.particles["coordination"].sum() == 2 * n
     profile = analysis.theta_profile
     assert len(profile) == 36 and profile["probability"].sum() == pytest.approx(1.0)
