@@ -48,7 +48,7 @@ def test_run_settles_then_analyses(tmp_path, monkeypatch, capsys):
     class Result:
         files = {"map": tmp_path / "map.png"}
 
-    monkeypatch.setattr(contactnet.analysis.pipeline, "analyze_run", lambda run_dir: calls.append(Path(run_dir)) or Result())
+    monkeypatch.setattr(contactnet.analysis.pipeline, "analyze_run", lambda run_dir, **kw: calls.append(Path(run_dir)) or Result())
     out = tmp_path / "run"
     code = cli.main(["run", str(SMOKE / "cylinder_in_volume.toml"), "-o", str(out), "--no-progress"])
     assert code == 0
