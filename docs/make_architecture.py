@@ -24,7 +24,9 @@ LAYERS: list[tuple[str, ...]] = [
     ("engines",),
     ("analysis",),
     ("study", "paper"),
-    ("commands", "cli"),
+    ("commands", "api"),
+    ("cli",),
+    ("__main__",),
 ]
 
 

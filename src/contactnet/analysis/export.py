@@ -83,6 +83,18 @@ def write_summary(path: Path, summary: dict) -> Path:
     return Path(path)
 
 
+def contacts_table(contacts: ContactSet, phi: np.ndarray, theta: np.ndarray) -> "pd.DataFrame":
+    """One row per contact: ids, the normal from i to j, its φ and θ [rad], overlap [m] and
+    normal force [N], in CONTACT_COLUMNS order (the table of contacts.csv.gz)."""
+    import pandas as pd     # here, not at the top: an analysis without the Python API never needs it
+
+    return pd.DataFrame({
+        "id_i": contacts.id_i, "id_j": contacts.id_j,
+        "nx": contacts.normal[:, 0], "ny": contacts.normal[:, 1], "nz": contacts.normal[:, 2],
+        "phi": phi, "theta": theta, "overlap": contacts.overlap, "normal_force": contacts.normal_force,
+    }, columns=list(CONTACT_COLUMNS))
+
+
 def write_contacts_csv(path: Path, contacts: ContactSet, phi: np.ndarray, theta: np.ndarray,
                        provenance: Provenance | None = None) -> Path:
     """contacts.csv.gz, one row per contact (φ, θ of n, the normal from i to j), after a

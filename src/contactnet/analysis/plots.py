@@ -34,6 +34,26 @@ PHI_TICKS = ([0, math.pi / 2, math.pi, 3 * math.pi / 2, 2 * math.pi], ["0", "π/
 THETA_TICKS = ([0, math.pi / 4, math.pi / 2, 3 * math.pi / 4, math.pi], ["0", "π/4", "π/2", "3π/4", "π"])
 
 
+def log_axes_with_labels(ax, which: str = "xy") -> None:
+    """Log axes (`which`: "x", "y" or "xy") whose ticks carry numbers even over less than a decade: majors at 1, 2
+    and 5 times the powers of ten, or at every 1..9 times them where the data spans less than
+    about a decade (else an axis may show one label or none), written plainly (3, 10, 0.02)."""
+    from matplotlib.ticker import LogLocator, NullFormatter, StrMethodFormatter
+
+    axes = [(ax.xaxis, ax.set_xscale, ax.get_xlim)] if "x" in which else []
+    axes += [(ax.yaxis, ax.set_yscale, ax.get_ylim)] if "y" in which else []
+    for _, set_scale, _ in axes:
+        set_scale("log")
+    for axis, _, limits in axes:
+        lo, hi = limits()
+        decades = math.log10(hi / lo) if lo > 0 and hi > lo else 0.0
+        subs = (1.0, 2.0, 5.0) if decades > 1.2 else tuple(float(k) for k in range(1, 10))
+        axis.set_major_locator(LogLocator(base=10, subs=subs, numticks=30))
+        axis.set_major_formatter(StrMethodFormatter("{x:g}"))
+        axis.set_minor_formatter(NullFormatter())
+    ax.tick_params(labelsize=8)
+
+
 def _phi_theta_axes(ax, title: str) -> None:
     ax.set_xticks(*PHI_TICKS)
     ax.set_yticks(*THETA_TICKS)
@@ -77,15 +97,35 @@ def _bars_panel(ax, cmap: ContactMap) -> None:
     y = t_idx.ravel() * step
     h = coarse.ravel()
     colours = plt.cm.viridis(h / h.max() if h.max() > 0 else h)
+    # heights in units of 10^e, so that the z ticks are short numbers (0, 1, 2, 3), not 0.0035
+    exponent = math.floor(math.log10(h.max())) if h.max() > 0 else 0
+    h = h / 10.0 ** exponent
     bars = ax.bar3d(x, y, np.zeros_like(h), 0.9 * step, 0.9 * step, h, color=colours, shade=True, linewidth=0)
     bars.set_rasterized(True)     # thousands of polygons: a PDF stays small and quick to write
     ax.set_xticks(*PHI_TICKS)
     ax.set_yticks(*THETA_TICKS)
     ax.set_xlabel("φ [rad]")
     ax.set_ylabel("θ [rad]")
-    ax.set_zlabel(f"P per {grid.bins_deg * factor:g}° cell")
+    unit = f" [×$10^{{{exponent}}}$]" if exponent else ""
+    ax.set_zlabel(f"P per {grid.bins_deg * factor:g}° cell{unit}")
+    ax.zaxis.set_major_locator(MaxNLocator(4))
+    _space_3d_labels(ax)
     ax.set_title(f"(c) P as bars ({grid.bins_deg * factor:g}°×{grid.bins_deg * factor:g}° cells)", fontsize=10)
     ax.view_init(elev=35, azim=-60)
+
+
+# Distances (points) between a 3-D axis, its tick labels and its label: matplotlib's defaults
+# let the label sit on long tick labels (the z axis above all)
+TICK_PAD_3D = 1.0
+LABEL_PAD_3D = 10.0
+
+
+def _space_3d_labels(ax) -> None:
+    """Keep the axis labels of a 3-D panel clear of its tick labels."""
+    ax.tick_params(axis="both", pad=TICK_PAD_3D, labelsize=8)
+    ax.tick_params(axis="z", pad=TICK_PAD_3D + 2.0, labelsize=8)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.labelpad = LABEL_PAD_3D
 
 
 def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
@@ -96,19 +136,22 @@ def _deposit_panel(fig, ax, positions: np.ndarray, radii: np.ndarray) -> None:
     # Marker area in points² from the radius relative to the bed's width: a rough true size.
     span = float(np.ptp(positions[:, 0])) or 1.0
     size = (radii / span * 150.0) ** 2 * math.pi
+    # millimetres: a grain-sized scene reads as 10, 20 rather than 0.010, 0.020
+    positions = positions * 1e3
     points = ax.scatter(positions[:, 0], positions[:, 1], positions[:, 2], s=size, c=positions[:, 2],
                         cmap="plasma", depthshade=True, linewidths=0, rasterized=True)
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
         axis.set_major_locator(MaxNLocator(4))
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_zlabel("z [m]")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_zlabel("z [mm]")
+    _space_3d_labels(ax)
     ax.set_title("(b) deposit, coloured by height", fontsize=10)
     try:
         ax.set_box_aspect(np.ptp(positions, axis=0) + 1e-12)
     except AttributeError:
         pass
-    fig.colorbar(points, ax=ax, label="height z [m]", shrink=0.6, pad=0.12)
+    fig.colorbar(points, ax=ax, label="height z [mm]", shrink=0.6, pad=0.12)
 
 
 FOOTER_FONT_SIZE = 7
@@ -139,6 +182,12 @@ def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, t
                    footer: str | None = None) -> list[Path]:
     """The paper's four panels (a)-(d) for one frame, with an optional provenance footer line;
     returns the PNG and PDF paths."""
+    return save_figure(network_panels(cmap, positions, radii, title, footer), stem)
+
+
+def network_panels(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, title: str,
+                   footer: str | None = None):
+    """The matplotlib Figure of network_figure, not saved (a notebook shows it)."""
     fig = plt.figure(figsize=(14, 10))
     fig.suptitle(title, fontsize=12)
     _map_panel(fig, fig.add_subplot(2, 2, 1), cmap.probability,
@@ -150,7 +199,7 @@ def network_figure(cmap: ContactMap, positions: np.ndarray, radii: np.ndarray, t
     fig.tight_layout(rect=(0, 0.02 if footer else 0.0, 1, 1))   # room for the footer line
     if footer:
         add_footer(fig, footer)
-    return save_figure(fig, stem)
+    return fig
 
 
 def _hemisphere_panel(fig, ax, cmap: ContactMap, upper: bool, vmax: float) -> None:

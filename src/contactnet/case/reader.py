@@ -19,10 +19,11 @@ import numpy as np
 
 from contactnet.case.materials import NAMED_MATERIALS, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
-                                   MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, WALL_KINDS, Case, Contact,
-                                   Container, Filling, Mixture, Numerics, Output, Particles, Walls)
+                                   MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, TEXT_READER, WALL_KINDS, Case,
+                                   Contact, Container, Filling, Mixture, Numerics, Output, Particles, Walls)
 from contactnet.case.classes import capacity, mean_particle_volume
 from contactnet.case.mixture_reader import MIXTURE_SECTIONS, read_mixture
+from contactnet.case.shipped import HOW_TO_SEE
 from contactnet.case.user_mesh import MESH_UNITS, load_user_mesh
 from contactnet.case.safe_text import comment_problem, control_characters
 from contactnet.errors import ContactnetError, locate
@@ -291,7 +292,7 @@ def load_case(path: str | Path) -> Case:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise ContactnetError(f"case file not found: {path}", str(path),
-                              "check the path; the shipped cases are under cases/paper and cases/smoke") from None
+                              f"check the path; {HOW_TO_SEE}") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise ContactnetError(f"cannot read case file: {exc}", str(path), "make sure it is a UTF-8 text file") from None
     return parse_case(text, path)
@@ -557,3 +558,7 @@ def _check_capacity(case: Case, r: _Reader) -> None:
                          f"fraction of about 0.3 it fails. The region holds at most {most_in_region} of the "
                          f"{case.particles.count} requested",
                          "raise filling.fill_height_in_diameters (and container.height_in_diameters) or lower the count")
+
+
+# Case.replace reads edited case text with parse_case (see case.model.TEXT_READER)
+TEXT_READER[:] = [parse_case]

@@ -14,30 +14,30 @@ from pathlib import Path
 
 from contactnet.case import load_case
 from contactnet.case.fingerprint import case_hash
-from contactnet.engines import ENGINES, run_case
+from contactnet.engines import run_case
 from contactnet.engines.executors import Calls
 from contactnet.engines.launch import LAUNCHERS, Mpirun
-from contactnet.commands import at_least
 from contactnet.commands.cluster_options import add_executor_arguments, executor_from_args
+from contactnet.commands.common_options import add_bins, add_engine, add_np, add_out, add_quiet
 from contactnet.errors import ContactnetError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("case", metavar="CASE", help="a case file (TOML)")
-    parser.add_argument("-o", "--output", metavar="DIR", required=True, help="the run folder")
-    parser.add_argument("--np", type=at_least(1), default=1, metavar="N", help="MPI processes for LIGGGHTS (default 1)")
+    add_out(parser, "the run folder (required)", required=True)
+    add_np(parser)
     parser.add_argument("--launcher", choices=sorted(LAUNCHERS), default=None,
                         help="how LIGGGHTS is started on --np processes: mpirun (default for np > 1) or srun "
                              "(inside a Slurm allocation)")
     parser.add_argument("--hostfile", metavar="FILE", default=None,
                         help="an MPI hostfile: mpirun starts the --np ranks on its hosts (plain MPI across machines)")
-    parser.add_argument("--engine", choices=ENGINES, default="auto",
-                        help="liggghts, minidem, or auto: LIGGGHTS when installed (default)")
+    add_engine(parser)
     parser.add_argument("--initial", metavar="FILE", default=None,
                         help="a LIGGGHTS dump custom file whose particles replace the filling")
     parser.add_argument("--force", action="store_true", help="overwrite the outputs of a previous run in DIR")
     parser.add_argument("--no-analyze", action="store_true", help="stop after the run, skip the analysis")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_bins(parser)
+    add_quiet(parser)
     add_executor_arguments(parser)
 
 
@@ -56,11 +56,11 @@ def _profile(args: argparse.Namespace):
 def run_and_analyze(args: argparse.Namespace) -> int:
     """The run and its analysis, printing what `contactnet run` prints; the exit status."""
     case = load_case(args.case)
-    record = run_case(case, args.output, engine=args.engine, np=args.np, initial=args.initial,
-                      force=args.force, progress=not args.no_progress, profile=_profile(args))
+    record = run_case(case, args.out, engine=args.engine, np=args.np, initial=args.initial,
+                      force=args.force, progress=not args.quiet, profile=_profile(args))
     print(f"{record.engine} {record.engine_version}: {record.status} after {record.steps} steps "
           f"({record.simulated_time:.4g} s simulated, {record.wall_time:.1f} s wall), "
-          f"{record.particles_final} particles, max speed {record.max_speed:.3g} m/s -> {args.output}")
+          f"{record.particles_final} particles, max speed {record.max_speed:.3g} m/s -> {args.out}")
     if record.status == "time_limit":
         print(f"contactnet run: warning: {record.message}\n  fix:   raise numerics.max_time in {case.source} "
               "(or relax numerics.settle_max_speed); the unsettled state is in the run folder", file=sys.stderr)
@@ -68,7 +68,7 @@ def run_and_analyze(args: argparse.Namespace) -> int:
     if args.no_analyze:
         return 0
     from contactnet.analysis.pipeline import analyze_run  # imported here: matplotlib is not needed for --no-analyze
-    result = analyze_run(args.output)
+    result = analyze_run(args.out, bins_deg=args.bins)
     for name, path in result.files.items():
         print(f"  {name}: {path}")
     return 0
@@ -83,15 +83,15 @@ def run_captured(args: argparse.Namespace) -> tuple[int, str, str]:
 
 
 def main(args: argparse.Namespace) -> int:
-    executor = executor_from_args(args, np=args.np, progress=not args.no_progress)
+    executor = executor_from_args(args, np=args.np, progress=not args.quiet)
     if executor.name == "local":
         return run_and_analyze(args)
     _profile(args)
-    output = Path(args.output).resolve()
+    output = Path(args.out).resolve()
     # the task runs from the submission folder (sbatch's default): absolute paths all the same
-    remote = argparse.Namespace(**{**vars(args), "output": str(output), "case": str(Path(args.case).resolve()),
+    remote = argparse.Namespace(**{**vars(args), "out": output, "case": str(Path(args.case).resolve()),
                                    "initial": str(Path(args.initial).resolve()) if args.initial else None,
-                                   "no_progress": True})
+                                   "quiet": True})
     calls = Calls(run_captured, [(remote,)], [f"run {output.name}"],
                   [f"run {output} {case_hash(load_case(args.case))} {args.engine} np{args.np}"],
                   what=f"contactnet run {Path(args.case).name}", where=str(output),

@@ -4,16 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from contactnet.case import load_case
-from contactnet.study.runner import default_jobs, failed_tasks, run_study
+from contactnet.study.entry import study_case
 from contactnet.study.grid import PARAMETER_HELP, build_axes, expand_grid
-from contactnet.study.report import write_outputs
-from contactnet.commands import at_least
 from contactnet.commands.cluster_options import add_executor_arguments, executor_from_args
-
-ENGINES = ("liggghts", "minidem")
+from contactnet.commands.common_options import add_engine, add_jobs, add_out, add_quiet, jobs_of
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,14 +17,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--vary", action="append", default=[], metavar="NAME=V1,V2,...",
                         help="a parameter and its values; several flags make a grid. "
                         + "; ".join(f"{k}: {v}" for k, v in PARAMETER_HELP.items()))
-    parser.add_argument("-o", "--output", required=True, help="study folder (rerun to resume)")
-    parser.add_argument("--engine", choices=ENGINES, default="liggghts", help="engine for every point")
-    parser.add_argument("--jobs", type=at_least(1), default=None,
-                        help="points run in parallel (default: one per core)")
+    add_out(parser, "study folder, required (rerun to resume)", required=True)
+    add_engine(parser)
+    add_jobs(parser, "points")
     parser.add_argument("--dry-run", action="store_true", help="list the points and stop")
     parser.add_argument("--no-rerun", action="store_true",
                         help="refuse, instead of redoing, when the study in -o was run with another case or engine")
-    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    add_quiet(parser)
     add_executor_arguments(parser)
 
 
@@ -39,16 +34,15 @@ def main(args: argparse.Namespace) -> int:
         for point in expand_grid(axes):
             print(point)
         return 0
-    out = Path(args.output)
-    executor = executor_from_args(args, progress=not args.quiet)
-    results = run_study(case, axes, out, engine=args.engine, jobs=args.jobs or default_jobs(args.engine),
-                        progress=not args.quiet, no_rerun=args.no_rerun, executor=executor)
-    paths = write_outputs(results, axes, out)
+    outcome = study_case(case, args.vary, args.out, engine=args.engine, jobs=jobs_of(args),
+                         progress=not args.quiet, no_rerun=args.no_rerun,
+                         executor=executor_from_args(args, progress=not args.quiet))
+    paths = outcome.files
     if not args.quiet:
         for name, path in paths.items():
             print(f"{name}: {path}", file=sys.stderr)
     print(paths["md"].read_text(encoding="utf-8"))
-    failed = failed_tasks(results)
+    failed = outcome.failed
     if failed:
         print(f"{len(failed)} task(s) failed (set-up failures are retried by the next run):", file=sys.stderr)
         for line in failed:

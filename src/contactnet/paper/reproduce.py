@@ -40,9 +40,11 @@ from contactnet.case import Case, load_case
 from contactnet.case.fingerprint import case_hash
 from contactnet.errors import ContactnetError, RunError, SetupError
 from contactnet.analysis.projection import ContactMap
+from contactnet.case.shipped import HOW_TO_SEE
 from contactnet.engines import select_engine
 from contactnet.engines.executors import Calls, Executor, LocalExecutor
 from contactnet.engines.pool import RESUME
+from contactnet.engines.progress_board import ProgressBoard
 from contactnet.engines.run_folder import is_run_folder, read_record, write_json_atomic
 
 from contactnet.paper.results import (ANALYSIS_DIR, CASE_ORDER, MODULUS_VARIANT_SUFFIX,
@@ -81,7 +83,7 @@ def load_cases(cases_dir: Path, only: tuple[str, ...] = ()) -> list[Case]:
     files = sorted(cases_dir.glob("*.toml"))
     if not files:
         raise ContactnetError(f"no case files (*.toml) in {cases_dir}", str(cases_dir),
-                              "give --cases a folder such as cases/paper or cases/smoke")
+                              f"give --cases a folder of case files or a shipped set (paper, smoke); {HOW_TO_SEE}")
     cases = [load_case(f) for f in files]
     if only:
         unknown = set(only) - {c.name for c in cases}
@@ -97,6 +99,8 @@ def load_cases(cases_dir: Path, only: tuple[str, ...] = ()) -> list[Case]:
 # primes at or above it (LIGGGHTS wants prime seeds), so neighbouring integers share primes and
 # give identical runs. Prime gaps near 1e7 are below 300, so 1000 apart never share one.
 SEED_STRIDE = 1000
+# where the running seeds write their progress (inside -o; each file goes when its run ends)
+PROGRESS_DIR = ".progress"
 
 
 def seeded(case: Case, k: int) -> Case:
@@ -156,6 +160,17 @@ def load_map(analysis_dir: Path) -> ContactMap:
                               "rerun the case with --rerun") from None
 
 
+def _cell_size(analysis_dir: Path) -> float | None:
+    """The cell size in degrees of an analysis' maps (None when unreadable): a reused analysis
+    must have been made at the --bins asked for."""
+    from contactnet.analysis.export import MAPS_FILE
+    try:
+        with np.load(Path(analysis_dir) / MAPS_FILE) as data:
+            return 180.0 / data["counts"].shape[0]
+    except (OSError, KeyError, ValueError, IndexError):
+        return None
+
+
 def _load_summary(analysis_dir: Path) -> dict[str, Any]:
     from contactnet.analysis.export import SUMMARY_FILE
     try:
@@ -189,13 +204,12 @@ def add_particle_measures(measures: claims_mod.RunMeasures, analysis_dir: Path, 
 
 
 def _run(seeded_case: Case, run_dir: Path, options: PaperOptions, engine: str,
-         run_case: Callable[..., Any]) -> None:
+         run_case: Callable[..., Any], progress: Path | bool = False) -> None:
     """Run one seed and stamp its fingerprint with the outcome; a run error is stamped too
-    (an outcome of the case), a set-up failure is not (it is retried next time)."""
-    # parallel runs would draw their progress bars over each other: log lines only
+    (an outcome of the case), a set-up failure is not (it is retried next time). progress: the
+    file the run writes its progress to (the ProgressBoard of run_all_seeds draws it)."""
     try:
-        run_case(seeded_case, run_dir, engine=engine, np=options.np, force=True,
-                 progress=options.progress and options.jobs <= 1)
+        run_case(seeded_case, run_dir, engine=engine, np=options.np, force=True, progress=progress)
     except SetupError:
         raise
     except RunError:
@@ -208,7 +222,8 @@ def _run(seeded_case: Case, run_dir: Path, options: PaperOptions, engine: str,
 
 
 def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
-             run_case: Callable[..., Any], analyze_run: Callable[..., Any], engine: str = "") -> SeedRun:
+             run_case: Callable[..., Any], analyze_run: Callable[..., Any], engine: str = "",
+             progress: Path | bool = False) -> SeedRun:
     """Run (or reuse) and analyse seed k of a case; a failure is recorded, not raised."""
     from contactnet.analysis.export import MAPS_FILE, SUMMARY_FILE
     engine = engine or options.engine
@@ -222,16 +237,17 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
         if not reused:
             why = f" (earlier run not reused: {redone})" if redone else ""
             _log(options, f"{case.name} seed{k} (seed {seeded_case.seed}): running{why}", always=bool(redone))
-            _run(seeded_case, run_dir, options, engine, run_case)
+            _run(seeded_case, run_dir, options, engine, run_case, progress)
         record = read_record(run_dir)
         if record.status != SETTLED or verdict.outcome == "run_error":
             kept = " (kept from an earlier invocation; --rerun retries it)" if reused else ""
             raise RunError(f"run ended '{record.status}', not settled: {record.message}{kept}", str(run_dir),
                            "raise numerics.max_time of the case, or look at log.liggghts")
-        fresh = (analysis_dir / MAPS_FILE).is_file() and (analysis_dir / SUMMARY_FILE).is_file()
+        fresh = (analysis_dir / MAPS_FILE).is_file() and (analysis_dir / SUMMARY_FILE).is_file() \
+            and _cell_size(analysis_dir) == options.bins_deg
         if not (reused and fresh):
             _log(options, f"{case.name} seed{k}: analysing")
-            analyze_run(run_dir, analysis_dir)
+            analyze_run(run_dir, analysis_dir, bins_deg=options.bins_deg)
         cmap = load_map(analysis_dir)
         measures = claims_mod.measure_map(cmap, seed=seeded_case.seed)
         summary = _load_summary(analysis_dir)
@@ -279,18 +295,24 @@ def run_all_seeds(groups: list[tuple[Case, int]], runs_dir: Path, options: Paper
               or not reuse_of(runs_dir / t[0].name / f"seed{t[1]}", seeded(*t), options, engine).reusable]
     here = [t for t in order if t not in remote]
     done: dict[tuple[str, int], SeedRun] = {}
-    # Ctrl-C, SIGTERM or SIGHUP stop every seed at once; the finished ones are reused next time
-    for part, runner, in_process in ((here, LocalExecutor(), True), (remote, executor, serial)):
-        if not part:
-            continue
-        calls = Calls(run_seed, [(case, k, runs_dir / case.name, options, run_case, analyze_run, engine)
-                                 for case, k in part],
-                      [f"{case.name} seed{k}" for case, k in part],
-                      [f"{case.name} seed{k} {case_hash(seeded(case, k))} {engine} np{options.np}" for case, k in part],
-                      what="paper reproduction", where=str(runs_dir), fix=RESUME,
-                      state_dir=runs_dir.parent / EXECUTOR_DIR)
-        runs = runner.run(calls, jobs=options.jobs, in_process=in_process)
-        done.update({(case.name, k): run for (case, k), run in zip(part, runs)})
+    # every running seed's bar and the overall one, drawn in this process from the runs' progress
+    # files (in the run folders, which a cluster's nodes share with this one)
+    with ProgressBoard(runs_dir.parent / PROGRESS_DIR, len(order), "paper runs", enabled=options.progress) as board:
+        # Ctrl-C, SIGTERM or SIGHUP stop every seed at once; the finished ones are reused next time
+        for part, runner, in_process in ((here, LocalExecutor(), True), (remote, executor, serial)):
+            if not part:
+                continue
+            labels = [f"{case.name} seed{k}" for case, k in part]
+            calls = Calls(run_seed, [(case, k, runs_dir / case.name, options, run_case, analyze_run, engine,
+                                      board.status_path(label.replace(" ", "_")) if options.progress else False)
+                                     for (case, k), label in zip(part, labels)],
+                          labels,
+                          [f"{case.name} seed{k} {case_hash(seeded(case, k))} {engine} np{options.np}"
+                           for case, k in part],
+                          what="paper reproduction", where=str(runs_dir), fix=RESUME,
+                          state_dir=runs_dir.parent / EXECUTOR_DIR)
+            runs = runner.run(calls, jobs=options.jobs, in_process=in_process, on_result=board.finished)
+            done.update({(case.name, k): run for (case, k), run in zip(part, runs)})
     return [CaseResult(case, [done[case.name, k] for k in range(seeds)]) for case, seeds in groups]
 
 
