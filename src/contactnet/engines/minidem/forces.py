@@ -135,6 +135,10 @@ class PairContactTerm:
         self.compiled = compiled and kernels.AVAILABLE
         self._last: PairSnapshot | None = None
         self._raw: tuple | None = None
+        # the pair list the constants and buffers below belong to (a rebuild makes a new one)
+        self._buffers_of: object | None = None
+        self._constants: tuple | None = None
+        self._buffers: tuple = ()
 
     @property
     def last(self) -> PairSnapshot | None:
@@ -148,13 +152,18 @@ class PairContactTerm:
 
     def _compiled_call(self, state: State, dt: float) -> None:
         p, law = self.neighbors.pairs, self.law
-        touch = np.zeros(p.n, np.bool_)
-        f, fn, overlap = np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n)
+        if self._buffers_of is not p:
+            # a rebuilt list: its pair constants and per-pair records, kept until the next rebuild
+            self._buffers_of = p
+            self._constants = kernels.pair_constants(state.radius, state.mass, p.i, p.j, law.kn_ij,
+                                                     law.gamman_ij, law.gammat_ij)
+            self._buffers = (np.zeros(p.n, np.bool_), np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n))
+        touch, f, fn, overlap = self._buffers
         tangential = self.tangential is not None
         kernels.pair_forces(state.x, state.v, state.omega, state.radius, state.mass, p.i, p.j, p.shear,
                             state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij, law.gammat_ij,
                             law.friction, self.limit_force, tangential,
-                            tangential and self.tangential.damping, dt, touch, f, fn, overlap)
+                            tangential and self.tangential.damping, dt, touch, f, fn, overlap, self._constants)
         self._raw = (p.i, p.j, touch, f, fn, overlap)
 
     def contacts(self, state: State) -> tuple[Contacts, np.ndarray]:
@@ -209,6 +218,8 @@ class WallContactTerm:
         self.shear = np.zeros((0, len(walls), 3))
         self.compiled = compiled and kernels.AVAILABLE
         self._wall_arrays = kernels.wall_arrays(walls)
+        self._constants_of: np.ndarray | None = None
+        self._constants: tuple = ()
 
     def __call__(self, state: State, dt: float) -> None:
         if self.shear.shape[0] != state.n:     # particles were inserted
@@ -217,10 +228,14 @@ class WallContactTerm:
             self.shear = grown
         if self.compiled:
             law, tangential = self.law, self.tangential is not None
-            kernels.wall_forces(state.x, state.v, state.omega, state.radius, state.mass, *self._wall_arrays,
-                                self.shear, state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij,
-                                law.gammat_ij, law.friction, self.limit_force, tangential,
-                                tangential and self.tangential.damping, dt)
+            if self._constants_of is not state.mass:
+                # wall R* = R and M* = m: constant per particle until an insertion makes new arrays
+                self._constants_of = state.mass
+                self._constants = kernels.contact_constants(state.radius, state.mass, law.kn_ij, law.gamman_ij,
+                                                            law.gammat_ij)
+            kernels.wall_forces(state.x, state.v, state.omega, state.radius, *self._wall_arrays, *self._constants,
+                                self.shear, state.force, state.torque, law.kt_ij, law.friction, self.limit_force,
+                                tangential, tangential and self.tangential.damping, dt)
             return
         for w, wall in enumerate(self.walls):
             dist, normal = wall.gap(state.x)

@@ -70,7 +70,9 @@ def place_without_overlap(rng: np.random.Generator, region: Region, count: int,
             key = tuple(np.floor(p / cell).astype(int))
             if not _clashes(p, key, grid, placed, (2.0 * r) ** 2):
                 grid.setdefault(key, []).append(len(placed))
-                placed.append(p)
+                # a copy: the row p is a view that would keep the whole `attempts`-row sample
+                # alive (48 kB per placed sphere at 2000 attempts, 1.4 GB for 30k spheres)
+                placed.append(p.copy())
                 break
     return np.array(placed).reshape(-1, 3)
 

@@ -33,18 +33,37 @@ _kk_normal_force = _jit(kk_normal_force)
 _mindlin_history_force = _jit(mindlin_history_force)
 
 
+def contact_constants(r_eff: np.ndarray, m_eff: np.ndarray, kn_ij: float, gamman_ij: float,
+                      gammat_ij: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The per-contact factors that depend only on R* and M*: (kn_ij sqrt(R*), gamman_ij M* sqrt(R*),
+    gammat_ij M*). They are constant while a pair stays listed (radii and masses never change), so
+    the loops take them precomputed instead of spending two divisions and a square root on every
+    contact of every step. The operations and their order are those the loops used to evaluate
+    (IEEE arithmetic is correctly rounded elementwise, in numpy as in numba), so the forces are
+    the same to the last bit."""
+    root_r = np.sqrt(r_eff)
+    return kn_ij * root_r, gamman_ij * m_eff * root_r, gammat_ij * m_eff
+
+
+def pair_constants(radius: np.ndarray, mass: np.ndarray, pi: np.ndarray, pj: np.ndarray, kn_ij: float,
+                   gamman_ij: float, gammat_ij: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(R*, k, c, gammat_ij M*) of every listed pair: R* = ri rj/(ri + rj), M* = mi mj/(mi + mj)."""
+    ri, rj, mi, mj = radius[pi], radius[pj], mass[pi], mass[pj]
+    r_eff = ri * rj / (ri + rj)
+    return (r_eff, *contact_constants(r_eff, mi * mj / (mi + mj), kn_ij, gamman_ij, gammat_ij))
+
+
 @_jit
-def _contact(nx, ny, nz, overlap, meff, reff, vrx, vry, vrz, sx, sy, sz,
-             shear, k, kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt):
+def _contact(nx, ny, nz, overlap, reff, kn, cn, gtm, vrx, vry, vrz, sx, sy, sz,
+             shear, k, kt_ij, mu, limit, tangential, damping, dt):
     """hertz/stiffness normal force and tangential history of one contact.
 
     (vrx, vry, vrz): relative velocity of the centres; (sx, sy, sz) = cri wi + crj wj.
     LIGGGHTS's Fn = kn_ij sqrt(R* x) x - gamman_ij M* sqrt(R* x) vn is Kuwabara-Kono with
-    k = kn_ij sqrt(R*), c = gamman_ij M* sqrt(R*) and dx/dt = -vn.
-    Returns (Fn, ftx, fty, ftz); shear[k] is updated in place."""
+    k = kn = kn_ij sqrt(R*), c = cn = gamman_ij M* sqrt(R*) and dx/dt = -vn; gtm = gammat_ij M*
+    (contact_constants). Returns (Fn, ftx, fty, ftz); shear[k] is updated in place."""
     vn = vrx * nx + vry * ny + vrz * nz
-    root_r = math.sqrt(reff)
-    fn = _kk_normal_force(kn_ij * root_r, gamman_ij * meff * root_r, overlap, -vn, limit)
+    fn = _kk_normal_force(kn, cn, overlap, -vn, limit)
     ftx = fty = ftz = 0.0
     if tangential:
         # vtr = vr - vn n + n x (cri wi + crj wj)
@@ -52,20 +71,31 @@ def _contact(nx, ny, nz, overlap, meff, reff, vrx, vry, vrz, sx, sy, sz,
         ty = vry - vn * ny + (nz * sx - nx * sz)
         tz = vrz - vn * nz + (nx * sy - ny * sx)
         poly = math.sqrt(reff * overlap)
-        gammat = gammat_ij * meff * poly if damping else 0.0
+        gammat = gtm * poly if damping else 0.0
         ftx, fty, ftz, hx, hy, hz = _mindlin_history_force(shear[k, 0], shear[k, 1], shear[k, 2], tx, ty, tz,
                                                            nx, ny, nz, dt, kt_ij * poly, gammat, mu, fn)
         shear[k, 0], shear[k, 1], shear[k, 2] = hx, hy, hz
     return fn, ftx, fty, ftz
 
 
-@_jit
 def pair_forces(x, v, omega, radius, mass, pi, pj, shear, force, torque,
                 kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt,
-                touch, f_out, fn_out, overlap_out):
+                touch, f_out, fn_out, overlap_out, constants=None):
     """Add the particle-particle contact forces and torques of every touching listed pair.
 
-    touch, f_out (P, 3), fn_out (P, 3), overlap_out (P,) record each pair for the pair dump."""
+    touch, f_out (P, 3), fn_out (P, 3), overlap_out (P,) record each pair for the pair dump.
+    `constants`: pair_constants of these pairs, when the caller keeps them between rebuilds
+    (computed here otherwise)."""
+    if constants is None:
+        constants = pair_constants(radius, mass, pi, pj, kn_ij, gamman_ij, gammat_ij)
+    r_eff, kn, cn, gtm = constants
+    _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, torque, kt_ij, mu, limit,
+               tangential, damping, dt, touch, f_out, fn_out, overlap_out)
+
+
+@_jit
+def _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, torque, kt_ij, mu, limit,
+               tangential, damping, dt, touch, f_out, fn_out, overlap_out):
     for k in range(pi.shape[0]):
         i, j = pi[k], pj[k]
         dx = x[i, 0] - x[j, 0]
@@ -83,14 +113,13 @@ def pair_forces(x, v, omega, radius, mass, pi, pj, shear, force, torque,
         r = math.sqrt(rsq)
         nx, ny, nz = dx / r, dy / r, dz / r
         overlap = radsum - r
-        mi, mj = mass[i], mass[j]
         cri, crj = ri - 0.5 * overlap, rj - 0.5 * overlap
         sx = cri * omega[i, 0] + crj * omega[j, 0]
         sy = cri * omega[i, 1] + crj * omega[j, 1]
         sz = cri * omega[i, 2] + crj * omega[j, 2]
-        fn, ftx, fty, ftz = _contact(nx, ny, nz, overlap, mi * mj / (mi + mj), ri * rj / (ri + rj),
+        fn, ftx, fty, ftz = _contact(nx, ny, nz, overlap, r_eff[k], kn[k], cn[k], gtm[k],
                                      v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2], sx, sy, sz,
-                                     shear, k, kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt)
+                                     shear, k, kt_ij, mu, limit, tangential, damping, dt)
         fx, fy, fz = fn * nx + ftx, fn * ny + fty, fn * nz + ftz
         force[i, 0] += fx
         force[i, 1] += fy
@@ -114,14 +143,16 @@ def pair_forces(x, v, omega, radius, mass, pi, pj, shear, force, torque,
 
 
 @_jit
-def wall_forces(x, v, omega, radius, mass, kinds, points, normals, radii, shear, force, torque,
-                kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential, damping, dt):
+def wall_forces(x, v, omega, radius, kinds, points, normals, radii, kn, cn, gtm, shear, force, torque,
+                kt_ij, mu, limit, tangential, damping, dt):
     """Add the particle-wall forces of planes (kind 0: point, inward normal) and z cylinders
     (kind 1: radius, axis x = y = 0, pushing away from the surface on either side).
-    shear is (N, walls, 3); wall M* = m, R* = R."""
-    for w in range(kinds.shape[0]):
-        hist = shear[:, w, :]
-        for i in range(x.shape[0]):
+    shear is (N, walls, 3); wall M* = m, R* = R, so (kn, cn, gtm) are per particle
+    (contact_constants of radius and mass). One pass over the particles, the walls inside:
+    each particle's wall forces are still added in wall order."""
+    for i in range(x.shape[0]):
+        ri = radius[i]
+        for w in range(kinds.shape[0]):
             if kinds[w] == 0:
                 nx, ny, nz = normals[w, 0], normals[w, 1], normals[w, 2]
                 dist = (x[i, 0] - points[w, 0]) * nx + (x[i, 1] - points[w, 1]) * ny + (x[i, 2] - points[w, 2]) * nz
@@ -133,18 +164,17 @@ def wall_forces(x, v, omega, radius, mass, kinds, points, normals, radii, shear,
                     nx, ny, nz = -side * x[i, 0] / rho, -side * x[i, 1] / rho, 0.0
                 else:
                     nx = ny = nz = 0.0
-            ri = radius[i]
             if not dist < ri:
                 if tangential:
-                    hist[i, 0] = hist[i, 1] = hist[i, 2] = 0.0
+                    shear[i, w, 0] = shear[i, w, 1] = shear[i, w, 2] = 0.0
                 continue
+            hist = shear[i]
             overlap = ri - dist
             cri = ri - 0.5 * overlap
-            fn, ftx, fty, ftz = _contact(nx, ny, nz, overlap, mass[i], ri,
+            fn, ftx, fty, ftz = _contact(nx, ny, nz, overlap, ri, kn[i], cn[i], gtm[i],
                                          v[i, 0], v[i, 1], v[i, 2],
                                          cri * omega[i, 0], cri * omega[i, 1], cri * omega[i, 2],
-                                         hist, i, kn_ij, kt_ij, gamman_ij, gammat_ij, mu, limit, tangential,
-                                         damping, dt)
+                                         hist, w, kt_ij, mu, limit, tangential, damping, dt)
             force[i, 0] += fn * nx + ftx
             force[i, 1] += fn * ny + fty
             force[i, 2] += fn * nz + ftz
@@ -193,3 +223,63 @@ def max_displacement_sq(x, x0):
         if d > most:
             most = d
     return most
+
+
+@_jit
+def cell_list_pairs(x, radius, skin):
+    """All index pairs (i, j), i < j, with |xi - xj| < ri + rj + skin, from a cell list in
+    O(N) time and memory: cubic cells at least as large as the largest cut-off, particles
+    counting-sorted by cell, each compared with the occupants of its (up to) 27 surrounding
+    cells. Returns (i, j) int64 arrays in no particular order (the neighbour list sorts them
+    by key)."""
+    n = x.shape[0]
+    cell = 2.0 * radius.max() + skin
+    lo = np.empty(3)
+    dims = np.empty(3, np.int64)
+    for a in range(3):
+        lo[a] = x[:, a].min()
+        dims[a] = int(math.floor((x[:, a].max() - lo[a]) / cell)) + 1
+    coord = np.empty((n, 3), np.int64)
+    start = np.zeros(dims[0] * dims[1] * dims[2] + 1, np.int64)
+    flat = np.empty(n, np.int64)
+    for i in range(n):
+        for a in range(3):
+            coord[i, a] = min(int(math.floor((x[i, a] - lo[a]) / cell)), dims[a] - 1)
+        flat[i] = (coord[i, 0] * dims[1] + coord[i, 1]) * dims[2] + coord[i, 2]
+        start[flat[i] + 1] += 1
+    for c in range(1, start.shape[0]):
+        start[c] += start[c - 1]
+    filled = start[:-1].copy()
+    members = np.empty(n, np.int64)
+    for i in range(n):
+        members[filled[flat[i]]] = i
+        filled[flat[i]] += 1
+    capacity = max(16, 8 * n)
+    out_i = np.empty(capacity, np.int64)
+    out_j = np.empty(capacity, np.int64)
+    m = 0
+    for i in range(n):
+        for cx in range(max(coord[i, 0] - 1, 0), min(coord[i, 0] + 2, dims[0])):
+            for cy in range(max(coord[i, 1] - 1, 0), min(coord[i, 1] + 2, dims[1])):
+                for cz in range(max(coord[i, 2] - 1, 0), min(coord[i, 2] + 2, dims[2])):
+                    c = (cx * dims[1] + cy) * dims[2] + cz
+                    for q in range(start[c], start[c + 1]):
+                        j = members[q]
+                        if j <= i:
+                            continue
+                        dx = x[i, 0] - x[j, 0]
+                        dy = x[i, 1] - x[j, 1]
+                        dz = x[i, 2] - x[j, 2]
+                        reach = radius[i] + radius[j] + skin
+                        if dx * dx + dy * dy + dz * dz < reach * reach:
+                            if m == capacity:
+                                capacity *= 2
+                                grown_i = np.empty(capacity, np.int64)
+                                grown_j = np.empty(capacity, np.int64)
+                                grown_i[:m] = out_i[:m]
+                                grown_j[:m] = out_j[:m]
+                                out_i, out_j = grown_i, grown_j
+                            out_i[m] = i
+                            out_j[m] = j
+                            m += 1
+    return out_i[:m].copy(), out_j[:m].copy()

@@ -21,9 +21,21 @@ _OFFSETS = np.array([(a, b, c) for a in (-1, 0, 1) for b in (-1, 0, 1) for c in 
 def cell_list_pairs(x: np.ndarray, radius: np.ndarray, skin: float) -> tuple[np.ndarray, np.ndarray]:
     """All index pairs (i, j), i < j, whose surfaces are closer than `skin`: |xi - xj| < ri + rj + skin.
 
-    Particles are binned into cubic cells at least as large as the largest cut-off, sorted by
-    cell, and each particle is compared with the occupants of its 27 surrounding cells only.
+    Particles are binned into cubic cells at least as large as the largest cut-off, and each
+    particle is compared with the occupants of its 27 surrounding cells only: the compiled
+    loop of kernels.py where numba is installed (O(N) memory), numpy_cell_list_pairs otherwise.
     """
+    if x.shape[0] < 2:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    if kernels.AVAILABLE:
+        return kernels.cell_list_pairs(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(radius, dtype=float),
+                                       float(skin))
+    return numpy_cell_list_pairs(x, radius, skin)
+
+
+def numpy_cell_list_pairs(x: np.ndarray, radius: np.ndarray, skin: float) -> tuple[np.ndarray, np.ndarray]:
+    """cell_list_pairs in numpy, for where numba is missing: a (N, 27, max occupancy) table of
+    candidates, so its memory grows with the densest cell (~100 MB at 30k packed spheres)."""
     n = x.shape[0]
     if n < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
