@@ -1,19 +1,41 @@
-"""Speed of the mini DEM against LIGGGHTS (one core) on the paper's 3000-sphere in-volume
-settling run, in atom-steps per second, with and without friction.
+"""Speed and memory of the mini DEM against LIGGGHTS on one core, at 300, 3k, 10k and 30k spheres.
 
-Both engines start from one in-volume particle set (written once as the initial file) and run
-the same number of steps (the first STEPS after insertion: the spheres fall and the first
-collisions at the floor begin). Engine time is each engine's own loop time (LIGGGHTS's "Loop
-time", the mini DEM's time loop), so start-up and file writing are left out.
+The case is the paper's cylinder in-volume fill (cases/paper/cylinder_in_volume.toml) with the
+container scaled by (N/3000)^(1/3) in every direction and the fill height set to a volume
+fraction of 0.2 (a shorter fall than the paper's 0.12, so that the beds settle sooner). Two
+windows are timed at each size, each from its own start file, written once and read afresh by
+every run (no run can advance the state another run starts from):
 
-    .venv/bin/python benchmarks/bench_minidem.py [--steps 4000] [--case cases/paper/cylinder_in_volume.toml]
+  free fall:   the in-volume set right after insertion, at rest: the spheres fall, few touch;
+  settled bed: the final state of a mini DEM run of the same case to its settling criterion
+               (made once and kept in --beds, keyed by size and case).
+
+Both engines get the same particles, the same time step, the same neighbour skin and check
+(the deck's `neighbor <skin> bin` / `neigh_modify delay 0`), the same effects, and no output
+during the window. Each engine's time is its own loop time (LIGGGHTS's "Loop time" of a deck
+rendered by contactnet, serial, `-log none`; the mini DEM's step loop, counted the same way: the
+set-up and the final frame left out). Runs are interleaved (liggghts, minidem, liggghts, ...),
+repeated (--repeats, at least 5), and min and median of each engine and their ratios are printed
+(ratio = LIGGGHTS seconds / mini DEM seconds: above 1 the mini DEM is faster).
+
+Peak memory is that of whole processes: one child per engine and size runs the settled window
+once and reports its peak RSS (resource.getrusage): for the mini DEM the Python process that
+steps it, for LIGGGHTS the liggghts process the driver starts.
+
+    .venv/bin/python benchmarks/bench_minidem.py [--sizes 300,3000,10000,30000] [--steps 2000]
+        [--repeats 5] [--beds ~/.cache/contactnet/bench_minidem]
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
+import json
+import os
 import shutil
+import statistics
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -25,28 +47,75 @@ from contactnet.engines import run_case
 from contactnet.engines.minidem.insertion import Inserter
 from contactnet.engines.minidem.output import atom_frame
 from contactnet.engines.minidem.state import State
-from contactnet.io import write_atom_dump
+from contactnet.io import read_atoms, write_atom_dump
 from contactnet.physics.parameters import derive
 
 ROOT = Path(__file__).resolve().parents[1]
+BASE_CASE = ROOT / "cases" / "paper" / "cylinder_in_volume.toml"
 INITIAL_COLUMNS = ["id", "type", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz", "radius"]
+ENGINES = ("liggghts", "minidem")
+# Volume fraction of the in-volume fill (the case reader refuses more than about 0.3)
+FILL_FRACTION = 0.2
+# Each run does at least this many atom-steps, so that the 300-sphere runs last long enough to time
+MIN_ATOM_STEPS = 6e6
+
+
+def scaled_case(base, n: int):
+    """The base case with n spheres, its container scaled by (n/base count)^(1/3) and the fill
+    height giving FILL_FRACTION in the insertion cylinder (one diameter narrower than the container)."""
+    scale = (n / base.particles.count) ** (1.0 / 3.0)
+    width = base.container.width_in_diameters * scale
+    # n (pi/6) d^3 = FILL_FRACTION (pi/4) (width - 1)^2 d^2 h
+    fill = (2.0 * n / 3.0) / ((width - 1.0) ** 2 * FILL_FRACTION)
+    return base.with_changes(
+        name=f"{base.name}_{n}",
+        particles=dataclasses.replace(base.particles, count=n),
+        container=dataclasses.replace(base.container, width_in_diameters=width,
+                                      height_in_diameters=max(base.container.height_in_diameters * scale, fill + 2.0)),
+        filling=dataclasses.replace(base.filling, fill_height_in_diameters=fill))
 
 
 def limited(case, steps: int):
-    """The case stopped after `steps` steps (max_time = steps dt), never settling earlier."""
+    """The case stopped after `steps` steps (max_time = steps dt), never settling earlier, no frames."""
     dt = derive(case).timestep
     # max_steps = ceil(max_time/dt) and check_every = round(check_interval/dt) both come out as `steps`
     numerics = dataclasses.replace(case.numerics, max_time=steps * dt * (1.0 - 1e-9), settle_max_speed=1e-30,
                                    check_interval=steps * dt)
-    output = dataclasses.replace(case.output, every=None)
-    return case.with_changes(numerics=numerics, output=output)
+    return case.with_changes(numerics=numerics, output=dataclasses.replace(case.output, every=None))
 
 
-def atom_steps_per_second(case, engine: str, initial: Path, work: Path) -> tuple[float, int, float]:
-    rec = run_case(case, work / f"{engine}_{'_'.join(sorted(case.effects))}", engine=engine, initial=initial,
-                   progress=False, force=True)
-    seconds = rec.engine_time or rec.wall_time
-    return rec.particles_final * rec.steps / seconds, rec.steps, seconds
+def case_key(case) -> str:
+    """A short hash of everything in the case that shapes its settled bed."""
+    fields = {k: repr(getattr(case, k)) for k in ("seed", "particles", "walls", "container", "filling", "contact",
+                                                   "numerics", "effects", "gravity")}
+    return hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def inserted_file(case, path: Path) -> Path:
+    """The in-volume set of the case right after insertion (at rest), as a start file."""
+    params = derive(case)
+    state = State.empty()
+    state.append(Inserter(case, params).due(0, state))
+    write_atom_dump(path, atom_frame(state, np.array(params.geometry.box)), columns=INITIAL_COLUMNS)
+    return path
+
+
+def settled_file(case, beds: Path, work: Path) -> Path:
+    """The final state of a mini DEM run of the case to its settling criterion, made once."""
+    path = beds / f"settled_{case.particles.count}_{case_key(case)}.dump"
+    if path.exists():
+        return path
+    print(f"  settling a bed of {case.particles.count} spheres with the mini DEM (once; kept in {beds})", flush=True)
+    rec = run_case(case.with_changes(output=dataclasses.replace(case.output, every=None, dumps=("atoms",))),
+                   work / f"settle_{case.particles.count}", engine="minidem", progress=False, force=True)
+    if rec.status != "settled":
+        print(f"  warning: the bed reached max_time before settling ({rec.steps} steps)", file=sys.stderr)
+    frame = read_atoms(str(work / f"settle_{case.particles.count}" / rec.atoms_pattern))   # the last frame
+    beds.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    write_atom_dump(tmp, frame, columns=INITIAL_COLUMNS)
+    os.replace(tmp, path)
+    return path
 
 
 def warm_up(case) -> None:
@@ -54,68 +123,108 @@ def warm_up(case) -> None:
     time leaves its start-up out too."""
     from contactnet.engines.minidem.scene import scene_from_case
     from contactnet.engines.minidem.simulation import Simulation
-    params = derive(case)
     r = case.particles.radius
-    for effects in (case.effects, case.effects - {"friction"}):
-        sc = scene_from_case(case.with_changes(effects=frozenset(effects)), params)
-        Simulation(sc, State.spheres([[0, 0, r], [0, 0, 2.9 * r]], r, case.particles.material.density)).run(3)
+    sc = scene_from_case(case, derive(case))
+    Simulation(sc, State.spheres([[0, 0, r], [0, 0, 2.9 * r]], r, case.particles.material.density)).run(3)
+
+
+def engine_seconds(case, engine: str, initial: Path, work: Path) -> float:
+    """One run's loop time [s] (LIGGGHTS's Loop time, the mini DEM's step loop)."""
+    rec = run_case(case, work / engine, engine=engine, initial=initial, progress=False, force=True)
+    assert rec.engine_time, f"{engine} reported no loop time"
+    return rec.engine_time
+
+
+def time_window(case, title: str, initial: Path, steps: int, repeats: int, work: Path) -> dict:
+    """Interleaved repeats of both engines on one start file; prints and returns the figures."""
+    n = case.particles.count
+    seconds = {e: [] for e in ENGINES}
+    for _ in range(repeats):
+        for engine in ENGINES:
+            seconds[engine].append(engine_seconds(case, engine, initial, work))
+    rows = {}
+    print(f"  {title}: {n} spheres, {steps} steps, {repeats} interleaved repeats, one core")
+    for engine in ENGINES:
+        lo, med = min(seconds[engine]), statistics.median(seconds[engine])
+        rows[engine] = (lo, med)
+        print(f"    {engine:9s} min {lo:8.3f} s  median {med:8.3f} s  "
+              f"({n * steps / lo:.3g} atom-steps/s, {steps / lo:.4g} steps/s at the min)")
+    ratio_min = rows["liggghts"][0] / rows["minidem"][0]
+    ratio_med = rows["liggghts"][1] / rows["minidem"][1]
+    print(f"    speed minidem / LIGGGHTS: {ratio_min:.3f} (min)  {ratio_med:.3f} (median)", flush=True)
+    return {"min": ratio_min, "median": ratio_med}
+
+
+_MEMORY_CHILD = """
+import json, resource, sys
+from pathlib import Path
+from contactnet.case import load_case
+from contactnet.engines import run_case
+sys.path.insert(0, {bench_dir!r})
+from bench_minidem import limited, scaled_case
+case = limited(scaled_case(load_case({base!r}), {n}), {steps})
+run_case(case, Path({work!r}), engine={engine!r}, initial=Path({initial!r}), progress=False, force=True)
+print(json.dumps({{"self": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                   "children": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}}))
+"""
+
+
+def peak_rss_mb(base: Path, n: int, steps: int, engine: str, initial: Path, work: Path) -> float:
+    """Peak resident memory [MB] of the process that steps the engine, in a fresh child."""
+    code = _MEMORY_CHILD.format(bench_dir=str(Path(__file__).parent), base=str(base), n=n, steps=steps,
+                                work=str(work / f"memory_{engine}"), engine=engine, initial=str(initial))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    usage = json.loads(out.stdout.strip().splitlines()[-1])
+    # ru_maxrss is in kB on Linux; LIGGGHTS is the driver's child, the mini DEM the child itself
+    return (usage["children"] if engine == "liggghts" else usage["self"]) / 1024.0
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", default=str(ROOT / "cases" / "paper" / "cylinder_in_volume.toml"))
-    ap.add_argument("--steps", type=int, default=4000)
-    ap.add_argument("--dense-after", type=float, default=0.12,
-                    help="also time a window starting this many seconds into the fall, when the bed "
-                         "has formed and contacts dominate (0: skip)")
+    ap.add_argument("--case", default=str(BASE_CASE))
+    ap.add_argument("--sizes", default="300,3000,10000,30000")
+    ap.add_argument("--steps", type=int, default=2000, help="steps per run (more at small sizes: see MIN_ATOM_STEPS)")
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--beds", default=str(Path.home() / ".cache" / "contactnet" / "bench_minidem"),
+                    help="where settled beds are kept between runs of the benchmark")
+    ap.add_argument("--windows", default="fall,settled")
     args = ap.parse_args(argv)
     if shutil.which("liggghts") is None:
         print("LIGGGHTS is not installed: nothing to compare with", file=sys.stderr)
         return 1
-    base = load_case(args.case)
+    if args.repeats < 5:
+        ap.error("--repeats must be at least 5: one sample per configuration cannot be trusted on a shared machine")
+    base_path = Path(args.case).resolve()
+    base = load_case(base_path)
+    windows = args.windows.split(",")
+    summary = []
     with tempfile.TemporaryDirectory(prefix="bench_minidem_") as tmp:
         work = Path(tmp)
-        params = derive(base)
-        state = State.empty()
-        state.append(Inserter(base, params).due(0, state))
-        box = np.array(params.geometry.box)
-        warm_up(base)
-        windows = [("after insertion", state)]
-        if args.dense_after > 0:
-            windows.append((f"from t = {args.dense_after:g} s", fallen(base, state, args.dense_after)))
-        for title, start in windows:
-            initial = work / f"initial_{len(title)}.dump"
-            write_atom_dump(initial, atom_frame(start, box), columns=INITIAL_COLUMNS)
-            compare(base, title, start.n, args.steps, initial, work)
+        for n in (int(s) for s in args.sizes.split(",")):
+            case = scaled_case(base, n)
+            steps = max(args.steps, int(MIN_ATOM_STEPS / n))
+            run = limited(case, steps)
+            warm_up(run)
+            print(f"case {case.name}: {n} spheres, dt = {derive(case).timestep:.4g} s, "
+                  f"skin {case.numerics.skin_in_diameters:g} d", flush=True)
+            starts = {}
+            if "fall" in windows:
+                starts["free fall after insertion"] = inserted_file(case, work / f"inserted_{n}.dump")
+            if "settled" in windows:
+                starts["settled bed"] = settled_file(case, Path(args.beds), work)
+            for title, initial in starts.items():
+                ratio = time_window(run, title, initial, steps, args.repeats, work)
+                summary.append((n, title, ratio))
+            memory_start = starts.get("settled bed") or next(iter(starts.values()))
+            rss = {e: peak_rss_mb(base_path, n, steps, e, memory_start, work) for e in ENGINES}
+            print(f"  peak RSS: LIGGGHTS {rss['liggghts']:.0f} MB, mini DEM {rss['minidem']:.0f} MB "
+                  f"(mini DEM / LIGGGHTS {rss['minidem'] / rss['liggghts']:.2f})", flush=True)
+            summary.append((n, "peak RSS minidem / LIGGGHTS", {"ratio": rss["minidem"] / rss["liggghts"]}))
+    print("summary (speed: LIGGGHTS seconds / mini DEM seconds; memory: mini DEM / LIGGGHTS)")
+    for n, title, ratio in summary:
+        print(f"  {n:6d}  {title:28s} " + "  ".join(f"{k} {v:.3f}" for k, v in ratio.items()))
     return 0
-
-
-def fallen(case, state: State, seconds: float) -> State:
-    """The in-volume set after `seconds` of falling and piling up (mini DEM), as a start state."""
-    from contactnet.engines.minidem.scene import scene_from_case
-    from contactnet.engines.minidem.simulation import Simulation
-    params = derive(case)
-    sim = Simulation(scene_from_case(case, params), state)
-    sim.run(round(seconds / params.timestep))
-    sim.state.step = 0
-    return sim.state
-
-
-def compare(base, title: str, n: int, steps: int, initial: Path, work: Path) -> None:
-    """Time both engines with and without friction on one start state and print the ratios."""
-    print(f"case {base.name}: {n} spheres, {steps} steps {title}, one core")
-    rates = {}
-    for label, effects in (("with friction", base.effects), ("friction off", base.effects - {"friction"})):
-        case = limited(base.with_changes(effects=frozenset(effects)), steps)
-        for engine in ("liggghts", "minidem"):
-            rate, done, seconds = atom_steps_per_second(case, engine, initial, work)
-            rates[(label, engine)] = rate
-            print(f"  {label:14s} {engine:9s} {done} steps in {seconds:8.3f} s: {rate:12.4g} atom-steps/s")
-    for label in ("with friction", "friction off"):
-        print(f"  minidem / LIGGGHTS ({label}): {rates[(label, 'minidem')] / rates[(label, 'liggghts')]:.3f}")
-    for engine in ("liggghts", "minidem"):
-        print(f"  {engine}: friction off / with friction = "
-              f"{rates[('friction off', engine)] / rates[('with friction', engine)]:.3f} (speed-up from skipping it)")
 
 
 if __name__ == "__main__":

@@ -147,19 +147,31 @@ def pile(n: int, seed: int) -> State:
                          ids=rng.permutation(np.arange(1, n + 1)) * 3)
 
 
+STEPS = 250
+
+
+@pytest.fixture(scope="module")
+def reference() -> State:
+    return reference_run(pile(24, seed=11), STEPS)
+
+
 @pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
-def test_compiled_engine_reproduces_the_naive_reference_to_the_last_bit():
-    steps = 250
+@pytest.mark.parametrize("path", ["step by step", "compiled stretches"])
+def test_compiled_engine_reproduces_the_naive_reference_to_the_last_bit(reference, path):
     sc = Scene(dt=DT, pair_law=PAIR, wall_law=WALL, density=RHO, skin=0.2 * R, gravity=G,
                walls=(floor(), CylinderWall("side", CYLINDER)), friction=True, tangential_damping=True)
     sim = Simulation(sc, pile(24, seed=11))
-    sim.run(steps)
-    ref = reference_run(pile(24, seed=11), steps)
+    if path == "step by step":
+        sim.run(STEPS)
+    else:
+        sim.advance(100)           # two calls: a stretch ends and the next one starts mid-run
+        sim.advance(STEPS - 100)
+    assert sim.state.step == STEPS and sim.state.time == pytest.approx(STEPS * DT, rel=1e-12)
     assert sim.neighbors.builds > 2                    # the list was rebuilt along the way
     assert sim.pair_term.last.i.size > 10              # and contacts were exercised
     assert np.count_nonzero(sim.forces.terms[1].shear) > 0   # wall contacts with history
     for name in ("x", "v", "omega", "force", "torque"):
-        assert np.array_equal(getattr(sim.state, name), getattr(ref, name)), name
+        assert np.array_equal(getattr(sim.state, name), getattr(reference, name)), name
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -189,3 +201,52 @@ def test_in_volume_placement_does_not_keep_the_candidate_samples():
     # the kept views would hold count x attempts x 24 B = 24 MB; what is needed is one sample
     # (48 kB), the placed centres and the grid (well under 1 MB): 8 MB separates the two widely
     assert peak < 8e6
+
+
+@pytest.mark.parametrize("method", ["centric", "dispersed"])
+def test_time_loop_in_stretches_takes_the_steps_of_the_one_by_one_loop(tmp_path, method):
+    """The engine's time loop advances in compiled stretches between events (insertions, frames,
+    checks); the loop it replaced took every step in Python, asking the inserter at each. Both
+    must leave the same particles, to the last bit, with insertions under way."""
+    from contactnet.case import parse_case
+    from contactnet.physics.parameters import derive
+    from contactnet.engines.minidem import simulate
+    from contactnet.engines.minidem.insertion import Inserter
+    from contactnet.engines.minidem.scene import scene_from_case
+    case = parse_case(f"""
+name = "stretches"
+seed = 5
+[particles]
+count = 30
+diameter = 0.002
+[container]
+shape = "cylinder"
+diameter_in_diameters = 6
+height_in_diameters = 8
+[filling]
+method = "{method}"
+rate = 3000
+initial_speed = 0.5
+[numerics]
+timestep_rayleigh_fraction = 0.15
+max_time = 0.02
+check_interval = 0.003
+[effects]
+enabled = ["gravity", "walls", "friction"]
+[output]
+every = 0.007
+""")
+    params = derive(case)
+    result = simulate(case, params, tmp_path, scene_from_case(case, params), State.empty(), Inserter(case, params),
+                      case.particles.count, progress=False)
+    # the old loop, one Python step each
+    sim = Simulation(scene_from_case(case, params), State.empty())
+    inserter = Inserter(case, params)
+    sim.state.append(inserter.due(0, sim.state))
+    sim.set_up()
+    while sim.state.step < params.max_steps:
+        sim.step(inserter.due(sim.state.step, sim.state) if sim.state.step else None)
+    got, want = result.sim.state, sim.state
+    assert got.step == want.step == params.max_steps and got.n == want.n > 1   # insertions happened
+    for name in ("ids", "x", "v", "omega"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name

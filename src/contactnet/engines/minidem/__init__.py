@@ -154,6 +154,7 @@ def _time_loop(case: Case, params: CaseParameters, out: Path, scene: Scene, stat
     every = output_every_steps(case, params)
     check = params.check_every_steps
     started = time.perf_counter()
+    set_up_seconds = 0.0
     status, ke = "time_limit", 0.0
     last_written = -1
     bar = RunProgress(estimated_steps(case, params), requested, f"minidem {case.name}",
@@ -163,15 +164,21 @@ def _time_loop(case: Case, params: CaseParameters, out: Path, scene: Scene, stat
             first = inserter.due(0, sim.state)
             if first is not None:
                 sim.state.append(first)
+        set_up_began = time.perf_counter()
         sim.set_up()
         check_interrupt()          # a signal during the first (compiling) step may have been swallowed
         if every is not None:      # like LIGGGHTS, whose dump writes the set-up state at step 0
             write_frame(out, sim.state, sim.pair_term.last, box, dumps)
             last_written = 0
+        set_up_seconds = time.perf_counter() - set_up_began
         while sim.state.step < params.max_steps:
-            # step 0's insertion event was placed before the set-up above
-            new = inserter.due(sim.state.step, sim.state) if inserter is not None and sim.state.step else None
-            sim.step(new)
+            step = sim.state.step
+            if inserter is not None and inserter.is_due(step) and step:
+                # step 0's insertion event was placed before the set-up above
+                sim.step(inserter.due(step, sim.state))
+            else:
+                # compiled stretches up to the next step at which anything happens
+                sim.advance(_next_event(step, params.max_steps, (every, check, inserter_interval(inserter))) - step)
             s = sim.state
             if every is not None and s.step % every == 0:
                 write_frame(out, s, sim.pair_term.last, box, dumps)
@@ -191,14 +198,28 @@ def _time_loop(case: Case, params: CaseParameters, out: Path, scene: Scene, stat
                     break
     finally:
         bar.close()
+    # counted like LIGGGHTS's Loop time: the insertion and the steps are in it, the set-up (the first
+    # forces, where numba compiles, and the step-0 frame) and the final frame (LIGGGHTS writes it
+    # in a `run 0` of its own) are not
+    engine_time = time.perf_counter() - started - set_up_seconds
     s = sim.state
     if s.step != last_written:
         write_frame(out, s, sim.pair_term.last, box, dumps)
     ke = _ke_per_particle(s)
-    engine_time = time.perf_counter() - started
     log.line(f"# {status} at step {s.step} (t = {s.time:.6g} s), {s.n} particles, "
              f"{engine_time:.3f} s, {s.n * s.step / max(engine_time, 1e-9):.4g} atom-steps/s")
     return SimulationResult(status, sim, ke, engine_time)
+
+
+def inserter_interval(inserter: Inserter | None) -> int | None:
+    """Steps between insertion events while the inserter still has particles to bring."""
+    return None if inserter is None or inserter.done else inserter.interval
+
+
+def _next_event(step: int, last: int, periods: tuple[int | None, ...]) -> int:
+    """The first step after `step` that is a multiple of one of the periods (None: no such
+    event), or `last` if that comes first."""
+    return min([last] + [(step // p + 1) * p for p in periods if p])
 
 
 def run(case: Case, params: CaseParameters, out_dir: str | Path,

@@ -22,7 +22,7 @@ import numpy as np
 from contactnet.physics import ContactLaw
 from contactnet.physics.contact_law import kk_normal_force, mindlin_history_force
 from contactnet.engines.minidem import kernels
-from contactnet.engines.minidem.neighbors import NeighborList
+from contactnet.engines.minidem.neighbors import NeighborList, PairList
 from contactnet.engines.minidem.state import State
 from contactnet.engines.minidem.walls import Wall
 
@@ -150,21 +150,34 @@ class PairContactTerm:
             self._raw = None
         return self._last
 
-    def _compiled_call(self, state: State, dt: float) -> None:
+    def compiled_arrays(self, state: State) -> tuple[PairList, tuple, tuple]:
+        """The pair list, its pair constants and its per-pair records (touch, force, normal
+        force, overlap) for the compiled loop; the last two are made again after a rebuild only."""
         p, law = self.neighbors.pairs, self.law
         if self._buffers_of is not p:
-            # a rebuilt list: its pair constants and per-pair records, kept until the next rebuild
             self._buffers_of = p
             self._constants = kernels.pair_constants(state.radius, state.mass, p.i, p.j, law.kn_ij,
                                                      law.gamman_ij, law.gammat_ij)
             self._buffers = (np.zeros(p.n, np.bool_), np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n))
-        touch, f, fn, overlap = self._buffers
+        return p, self._constants, self._buffers
+
+    def switches(self) -> tuple[bool, bool]:
+        """(tangential, damping): the compile-time-like flags of the compiled loop."""
         tangential = self.tangential is not None
+        return tangential, tangential and self.tangential.damping
+
+    def recorded(self, p: PairList, buffers: tuple) -> None:
+        """Mark the compiled loop's per-pair records as those of the last force computation."""
+        self._raw = (p.i, p.j, *buffers)
+
+    def _compiled_call(self, state: State, dt: float) -> None:
+        p, constants, buffers = self.compiled_arrays(state)
+        law = self.law
+        tangential, damping = self.switches()
         kernels.pair_forces(state.x, state.v, state.omega, state.radius, state.mass, p.i, p.j, p.shear,
                             state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij, law.gammat_ij,
-                            law.friction, self.limit_force, tangential,
-                            tangential and self.tangential.damping, dt, touch, f, fn, overlap, self._constants)
-        self._raw = (p.i, p.j, touch, f, fn, overlap)
+                            law.friction, self.limit_force, tangential, damping, dt, *buffers, constants)
+        self.recorded(p, buffers)
 
     def contacts(self, state: State) -> tuple[Contacts, np.ndarray]:
         """Touching pairs of the neighbour list and their rows in it."""
@@ -221,19 +234,29 @@ class WallContactTerm:
         self._constants_of: np.ndarray | None = None
         self._constants: tuple = ()
 
-    def __call__(self, state: State, dt: float) -> None:
+    def _fit_history(self, state: State) -> None:
         if self.shear.shape[0] != state.n:     # particles were inserted
             grown = np.zeros((state.n, len(self.walls), 3))
             grown[: self.shear.shape[0]] = self.shear
             self.shear = grown
+
+    def compiled_arrays(self, state: State) -> tuple:
+        """(kinds, points, normals, radii, kn, cn, gtm) of the compiled loop: the walls and the
+        per-particle constants (wall R* = R and M* = m, made again only when an insertion has
+        made new arrays); the history is grown to the particles first."""
+        self._fit_history(state)
+        if self._constants_of is not state.mass:
+            law = self.law
+            self._constants_of = state.mass
+            self._constants = kernels.contact_constants(state.radius, state.mass, law.kn_ij, law.gamman_ij,
+                                                        law.gammat_ij)
+        return (*self._wall_arrays, *self._constants)
+
+    def __call__(self, state: State, dt: float) -> None:
+        self._fit_history(state)
         if self.compiled:
             law, tangential = self.law, self.tangential is not None
-            if self._constants_of is not state.mass:
-                # wall R* = R and M* = m: constant per particle until an insertion makes new arrays
-                self._constants_of = state.mass
-                self._constants = kernels.contact_constants(state.radius, state.mass, law.kn_ij, law.gamman_ij,
-                                                            law.gammat_ij)
-            kernels.wall_forces(state.x, state.v, state.omega, state.radius, *self._wall_arrays, *self._constants,
+            kernels.wall_forces(state.x, state.v, state.omega, state.radius, *self.compiled_arrays(state),
                                 self.shear, state.force, state.torque, law.kt_ij, law.friction, self.limit_force,
                                 tangential, tangential and self.tangential.damping, dt)
             return

@@ -122,8 +122,12 @@ class Inserter:
     def done(self) -> bool:
         return self.inserted >= self.count
 
+    def is_due(self, step: int) -> bool:
+        """Whether `step` is an insertion event (due() draws and places at it, and only at it)."""
+        return not self.done and step % self.interval == 0
+
     def due(self, step: int, state: State) -> State | None:
-        if self.done or step % self.interval:
+        if not self.is_due(step):
             return None
         self._owed += self.per_event
         want = min(int(self._owed + 1e-9), self.count - self.inserted)

@@ -283,3 +283,35 @@ def cell_list_pairs(x, radius, skin):
                             out_j[m] = j
                             m += 1
     return out_i[:m].copy(), out_j[:m].copy()
+
+
+@_jit
+def advance(steps, x, v, omega, force, torque, radius, mass, inertia, x_at_build, rebuild_sq, dt, time,
+            pi, pj, r_eff, kn, cn, gtm, shear, kt_ij, mu, touch, f_out, fn_out, overlap_out,
+            walls_on, kinds, points, normals, radii, w_kn, w_cn, w_gtm, w_shear, w_kt_ij, w_mu,
+            limit, tangential, damping, gravity_on, g):
+    """Up to `steps` whole velocity-Verlet steps in one compiled call, exactly as
+    Simulation.step takes them without insertion: half kick, drift, the pair, wall and gravity
+    forces in that order, half kick, time += dt. Stops early when a particle has moved more than
+    half the skin since the last build (squared distance above rebuild_sq): that step has had
+    its half kick and drift, and the caller rebuilds the list and finishes it.
+    Returns (whole steps taken, whether a rebuild is due, the time after them)."""
+    half_dt = 0.5 * dt
+    for s in range(steps):
+        half_kick(v, omega, force, torque, mass, inertia, half_dt)
+        drift(x, v, dt)
+        if max_displacement_sq(x, x_at_build) > rebuild_sq:
+            return s, True, time
+        force[:, :] = 0.0
+        torque[:, :] = 0.0
+        _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, torque, kt_ij, mu, limit,
+                   tangential, damping, dt, touch, f_out, fn_out, overlap_out)
+        if walls_on:
+            wall_forces(x, v, omega, radius, kinds, points, normals, radii, w_kn, w_cn, w_gtm, w_shear, force,
+                        torque, w_kt_ij, w_mu, limit, tangential, damping, dt)
+        if gravity_on:
+            for i in range(x.shape[0]):
+                force[i, 2] -= mass[i] * g
+        half_kick(v, omega, force, torque, mass, inertia, half_dt)
+        time += dt
+    return steps, False, time

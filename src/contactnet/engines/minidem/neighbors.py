@@ -105,7 +105,17 @@ class NeighborList:
         else:
             moved = x - self._x_at_build
             most = float(np.max(np.einsum("ij,ij->i", moved, moved), initial=0.0))
-        return bool(most > (0.5 * self.skin) ** 2)
+        return bool(most > self.rebuild_distance_sq)
+
+    @property
+    def rebuild_distance_sq(self) -> float:
+        """The squared displacement beyond which the list is rebuilt: (skin/2)^2."""
+        return (0.5 * self.skin) ** 2
+
+    @property
+    def positions_at_build(self) -> np.ndarray | None:
+        """The positions of the last build (None before the first)."""
+        return self._x_at_build
 
     def update(self, x: np.ndarray, radius: np.ndarray, ids: np.ndarray, force: bool = False) -> bool:
         """Rebuild if needed (or if forced); returns whether it rebuilt. History survives."""

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from contactnet.engines.minidem.forces import PairContactTerm
+import numpy as np
+
+from contactnet.engines.minidem import kernels
+from contactnet.engines.minidem.forces import PairContactTerm, WallContactTerm
 from contactnet.engines.minidem.guard import RunawayGuard
 from contactnet.engines.minidem.integrator import drift, half_kick
 from contactnet.engines.minidem.neighbors import NeighborList
@@ -48,7 +51,12 @@ class Simulation:
         inserted = new_particles is not None and new_particles.n > 0
         if inserted:
             s.append(new_particles)
-        if inserted or self.neighbors.needs_rebuild(s.x):
+        self._finish_step(inserted or self.neighbors.needs_rebuild(s.x))
+
+    def _finish_step(self, rebuild: bool) -> None:
+        """The rest of a step after the drift: the list upkeep, the forces, the second half kick."""
+        s, dt = self.state, self.scene.dt
+        if rebuild:
             # a particle has moved by half the skin: the moment to see whether it is running away,
             # before the rebuild spans a cell grid over wherever it went
             if self.guard is not None:
@@ -60,5 +68,56 @@ class Simulation:
         s.time += dt
 
     def run(self, steps: int) -> None:
+        """`steps` steps, one Python call each (see advance for the fast path)."""
         for _ in range(steps):
             self.step()
+
+    @property
+    def compiled(self) -> bool:
+        """Whether advance can take its compiled path: numba is there and the scene uses it."""
+        return self.scene.backend == "compiled" and kernels.AVAILABLE
+
+    def advance(self, steps: int) -> None:
+        """`steps` steps without insertion, the same to the last bit as run(steps), but in compiled
+        stretches between neighbour-list rebuilds (kernels.advance): no Python between steps,
+        which at a few hundred particles costs more than the forces. The numpy backend steps one
+        by one."""
+        if not self.compiled:
+            return self.run(steps)
+        if not self._set_up:
+            self.set_up()
+        s, scene, pair = self.state, self.scene, self.pair_term
+        walls, gravity = self._wall_term(), scene.gravity
+        tangential, damping = pair.switches()
+        left = steps
+        while left > 0:
+            p, (r_eff, kn, cn, gtm), buffers = pair.compiled_arrays(s)
+            if walls is not None:
+                kinds, points, normals, radii, w_kn, w_cn, w_gtm = walls.compiled_arrays(s)
+                w_shear, w_law = walls.shear, walls.law
+            else:
+                kinds, points, normals, radii, w_kn, w_cn, w_gtm = _NO_WALLS
+                w_shear, w_law = np.zeros((s.n, 0, 3)), pair.law
+            done, rebuild, s.time = kernels.advance(
+                left, s.x, s.v, s.omega, s.force, s.torque, s.radius, s.mass, s.inertia,
+                self.neighbors.positions_at_build, self.neighbors.rebuild_distance_sq, scene.dt, s.time,
+                p.i, p.j, r_eff, kn, cn, gtm, p.shear, pair.law.kt_ij, pair.law.friction, *buffers,
+                walls is not None, kinds, points, normals, radii, w_kn, w_cn, w_gtm, w_shear, w_law.kt_ij,
+                w_law.friction, pair.limit_force, tangential, damping, gravity is not None,
+                0.0 if gravity is None else float(gravity))
+            s.step += done
+            left -= done
+            if done:
+                pair.recorded(p, buffers)
+            if rebuild:
+                # the kernel stopped after this step's drift: the list upkeep and the rest here
+                self._finish_step(True)
+                left -= 1
+
+    def _wall_term(self) -> WallContactTerm | None:
+        return next((t for t in self.forces.terms if isinstance(t, WallContactTerm)), None)
+
+
+# kernels.advance with no walls: empty arrays of the types it compiles for
+_NO_WALLS = (np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros(0),
+             np.zeros(0))
