@@ -90,12 +90,14 @@ def pair_forces(x, v, omega, radius, mass, pi, pj, shear, force, torque,
         constants = pair_constants(radius, mass, pi, pj, kn_ij, gamman_ij, gammat_ij)
     r_eff, kn, cn, gtm = constants
     _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, torque, kt_ij, mu, limit,
-               tangential, damping, dt, touch, f_out, fn_out, overlap_out)
+               tangential, damping, dt, touch, f_out, fn_out, overlap_out, True)
 
 
 @_jit
 def _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, torque, kt_ij, mu, limit,
-               tangential, damping, dt, touch, f_out, fn_out, overlap_out):
+               tangential, damping, dt, touch, f_out, fn_out, overlap_out, record):
+    """The loop of pair_forces; with `record` False the per-pair records are left alone (a
+    compiled stretch writes them at its last step only)."""
     for k in range(pi.shape[0]):
         i, j = pi[k], pj[k]
         dx = x[i, 0] - x[j, 0]
@@ -105,11 +107,11 @@ def _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, to
         ri, rj = radius[i], radius[j]
         radsum = ri + rj
         if rsq >= radsum * radsum:
-            touch[k] = False
+            if record:
+                touch[k] = False
             if tangential:
                 shear[k, 0] = shear[k, 1] = shear[k, 2] = 0.0
             continue
-        touch[k] = True
         r = math.sqrt(rsq)
         nx, ny, nz = dx / r, dy / r, dz / r
         overlap = radsum - r
@@ -137,9 +139,11 @@ def _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, to
             torque[j, 0] -= crj * tx
             torque[j, 1] -= crj * ty
             torque[j, 2] -= crj * tz
-        f_out[k, 0], f_out[k, 1], f_out[k, 2] = fx, fy, fz
-        fn_out[k, 0], fn_out[k, 1], fn_out[k, 2] = fn * nx, fn * ny, fn * nz
-        overlap_out[k] = overlap
+        if record:
+            touch[k] = True
+            f_out[k, 0], f_out[k, 1], f_out[k, 2] = fx, fy, fz
+            fn_out[k, 0], fn_out[k, 1], fn_out[k, 2] = fn * nx, fn * ny, fn * nz
+            overlap_out[k] = overlap
 
 
 @_jit
@@ -157,7 +161,14 @@ def wall_forces(x, v, omega, radius, kinds, points, normals, radii, kn, cn, gtm,
                 nx, ny, nz = normals[w, 0], normals[w, 1], normals[w, 2]
                 dist = (x[i, 0] - points[w, 0]) * nx + (x[i, 1] - points[w, 1]) * ny + (x[i, 2] - points[w, 2]) * nz
             else:
-                rho = math.sqrt(x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1])
+                rho_sq = x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]
+                inner = radii[w] - ri
+                # well inside (by 1e-9 relative, far beyond round-off): no contact, no square root
+                if inner > 0.0 and rho_sq < inner * inner * (1.0 - 1e-9):
+                    if tangential:
+                        shear[i, w, 0] = shear[i, w, 1] = shear[i, w, 2] = 0.0
+                    continue
+                rho = math.sqrt(rho_sq)
                 side = 1.0 if radii[w] - rho > 0.0 else (-1.0 if radii[w] - rho < 0.0 else 0.0)
                 dist = abs(radii[w] - rho)
                 if rho > 0.0:
@@ -294,7 +305,8 @@ def advance(steps, x, v, omega, force, torque, radius, mass, inertia, x_at_build
     Simulation.step takes them without insertion: half kick, drift, the pair, wall and gravity
     forces in that order, half kick, time += dt. Stops early when a particle has moved more than
     half the skin since the last build (squared distance above rebuild_sq): that step has had
-    its half kick and drift, and the caller rebuilds the list and finishes it.
+    its half kick and drift, and the caller rebuilds the list and finishes it. The per-pair
+    records (for the pair dump) are written at the last step only.
     Returns (whole steps taken, whether a rebuild is due, the time after them)."""
     half_dt = 0.5 * dt
     for s in range(steps):
@@ -305,7 +317,7 @@ def advance(steps, x, v, omega, force, torque, radius, mass, inertia, x_at_build
         force[:, :] = 0.0
         torque[:, :] = 0.0
         _pair_loop(x, v, omega, radius, pi, pj, r_eff, kn, cn, gtm, shear, force, torque, kt_ij, mu, limit,
-                   tangential, damping, dt, touch, f_out, fn_out, overlap_out)
+                   tangential, damping, dt, touch, f_out, fn_out, overlap_out, s == steps - 1)
         if walls_on:
             wall_forces(x, v, omega, radius, kinds, points, normals, radii, w_kn, w_cn, w_gtm, w_shear, force,
                         torque, w_kt_ij, w_mu, limit, tangential, damping, dt)

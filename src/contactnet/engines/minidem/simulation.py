@@ -107,8 +107,8 @@ class Simulation:
                 0.0 if gravity is None else float(gravity))
             s.step += done
             left -= done
-            if done:
-                pair.recorded(p, buffers)
+            if done and not rebuild:
+                pair.recorded(p, buffers)     # written at the stretch's last step (_finish_step records its own)
             if rebuild:
                 # the kernel stopped after this step's drift: the list upkeep and the rest here
                 self._finish_step(True)
