@@ -250,3 +250,25 @@ every = 0.007
     assert got.step == want.step == params.max_steps and got.n == want.n > 1   # insertions happened
     for name in ("ids", "x", "v", "omega"):
         assert np.array_equal(getattr(got, name), getattr(want, name)), name
+
+
+@pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
+@pytest.mark.parametrize("friction", [False, True])
+def test_compiled_stretches_without_walls_or_gravity_match_the_steps(friction):
+    """The scenes the reference above does not cover: no walls, no gravity, with and without
+    friction; advance and run must still take the same steps to the last bit."""
+    def moved(stretches: bool) -> State:
+        st = pile(14, seed=2)
+        sc = Scene(dt=DT, pair_law=PAIR, wall_law=WALL, density=RHO, skin=0.2 * R, friction=friction)
+        sim = Simulation(sc, st)
+        sim.set_up()
+        assert sim.pair_term.last.i.size > 10       # the pile starts pressed together
+        sim.advance(150) if stretches else sim.run(150)
+        assert sim.neighbors.builds > 1
+        return st
+    a, b = moved(True), moved(False)
+    assert np.any(a.x != pile(14, seed=2).x)
+    for name in ("x", "v", "omega"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    # without friction no torque is ever computed: the spins are those the pile started with
+    assert np.array_equal(a.omega, pile(14, seed=2).omega) != friction
