@@ -16,7 +16,9 @@ during the window. Each engine's time is its own loop time (LIGGGHTS's "Loop tim
 rendered by contactnet, serial, `-log none`; the mini DEM's step loop, counted the same way: the
 set-up and the final frame left out). Runs are interleaved (liggghts, minidem, liggghts, ...),
 repeated (--repeats, at least 5), and min and median of each engine and their ratios are printed
-(ratio = LIGGGHTS seconds / mini DEM seconds: above 1 the mini DEM is faster).
+(ratio = LIGGGHTS seconds / mini DEM seconds: above 1 the mini DEM is faster). Because loop
+times are wall clock and this machine is shared, the CPU time per step of each engine is
+printed as well (time_window says how), with its ratio.
 
 Peak memory is that of whole processes: one child per engine and size runs the settled window
 once and reports its peak RSS (resource.getrusage): for the mini DEM the Python process that
@@ -33,11 +35,13 @@ import dataclasses
 import hashlib
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -87,7 +91,8 @@ def limited(case, steps: int):
 def case_key(case) -> str:
     """A short hash of everything in the case that shapes its settled bed."""
     fields = {k: repr(getattr(case, k)) for k in ("seed", "particles", "walls", "container", "filling", "contact",
-                                                   "numerics", "effects", "gravity")}
+                                                   "numerics", "gravity")}
+    fields["effects"] = sorted(case.effects)     # a frozenset's repr changes order from one process to the next
     return hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()[:12]
 
 
@@ -128,31 +133,60 @@ def warm_up(case) -> None:
     Simulation(sc, State.spheres([[0, 0, r], [0, 0, 2.9 * r]], r, case.particles.material.density)).run(3)
 
 
-def engine_seconds(case, engine: str, initial: Path, work: Path) -> float:
-    """One run's loop time [s] (LIGGGHTS's Loop time, the mini DEM's step loop)."""
+def cpu_seconds(engine: str) -> float:
+    """CPU time used so far by the engine: this process for the mini DEM, the finished children
+    (the liggghts processes the driver started and waited for) for LIGGGHTS."""
+    if engine == "minidem":
+        return time.process_time()
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def engine_seconds(case, engine: str, initial: Path, work: Path) -> tuple[float, float]:
+    """One run's loop time [s] (LIGGGHTS's Loop time, the mini DEM's step loop) and the CPU
+    seconds of the whole run (start-up, reading and writing included)."""
+    before = cpu_seconds(engine)
     rec = run_case(case, work / engine, engine=engine, initial=initial, progress=False, force=True)
     assert rec.engine_time, f"{engine} reported no loop time"
-    return rec.engine_time
+    return rec.engine_time, cpu_seconds(engine) - before
 
 
 def time_window(case, title: str, initial: Path, steps: int, repeats: int, work: Path) -> dict:
-    """Interleaved repeats of both engines on one start file; prints and returns the figures."""
+    """Interleaved repeats of both engines on one start file; prints and returns the figures.
+
+    On a shared machine the loop times (wall clock) swing with the load, so the CPU time of
+    each run is printed too, as CPU seconds per step: (CPU of the run - CPU of a 1-step run of
+    the same start file) / (steps - 1), the same subtraction for both engines, which takes out
+    start-up, reading the start file and writing the final frame."""
     n = case.particles.count
     seconds = {e: [] for e in ENGINES}
+    cpu = {e: [] for e in ENGINES}
+    one_step = limited(case, 1)
+    base_cpu = {e: [] for e in ENGINES}
     for _ in range(repeats):
         for engine in ENGINES:
-            seconds[engine].append(engine_seconds(case, engine, initial, work))
-    rows = {}
+            loop, used = engine_seconds(case, engine, initial, work)
+            seconds[engine].append(loop)
+            cpu[engine].append(used)
+    for _ in range(3):
+        for engine in ENGINES:
+            base_cpu[engine].append(engine_seconds(one_step, engine, initial, work)[1])
+    ratios = {}
     print(f"  {title}: {n} spheres, {steps} steps, {repeats} interleaved repeats, one core")
+    per_step = {}
     for engine in ENGINES:
         lo, med = min(seconds[engine]), statistics.median(seconds[engine])
-        rows[engine] = (lo, med)
-        print(f"    {engine:9s} min {lo:8.3f} s  median {med:8.3f} s  "
-              f"({n * steps / lo:.3g} atom-steps/s, {steps / lo:.4g} steps/s at the min)")
-    ratio_min = rows["liggghts"][0] / rows["minidem"][0]
-    ratio_med = rows["liggghts"][1] / rows["minidem"][1]
-    print(f"    speed minidem / LIGGGHTS: {ratio_min:.3f} (min)  {ratio_med:.3f} (median)", flush=True)
-    return {"min": ratio_min, "median": ratio_med}
+        per_step[engine] = (min(cpu[engine]) - min(base_cpu[engine])) / (steps - 1)
+        ratios[engine] = (lo, med)
+        print(f"    {engine:9s} loop time min {lo:8.3f} s  median {med:8.3f} s  "
+              f"({n * steps / lo:.3g} atom-steps/s, {steps / lo:.4g} steps/s at the min); "
+              f"CPU {per_step[engine] * 1e6:.1f} us/step ({1.0 / per_step[engine]:.4g} steps/s)")
+    out = {"min": ratios["liggghts"][0] / ratios["minidem"][0],
+           "median": ratios["liggghts"][1] / ratios["minidem"][1],
+           "cpu": per_step["liggghts"] / per_step["minidem"]}
+    print(f"    speed minidem / LIGGGHTS: {out['min']:.3f} (loop time, min)  {out['median']:.3f} (median)  "
+          f"{out['cpu']:.3f} (CPU per step)", flush=True)
+    return out
 
 
 _MEMORY_CHILD = """
@@ -221,7 +255,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  peak RSS: LIGGGHTS {rss['liggghts']:.0f} MB, mini DEM {rss['minidem']:.0f} MB "
                   f"(mini DEM / LIGGGHTS {rss['minidem'] / rss['liggghts']:.2f})", flush=True)
             summary.append((n, "peak RSS minidem / LIGGGHTS", {"ratio": rss["minidem"] / rss["liggghts"]}))
-    print("summary (speed: LIGGGHTS seconds / mini DEM seconds; memory: mini DEM / LIGGGHTS)")
+    print("summary (speed: LIGGGHTS seconds / mini DEM seconds, by loop time min and median and by CPU per step; "
+          "memory: mini DEM / LIGGGHTS)")
     for n, title, ratio in summary:
         print(f"  {n:6d}  {title:28s} " + "  ".join(f"{k} {v:.3f}" for k, v in ratio.items()))
     return 0
