@@ -20,7 +20,8 @@ repeated (--repeats, at least 5), and min and median of each engine and their ra
 times are wall clock and this machine is shared, the CPU time per step of each engine is
 printed as well (time_window says how), with its ratio.
 
-Peak memory is that of whole processes: one child per engine and size runs the settled window
+The timing process runs in a session of its own, as the driver starts LIGGGHTS in one
+(in_own_session says why). Peak memory is that of whole processes: one child per engine and size runs the settled window
 once and reports its peak RSS (resource.getrusage): for the mini DEM the Python process that
 steps it, for LIGGGHTS the liggghts process the driver starts.
 
@@ -214,7 +215,30 @@ def peak_rss_mb(base: Path, n: int, steps: int, engine: str, initial: Path, work
     return (usage["children"] if engine == "liggghts" else usage["self"]) / 1024.0
 
 
+# Set in the benchmark's own re-started process (see in_own_session)
+_SESSION_FLAG = "CONTACTNET_BENCH_MINIDEM_SESSION"
+
+
+def in_own_session(argv: list[str]) -> int | None:
+    """Re-run this benchmark in a session of its own and return its exit code (None: this is it).
+
+    The driver starts LIGGGHTS in a new session (start_new_session), and with the kernel's
+    autogroup scheduling (/proc/sys/kernel/sched_autogroup_enabled) every session gets its own
+    fair share of the CPU: a LIGGGHTS run had a whole share while the mini DEM, stepping in this
+    process, shared one with everything else started from the same shell. Under load that made
+    LIGGGHTS's loop times 2-3x shorter than the mini DEM's for the same CPU time."""
+    if os.environ.get(_SESSION_FLAG):
+        return None
+    env = dict(os.environ, **{_SESSION_FLAG: "1"})
+    return subprocess.run([sys.executable, str(Path(__file__).resolve()), *argv], env=env,
+                          start_new_session=True).returncode
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    code = in_own_session(argv)
+    if code is not None:
+        return code
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--case", default=str(BASE_CASE))
     ap.add_argument("--sizes", default="300,3000,10000,30000")
