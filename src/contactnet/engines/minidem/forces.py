@@ -22,7 +22,7 @@ import numpy as np
 from contactnet.physics.class_laws import ClassLaws
 from contactnet.physics.contact_law import kk_normal_force, mindlin_history_force
 from contactnet.engines.minidem import kernels
-from contactnet.engines.minidem.neighbors import NeighborList
+from contactnet.engines.minidem.neighbors import NeighborList, PairList
 from contactnet.engines.minidem.state import State
 from contactnet.engines.minidem.walls import Wall
 
@@ -160,6 +160,10 @@ class PairContactTerm:
         self.compiled = compiled and kernels.AVAILABLE
         self._last: PairSnapshot | None = None
         self._raw: tuple | None = None
+        # the pair list the constants and buffers below belong to (a rebuild makes a new one)
+        self._buffers_of: object | None = None
+        self._constants: tuple | None = None
+        self._buffers: tuple = ()
 
     @property
     def last(self) -> PairSnapshot | None:
@@ -171,16 +175,36 @@ class PairContactTerm:
             self._raw = None
         return self._last
 
-    def _compiled_call(self, state: State, dt: float) -> None:
+    def compiled_arrays(self, state: State) -> tuple[PairList, tuple, tuple]:
+        """The pair list, its pair constants and its per-pair records (touch, force, normal
+        force, overlap) for the compiled loop; the last two are made again after a rebuild only."""
         p, law = self.neighbors.pairs, self.law
-        touch = np.zeros(p.n, np.bool_)
-        f, fn, overlap = np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n)
+        if self._buffers_of is not p:
+            self._buffers_of = p
+            self._constants = kernels.class_pair_constants(state.radius, state.mass, p.i, p.j, state.types - 1,
+                                                           law.kn_ij, law.kt_ij, law.gamman_ij, law.gammat_ij,
+                                                           law.friction)
+            self._buffers = (np.zeros(p.n, np.bool_), np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n))
+        return p, self._constants, self._buffers
+
+    def switches(self) -> tuple[bool, bool]:
+        """(tangential, damping): the compile-time-like flags of the compiled loop."""
         tangential = self.tangential is not None
+        return tangential, tangential and self.tangential.damping
+
+    def recorded(self, p: PairList, buffers: tuple) -> None:
+        """Mark the compiled loop's per-pair records as those of the last force computation."""
+        self._raw = (p.i, p.j, *buffers)
+
+    def _compiled_call(self, state: State, dt: float) -> None:
+        p, constants, buffers = self.compiled_arrays(state)
+        law = self.law
+        tangential, damping = self.switches()
         kernels.pair_forces(state.x, state.v, state.omega, state.radius, state.mass, p.i, p.j, p.shear,
                             state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij, law.gammat_ij,
-                            law.friction, self.limit_force, tangential,
-                            tangential and self.tangential.damping, dt, touch, f, fn, overlap, state.types - 1)
-        self._raw = (p.i, p.j, touch, f, fn, overlap)
+                            law.friction, self.limit_force, tangential, damping, dt, *buffers, state.types - 1,
+                            constants)
+        self.recorded(p, buffers)
 
     def contacts(self, state: State) -> tuple[Contacts, np.ndarray]:
         """Touching pairs of the neighbour list and their rows in it."""
@@ -235,18 +259,34 @@ class WallContactTerm:
         self.shear = np.zeros((0, len(walls), 3))
         self.compiled = compiled and kernels.AVAILABLE
         self._wall_arrays = kernels.wall_arrays(walls)
+        self._constants_of: np.ndarray | None = None
+        self._constants: tuple = ()
 
-    def __call__(self, state: State, dt: float) -> None:
+    def _fit_history(self, state: State) -> None:
         if self.shear.shape[0] != state.n:     # particles were inserted
             grown = np.zeros((state.n, len(self.walls), 3))
             grown[: self.shear.shape[0]] = self.shear
             self.shear = grown
+
+    def compiled_arrays(self, state: State) -> tuple:
+        """(kinds, points, normals, radii, kn, cn, gtm, kt, mu) of the compiled loop: the walls and the
+        per-particle constants (wall R* = R and M* = m, made again only when an insertion has
+        made new arrays); the history is grown to the particles first."""
+        self._fit_history(state)
+        if self._constants_of is not state.mass:
+            law = self.law
+            self._constants_of = state.mass
+            self._constants = kernels.class_wall_constants(state.radius, state.mass, state.types - 1, law.kn_ij,
+                                                           law.kt_ij, law.gamman_ij, law.gammat_ij, law.friction)
+        return (*self._wall_arrays, *self._constants)
+
+    def __call__(self, state: State, dt: float) -> None:
+        self._fit_history(state)
         if self.compiled:
             law, tangential = self.law, self.tangential is not None
-            kernels.wall_forces(state.x, state.v, state.omega, state.radius, state.mass, *self._wall_arrays,
-                                self.shear, state.force, state.torque, law.kn_ij, law.kt_ij, law.gamman_ij,
-                                law.gammat_ij, law.friction, self.limit_force, tangential,
-                                tangential and self.tangential.damping, dt, state.types - 1)
+            kernels.wall_forces(state.x, state.v, state.omega, state.radius, *self.compiled_arrays(state),
+                                self.shear, state.force, state.torque, self.limit_force,
+                                tangential, tangential and self.tangential.damping, dt)
             return
         for w, wall in enumerate(self.walls):
             dist, normal = wall.gap(state.x)

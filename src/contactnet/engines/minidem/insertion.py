@@ -77,7 +77,9 @@ def place_without_overlap(rng: np.random.Generator, region: Region, radii: np.nd
             key = tuple(np.floor(p / cell).astype(int))
             if not _clashes(p, r, key, grid, placed, placed_radius):
                 grid.setdefault(key, []).append(len(placed))
-                placed.append(p)
+                # a copy: the row p is a view that would keep the whole `attempts`-row sample
+                # alive (48 kB per placed sphere at 2000 attempts, 1.4 GB for 30k spheres)
+                placed.append(p.copy())
                 placed_radius.append(float(r))
                 chosen.append(k)
                 break
@@ -134,8 +136,12 @@ class Inserter:
     def done(self) -> bool:
         return self.inserted >= self.count
 
+    def is_due(self, step: int) -> bool:
+        """Whether `step` is an insertion event (due() draws and places at it, and only at it)."""
+        return not self.done and step % self.interval == 0
+
     def due(self, step: int, state: State) -> State | None:
-        if self.done or step % self.interval:
+        if not self.is_due(step):
             return None
         self._owed += self.per_event
         want = min(int(self._owed + 1e-9), self.count - self.inserted)
