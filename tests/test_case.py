@@ -15,7 +15,7 @@ from contactnet.physics.parameters import derive
 
 ROOT = Path(__file__).resolve().parents[1]
 # the paper and smoke sets (cases/examples holds the annotated example: tests/test_first_hour_cli.py)
-SHIPPED = sorted(p for s in ("paper", "smoke") for p in (ROOT / "cases" / s).glob("*.toml"))
+SHIPPED = sorted((ROOT / "cases").glob("*/*.toml"))
 BASE = (ROOT / "cases/smoke/cylinder_in_volume.toml").read_text()
 
 
