@@ -75,7 +75,8 @@ def test_cluster_config_without_table_or_file(tmp_path):
 
 def test_sbatch_parameters_ask_np_tasks_and_pass_extra_lines():
     options = cluster_options(mem="2G", sbatch_lines=["--qos=high", "--exclusive"])
-    assert sbatch_parameters(options, 4) == {"mem": "2G", "ntasks": 4, "qos": "high", "exclusive": True}
+    assert sbatch_parameters(options, 4) == {"signal": "B:USR2@90", "mem": "2G", "ntasks": 4, "qos": "high",
+                                             "exclusive": True}
     assert "ntasks" not in sbatch_parameters(options, 1)
 
 

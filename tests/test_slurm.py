@@ -16,6 +16,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -235,3 +236,36 @@ def test_a_point_that_fails_on_slurm_is_named_and_the_others_are_kept(tmp_path):
         SlurmExecutor(progress=False, poll_s=0.2).run(one)
     cause = str(info.value.__cause__)
     assert cause.startswith("Traceback") and "ZeroDivisionError: division by zero" in cause
+
+
+def test_time_limit_warning_interrupts_the_point_and_it_is_reported(tmp_path):
+    from contactnet.engines.executors import Calls, Incomplete
+    from contactnet.engines.executors.slurm import SlurmExecutor
+
+    # Slurm's warning before a time limit is SIGUSR2 (submitit's --signal=USR2@90); sent by hand here
+    calls = Calls(time.sleep, [(30,)], ["long point"], ["long"], what="a long nap", where=str(tmp_path), fix="again",
+                  state_dir=tmp_path)
+    executor = SlurmExecutor(progress=False, poll_s=0.2)
+
+    def warn() -> None:
+        task = running_task_when_recorded(tmp_path)
+        # as Slurm sends it (--signal=B:USR2@90): to the batch shell, which the call's python replaced
+        subprocess.run(["scancel", "--batch", "--signal=USR2", task], check=True)
+
+    thread = threading.Thread(target=warn)
+    thread.start()
+    with pytest.raises(Incomplete) as info:
+        executor.run(calls)
+    thread.join()
+    assert "long point: interrupted by SIGUSR2 (Slurm's warning before the time limit, or a pre-emption)" \
+        in info.value.what
+
+
+def running_task_when_recorded(state_dir: Path, timeout: float = 60.0) -> str:
+    deadline = time.monotonic() + timeout
+    while not (state_dir / "jobs.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    task = running_task(jobs_of(state_dir))
+    # the call starts a moment after Slurm calls the task running (the interpreter's imports)
+    time.sleep(8.0)
+    return task["job_id"]

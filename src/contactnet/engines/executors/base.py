@@ -10,12 +10,15 @@ executor's business: the caller's run folders and fingerprints decide that befor
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Protocol, Sequence
+from typing import Any, Callable, Iterator, Protocol, Sequence
 
-from contactnet.engines.interrupt import signals_interrupt
+from contactnet.engines.interrupt import Interrupted, signals_interrupt
 from contactnet.errors import ContactnetError
 
 
@@ -70,12 +73,37 @@ class Incomplete(ContactnetError):
     is named in `what` with its scheduler state and log. The next invocation retries them."""
 
 
+# the signal Slurm sends a task some time before its time limit (submitit asks for it with
+# --signal=USR2@90), and on pre-emption where the site configures it so
+WARNING_SIGNAL = signal.SIGUSR2
+
+
+@contextlib.contextmanager
+def _warning_interrupts() -> Iterator[None]:
+    """Within the block, WARNING_SIGNAL raises Interrupted like SIGTERM: the run records itself
+    as interrupted (retried by the next invocation) and stops its engine, instead of being cut
+    off at the limit. It replaces submitit's handler, which requeues only checkpointable calls."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise Interrupted(signum)
+
+    previous = signal.signal(WARNING_SIGNAL, handler)
+    try:
+        yield
+    finally:
+        signal.signal(WARNING_SIGNAL, previous)
+
+
 def remote_call(fn: Callable[..., Any], args: tuple) -> tuple:
     """fn(*args) where a scheduler runs it, as the message the local pool's workers send:
     ("ok", result) or ("error", exception, traceback text). Signals become Interrupted inside,
-    so a task that Slurm stops (scancel, a time limit) records its run as interrupted."""
+    so a task that Slurm stops (scancel, a time limit, its warning before one) records its run
+    as interrupted."""
     try:
-        with signals_interrupt():
+        with signals_interrupt(), _warning_interrupts():
             return ("ok", fn(*args))
     except BaseException as exc:       # noqa: BLE001 - every error goes back to the command
         return ("error", exc, traceback.format_exc())

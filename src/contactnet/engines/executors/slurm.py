@@ -13,13 +13,14 @@ Points that finished earlier never reach the executor: the caller's fingerprints
 
 from __future__ import annotations
 
+import shlex
 import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from contactnet.engines.executors.base import Calls, Detached, Incomplete, remote_call
+from contactnet.engines.executors.base import WARNING_SIGNAL, Calls, Detached, Incomplete, remote_call
 from contactnet.engines.executors.cluster_config import ClusterOptions
 from contactnet.engines.executors.job_record import JobRecord, Submitted
 from contactnet.engines.executors.slurm_queue import ACTIVE, QUEUED, RUNNING, require_slurm, task_states
@@ -32,6 +33,8 @@ from contactnet.errors import ContactnetError, SetupError
 POLL_S = 1.0
 # a task Slurm calls COMPLETED may show its result file a little later on a network file system
 RESULT_GRACE_S = 30.0
+# seconds before its time limit at which a task is warned (submitit's default delay)
+WARNING_BEFORE_LIMIT_S = 90
 LOGS = "logs"
 CLUSTER_EXTRA = "install submitit: pip install 'contactnet[cluster]' (or pip install 'submitit>=1.5')"
 
@@ -49,7 +52,9 @@ def _submitit():
 def sbatch_parameters(cluster: ClusterOptions, np: int) -> dict[str, Any]:
     """The `#SBATCH` options of every task, as submitit's additional parameters: what the
     cluster options ask plus `ntasks` = np, so that `srun -n np` inside a task finds its ranks."""
-    extra: dict[str, Any] = {}
+    # the warning before the time limit goes to the batch shell ("B:"), which is the call's
+    # python (see SlurmExecutor._submit): it stops the run as an interruption, retried next time
+    extra: dict[str, Any] = {"signal": f"B:{WARNING_SIGNAL.name.removeprefix('SIG')}@{WARNING_BEFORE_LIMIT_S}"}
     if cluster.mem:
         extra["mem"] = cluster.mem
     if np > 1:
@@ -143,7 +148,9 @@ class SlurmExecutor:
     def _submit(self, calls: Calls, indices: list[int], record: JobRecord) -> list[_Task]:
         submitit = _submitit()
         folder = Path(calls.state_dir).resolve() / LOGS / "%j"
-        executor = submitit.SlurmExecutor(folder=folder)
+        # exec: python replaces the batch shell, so that Slurm's warning signal, sent to the batch
+        # shell (use_srun=False: no job step runs the call), reaches the call itself
+        executor = submitit.SlurmExecutor(folder=folder, python="exec " + shlex.quote(sys.executable))
         params: dict[str, Any] = dict(job_name=self.job_name, time=self.cluster.time_limit_min,
                                       cpus_per_task=self.cluster.cpus_per_task, use_srun=False,
                                       additional_parameters=sbatch_parameters(self.cluster, self.np))
@@ -254,7 +261,9 @@ class SlurmExecutor:
         if isinstance(exc, KeyboardInterrupt):
             # a task Slurm stopped (scancel, a time limit): the signal reached the run
             state = task_states([submitted.task_id]).get(submitted.task_id)
-            return f"{exc} (Slurm state {state}); log {submitted.stderr}", None
+            why = (" (Slurm's warning before the time limit, or a pre-emption)"
+                   if getattr(exc, "signum", None) == WARNING_SIGNAL else "")
+            return f"{exc}{why} (Slurm state {state}); log {submitted.stderr}", None
         if not isinstance(exc, ContactnetError):
             exc.__cause__ = RemoteTraceback(message[2])      # a bug: keep where it happened
         what = exc.what if isinstance(exc, ContactnetError) else f"{type(exc).__name__}: {exc}"
