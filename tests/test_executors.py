@@ -141,8 +141,8 @@ def test_srun_inside_an_allocation(monkeypatch):
     assert isinstance(default_profile(2), Mpirun) and isinstance(default_profile(1), Serial)
     monkeypatch.setenv("SLURM_JOB_ID", "42")
     monkeypatch.setenv("SLURM_NTASKS", "4")
-    # inside a Slurm task, more than one rank goes through the allocation's launcher
-    assert isinstance(default_profile(2), Srun)
+    # inside a Slurm task mpirun still starts the ranks: it takes the allocation's slots itself
+    assert isinstance(default_profile(2), Mpirun)
     monkeypatch.setattr("shutil.which", lambda name: f"/usr/bin/{name}")
     Srun().check(4)                 # exactly the allocation's tasks: fine
     with pytest.raises(SetupError, match="more ranks than this Slurm allocation's 4 task"):

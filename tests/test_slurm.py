@@ -269,3 +269,16 @@ def running_task_when_recorded(state_dir: Path, timeout: float = 60.0) -> str:
     # the call starts a moment after Slurm calls the task running (the interpreter's imports)
     time.sleep(8.0)
     return task["job_id"]
+
+
+def test_np_2_inside_a_slurm_task_runs_liggghts_on_the_allocation(small_case):
+    out = small_case.parent / "np2"
+    done = cli("run", str(small_case), "-o", str(out), "--engine", "liggghts", "--np", "2", "--no-analyze",
+               "--executor", "slurm", cwd=small_case.parent)
+    assert done.returncode == 0, done.stderr[-3000:]
+    record = json.loads((out / "run.json").read_text())
+    assert record["status"] == "settled" and record["extra"]["np"] == 2 and record["extra"]["launch"] == "mpirun"
+    assert record["command"][1:3] == ["-np", "2"] and record["command"][0].endswith("mpirun")
+    # the job asked the allocation for the two ranks
+    script = next((out.parent / "np2.slurm" / "logs").glob("*/*_submission.sh")).read_text()
+    assert "#SBATCH --ntasks=2" in script.splitlines()

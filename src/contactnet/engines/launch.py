@@ -148,12 +148,14 @@ LAUNCHERS: dict[str, type] = {"mpirun": Mpirun, "srun": Srun}
 
 
 def default_profile(np: int) -> LaunchProfile:
-    """Serial for one process; for more, srun inside a Slurm allocation (a task of the Slurm
-    executor: its ranks are the allocation's) and mpirun elsewhere, as `contactnet run --np N`
-    has always done."""
-    if np <= 1:
-        return Serial()
-    return Srun() if slurm_allocation_tasks() is not None else Mpirun()
+    """Serial for one process, mpirun for more: what `contactnet run --np N` has always done.
+
+    Inside a Slurm allocation (a task of the Slurm executor, which asks for --ntasks N) mpirun
+    takes its slots and hosts from the allocation (OpenMPI reads SLURM_*) and starts its daemons
+    with srun, which needs no PMI in Slurm. srun itself starts the ranks only with an MPI built
+    with Slurm's PMI; Debian's OpenMPI is not (MPI_Init fails), so srun stays a choice
+    (--launcher srun), not the default."""
+    return Serial() if np <= 1 else Mpirun()
 
 
 def line_buffered(program: list[str]) -> list[str]:
