@@ -32,7 +32,10 @@ def test_out_has_one_spelling_and_the_old_one_still_works(name, capsys):
     assert _parse(WITH_OUT[name] + ["--out", "b"]).out == Path("b")
     assert capsys.readouterr().err == ""
     assert _parse(WITH_OUT[name] + ["--output", "c"]).out == Path("c")
-    assert "--output is deprecated, use -o/--out" in capsys.readouterr().err
+    assert capsys.readouterr().err == ""          # stderr stays the command's one message
+    with pytest.raises(SystemExit):
+        cli.main([WITH_OUT[name][0], "--help"])
+    assert "deprecated spelling of -o/--out" in " ".join(capsys.readouterr().out.split())
 
 
 def test_a_required_out_is_still_required(capsys):
@@ -62,7 +65,10 @@ def test_quiet_is_the_one_spelling_no_progress_its_alias(capsys):
     assert not _parse(argv).quiet
     assert _parse(argv + ["--quiet"]).quiet
     assert _parse(argv + ["--no-progress"]).quiet
-    assert "--no-progress is deprecated, use --quiet" in capsys.readouterr().err
+    assert capsys.readouterr().err == ""
+    with pytest.raises(SystemExit):
+        cli.main(["run", "--help"])
+    assert "deprecated spelling of --quiet" in " ".join(capsys.readouterr().out.split())
     assert _parse(["study", "c.toml", "-o", "x", "--quiet"]).quiet and _parse(["paper", "--quiet"]).quiet
 
 
@@ -82,3 +88,11 @@ def test_paper_seeds_help_matches_the_seed_stride(capsys):
     assert f"case.seed + {SEED_STRIDE} k" in help_text
     # the default --cases is the shipped set, found wherever contactnet is installed
     assert _parse(["paper"]).cases.is_dir()
+
+
+def test_a_bad_cases_folder_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["paper", "--cases", "no_such_folder"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "no folder of case files 'no_such_folder'" in err and "contactnet cases list" in err

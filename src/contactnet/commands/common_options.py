@@ -2,7 +2,9 @@
 default and one help text everywhere: -o/--out, --quiet, --engine, --np, --jobs, --bins.
 
 Spellings that an earlier version used (`--output`, `--no-progress`) still work as deprecated
-aliases: they set the same value and print one line saying which option replaces them.
+aliases: they set the same value, and --help lists them as deprecated with the option that
+replaces them. They print nothing when used: a command's stderr stays its one message (what
+went wrong, where, how to fix it), which scripts and the reliability suite read.
 """
 
 from __future__ import annotations
@@ -10,7 +12,6 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -24,17 +25,17 @@ DEFAULT_BINS_DEG = 2.0
 
 
 class DeprecatedAlias(argparse.Action):
-    """An old spelling of an option: stores like the new one (a value, or True for a flag) and
-    says on stderr which option to use instead."""
+    """An old spelling of an option: stores like the new one (a value, or True for a flag); its
+    help says which option replaces it."""
 
     def __init__(self, option_strings: Sequence[str], dest: str, replacement: str, flag: bool = False,
                  **kwargs: Any):
         self.replacement, self.flag = replacement, flag
+        kwargs.setdefault("help", f"deprecated spelling of {replacement}")
         super().__init__(option_strings, dest, nargs=0 if flag else None, **kwargs)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        print(f"{parser.prog}: warning: {option_string} is deprecated, use {self.replacement}", file=sys.stderr)
-        setattr(namespace, self.dest, True if self.flag else self.type(values) if self.type else values)
+        setattr(namespace, self.dest, True if self.flag else values)
 
 
 def add_out(parser: argparse.ArgumentParser, help: str, *, required: bool = False,
@@ -43,7 +44,7 @@ def add_out(parser: argparse.ArgumentParser, help: str, *, required: bool = Fals
     is checked after parsing (argparse cannot require one of two spellings)."""
     parser.add_argument("-o", "--out", type=Path, default=default, metavar="DIR", help=help)
     parser.add_argument("--output", dest="out", type=Path, action=DeprecatedAlias, replacement="-o/--out",
-                        metavar="DIR", help=argparse.SUPPRESS)
+                        metavar="DIR")
     if required:
         parser.set_defaults(_required_out=True)
 
@@ -57,8 +58,7 @@ def require_out(parser: argparse.ArgumentParser, args: argparse.Namespace) -> No
 def add_quiet(parser: argparse.ArgumentParser) -> None:
     """--quiet (args.quiet): no progress bars or lines; --no-progress is its deprecated alias."""
     parser.add_argument("--quiet", action="store_true", help="no progress output")
-    parser.add_argument("--no-progress", dest="quiet", action=DeprecatedAlias, replacement="--quiet", flag=True,
-                        help=argparse.SUPPRESS)
+    parser.add_argument("--no-progress", dest="quiet", action=DeprecatedAlias, replacement="--quiet", flag=True)
 
 
 def add_engine(parser: argparse.ArgumentParser) -> None:

@@ -7,16 +7,26 @@ import sys
 from pathlib import Path
 
 from contactnet.case.shipped import resolve_cases_dir
+from contactnet.errors import ContactnetError
 from contactnet.paper.reproduce import SEED_STRIDE
 from contactnet.commands import at_least
 from contactnet.commands.common_options import add_bins, add_engine, add_jobs, add_np, add_out, add_quiet, jobs_of
+
+
+def _cases_dir(text: str) -> Path:
+    """--cases: a folder or a shipped set (case.shipped.resolve_cases_dir), as an argparse type:
+    a bad one is a usage error (exit 2) saying what there is."""
+    try:
+        return resolve_cases_dir(text)
+    except ContactnetError as exc:
+        raise argparse.ArgumentTypeError(f"{exc.what}; {exc.fix}") from None
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_out(parser, "output folder: runs/, figures/, claims.json, report.html (default runs/paper, "
                     "which is not committed; give results/paper explicitly to update the committed report)",
             default=Path("runs/paper"))
-    parser.add_argument("--cases", type=resolve_cases_dir, default="paper", metavar="DIR|SET",
+    parser.add_argument("--cases", type=_cases_dir, default="paper", metavar="DIR|SET",
                         help="a folder of case files, or a shipped set: paper (default) or smoke for the small "
                              "ones (`contactnet cases list`)")
     parser.add_argument("--seeds", type=at_least(1), default=3, metavar="N",
