@@ -193,7 +193,8 @@ def test_in_volume_placement_does_not_keep_the_candidate_samples():
     region = Region("cylinder", 0.05, (0.0, 0.05), R)      # 0.4 % by volume: the first try fits
     tracemalloc.start()
     try:
-        placed = place_without_overlap(np.random.default_rng(3), region, count, np.zeros((0, 3)), np.zeros(0), attempts)
+        _, placed = place_without_overlap(np.random.default_rng(3), region, np.full(count, R), np.zeros((0, 3)),
+                                          np.zeros(0), attempts)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
