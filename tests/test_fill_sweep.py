@@ -72,9 +72,9 @@ def test_sweep_reports_which_verdicts_change(tmp_path):
                 self.fast.add(Path(out_dir).resolve())
             super().run_case(case, out_dir, **kw)
 
-        def analyze_run(self, run_dir, out_dir):
+        def analyze_run(self, run_dir, out_dir, bins_deg=2.0):
             if Path(run_dir).resolve() not in self.fast:
-                return super().analyze_run(run_dir, out_dir)
+                return super().analyze_run(run_dir, out_dir, bins_deg)
             normals = isotropic_normals(3000, 5)
             out = Path(out_dir)
             out.mkdir(parents=True, exist_ok=True)
