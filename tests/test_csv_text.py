@@ -97,3 +97,9 @@ def test_the_file_does_not_depend_on_the_number_of_workers(tmp_path, workers):
     write_csv_gz(tmp_path / "a.gz", "a,b\n", cols, block_rows=700, workers=workers)
     write_csv_gz(tmp_path / "b.gz", "a,b\n", cols, block_rows=700, workers=3)
     assert (tmp_path / "a.gz").read_bytes() == (tmp_path / "b.gz").read_bytes()
+
+
+def test_a_table_without_rows_is_its_header_only(tmp_path):
+    write_csv_gz(tmp_path / "e.gz", "a,b\n", [np.zeros(0, np.int64), np.zeros(0)])
+    assert gzip.decompress((tmp_path / "e.gz").read_bytes()) == b"a,b\n"
+    assert format_csv_rows([np.zeros(0, np.int64), np.zeros(0)]) == b""

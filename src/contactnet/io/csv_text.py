@@ -225,9 +225,8 @@ class _Table:
         self.columns = [np.asarray(c) for c in columns]
         self.n = len(self.columns[0]) if self.columns else 0
         is_int = [np.issubdtype(c.dtype, np.integer) for c in self.columns]
-        self.ints = np.array([c for c, i in zip(self.columns, is_int) if i], dtype=np.int64).reshape(-1, self.n)
-        self.floats = np.array([c for c, i in zip(self.columns, is_int) if not i],
-                               dtype=np.float64).reshape(-1, self.n)
+        self.ints = self._block([c for c, i in zip(self.columns, is_int) if i], np.int64)
+        self.floats = self._block([c for c, i in zip(self.columns, is_int) if not i], np.float64)
         counters = {True: 0, False: 0}
         layout = []
         for integer in is_int:
@@ -235,6 +234,10 @@ class _Table:
             counters[integer] += 1
         self.layout = np.array(layout, dtype=np.int64).reshape(-1, 2)
         self.row_bytes = sum(_MAX_INT_CHARS if i else _MAX_FLOAT_CHARS for i in is_int) + 1
+
+    def _block(self, columns: list[np.ndarray], dtype) -> np.ndarray:
+        """(len(columns), n) contiguous, also for no columns or no rows."""
+        return np.stack(columns).astype(dtype, copy=False) if columns else np.zeros((0, self.n), dtype)
 
     def rows(self, start: int, stop: int) -> bytes:
         """Rows start..stop as CSV bytes, each ending in a newline."""
