@@ -19,44 +19,15 @@ column 0 of its polar row (n up: row 0, its -n: the last row).
 
 from __future__ import annotations
 
-import functools
 
 import numpy as np
 
 from contactnet.analysis.projection import Binning, mirror_map
 
 
-@functools.cache
 def _kernels():
-    """The compiled particle-resampling loop (numba is imported on first use, not at import)."""
-    import numba
-
-    @numba.njit(cache=True, nogil=True, inline="always")
-    def _splitmix(state):
-        state = (state + np.uint64(0x9E3779B97F4A7C15))
-        z = state
-        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-        return state, z ^ (z >> np.uint64(31))
-
-    @numba.njit(cache=True, parallel=True)
-    def resample_particles(seeds, n_particles, starts, cells, counts, size, out, weights):
-        """out[b] = summed map cells of n_particles particles drawn uniformly with replacement
-        (seeded by seeds[b]); weights[b] = the number of views they bring."""
-        scale = n_particles / 9007199254740992.0      # 2**53: 53 random bits -> [0, n)
-        for b in numba.prange(seeds.shape[0]):
-            state = np.uint64(seeds[b])
-            total = 0.0
-            row = out[b]
-            for _ in range(n_particles):
-                state, bits = _splitmix(state)
-                p = np.int64(np.float64(bits >> np.uint64(11)) * scale)
-                for k in range(starts[p], starts[p + 1]):
-                    row[cells[k]] += counts[k]
-                    total += counts[k]
-            weights[b] = total
-        return out, weights
-
+    """The compiled particle-resampling loop (numba imported at first use, not when contactnet is)."""
+    from contactnet.analysis.resample_kernels import resample_particles
     return resample_particles
 
 
