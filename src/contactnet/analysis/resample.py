@@ -10,8 +10,8 @@ aggregated once and each resample works on the aggregate:
   are aggregated once into (particle, map cell, count) rows sorted by particle; a resample
   draws N particles with replacement and adds each drawn particle's rows. O(N + views drawn)
   per resample (the draws themselves are O(N): the model has a weight per particle), in one
-  compiled loop, the resamples shared between the cores. Each resample has its own seed drawn
-  from the caller's generator, so the result does not depend on how threads share the work.
+  compiled loop (one core: see analysis.touching on numba's threads). Each resample has its own
+  seed drawn from the caller's generator.
 
 Map cells are flat indices of the full (n_theta, n_phi) map; a view on the pole goes to
 column 0 of its polar row (n up: row 0, its -n: the last row).

@@ -16,12 +16,12 @@ def _splitmix(state):
     return state, z ^ (z >> np.uint64(31))
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def resample_particles(seeds, n_particles, starts, cells, counts, size, out, weights):
     """out[b] = summed map cells of n_particles particles drawn uniformly with replacement
     (seeded by seeds[b]); weights[b] = the number of views they bring."""
     scale = n_particles / 9007199254740992.0      # 2**53: 53 random bits -> [0, n)
-    for b in numba.prange(seeds.shape[0]):
+    for b in range(seeds.shape[0]):
         state = np.uint64(seeds[b])
         total = 0.0
         row = out[b]

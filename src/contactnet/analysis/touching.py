@@ -7,7 +7,8 @@ them sorted by the partner's rank: the pairs come out ordered by (rank_i, rank_j
 sort. The test is numpy's arithmetic, operation for operation (d = sqrt((dx² + dy²) + dz²) as
 np.linalg.norm sums, against (Ri + Rj) + tol), so the pairs, separations and distances are
 those the vectorised definition gives, bit for bit. Two passes (count, then fill) over the
-spheres, each shared between the cores.
+spheres, on one core: numba's parallel threads would outlive the call, and a signal sent to the
+process may then land on one of them (and be handled late; engines.interrupt relies on it).
 """
 
 from __future__ import annotations

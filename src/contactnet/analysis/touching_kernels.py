@@ -40,20 +40,20 @@ def _partners(p, positions, radii, rank, cell_of, cell_start, members, dims, tol
     return found
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def count(order, positions, radii, rank, cell_of, cell_start, members, dims, pad, by_cell):
     counts = np.zeros(order.shape[0] + 1, dtype=np.int64)
     scratch = np.empty(0, dtype=np.int64)
-    for k in numba.prange(order.shape[0]):
+    for k in range(order.shape[0]):
         counts[k + 1] = _partners(order[k], positions, radii, rank, cell_of, cell_start, members, dims,
                                   pad, scratch, False, by_cell)
     return counts
 
 
-@numba.njit(cache=True, parallel=True)
+@numba.njit(cache=True, nogil=True)
 def fill(order, positions, radii, rank, cell_of, cell_start, members, dims, pad, by_cell, starts, first,
          second, separation, distance):
-    for k in numba.prange(order.shape[0]):
+    for k in range(order.shape[0]):
         p = order[k]
         lo, hi = starts[k], starts[k + 1]
         if hi > lo:
