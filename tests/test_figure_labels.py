@@ -44,7 +44,7 @@ def test_committed_study_figures_are_drawn_from_their_tables():
     markdown = (ROOT / "docs/study/timestep.md").read_text(encoding="utf-8")
     noise = make_figures.stated_noise(markdown)
     # the numbers the table prints, which the figure's dotted lines are 2x of
-    assert noise["packing_fraction_core"] == 0.0278 and noise["theta_profile_rms"] == 0.47
+    assert noise["packing_fraction_core"] == 0.0278 and noise["theta_profile_rms"] == 0.468
     assert make_figures.reference_of(markdown) == "dt=0.02 tR"
 
 
