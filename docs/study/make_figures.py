@@ -24,7 +24,8 @@ def stated_noise(markdown: str) -> dict[str, float]:
 
 def reference_of(markdown: str) -> str | None:
     """The setting the table marks 'reference'."""
-    found = re.search(r"^\| ([^|]+?) \|.*\| reference \|$", markdown, flags=re.M)
+    # the verdict column may be followed by others (the detectable difference)
+    found = re.search(r"^\| ([^|]+?) \|.*\| reference \|", markdown, flags=re.M)
     return found.group(1) if found else None
 
 
