@@ -125,11 +125,10 @@ def test_odd_options_exit_0_or_2_without_traceback(args):
     """Option values that can do no work (or a missing case) never reach a traceback. Anything
     that would start a real run is kept out: every case path here is refused before a run, or the
     output goes into a fresh temporary folder and the values make the command refuse early."""
-    with tempfile.TemporaryDirectory() as tmp:
-        # keep every output inside the temporary folder
-        args = [a if a not in ("-o",) else a for a in args]
-        if "-o" in args:
-            i = args.index("-o")
+    # every output inside the temporary folder: each -o value is replaced, and the command runs
+    # there, so an option value taken as an output folder (`-o -o auto`) cannot land in the checkout
+    with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+        for i in [k for k, a in enumerate(args) if a == "-o"]:
             if i + 1 < len(args):
                 args[i + 1] = str(Path(tmp) / "out")
         if args[0] in ("run", "study", "paper") and "--np" not in args and "--jobs" not in args:
