@@ -294,3 +294,20 @@ def test_band_spot_offset_tells_aligned_spots_from_hollow_sites():
                                 kinds)
     row = {c.key: c for c in table.claims}["band_spot_offset"]
     assert row.cells["h"].verdict == NOT_REPRODUCED and row.cells["a"].verdict == REPRODUCED
+
+
+def test_forces_at_concentrations_judge_the_measures_each_figure_states():
+    """Fig. 4 (cuboid centric) states both the equator force excess and the force at the equator's
+    dense spots; Figs 7, 8 (cylinder in-volume, dispersed) only the excess; the cylinder centric
+    fill's figure says nothing about forces (n/a). Synthetic measures with a known sign decide it."""
+    keys = ("equator_force_excess", "equator_force_spot_contrast")
+    strong = claims.RunMeasures({k: 1.0 for k in keys}, {k: 0.1 for k in keys}, [0.0] * 91, 0, 1.0, 1000)  # 10 σ
+    kinds = {"cc": CaseKind("cuboid", "centric"), "ci": CaseKind("cylinder", "in_volume"),
+             "cy": CaseKind("cylinder", "centric")}
+    from contactnet.paper.figure_claims import claim_forces_at_concentrations
+
+    claim = claim_forces_at_concentrations({case: [strong] for case in kinds}, kinds)
+    assert "equator_force_spot_contrast" in claim.cells["cc"].text
+    assert "equator_force_spot_contrast" not in claim.cells["ci"].text
+    assert claim.cells["cc"].verdict == claim.cells["ci"].verdict == REPRODUCED
+    assert claim.cells["cy"].verdict == NOT_APPLICABLE

@@ -38,12 +38,17 @@ def _not_measured(runs: Sequence[RunMeasures]) -> Cell:
 
 
 def _fill_per_kind(claim: Claim, per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str, CaseKind],
-                   keys: Sequence[str], expect: Callable[[CaseKind], bool | None | str],
-                   threshold: float = DECISION_SIGMAS) -> Claim:
+                   keys: Sequence[str] | Callable[[CaseKind], Sequence[str]],
+                   expect: Callable[[CaseKind], bool | None | str],
+                   threshold: float | Callable[[CaseKind], float] = DECISION_SIGMAS) -> Claim:
     """Cells for measures judged by their sign against 0; expect(kind) is True (a positive effect
-    of every key is claimed), None (its absence), or NOT_APPLICABLE (the paper says nothing)."""
+    of every key is claimed), None (its absence), or NOT_APPLICABLE (the paper says nothing).
+    keys and threshold may depend on the case's kind (given as functions of it)."""
+    keys_of = keys if callable(keys) else (lambda _kind: keys)
+    threshold_of = threshold if callable(threshold) else (lambda _kind: threshold)
     for case, runs in per_case.items():
         wanted = expect(kinds[case])
+        keys, threshold = keys_of(kinds[case]), threshold_of(kinds[case])
         if not measured(runs, *keys):
             claim.cells[case] = _not_measured(runs)
             continue
@@ -75,18 +80,15 @@ def claim_circles(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[
                   f"(2σ level shared among 3 candidates, Šidák) ⇒ reproduced; cylinder in-volume and "
                   f"dispersed (claimed absent): best pair <= {BEST_OF_THREE_SIGMAS:.2f}σ ⇒ reproduced")
     cuboid_keys = tuple(f"circle_pair_{phi:.0f}" for phi in CUBOID_CIRCLE_PAIRS_DEG)
-    for case, runs in per_case.items():
-        kind = kinds[case]
+
+    def expect(kind: CaseKind) -> bool | None | str:
         if kind.container == "cuboid":
-            expect = {"centric": True, "in_volume": None}.get(kind.filling, NOT_APPLICABLE)
-            sub = _fill_per_kind(Claim("", "", "", ""), {case: runs}, kinds, cuboid_keys, lambda k: expect)
-        else:
-            expect = True if kind.filling == "centric" else None
-            sub = _fill_per_kind(Claim("", "", "", ""), {case: runs}, kinds, ("circle_best",), lambda k: expect,
-                                 threshold=BEST_OF_THREE_SIGMAS)
-        claim.cells[case] = sub.cells[case]
-    claim.verdict = combine(c.verdict for c in claim.cells.values())
-    return claim
+            return {"centric": True, "in_volume": None}.get(kind.filling, NOT_APPLICABLE)
+        return True if kind.filling == "centric" else None
+
+    return _fill_per_kind(claim, per_case, kinds,
+                          lambda k: cuboid_keys if k.container == "cuboid" else ("circle_best",), expect,
+                          lambda k: DECISION_SIGMAS if k.container == "cuboid" else BEST_OF_THREE_SIGMAS)
 
 
 def claim_spots(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str, CaseKind]) -> Claim:
@@ -115,17 +117,15 @@ def claim_forces_at_concentrations(per_case: Mapping[str, Sequence[RunMeasures]]
                   "equator row, over its mean; null σ of both from the spread of cell means within rows",
                   "cuboid centric: both > 2σ ⇒ reproduced; cylinder in-volume and dispersed: "
                   "equator_force_excess > 2σ ⇒ reproduced; others: not stated (n/a)")
-    for case, runs in per_case.items():
-        kind = kinds[case]
-        keys = (("equator_force_excess", "equator_force_spot_contrast") if kind == CaseKind("cuboid", "centric")
-                else ("equator_force_excess",))
-        stated = kind == CaseKind("cuboid", "centric") or (kind.container == "cylinder"
-                                                             and kind.filling in ("in_volume", "dispersed"))
-        sub = _fill_per_kind(Claim("", "", "", ""), {case: runs}, kinds, keys,
-                             lambda k: True if stated else NOT_APPLICABLE)
-        claim.cells[case] = sub.cells[case]
-    claim.verdict = combine(c.verdict for c in claim.cells.values())
-    return claim
+    centric_cuboid = CaseKind("cuboid", "centric")
+
+    def stated(kind: CaseKind) -> bool | str:
+        cylinder = kind.container == "cylinder" and kind.filling in ("in_volume", "dispersed")
+        return True if kind == centric_cuboid or cylinder else NOT_APPLICABLE
+
+    return _fill_per_kind(claim, per_case, kinds,
+                          lambda k: (("equator_force_excess", "equator_force_spot_contrast") if k == centric_cuboid
+                                     else ("equator_force_excess",)), stated)
 
 
 def claim_equator_weakest(per_case: Mapping[str, Sequence[RunMeasures]], kinds: Mapping[str, CaseKind]) -> Claim:
