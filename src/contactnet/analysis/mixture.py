@@ -22,17 +22,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from contactnet.analysis.contacts import ContactSet  # noqa: E402
-from contactnet.analysis.plots import FIGURE_FORMATS  # noqa: E402
-from contactnet.analysis.projection import ContactMap, project  # noqa: E402
-from contactnet.atomic import atomic_path  # noqa: E402
-from contactnet.io.frames import AtomFrame  # noqa: E402
+from contactnet.analysis.contacts import ContactSet
+from contactnet.analysis.projection import ContactMap, project
+from contactnet.atomic import atomic_path
+from contactnet.io.frames import AtomFrame
 
 # Height bands of the segregation profile, in mean diameters: two hold ~ a few hundred spheres
 # of a 3000-sphere bed (its mean over a band has a few % noise) and still resolve a bed of 15 d.
@@ -196,6 +191,11 @@ def mixture_figure(measures: MixtureMeasures, out_stem: Path, footer: str = "") 
     type pair; one file per FIGURE_FORMATS."""
     maps = measures.pairs.maps if measures.pairs is not None else {}
     panels = 1 + len(maps)
+    # matplotlib (a second of imports) only where a figure is drawn: the pipeline imports this module
+    import matplotlib.pyplot as plt
+
+    from contactnet.analysis.plots import save_figure
+
     fig, axes = plt.subplots(1, panels, figsize=(4.2 * panels, 3.8), squeeze=False)
     ax = axes[0, 0]
     seg = measures.segregation
@@ -218,11 +218,4 @@ def mixture_figure(measures: MixtureMeasures, out_stem: Path, footer: str = "") 
     if footer:
         fig.text(0.01, 0.01, footer, fontsize=6)
     fig.tight_layout()
-    written = []
-    for ext in FIGURE_FORMATS:
-        path = Path(f"{out_stem}.{ext}")
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=ext, dpi=120)
-        written.append(path)
-    plt.close(fig)
-    return tuple(written)
+    return tuple(save_figure(fig, Path(out_stem)))

@@ -15,7 +15,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from contactnet.analysis import export, plots, vtk_scene
+from contactnet.analysis import export, vtk_scene
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
 from contactnet.analysis.folder import take_folder, write_manifest
 from contactnet.errors import ContactnetError
@@ -30,7 +30,6 @@ from contactnet.analysis.mixture import (MIXTURE_MAPS_FILE, MixtureMeasures, mix
                                         write_mixture_maps)
 from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
-from contactnet.analysis.wall_plots import wall_figure
 from contactnet.analysis.walls import (NEEDS_MESH_WALLS, WALL_CONTACTS_VTU, WALL_MAP_FILE, WallAnalysis, WallInputs,
                                        analyze_walls, hydraulic_radius, write_wall_files)
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
@@ -379,6 +378,7 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     if figures:  # matplotlib (a second of imports) only for an analysis that draws
         from contactnet.analysis import plots
         from contactnet.analysis.measure_plots import measures_figure
+        from contactnet.analysis.wall_plots import wall_figure
     step = result.atoms.timestep
     stems = {"network": f"network_{step}", "density": f"density_{step}"} if figures else {}
     if figures and result.measures is not None:
