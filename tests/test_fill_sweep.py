@@ -132,3 +132,84 @@ def test_a_bad_sweep_file_through_the_cli_exits_2_with_the_key(tmp_path):
                            str(tmp_path / "out")], capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert done.returncode == 2
     assert "vary[0].filling" in done.stderr and "Traceback" not in done.stderr
+
+
+class FingerprintedFake(FakeBackends):
+    """The fake runs with the fingerprint a real mini DEM run writes (engines.fingerprint), so the
+    ledger can match them; every run is counted."""
+
+    def run_case(self, case, out_dir, *, engine, np, force, progress):
+        from contactnet.engines.fingerprint import run_fingerprint
+        from contactnet.engines.run_folder import RunRecord, write_record
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        self.runs.append((case.name, case.seed, case.contact.effective_modulus))
+        write_record(out_dir, RunRecord(case.name, str(case.source), case.text, "minidem", "0.1.0", [], case.seed,
+                                        {}, status="settled", wall_time=0.5,
+                                        fingerprint=run_fingerprint(case, "minidem", np).to_json()))
+
+
+def _ledger_sweep(tmp_path: Path) -> Path:
+    smoke = ROOT / "cases" / "smoke"
+    return _write(tmp_path, f'cases = "{smoke}"\nseeds = 2\nonly = ["cylinder_centric", "cylinder_dispersed"]\n'
+                            'ledger = "ledger"\n'
+                            '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [1.0, 4.0]\n')
+
+
+def test_a_sweep_goes_on_from_its_ledger_on_a_machine_without_its_run_folders(tmp_path):
+    """The ledger (one JSON per analysed run) stands for the run folders: a second sitting with the
+    run folders gone runs nothing and judges the same verdicts; a changed case is run again."""
+    import shutil
+    sweep = load_sweep(_ledger_sweep(tmp_path))
+    assert sweep.ledger == (tmp_path / "ledger").resolve()
+    fake = FingerprintedFake()
+    options = PaperOptions(progress=False, engine="minidem")
+    first = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    # baseline 2 cases x 2 seeds + the centric case at x4, 2 seeds
+    assert len(fake.runs) == 6 and not first.pending
+    entries = sorted((tmp_path / "ledger").glob("*.json"))
+    assert len(entries) == 6
+    stamps = {p.name: p.read_text() for p in entries}
+    import time
+    time.sleep(1.1)                 # entries carry the second they were written
+    # a reused run folder rewrites no entry (a committed ledger does not change by being read)
+    run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    assert len(fake.runs) == 6
+    assert {p.name: p.read_text() for p in sorted((tmp_path / "ledger").glob("*.json"))} == stamps
+    shutil.rmtree(tmp_path / "out")                       # another machine: no run folders
+    again = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    assert len(fake.runs) == 6                            # nothing run again
+    assert again.rows == first.rows
+    # an entry made from another deck (here: its case hash edited) is not taken: that run is redone
+    victim = entries[0]
+    data = json.loads(victim.read_text())
+    data["fingerprint"]["case_hash"] = "0" * 16
+    victim.write_text(json.dumps(data))
+    shutil.rmtree(tmp_path / "out")
+    run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    assert len(fake.runs) == 7
+
+
+def test_a_run_budget_leaves_points_pending_not_judged_on_fewer_seeds(tmp_path):
+    sweep = load_sweep(_ledger_sweep(tmp_path))
+    fake = FingerprintedFake()
+    options = PaperOptions(progress=False, engine="minidem", max_new_runs=5)
+    part = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    # 4 baseline runs, then 1 of the 2 the x4 point needs: the point is pending, not judged
+    assert len(fake.runs) == 5
+    assert list(part.tables) == [BASELINE] and part.pending == {"centric rate x4": "1 of 2 runs"}
+    assert "centric rate x4: 1 of 2 runs" in (tmp_path / "out" / "sweep.md").read_text()
+    whole = run_sweep(sweep, tmp_path / "out", replace_budget(options, 5), run_case=fake.run_case,
+                      analyze_run=fake.analyze_run)
+    assert len(fake.runs) == 6 and not whole.pending and list(whole.tables) == [BASELINE, "centric rate x4"]
+    # with no budget left, a sweep whose baseline is not complete judges nothing
+    fresh = FingerprintedFake()
+    none = run_sweep(sweep, tmp_path / "other", replace_budget(options, 0, ledger=tmp_path / "empty"),
+                     run_case=fresh.run_case, analyze_run=fresh.analyze_run)
+    assert fresh.runs == [] and none.tables == {} and none.rows == [] and set(none.pending) == {
+        BASELINE, "centric rate x4"}
+
+
+def replace_budget(options, budget, ledger=None):
+    from dataclasses import replace
+    return replace(options, max_new_runs=budget, **({"ledger_dir": ledger} if ledger else {}))

@@ -54,6 +54,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sweep", type=Path, default=None, metavar="FILE",
                         help="sweep the fill settings of a sweep file (e.g. studies/paper_fill_settings.toml) "
                              "instead: -o gets sweep.md and sweep.json (which verdicts change)")
+    parser.add_argument("--ledger", type=Path, default=None, metavar="DIR",
+                        help="record every analysed run in DIR (one small JSON per run, committable); with "
+                             "--sweep also take runs from it, so a sweep goes on where an earlier sitting, "
+                             "here or elsewhere, stopped (default for --sweep: the sweep file's `ledger`)")
+    parser.add_argument("--max-runs", type=at_least(0), default=None, metavar="N",
+                        help="with --sweep: run at most N new runs this time (runs found in run folders or the "
+                             "ledger are free); points not yet complete are listed as pending, not judged")
     add_quiet(parser)
     add_executor_arguments(parser)
 
@@ -67,7 +74,10 @@ def main(args: argparse.Namespace) -> int:
                            engine=args.engine, rerun=args.rerun, only=only, modulus_case=modulus_case,
                            modulus_seeds=args.modulus_seeds, progress=not args.quiet,
                            notes=tuple(args.note), jobs=jobs_of(args), no_rerun=args.no_rerun, force=args.force,
-                           bins_deg=args.bins)
+                           bins_deg=args.bins, ledger_dir=args.ledger, max_new_runs=args.max_runs)
+    if args.max_runs is not None and args.sweep is None:
+        raise ContactnetError("--max-runs limits the runs of a sweep", "--max-runs",
+                              "give it with --sweep FILE, or leave it out")
     if args.sweep is not None:
         return sweep_main(args.sweep, options)
     result = reproduce(options, executor=executor_from_args(args, np=args.np, progress=not args.quiet))

@@ -21,7 +21,7 @@ and sweep.md (per claim and case, the verdict at each point; "changes" where any
 from __future__ import annotations
 
 import tomllib
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -59,6 +59,7 @@ class Sweep:
     seeds: int
     only: tuple[str, ...]
     vary: tuple[Vary, ...]
+    ledger: Path | None = None      # where analysed runs are kept between sittings (paper.ledger)
 
 
 def _error(path: Path, key: str, what: str, fix: str) -> ContactnetError:
@@ -100,7 +101,11 @@ def load_sweep(path: Path) -> Sweep:
         vary.append(Vary(filling, parameter, tuple(float(f) for f in factors), str(item.get("why", ""))))
     if not vary:
         raise _error(path, "vary", "no [[vary]] table: nothing to sweep", "add a [[vary]] table (see the module doc)")
-    return Sweep(path, (path.parent / cases).resolve(), seeds, tuple(only), tuple(vary))
+    ledger = data.get("ledger")
+    if ledger is not None and not isinstance(ledger, str):
+        raise _error(path, "ledger", f"{ledger!r} is not a folder name", 'give ledger = "../results/fill_sweep/ledger"')
+    return Sweep(path, (path.parent / cases).resolve(), seeds, tuple(only), tuple(vary),
+                 (path.parent / ledger).resolve() if ledger else None)
 
 
 def point_label(vary: Vary, factor: float) -> str:
@@ -140,6 +145,7 @@ class SweepResult:
     tables: dict[str, claims_mod.ClaimsTable]
     rows: list[dict[str, Any]]
     failed: list[str]
+    pending: dict[str, str] = field(default_factory=dict)    # point -> "k of n runs" (not judged yet)
 
 
 def verdict_rows(tables: dict[str, claims_mod.ClaimsTable]) -> list[dict[str, Any]]:
@@ -173,10 +179,44 @@ def markdown(result: SweepResult) -> str:
     settings = "\n".join(f"- {v.filling} {v.parameter}: factors {', '.join(f'{f:g}' for f in v.factors)}"
                          + (f" ({v.why})" if v.why else "") for v in result.sweep.vary)
     changed = sorted({f"{r['claim']} ({r['case']})" for r in result.rows if r["changes"]})
+    pending = "".join(f"\n- {label}: {done}" for label, done in result.pending.items())
+    pending = (f"\n\nPoints not judged yet (their runs are not all done; rerun the same command to go on):{pending}"
+               if pending else "")
     return (f"# Fill-settings sweep: {result.sweep.source.name}\n\nCases {result.sweep.cases_dir}, "
             f"{result.sweep.seeds} seed(s) per point; one setting varied at a time around the baseline "
             f"(each case as its file says):\n{settings}\n\n" + "\n".join(lines)
-            + "\n\nVerdicts that change with a fill setting: " + (", ".join(changed) or "none") + "\n")
+            + "\n\nVerdicts that change with a fill setting: " + (", ".join(changed) or "none") + pending + "\n")
+
+
+def _available(case: Case, k: int, runs_dir: Path, options: PaperOptions, engine: str) -> bool:
+    """Is seed k of the case done already: a reusable run folder, or an entry in the ledger?"""
+    from contactnet.paper.ledger import Ledger
+    from contactnet.paper.reproduce import reuse_of, seeded
+    case_k = seeded(case, k)
+    if reuse_of(runs_dir / case.name / f"seed{k}", case_k, options, engine).reusable:
+        return True
+    if options.ledger_dir is None or options.rerun:
+        return False
+    return Ledger(options.ledger_dir).find(case_k, engine, options.np, case.name, k)[0] is not None
+
+
+def _within_budget(cases: list[Case], seeds: int, runs_dir: Path, options: PaperOptions, engine: str,
+                   budget: int | None) -> tuple[list[tuple[Case, int]], int | None]:
+    """(case, seeds to take) for one point and the budget left: with a budget of new runs, each
+    case takes its seeds 0, 1, ... as long as the new runs among them fit (done ones are free)."""
+    if budget is None:
+        return [(c, seeds) for c in cases], None
+    groups = []
+    for case in cases:
+        take = 0
+        while take < seeds:
+            cost = 0 if _available(case, take, runs_dir, options, engine) else 1
+            if cost > budget:
+                break
+            budget -= cost
+            take += 1
+        groups.append((case, take))
+    return groups, budget
 
 
 def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: Callable[..., Any] | None = None,
@@ -191,25 +231,38 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
         default_run, default_analyze = _default_backends()
         run_case, analyze_run = run_case or default_run, analyze_run or default_analyze
     out = Path(out_dir)
+    ledger_dir = options.ledger_dir or sweep.ledger
+    options = replace(options, ledger_dir=ledger_dir, ledger_read=ledger_dir is not None)
     cases = load_cases(sweep.cases_dir, sweep.only)
     kinds = {c.name: claims_mod.CaseKind.of(c) for c in cases}
     baseline: dict[str, CaseResult] = {}
     tables: dict[str, claims_mod.ClaimsTable] = {}
     failed: list[str] = []
+    pending: dict[str, str] = {}
+    budget = options.max_new_runs
     for label, point_cases in sweep_points(sweep, cases):
         runs_dir = out / "points" / label.replace(" ", "_") / "runs"
-        results = run_all_seeds([(c, sweep.seeds) for c in point_cases], runs_dir, options, run_case, analyze_run,
-                                engine)
+        groups, budget = _within_budget(point_cases, sweep.seeds, runs_dir, options, engine, budget)
+        done = sum(n for _, n in groups)
+        if done < sweep.seeds * len(point_cases):
+            pending[label] = f"{done} of {sweep.seeds * len(point_cases)} runs"
+        results = run_all_seeds([g for g in groups if g[1] > 0], runs_dir, options, run_case, analyze_run, engine)
         failed += [f"{label}: {r.name} seed{s.seed_index}: {s.error}" for r in results for s in r.runs if s.error]
+        if label in pending:
+            continue    # judged once every seed of every case is in: a table from fewer seeds would mislead
         if label == BASELINE:
             baseline = {r.name: r for r in results}
+        elif BASELINE in pending:
+            pending[label] += " (all in), waiting for the baseline"
+            continue
         merged = {**baseline, **{r.name: r for r in results}}
         per_case = {name: r.measures() for name, r in merged.items()}
         tables[label] = claims_mod.claims_table(per_case, kinds)
-    result = SweepResult(sweep, tables, verdict_rows(tables), failed)
+    result = SweepResult(sweep, tables, verdict_rows(tables) if BASELINE in tables else [], failed, pending)
     out.mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "sweep.json", {"sweep": str(sweep.source), "cases": str(sweep.cases_dir),
                                            "seeds": sweep.seeds, "rows": result.rows, "failed": failed,
+                                           "pending": pending, "ledger": str(ledger_dir) if ledger_dir else None,
                                            "tables": {k: t.to_json() for k, t in tables.items()}})
     write_text_atomic(out / "sweep.md", markdown(result))
     return result

@@ -35,6 +35,7 @@ from typing import Any, Callable
 import numpy as np
 
 from contactnet.paper import claims as claims_mod
+from contactnet.paper.ledger import Ledger
 from contactnet.analysis import provenance
 from contactnet.case import Case, load_case
 from contactnet.case.fingerprint import case_hash
@@ -233,6 +234,14 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
     verdict = reuse_of(run_dir, seeded_case, options, engine)
     reused = verdict.reusable
     redone = "" if reused or verdict.reasons == ["no run yet"] else verdict.why
+    ledger = Ledger(options.ledger_dir) if options.ledger_dir is not None else None
+    if ledger is not None and options.ledger_read and not reused and not options.rerun:
+        kept, why_not = ledger.find(seeded_case, engine, options.np, case.name, k)
+        if kept is not None:
+            _log(options, f"{case.name} seed{k}: from the ledger ({ledger.path_of(seeded_case, engine, options.np).name})")
+            return kept
+        if why_not:
+            _log(options, f"{case.name} seed{k}: {why_not}", always=True)
     try:
         if not reused:
             why = f" (earlier run not reused: {redone})" if redone else ""
@@ -252,10 +261,13 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
         measures = claims_mod.measure_map(cmap, seed=seeded_case.seed)
         summary = _load_summary(analysis_dir)
         add_particle_measures(measures, analysis_dir, summary)
-        return SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,
+        done = SeedRun(case.name, k, seeded_case.seed, run_dir, analysis_dir, record.status,
                        record.wall_time, reused, summary, measures,
                        _figure_of(analysis_dir), processes=record.processes,
                        provenance=provenance.of_run(run_dir, record), redone_because=redone)
+        if ledger is not None:
+            ledger.record(done, seeded_case, engine, options.np)
+        return done
     except Exception as exc:    # noqa: BLE001 - one failed seed must not lose an hour of others
         # A ContactnetError is the user's to fix; anything else is a bug, recorded with its type
         # so the report and the exit status show it rather than hiding it.

@@ -44,6 +44,9 @@ class PaperOptions:
     no_rerun: bool = False          # refuse, rather than redo, runs whose fingerprint differs
     force: bool = False             # write over a report made from other cases or fingerprints
     bins_deg: float = 2.0           # cell size of each run's maps: the paper's 2°; the claims' windows need it
+    ledger_dir: Path | None = None  # paper.ledger: every analysed run is recorded there
+    ledger_read: bool = False       # ... and a seed found there is not run again (the sweep; no figures)
+    max_new_runs: int | None = None  # the sweep runs at most this many runs it finds neither in folders nor ledger
 
 
 @dataclass
