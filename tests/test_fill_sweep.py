@@ -13,7 +13,7 @@ import pytest
 from contactnet.analysis.export import MAPS_FILE, SUMMARY_FILE, write_maps, write_summary
 from contactnet.analysis.projection import project
 from contactnet.errors import ContactnetError
-from contactnet.paper.fill_sweep import BASELINE, load_sweep, run_sweep, sweep_points
+from contactnet.paper.fill_sweep import BASELINE, load_sweep, point_seeds, run_sweep, sweep_points
 from contactnet.paper.reproduce import load_cases
 from contactnet.paper.results import PaperOptions
 
@@ -38,6 +38,13 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     fast = dict(points)["dispersed rate x10"]
     assert {c.name for c in fast} == {"cuboid_dispersed", "cylinder_dispersed"}
     assert all(c.filling.rate == pytest.approx(20000.0) for c in fast)
+    # the case text a run records is the changed case, not the baseline's (Case.replace edits it)
+    assert all("rate = 20000" in c.text for c in fast)
+    # the production time step at a third (0.05 t_R), every case, one seed per case
+    step = dict(points)["all numerics.timestep_rayleigh_fraction x0.333333"]
+    assert len(step) == 6 and all(c.numerics.timestep_rayleigh_fraction == pytest.approx(0.05) for c in step)
+    assert point_seeds(sweep)["all numerics.timestep_rayleigh_fraction x0.333333"] == 1
+    assert point_seeds(sweep)["dispersed rate x10"] == 3
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -52,6 +59,12 @@ def test_bad_sweep_files_name_the_key(tmp_path):
         load_sweep(_write(tmp_path, f'cases = "{smoke}"\n[[vary]]\nfilling = "centric"\nparameter = "colour"\nfactors = [1.0]\n'))
     with pytest.raises(ContactnetError, match="factors"):
         load_sweep(_write(tmp_path, f'cases = "{smoke}"\n[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [-1]\n'))
+    with pytest.raises(ContactnetError, match="vary\\[0\\].seeds"):
+        load_sweep(_write(tmp_path, f'cases = "{smoke}"\n[[vary]]\nparameter = "numerics.timestep_rayleigh_fraction"\n'
+                                    'factors = [0.5]\nseeds = 0\n'))
+    # "all" cases is for the settings outside [filling]; a fill setting names its method
+    with pytest.raises(ContactnetError, match="vary\\[0\\].filling"):
+        load_sweep(_write(tmp_path, f'cases = "{smoke}"\n[[vary]]\nfilling = "all"\nparameter = "rate"\nfactors = [2.0]\n'))
     # a drop height above the container is refused when the points are made
     sweep = load_sweep(_write(tmp_path, f'cases = "{smoke}"\n[[vary]]\nfilling = "centric"\n'
                                         'parameter = "drop_height_in_diameters"\nfactors = [3.0]\n'))

@@ -12,6 +12,8 @@ cases, the seeds and, per setting, the factors on each case's own value:
     parameter = "rate"            # a field of [filling]
     factors = [0.25, 1.0, 10.0]   # times each case's own value; 1 is the baseline
 
+A [[vary]] may also scale `numerics.timestep_rayleigh_fraction` (with `filling = "all"`, the
+default for it, or one method) and give its own `seeds` (the 0.05 t_R check needs one per case).
 Settings are varied one at a time around the baseline (every case as its file says): a point
 reruns only the cases of its filling method and takes the others from the baseline, and each
 point's claims table is judged like the reproduction's. Output: sweep.json (every point's table)
@@ -37,6 +39,10 @@ from contactnet.paper.results import CaseResult, PaperOptions
 # container height, which a drop or fill height cannot exceed).
 SWEEPABLE = {"rate": float("inf"), "drop_height_in_diameters": None, "stream_fraction": 1.0,
              "fill_height_in_diameters": None}
+# Outside [filling]: the production time step (issue 18: does any verdict depend on it?). A
+# point of it applies to every case, or to one filling method's when `filling` is given.
+OTHER_SWEEPABLE = {"numerics.timestep_rayleigh_fraction": float("inf")}
+ALL_CASES = "all"
 BASELINE = "baseline"
 
 
@@ -44,10 +50,16 @@ BASELINE = "baseline"
 class Vary:
     """One swept setting: the filling method it applies to, the field, the factors."""
 
-    filling: str
-    parameter: str
+    filling: str                 # a filling method, or "all"
+    parameter: str               # a [filling] field, or a dotted key of OTHER_SWEEPABLE
     factors: tuple[float, ...]
     why: str = ""
+    seeds: int | None = None     # seeds of its points (default: the sweep's)
+
+    @property
+    def key(self) -> str:
+        """The case file's dotted key."""
+        return self.parameter if "." in self.parameter else f"filling.{self.parameter}"
 
 
 @dataclass(frozen=True)
@@ -87,18 +99,26 @@ def load_sweep(path: Path) -> Sweep:
     vary = []
     for i, item in enumerate(data.get("vary", [])):
         key = f"vary[{i}]"
-        filling, parameter, factors = item.get("filling"), item.get("parameter"), item.get("factors")
-        if filling not in FILLING_METHODS:
+        parameter, factors = item.get("parameter"), item.get("factors")
+        filling = item.get("filling", ALL_CASES if parameter in OTHER_SWEEPABLE else None)
+        if filling not in FILLING_METHODS and not (filling == ALL_CASES and parameter in OTHER_SWEEPABLE):
             raise _error(path, f"{key}.filling", f"unknown filling method {filling!r}",
-                         f"choose one of {', '.join(FILLING_METHODS)}")
-        if parameter not in SWEEPABLE:
+                         f"choose one of {', '.join(FILLING_METHODS)}"
+                         + (f" (or '{ALL_CASES}' for {', '.join(OTHER_SWEEPABLE)})" if OTHER_SWEEPABLE else ""))
+        if parameter not in SWEEPABLE and parameter not in OTHER_SWEEPABLE:
             raise _error(path, f"{key}.parameter", f"{parameter!r} cannot be swept",
-                         f"choose one of {', '.join(SWEEPABLE)}")
+                         f"choose one of {', '.join([*SWEEPABLE, *OTHER_SWEEPABLE])}")
+        point_seeds = item.get("seeds")
+        if point_seeds is not None and (not isinstance(point_seeds, int) or isinstance(point_seeds, bool)
+                                        or point_seeds < 1):
+            raise _error(path, f"{key}.seeds", f"{point_seeds!r} is not a positive integer",
+                         "give seeds = 1, or leave it out for the sweep's seeds")
         if (not isinstance(factors, list) or not factors
                 or not all(isinstance(f, (int, float)) and not isinstance(f, bool) and f > 0 for f in factors)):
             raise _error(path, f"{key}.factors", f"{factors!r} is not a list of positive numbers",
                          "give factors = [0.5, 1.0, 2.0]")
-        vary.append(Vary(filling, parameter, tuple(float(f) for f in factors), str(item.get("why", ""))))
+        vary.append(Vary(filling, parameter, tuple(float(f) for f in factors), str(item.get("why", "")),
+                         point_seeds))
     if not vary:
         raise _error(path, "vary", "no [[vary]] table: nothing to sweep", "add a [[vary]] table (see the module doc)")
     ledger = data.get("ledger")
@@ -114,27 +134,38 @@ def point_label(vary: Vary, factor: float) -> str:
 
 
 def changed_case(case: Case, vary: Vary, factor: float) -> Case:
-    """The case with its [filling] field scaled by the factor; an impossible value (a drop above
-    the container, a stream wider than the cross-section) is refused with the key to fix."""
-    value = getattr(case.filling, vary.parameter) * factor
-    limit = SWEEPABLE[vary.parameter]
+    """The case with the swept key scaled by the factor; an impossible value (a drop above the
+    container, a stream wider than the cross-section) is refused with the key to fix. The case
+    text is edited too (Case.replace), so the text each run records is the case it ran."""
+    section, field_name = vary.key.split(".", 1)
+    current = getattr(getattr(case, section), field_name)
+    if current is None:
+        raise ContactnetError(f"{case.name} gives no {vary.key} to scale", f"{case.name}: {vary.key}",
+                              f"give {vary.key} in the case file")
+    value = current * factor
+    limit = {**SWEEPABLE, **OTHER_SWEEPABLE}[vary.parameter]
     limit = case.container.height_in_diameters if limit is None else limit
     if value > limit:
         raise ContactnetError(f"{point_label(vary, factor)} gives {case.name} {vary.parameter} = {value:g}, "
-                              f"above its largest possible value {limit:g}", f"{case.name}: filling.{vary.parameter}",
+                              f"above its largest possible value {limit:g}", f"{case.name}: {vary.key}",
                               "give a smaller factor in the sweep file")
-    return case.with_changes(filling=replace(case.filling, **{vary.parameter: value}))
+    return case.replace({vary.key: value})
 
 
 def sweep_points(sweep: Sweep, cases: list[Case]) -> list[tuple[str, list[Case]]]:
     """(label, the cases that point reruns) per point; the baseline reruns every case."""
     points = [(BASELINE, list(cases))]
     for vary in sweep.vary:
-        targets = [c for c in cases if c.filling.method == vary.filling]
+        targets = [c for c in cases if vary.filling in (ALL_CASES, c.filling.method)]
         for factor in vary.factors:
             if factor != 1.0 and targets:
                 points.append((point_label(vary, factor), [changed_case(c, vary, factor) for c in targets]))
     return points
+
+
+def point_seeds(sweep: Sweep) -> dict[str, int]:
+    """Seeds of each point: its [[vary]]'s `seeds`, else the sweep's."""
+    return {point_label(v, f): v.seeds or sweep.seeds for v in sweep.vary for f in v.factors if f != 1.0}
 
 
 @dataclass
@@ -177,6 +208,7 @@ def markdown(result: SweepResult) -> str:
         lines.append(f"| {row['claim']} | {row['case']} | " + " | ".join(cells)
                      + f" | {'**changes**' if row['changes'] else ''} |")
     settings = "\n".join(f"- {v.filling} {v.parameter}: factors {', '.join(f'{f:g}' for f in v.factors)}"
+                         + (f", {v.seeds} seed(s) per point" if v.seeds else "")
                          + (f" ({v.why})" if v.why else "") for v in result.sweep.vary)
     changed = sorted({f"{r['claim']} ({r['case']})" for r in result.rows if r["changes"]})
     pending = "".join(f"\n- {label}: {done}" for label, done in result.pending.items())
@@ -240,12 +272,14 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
     failed: list[str] = []
     pending: dict[str, str] = {}
     budget = options.max_new_runs
+    seeds_of = point_seeds(sweep)
     for label, point_cases in sweep_points(sweep, cases):
         runs_dir = out / "points" / label.replace(" ", "_") / "runs"
-        groups, budget = _within_budget(point_cases, sweep.seeds, runs_dir, options, engine, budget)
+        seeds = seeds_of.get(label, sweep.seeds)
+        groups, budget = _within_budget(point_cases, seeds, runs_dir, options, engine, budget)
         done = sum(n for _, n in groups)
-        if done < sweep.seeds * len(point_cases):
-            pending[label] = f"{done} of {sweep.seeds * len(point_cases)} runs"
+        if done < seeds * len(point_cases):
+            pending[label] = f"{done} of {seeds * len(point_cases)} runs"
         results = run_all_seeds([g for g in groups if g[1] > 0], runs_dir, options, run_case, analyze_run, engine)
         failed += [f"{label}: {r.name} seed{s.seed_index}: {s.error}" for r in results for s in r.runs if s.error]
         if label in pending:
