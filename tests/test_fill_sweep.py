@@ -226,3 +226,19 @@ def test_a_run_budget_leaves_points_pending_not_judged_on_fewer_seeds(tmp_path):
 def replace_budget(options, budget, ledger=None):
     from dataclasses import replace
     return replace(options, max_new_runs=budget, **({"ledger_dir": ledger} if ledger else {}))
+
+
+def test_a_ledger_that_cannot_be_written_fails_the_seed_with_the_folder_and_keeps_the_run(tmp_path):
+    """A file where the ledger folder should be (as root, a read-only folder would still be
+    written): the seed is reported as a set-up failure naming the ledger, its run folder stays and
+    is reused next time, and nothing raises."""
+    sweep = load_sweep(_ledger_sweep(tmp_path))
+    (tmp_path / "ledger").write_text("not a folder")
+    fake = FingerprintedFake()
+    options = PaperOptions(progress=False, engine="minidem")
+    result = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    assert result.failed and all("cannot write the ledger entry" in f for f in result.failed)
+    assert len(fake.runs) == 6
+    (tmp_path / "ledger").unlink()
+    again = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    assert len(fake.runs) == 6 and not again.failed and len(list((tmp_path / "ledger").glob("*.json"))) == 6
