@@ -187,6 +187,11 @@ class PairContactTerm:
             self._buffers = (np.zeros(p.n, np.bool_), np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n))
         return p, self._constants, self._buffers
 
+    def permute(self, order: np.ndarray) -> None:
+        """The particles moved (State.permute): the last contacts name their old places, so they
+        are dropped; the next force computation records them again."""
+        self._last = self._raw = None
+
     def switches(self) -> tuple[bool, bool]:
         """(tangential, damping): the compile-time-like flags of the compiled loop."""
         tangential = self.tangential is not None
@@ -262,9 +267,15 @@ class WallContactTerm:
         self._constants_of: np.ndarray | None = None
         self._constants: tuple = ()
 
-    def _fit_history(self, state: State) -> None:
-        if self.shear.shape[0] != state.n:     # particles were inserted
-            grown = np.zeros((state.n, len(self.walls), 3))
+    def permute(self, order: np.ndarray) -> None:
+        """The particles moved (State.permute): each one's wall history goes with it (particles
+        inserted since the last force computation come with none)."""
+        self._fit_history(order.shape[0])
+        self.shear = self.shear[order]
+
+    def _fit_history(self, n: int) -> None:
+        if self.shear.shape[0] != n:     # particles were inserted
+            grown = np.zeros((n, len(self.walls), 3))
             grown[: self.shear.shape[0]] = self.shear
             self.shear = grown
 
@@ -272,7 +283,7 @@ class WallContactTerm:
         """(kinds, points, normals, radii, kn, cn, gtm, kt, mu) of the compiled loop: the walls and the
         per-particle constants (wall R* = R and M* = m, made again only when an insertion has
         made new arrays); the history is grown to the particles first."""
-        self._fit_history(state)
+        self._fit_history(state.n)
         if self._constants_of is not state.mass:
             law = self.law
             self._constants_of = state.mass
@@ -281,7 +292,7 @@ class WallContactTerm:
         return (*self._wall_arrays, *self._constants)
 
     def __call__(self, state: State, dt: float) -> None:
-        self._fit_history(state)
+        self._fit_history(state.n)
         if self.compiled:
             law, tangential = self.law, self.tangential is not None
             kernels.wall_forces(state.x, state.v, state.omega, state.radius, *self.compiled_arrays(state),
@@ -329,3 +340,9 @@ class ForceField:
         state.torque[:] = 0.0
         for term in self.terms:
             term(state, dt)
+
+    def permute(self, order: np.ndarray) -> None:
+        """Tell the terms that keep something per particle that the particles moved (State.permute)."""
+        for term in self.terms:
+            if hasattr(term, "permute"):
+                term.permute(order)

@@ -344,3 +344,34 @@ def advance(steps, x, v, omega, force, torque, radius, mass, inertia, x_at_build
         half_kick(v, omega, force, torque, mass, inertia, half_dt)
         time += dt
     return steps, False, time
+
+
+@_jit
+def cell_order(x, cell):
+    """The particles in cell order: a permutation of 0..N-1 that lists the occupants of cubic
+    cells of side `cell` one cell after the other, the cells row by row with the axis of the
+    most cells slowest (so that the cells next to a cell are as few places away as they can be).
+    A counting sort, O(N); within a cell the particles keep their order."""
+    n = x.shape[0]
+    lo = np.empty(3)
+    dims = np.empty(3, np.int64)
+    for a in range(3):
+        lo[a] = x[:, a].min()
+        dims[a] = int(math.floor((x[:, a].max() - lo[a]) / cell)) + 1
+    slow = np.argsort(-dims, kind="mergesort")   # axes from the most cells to the fewest
+    a0, a1, a2 = slow[0], slow[1], slow[2]
+    flat = np.empty(n, np.int64)
+    start = np.zeros(dims[0] * dims[1] * dims[2] + 1, np.int64)
+    for i in range(n):
+        c0 = min(int(math.floor((x[i, a0] - lo[a0]) / cell)), dims[a0] - 1)
+        c1 = min(int(math.floor((x[i, a1] - lo[a1]) / cell)), dims[a1] - 1)
+        c2 = min(int(math.floor((x[i, a2] - lo[a2]) / cell)), dims[a2] - 1)
+        flat[i] = (c0 * dims[a1] + c1) * dims[a2] + c2
+        start[flat[i] + 1] += 1
+    for c in range(1, start.shape[0]):
+        start[c] += start[c - 1]
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        order[start[flat[i]]] = i
+        start[flat[i]] += 1
+    return order

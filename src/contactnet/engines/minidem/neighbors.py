@@ -3,7 +3,10 @@ half the skin since the last build (LIGGGHTS `neigh_modify check yes`), and the 
 history carried over a rebuild by pair key.
 
 A pair is stored once, with the lower particle id first, so that the sign of its shear
-history means the same thing before and after a rebuild.
+history means the same thing before and after a rebuild. The list is in key (id) order, or,
+when the particles have just been put in cell order (spatial_order, LIGGGHTS `atom_modify
+sort`), in the order of the particles' places in memory, so that the pair loop walks the
+particle arrays forwards instead of jumping about them.
 """
 
 from __future__ import annotations
@@ -31,6 +34,20 @@ def cell_list_pairs(x: np.ndarray, radius: np.ndarray, skin: float) -> tuple[np.
         return kernels.cell_list_pairs(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(radius, dtype=float),
                                        float(skin))
     return numpy_cell_list_pairs(x, radius, skin)
+
+
+def spatial_order(x: np.ndarray, cell: float) -> np.ndarray:
+    """A permutation that puts the particles in cell order (cubic cells of side `cell`, the axis
+    with the most cells slowest): neighbours in space become neighbours in memory."""
+    if x.shape[0] == 0:
+        return np.zeros(0, np.int64)
+    if kernels.AVAILABLE:
+        return kernels.cell_order(np.ascontiguousarray(x, dtype=float), float(cell))
+    lo = x.min(axis=0)
+    coord = np.floor((x - lo) / cell).astype(np.int64)
+    slow = np.argsort(-(coord.max(axis=0) + 1), kind="stable")
+    # lexsort sorts by its last key first: the slowest axis goes last
+    return np.lexsort((coord[:, slow[2]], coord[:, slow[1]], coord[:, slow[0]]))
 
 
 def numpy_cell_list_pairs(x: np.ndarray, radius: np.ndarray, skin: float) -> tuple[np.ndarray, np.ndarray]:
@@ -75,8 +92,8 @@ def brute_force_pairs(x: np.ndarray, radius: np.ndarray, skin: float) -> tuple[n
 
 @dataclass
 class PairList:
-    """Candidate pairs (i, j) sorted by key = id_i * (max_id + 1) + id_j, with id_i < id_j,
-    and their tangential history `shear` (P, 3)."""
+    """Candidate pairs (i, j) with id_i < id_j, key = id_i * (max_id + 1) + id_j, and their
+    tangential history `shear` (P, 3); sorted by key, or by (i, j) after a spatial sort."""
 
     i: np.ndarray
     j: np.ndarray
@@ -117,15 +134,28 @@ class NeighborList:
         """The positions of the last build (None before the first)."""
         return self._x_at_build
 
-    def update(self, x: np.ndarray, radius: np.ndarray, ids: np.ndarray, force: bool = False) -> bool:
-        """Rebuild if needed (or if forced); returns whether it rebuilt. History survives."""
+    def permute(self, order: np.ndarray) -> None:
+        """Follow the particles to their new places (new place p holds old particle order[p]):
+        the listed pairs and the positions of the last build are renamed, so that the history
+        of each pair is still found by its ids at the next update."""
+        where = np.empty_like(order)
+        where[order] = np.arange(order.shape[0])
+        p = self.pairs
+        self.pairs = PairList(where[p.i], where[p.j], p.keys, p.shear)
+        if self._x_at_build is not None and self._x_at_build.shape[0] == order.shape[0]:
+            self._x_at_build = self._x_at_build[order]
+
+    def update(self, x: np.ndarray, radius: np.ndarray, ids: np.ndarray, force: bool = False,
+               memory_order: bool = False) -> bool:
+        """Rebuild if needed (or if forced); returns whether it rebuilt. History survives. The
+        pairs are in key order, or with `memory_order` in the order of (i, j)."""
         if not force and not self.needs_rebuild(x):
             return False
         i, j = cell_list_pairs(x, radius, self.skin)
         swap = ids[i] > ids[j]
         i, j = np.where(swap, j, i), np.where(swap, i, j)
         keys = ids[i] * (int(ids.max(initial=0)) + 1) + ids[j]
-        order = np.argsort(keys)
+        order = np.argsort(i * x.shape[0] + j) if memory_order else np.argsort(keys)
         i, j, keys = i[order], j[order], keys[order]
         self.pairs = PairList(i, j, keys, carry_history(self.pairs, keys, ids))
         self._x_at_build = x.copy()

@@ -17,23 +17,29 @@ LOG_NAME = "log.minidem"
 
 
 def atom_frame(state: State, box: np.ndarray) -> AtomFrame:
-    """The particles as an AtomFrame with every column of runrecord.ATOM_COLUMNS."""
-    f, w = state.force, state.omega
-    columns = {"type": state.types, "fx": f[:, 0], "fy": f[:, 1], "fz": f[:, 2],
+    """The particles as an AtomFrame with every column of runrecord.ATOM_COLUMNS, listed in the
+    order they came in (a spatial sort of the state does not reorder the frames)."""
+    o = state.arrival_order()
+    pick = (lambda a: a.copy()) if o is None else (lambda a: a[o])
+    f, w = pick(state.force), pick(state.omega)
+    columns = {"type": pick(state.types), "fx": f[:, 0], "fy": f[:, 1], "fz": f[:, 2],
                "omegax": w[:, 0], "omegay": w[:, 1], "omegaz": w[:, 2]}
-    return AtomFrame(timestep=state.step, ids=state.ids.copy(), positions=state.x.copy(), radii=state.radius.copy(),
-                     velocities=state.v.copy(), box=box, columns={k: np.array(v) for k, v in columns.items()})
+    return AtomFrame(timestep=state.step, ids=pick(state.ids), positions=pick(state.x), radii=pick(state.radius),
+                     velocities=pick(state.v), box=box, columns={k: np.array(v) for k, v in columns.items()})
 
 
 def contact_frame(state: State, pairs: PairSnapshot | None) -> ContactFrame:
-    """The touching particle pairs as a ContactFrame (pos, id, force on i, its normal part, overlap)."""
+    """The touching particle pairs as a ContactFrame (pos, id, force on i, its normal part, overlap),
+    in the order of their ids (id_i, then id_j), whatever order the pair list walks them in."""
     if pairs is None:
         empty3 = np.zeros((0, 3))
         return ContactFrame(state.step, np.zeros(0, np.int64), np.zeros(0, np.int64), empty3, empty3,
                             empty3, empty3, np.zeros(0))
-    return ContactFrame(timestep=state.step, id_i=state.ids[pairs.i], id_j=state.ids[pairs.j],
-                        pos_i=state.x[pairs.i].copy(), pos_j=state.x[pairs.j].copy(),
-                        force=pairs.force.copy(), force_normal=pairs.force_normal.copy(), delta=pairs.overlap.copy())
+    id_i, id_j = state.ids[pairs.i], state.ids[pairs.j]
+    o = np.lexsort((id_j, id_i))
+    i, j = pairs.i[o], pairs.j[o]
+    return ContactFrame(timestep=state.step, id_i=id_i[o], id_j=id_j[o], pos_i=state.x[i], pos_j=state.x[j],
+                        force=pairs.force[o], force_normal=pairs.force_normal[o], delta=pairs.overlap[o])
 
 
 def write_frame(run_dir: Path, state: State, pairs: PairSnapshot | None, box: np.ndarray,

@@ -20,6 +20,11 @@ from contactnet.engines.minidem.walls import Wall, container_walls
 IMPLEMENTED_EFFECTS = frozenset({"gravity", "walls", "friction", "tangential_damping"})
 IMPLEMENTED_MODELS = ("kuwabara_kono",)
 
+# From how many particles the state is put in cell order at each neighbour-list rebuild (LIGGGHTS
+# `atom_modify sort`). Below, the particle arrays (~200 B a particle) fit in a core's L2 cache
+# and the pair loop gains nothing from it: see Scene.sort_from.
+SPATIAL_SORT_FROM = 5000
+
 
 @dataclass(frozen=True)
 class Scene:
@@ -43,6 +48,14 @@ class Scene:
     # "compiled": the numba loops of kernels.py where numba is installed; "numpy": vectorised numpy
     backend: str = "compiled"
     laws: ClassLaws | None = None
+    # put the particles in cell order at every neighbour-list rebuild from this many particles on
+    # (None: never), so that the pair loop walks memory in order; the frames keep the order the
+    # particles came in, but the forces are summed in another order (round-off)
+    sort_from: int | None = SPATIAL_SORT_FROM
+
+    def sorts(self, n: int) -> bool:
+        """Whether a state of n particles is put in cell order at a rebuild."""
+        return self.sort_from is not None and n >= self.sort_from
 
     @property
     def class_laws(self) -> ClassLaws:
@@ -67,6 +80,8 @@ class Scene:
             "normal_model": "hertz/stiffness (Kuwabara-Kono)",
             "tangential_model": "history" if self.friction else "off",
             "neighbor_list": "cell list, rebuilt when a particle moved more than skin/2",
+            "spatial_sort": ("off" if self.sort_from is None else
+                             f"cell order at every rebuild from {self.sort_from} particles on"),
             "backend": "compiled (numba)" if self.backend == "compiled" and kernels.AVAILABLE else "numpy",
         }
 

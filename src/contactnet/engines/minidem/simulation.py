@@ -8,7 +8,7 @@ from contactnet.engines.minidem import kernels
 from contactnet.engines.minidem.forces import PairContactTerm, WallContactTerm
 from contactnet.engines.minidem.guard import RunawayGuard
 from contactnet.engines.minidem.integrator import drift, half_kick
-from contactnet.engines.minidem.neighbors import NeighborList
+from contactnet.engines.minidem.neighbors import NeighborList, spatial_order
 from contactnet.engines.minidem.scene import Scene, build_force_field
 from contactnet.engines.minidem.state import State
 
@@ -17,7 +17,9 @@ class Simulation:
     """A scene and its particles, advanced step by step like LIGGGHTS's Verlet run: forces are
     computed once at set-up, then each step half-kicks, drifts, inserts, updates the neighbour
     list, computes forces and half-kicks again. A RunawayGuard, when given, checks the motion
-    at set-up and before every neighbour-list rebuild."""
+    at set-up and before every neighbour-list rebuild. A large scene (Scene.sorts) puts the
+    particles in cell order at every rebuild: the state, the pair list and the wall history are
+    permuted alike, and the contact history follows each pair by its ids."""
 
     def __init__(self, scene: Scene, state: State | None = None, guard: RunawayGuard | None = None):
         self.scene = scene
@@ -37,9 +39,20 @@ class Simulation:
         """Build the neighbour list and compute the forces of the initial state."""
         if self.guard is not None:
             self.guard.check_motion(self.state)
-        self.neighbors.update(self.state.x, self.state.radius, self.state.ids, force=True)
+        self._rebuild()
         self.forces(self.state, self.scene.dt)
         self._set_up = True
+
+    def _rebuild(self) -> None:
+        """Rebuild the neighbour list, after a spatial sort where the scene asks for one."""
+        s = self.state
+        sort = self.scene.sorts(s.n)
+        if sort:
+            order = spatial_order(s.x, 2.0 * float(s.radius.max()) + self.scene.skin)
+            s.permute(order)
+            self.neighbors.permute(order)
+            self.forces.permute(order)
+        self.neighbors.update(s.x, s.radius, s.ids, force=True, memory_order=sort)
 
     def step(self, new_particles: State | None = None) -> None:
         """Advance one time step; `new_particles` (with ids) are inserted after the drift."""
@@ -61,7 +74,7 @@ class Simulation:
             # before the rebuild spans a cell grid over wherever it went
             if self.guard is not None:
                 self.guard.check_motion(s)
-            self.neighbors.update(s.x, s.radius, s.ids, force=True)
+            self._rebuild()
         self.forces(s, dt)
         half_kick(s, dt)
         s.step += 1

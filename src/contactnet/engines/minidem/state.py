@@ -1,7 +1,9 @@
 """The particle state of the mini DEM: positions, velocities, spins and what is derived from radii.
 
 Arrays are (N,) or (N, 3), SI units. Particles are only ever appended (insertion), never
-removed, so an index keeps naming the same particle for the whole run.
+removed; a spatial sort (State.permute, at a neighbour-list rebuild of a large enough scene)
+may move them to other places, and `origin` keeps the place each had in the order they came
+in, the order in which frames list them.
 """
 
 from __future__ import annotations
@@ -14,13 +16,18 @@ from contactnet.physics.bodies import SPHERE_INERTIA_FACTOR, sphere_inertia, sph
 
 __all__ = ["State", "SPHERE_INERTIA_FACTOR"]
 
+# The (N,) and (N, 3) arrays of a State, one entry per particle
+_PER_PARTICLE = ("ids", "types", "x", "v", "omega", "radius", "mass", "inertia", "force", "torque")
+
 
 @dataclass
 class State:
     """Spheres with translation and rotation.
 
     ids, types: (N,) int64. x, v, omega, force, torque: (N, 3) float64. radius, mass,
-    inertia: (N,) float64. time is the simulated time [s], step the number of steps taken.
+    inertia: (N,) float64. origin: (N,) int64, each particle's place in the order the
+    particles came in (appended or read), which State.permute carries along. time is the
+    simulated time [s], step the number of steps taken.
     """
 
     ids: np.ndarray
@@ -33,6 +40,7 @@ class State:
     inertia: np.ndarray
     force: np.ndarray = field(default=None)   # type: ignore[assignment]
     torque: np.ndarray = field(default=None)  # type: ignore[assignment]
+    origin: np.ndarray = field(default=None)  # type: ignore[assignment]
     step: int = 0
     time: float = 0.0
 
@@ -41,6 +49,8 @@ class State:
             self.force = np.zeros_like(self.x)
         if self.torque is None:
             self.torque = np.zeros_like(self.x)
+        if self.origin is None:
+            self.origin = np.arange(self.x.shape[0], dtype=np.int64)
 
     @property
     def n(self) -> int:
@@ -70,9 +80,27 @@ class State:
         )
 
     def append(self, other: "State") -> None:
-        """Add the particles of `other` (already carrying their ids) at the end."""
-        for name in ("ids", "types", "x", "v", "omega", "radius", "mass", "inertia", "force", "torque"):
+        """Add the particles of `other` (already carrying their ids) at the end; they come in
+        after every particle already here."""
+        origin = np.concatenate([self.origin, self.n + other.origin])
+        for name in _PER_PARTICLE:
             setattr(self, name, np.concatenate([getattr(self, name), getattr(other, name)]))
+        self.origin = origin
+
+    def permute(self, order: np.ndarray) -> None:
+        """Move the particles to new places: new place p holds the particle that was at order[p]
+        (every per-particle array alike, `origin` with them)."""
+        for name in (*_PER_PARTICLE, "origin"):
+            setattr(self, name, getattr(self, name)[order])
+
+    def arrival_order(self) -> np.ndarray | None:
+        """The permutation that lists the particles in the order they came in (the index array
+        for frames), or None when they are in that order already."""
+        if np.array_equal(self.origin, np.arange(self.n)):
+            return None
+        order = np.empty(self.n, np.int64)
+        order[self.origin] = np.arange(self.n)
+        return order
 
     def kinetic_energy(self) -> np.ndarray:
         """Translational plus rotational kinetic energy of each particle, (N,)."""
