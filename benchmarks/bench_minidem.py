@@ -14,7 +14,7 @@ Both engines get the same particles, the same time step, the same neighbour skin
 (the deck's `neighbor <skin> bin` / `neigh_modify delay 0`), the same effects, and no output
 during the window. Each engine's time is its own loop time (LIGGGHTS's "Loop time" of a deck
 rendered by contactnet, serial, `-log none`; the mini DEM's step loop, counted the same way: the
-set-up and the final frame left out). Runs are interleaved (liggghts, minidem, liggghts, ...),
+set-up and the final frame left out). Runs are interleaved (liggghts, minidem; minidem, liggghts; ...),
 repeated (--repeats, at least 5), and min and median of each engine and their ratios are printed
 (ratio = LIGGGHTS seconds / mini DEM seconds: above 1 the mini DEM is faster). Because loop
 times are wall clock and this machine is shared, the CPU time per step of each engine is
@@ -164,8 +164,10 @@ def time_window(case, title: str, initial: Path, steps: int, repeats: int, work:
     cpu = {e: [] for e in ENGINES}
     one_step = limited(case, 1)
     base_cpu = {e: [] for e in ENGINES}
-    for _ in range(repeats):
-        for engine in ENGINES:
+    for k in range(repeats):
+        # the order alternates between rounds (as timing.interleaved does): a drift in the load
+        # within a round then favours neither engine
+        for engine in (ENGINES if k % 2 == 0 else ENGINES[::-1]):
             loop, used = engine_seconds(case, engine, initial, work)
             seconds[engine].append(loop)
             cpu[engine].append(used)

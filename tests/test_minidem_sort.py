@@ -211,3 +211,30 @@ def test_a_sorted_pile_differs_from_the_unsorted_one_by_round_off_only():
         bound = 10 * max(round_off, 8 * np.finfo(float).eps * scale)
         diff = np.abs(_in_arrival_order(runs["sorted"], name) - getattr(plain, name)).max()
         assert diff <= bound, (name, diff, round_off)
+
+
+def test_particles_inserted_into_a_sorted_run_come_after_the_others():
+    """An insertion between sorts: the new particles (ids 8 and 7, falling freely above the
+    stacks) join the sort at the rebuild it forces, get their wall history rows, and the frames
+    list them after the six that came first, as an unsorted run does."""
+    case = load_case(BIDISPERSE)
+    params = derive(case)
+    r2 = params.classes.classes[1].radius
+    runs = {}
+    for sort_from in (0, None):
+        sc = dataclasses.replace(scene_from_case(case, params), walls=(floor(),), skin=1e-4 * case.particles.diameter,
+                                 sort_from=sort_from)
+        sim = Simulation(sc, _stacks(params))
+        sim.run(100)
+        new = State.spheres([[0.004, 0.003, 0.01], [-0.004, -0.003, 0.012]], r2, params.classes.classes[1].material.density,
+                            v=[[0.0, 0.0, -0.5], [0.0, 0.0, -0.5]], ids=[8, 7], types=[2, 2])
+        sim.step(new)
+        sim.run(100)
+        runs[sort_from] = sim
+    a, b = runs[0], runs[None]
+    assert not np.array_equal(a.state.origin, np.arange(8))
+    assert list(atom_frame(a.state, np.zeros((3, 2))).ids) == [5, 2, 6, 1, 4, 3, 8, 7]
+    for name in ("ids", "types", "x", "v", "omega", "force", "torque"):
+        assert np.array_equal(_in_arrival_order(a.state, name), getattr(b.state, name)), name
+    walls_a, walls_b = a.forces.terms[1].shear, b.forces.terms[1].shear
+    assert walls_a.shape == (8, 1, 3) and np.array_equal(walls_a[a.state.arrival_order()], walls_b)
