@@ -110,7 +110,19 @@ def _in_arrival_order(s: State, name: str) -> np.ndarray:
     return a if o is None else a[o]
 
 
-def test_a_sliding_contact_keeps_its_tangential_force_across_every_sort():
+def _shuffle_at_every_rebuild(monkeypatch) -> None:
+    """Make every sort a fresh random permutation: the stacks barely move, so the cell order is
+    found once (at the set-up, before any history) and kept; shuffled, every rebuild moves
+    every particle and its histories somewhere else."""
+    import contactnet.engines.minidem.simulation as simulation
+    rng = np.random.default_rng(11)
+    monkeypatch.setattr(simulation, "spatial_order", lambda x, cell: rng.permutation(x.shape[0]))
+
+
+@pytest.mark.parametrize("sort", ["cell order", "shuffled"])
+def test_a_sliding_contact_keeps_its_tangential_force_across_every_sort(sort, monkeypatch):
+    if sort == "shuffled":
+        _shuffle_at_every_rebuild(monkeypatch)
     sorted_sim, sorted_ft, rebuilt = _stack_run(0)
     plain_sim, plain_ft, plain_rebuilt = _stack_run(None)
     s = sorted_sim.state
@@ -140,7 +152,10 @@ def test_a_sliding_contact_keeps_its_tangential_force_across_every_sort():
     assert np.array_equal(walls_sorted[s.arrival_order()], walls_plain)
 
 
-def test_compiled_stretches_with_sorts_take_the_same_steps():
+@pytest.mark.parametrize("sort", ["cell order", "shuffled"])
+def test_compiled_stretches_with_sorts_take_the_same_steps(sort, monkeypatch):
+    if sort == "shuffled":
+        _shuffle_at_every_rebuild(monkeypatch)
     a, _, _ = _stack_run(0, stretches=True)
     b, _, _ = _stack_run(None, stretches=True)
     assert not np.array_equal(a.state.origin, np.arange(a.state.n)) and a.neighbors.builds >= 20

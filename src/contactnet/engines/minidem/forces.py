@@ -187,11 +187,6 @@ class PairContactTerm:
             self._buffers = (np.zeros(p.n, np.bool_), np.empty((p.n, 3)), np.empty((p.n, 3)), np.empty(p.n))
         return p, self._constants, self._buffers
 
-    def permute(self, order: np.ndarray) -> None:
-        """The particles moved (State.permute): the last contacts name their old places, so they
-        are dropped; the next force computation records them again."""
-        self._last = self._raw = None
-
     def switches(self) -> tuple[bool, bool]:
         """(tangential, damping): the compile-time-like flags of the compiled loop."""
         tangential = self.tangential is not None
@@ -342,7 +337,9 @@ class ForceField:
             term(state, dt)
 
     def permute(self, order: np.ndarray) -> None:
-        """Tell the terms that keep something per particle that the particles moved (State.permute)."""
+        """Tell the terms that keep something per particle that the particles moved (State.permute).
+        The pair term's last contacts name the old places until the forces are computed again,
+        which Simulation does right after every rebuild."""
         for term in self.terms:
             if hasattr(term, "permute"):
                 term.permute(order)
