@@ -80,14 +80,14 @@ def _stacks(params) -> State:
                          ids=[5, 2, 6, 1, 4, 3], types=[1, 2] * 3)
 
 
-def _stack_run(sort_from, stretches: bool = False):
+def _stack_run(sort_from, stretches: bool = False, backend: str = "compiled"):
     """The stacks stepped one by one (or in compiled stretches), with a skin of 1e-4 of a
     diameter (0.16 um) so that the list is rebuilt (and sorted) every few steps; per step the tangential
     force of every pair contact by id pair, and the steps at which the list was rebuilt."""
     case = load_case(BIDISPERSE)
     params = derive(case)
     sc = dataclasses.replace(scene_from_case(case, params), walls=(floor(),), skin=1e-4 * case.particles.diameter,
-                             sort_from=sort_from)
+                             sort_from=sort_from, backend=backend)
     sim = Simulation(sc, _stacks(params))
     if stretches:
         sim.advance(STEPS // 2)
@@ -119,12 +119,12 @@ def _shuffle_at_every_rebuild(monkeypatch) -> None:
     monkeypatch.setattr(simulation, "spatial_order", lambda x, cell: rng.permutation(x.shape[0]))
 
 
-@pytest.mark.parametrize("sort", ["cell order", "shuffled"])
-def test_a_sliding_contact_keeps_its_tangential_force_across_every_sort(sort, monkeypatch):
+@pytest.mark.parametrize("sort, backend", [("cell order", "compiled"), ("shuffled", "compiled"), ("shuffled", "numpy")])
+def test_a_sliding_contact_keeps_its_tangential_force_across_every_sort(sort, backend, monkeypatch):
     if sort == "shuffled":
         _shuffle_at_every_rebuild(monkeypatch)
-    sorted_sim, sorted_ft, rebuilt = _stack_run(0)
-    plain_sim, plain_ft, plain_rebuilt = _stack_run(None)
+    sorted_sim, sorted_ft, rebuilt = _stack_run(0, backend=backend)
+    plain_sim, plain_ft, plain_rebuilt = _stack_run(None, backend=backend)
     s = sorted_sim.state
     # the sort did move the particles (the stacks were listed against cell order)
     assert not np.array_equal(s.origin, np.arange(s.n))

@@ -21,8 +21,11 @@ IMPLEMENTED_EFFECTS = frozenset({"gravity", "walls", "friction", "tangential_dam
 IMPLEMENTED_MODELS = ("kuwabara_kono",)
 
 # From how many particles the state is put in cell order at each neighbour-list rebuild (LIGGGHTS
-# `atom_modify sort`). Below, the particle arrays (~200 B a particle) fit in a core's L2 cache
-# and the pair loop gains nothing from it: see Scene.sort_from.
+# `atom_modify sort`). The pair loop alone on the settled beds of benchmarks/bench_minidem.py,
+# bed order / cell order (min of 7 interleaved repeats, loaded machine): 1.01 at 300, 1.05 at
+# 3000, 1.51 at 10000 spheres; a jittered lattice in random order: 2.7 at 30000. Below a few
+# thousand the particle arrays (~200 B a particle) fit in a core's L2 cache; there the order in
+# which the forces are summed (and the particles' places, which tests and users index) is kept.
 SPATIAL_SORT_FROM = 5000
 
 
