@@ -20,6 +20,14 @@ from contactnet.engines.minidem.walls import Wall, container_walls
 IMPLEMENTED_EFFECTS = frozenset({"gravity", "walls", "friction", "tangential_damping"})
 IMPLEMENTED_MODELS = ("kuwabara_kono",)
 
+# From how many particles the state is put in cell order at each neighbour-list rebuild (LIGGGHTS
+# `atom_modify sort`). The pair loop alone on the settled beds of benchmarks/bench_minidem.py,
+# bed order / cell order (min of 7 interleaved repeats, loaded machine): 1.01 at 300, 1.05 at
+# 3000, 1.51 at 10000 spheres; a jittered lattice in random order: 2.7 at 30000. Below a few
+# thousand the particle arrays (~200 B a particle) fit in a core's L2 cache; there the order in
+# which the forces are summed (and the particles' places, which tests and users index) is kept.
+SPATIAL_SORT_FROM = 5000
+
 
 @dataclass(frozen=True)
 class Scene:
@@ -43,6 +51,14 @@ class Scene:
     # "compiled": the numba loops of kernels.py where numba is installed; "numpy": vectorised numpy
     backend: str = "compiled"
     laws: ClassLaws | None = None
+    # put the particles in cell order at every neighbour-list rebuild from this many particles on
+    # (None: never), so that the pair loop walks memory in order; the frames keep the order the
+    # particles came in, but the forces are summed in another order (round-off)
+    sort_from: int | None = SPATIAL_SORT_FROM
+
+    def sorts(self, n: int) -> bool:
+        """Whether a state of n particles is put in cell order at a rebuild."""
+        return self.sort_from is not None and n >= self.sort_from
 
     @property
     def class_laws(self) -> ClassLaws:
@@ -67,6 +83,8 @@ class Scene:
             "normal_model": "hertz/stiffness (Kuwabara-Kono)",
             "tangential_model": "history" if self.friction else "off",
             "neighbor_list": "cell list, rebuilt when a particle moved more than skin/2",
+            "spatial_sort": ("off" if self.sort_from is None else
+                             f"cell order at every rebuild from {self.sort_from} particles on"),
             "backend": "compiled (numba)" if self.backend == "compiled" and kernels.AVAILABLE else "numpy",
         }
 
