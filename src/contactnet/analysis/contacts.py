@@ -187,8 +187,9 @@ def detect_contacts(atoms: AtomFrame, *, relative_tolerance: float = DEFAULT_REL
     """Contacts found from positions (eq 7): |xj - xi| <= Ri + Rj + tol (source 'positions').
 
     tol = relative_tolerance × mean diameter. The pairs come from a compiled cell list
-    (analysis.touching) that tests each candidate against its own radii. Pairs have id_i < id_j and are ordered by (id_i, id_j). Forces can only come from overlaps here ('auto' means 'overlap' when
-    a law is given, else none).
+    (analysis.touching, on both cores) that tests each candidate against its own radii. Pairs
+    have id_i < id_j and are ordered by (id_i, id_j). Forces can only come from overlaps here
+    ('auto' means 'overlap' when a law is given, else none).
     """
     if force_from == "dump":
         raise ContactnetError("forces from the dump need the pair dump, not positions", "--force-from dump",
@@ -196,10 +197,8 @@ def detect_contacts(atoms: AtomFrame, *, relative_tolerance: float = DEFAULT_REL
     positions = np.asarray(atoms.positions, dtype=np.float64)
     radii = np.asarray(atoms.radii, dtype=np.float64)
     tol = float(relative_tolerance) * (2.0 * float(np.mean(radii)) if radii.size else 0.0)
-    # the pairs within reach in id order (id of a < id of b), with xb - xa and its length
-    a, b, separation, distance = touching_pairs(positions, radii, atoms.ids, tol)
-    normal = separation / np.where(distance > 0, distance, 1.0)[:, None]
-    overlap = radii[a] + radii[b] - distance
+    # the pairs within reach in id order (id of a < id of b), with their normals and overlaps
+    a, b, normal, overlap = touching_pairs(positions, radii, atoms.ids, tol)
     source = _choose_force_source(force_from, False, law, True)
     force = _elastic_force(law, overlap, radii[a], radii[b]) if source == "overlap" \
         else np.full(a.shape, np.nan)

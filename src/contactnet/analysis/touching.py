@@ -1,41 +1,63 @@
 """Pairs of spheres within a distance of touching, from a cell list compiled with numba.
 
 Cells are at least as wide as the largest cut-off (2 R_max + tol), so every pair within it lies
-in the same or an adjacent cell. Each sphere looks at its 27 cells for partners of higher rank
-(rank = place in the stable order of the ids) whose centres lie within Ri + Rj + tol, and writes
-them sorted by the partner's rank: the pairs come out ordered by (rank_i, rank_j) with no global
-sort. The test is numpy's arithmetic, operation for operation (d = sqrt((dx² + dy²) + dz²) as
-np.linalg.norm sums, against (Ri + Rj) + tol), so the pairs, separations and distances are
-those the vectorised definition gives, bit for bit. Two passes (count, then fill) over the
-spheres, on one core: numba's parallel threads would outlive the call, and a signal sent to the
-process may then land on one of them (and be handled late; engines.interrupt relies on it).
+in the same or an adjacent cell. The spheres are sorted by cell; each looks at its 27 cells for
+partners of higher rank (rank = place in the stable order of the ids) whose centres lie within
+Ri + Rj + tol, sorted by the partner's rank. The test is numpy's arithmetic, operation for
+operation (d = sqrt((dx² + dy²) + dz²) as np.linalg.norm sums, against (Ri + Rj) + tol), so the
+pairs, normals and overlaps are those the vectorised definition gives, bit for bit.
+
+Two steps, each on chunks of consecutive cells run on both cores (contactnet.parallel): `search`
+walks the spheres in cell order (neighbouring cells are neighbours in memory, whatever the
+ids) and lists each one's partners; `place` writes them at their rows in (rank_i, rank_j)
+order (a sphere's first row comes from a prefix sum of the counts by rank), so no global sort
+is needed. A pair is found by its lower-ranked sphere only, in whichever chunk that one lies.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
 
 import numpy as np
 
+from contactnet.parallel import run_chunks
+
 # More cells than this many per sphere (a dilute or far-flung set) and the cells are widened.
 _MAX_CELLS_PER_SPHERE = 4
+# Spheres per chunk: ~5-10 ms of work, so the main thread answers a signal within that, and a
+# chunk's hand-over (~10 µs) costs nothing beside it.
+_SPHERES_PER_CHUNK = 20_000
 
 
 def _kernels():
     """The compiled loops (numba imported at first use, not when contactnet is)."""
     from contactnet.analysis import touching_kernels as kernels
-    return kernels.count, kernels.fill, kernels.sort_into_cells
+    return kernels.sort_into_cells, kernels.search, kernels.place
 
 
-def touching_pairs(positions: np.ndarray, radii: np.ndarray, ids: np.ndarray,
-                   tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The pairs with |xb - xa| <= Ra + Rb + tol, ids[a] before ids[b], ordered by (id of a, id
-    of b): indices a (P,), b (P,), separations xb - xa (P, 3) and distances (P,)."""
+def _chunk_cells(cell_start: np.ndarray, chunks: int) -> np.ndarray:
+    """chunks + 1 cell boundaries that split the spheres (in cell order) into near-equal runs."""
+    n = int(cell_start[-1])
+    targets = np.linspace(0, n, chunks + 1).round().astype(np.int64)
+    bounds = np.searchsorted(cell_start, targets, side="left")
+    bounds[0], bounds[-1] = 0, cell_start.shape[0] - 1
+    return bounds
+
+
+class CellGrid(NamedTuple):
+    """The spheres sorted into cells: dims (3,), cell_start (cells + 1,), members (the sphere
+    of each place) and by_cell (x, y, z, radius, rank of each place)."""
+
+    dims: np.ndarray
+    cell_start: np.ndarray
+    members: np.ndarray
+    by_cell: np.ndarray
+
+
+def cell_grid(positions: np.ndarray, radii: np.ndarray, ids: np.ndarray, tol: float) -> CellGrid:
+    """The cell list of the spheres (n >= 1), cells at least 2 R_max + tol wide."""
     n = positions.shape[0]
-    if n < 2:
-        return (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0))
-    positions = np.ascontiguousarray(positions, dtype=np.float64)
-    radii = np.ascontiguousarray(radii, dtype=np.float64)
-    order = np.argsort(ids, kind="stable").astype(np.int64, copy=False)
+    order = np.argsort(ids, kind="stable")
     rank = np.empty(n, dtype=np.int64)
     rank[order] = np.arange(n)
     lo = positions.min(axis=0)
@@ -45,15 +67,40 @@ def touching_pairs(positions: np.ndarray, radii: np.ndarray, ids: np.ndarray,
     while np.prod(np.floor(extent / width) + 1) > _MAX_CELLS_PER_SPHERE * n + 1000:
         width *= 2.0
     dims = (np.floor(extent / width) + 1).astype(np.int64)
-    count, fill, sort_into_cells = _kernels()
-    cell_of, cell_start, members = sort_into_cells(positions, lo, width, dims)
-    # ranks are below 2**53, exact as float64 beside the coordinates
-    by_cell = np.column_stack([positions[members], radii[members], rank[members].astype(np.float64)])
-    args = (order, positions, radii, rank, cell_of, cell_start, members, dims, float(tol), by_cell)
-    starts = np.cumsum(count(*args))
-    first = np.empty(starts[-1], dtype=np.int64)
-    second = np.empty(starts[-1], dtype=np.int64)
-    separation = np.empty((starts[-1], 3))
-    distance = np.empty(starts[-1])
-    fill(*args, starts, first, second, separation, distance)
-    return first, second, separation, distance
+    sort_into_cells, _, _ = _kernels()
+    # on a helper thread, as every kernel here: the main thread stays free for signals
+    [cells] = run_chunks(lambda _: sort_into_cells(positions, radii, rank, lo, width, dims), 1, 1)
+    return CellGrid(dims, *cells)
+
+
+def touching_pairs(positions: np.ndarray, radii: np.ndarray, ids: np.ndarray, tol: float, *,
+                   threads: int | None = None, chunks: int | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The pairs with |xb - xa| <= Ra + Rb + tol, ids[a] before ids[b], ordered by (id of a, id
+    of b): indices a (P,), b (P,), unit normals (xb - xa) / |xb - xa| (P, 3) and overlaps
+    Ra + Rb - |xb - xa| (P,). threads: default thread_count(); chunks: default one per
+    _SPHERES_PER_CHUNK spheres; both change the speed only, never the result."""
+    n = positions.shape[0]
+    if n < 2:
+        return (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0))
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    radii = np.ascontiguousarray(radii, dtype=np.float64)
+    dims, cell_start, members, by_cell = cell_grid(positions, radii, ids, tol)
+    _, search, place = _kernels()
+    chunks = max(1, n // _SPHERES_PER_CHUNK) if chunks is None else max(1, int(chunks))
+    bounds = _chunk_cells(cell_start, chunks)
+    found = run_chunks(lambda k: search(bounds[k], bounds[k + 1], cell_start, dims, by_cell, float(tol)),
+                       chunks, threads)
+    counts = np.concatenate([c for c, _ in found])          # by place (cell order)
+    by_rank = np.empty(n, dtype=np.int64)
+    by_rank[by_cell[:, 4].astype(np.int64)] = counts
+    starts = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(by_rank, out=starts[1:])
+    total = int(starts[-1])
+    first = np.empty(total, dtype=np.int64)
+    second = np.empty(total, dtype=np.int64)
+    normal = np.empty((total, 3))
+    overlap = np.empty(total)
+    run_chunks(lambda k: place(cell_start[bounds[k]], found[k][0], found[k][1], members, by_cell, starts,
+                               first, second, normal, overlap), chunks, threads)
+    return first, second, normal, overlap

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from contactnet.parallel import run_chunks
+
 try:
     import numba
     from llvmlite import ir
@@ -159,9 +161,9 @@ if AVAILABLE:
             pos += 1
 
     @numba.njit(cache=True, nogil=True)
-    def _parse_kernel(buf, count, ncol, out, out_bits, slow):
-        """Fill out (flat, count*ncol, column after column; out_bits is its uint64 view) from
-        buf in one pass.
+    def _parse_kernel(buf, count, ncol, out, out_bits, slow, row0, stride):
+        """Fill out (flat, stride*ncol, column after column; out_bits is its uint64 view) from
+        buf in one pass: buf holds the rows row0 .. row0 + count - 1 of the stride rows of out.
 
         buf must end with b'\n' (when not empty): that last newline stops every inner loop,
         which then need no bounds checks. Returns (status, row, col, n_slow): slow[:n_slow]
@@ -179,7 +181,7 @@ if AVAILABLE:
             if pos >= n:
                 return ROW_COUNT, row, 0, 0
             col = 0
-            k = row  # index in out of (row, col): column-major
+            k = row0 + row  # index in out of (row, col): column-major
             while True:
                 while True:  # separators: the whitespace of bytes.split(), but newline
                     c = buf[np.uint64(pos)]
@@ -294,7 +296,7 @@ if AVAILABLE:
                     slow[n_slow, 2] = k
                     n_slow += 1
                 col += 1
-                k += count
+                k += stride
             if col != ncol:
                 return ROW_LENGTH, row, col, 0
             pos += 1  # past the newline (or past the end, after a last row without one)
@@ -358,13 +360,20 @@ if AVAILABLE:
         return -1, found
 
 
-def parse_rows(data: bytes, count: int, ncol: int) -> Parsed:
+def parse_rows(data: bytes, count: int, ncol: int, *, threads: int | None = None,
+               ranges: int | None = None) -> Parsed:
     """Parse count rows of ncol whitespace-separated decimal numbers, values as float().
 
     Rows end with '\\n' (the last one may lack it); spaces, tabs and '\\r' separate tokens,
     in any number, also at the start and end of a row. Tokens are [+-]digits[.digits][e[+-]digits]
     (digits on at least one side of the point). Never raises for bad data: the status says
     what is wrong where (see the module constants). Requires AVAILABLE.
+
+    Big frames are parsed in `ranges` byte ranges (default: one per _ROWS_PER_RANGE rows) that
+    end at newlines, on `threads` threads (default: contactnet.parallel.thread_count()); each
+    range parses into its own rows of the one table, so the table is the one-range parse's,
+    value for value. Irregular data (a range that does not parse, rows other than announced)
+    is parsed again in one range, for the status.
     """
     if not AVAILABLE:
         raise RuntimeError("contactnet.io.fastparse needs numba")
@@ -372,11 +381,15 @@ def parse_rows(data: bytes, count: int, ncol: int) -> Parsed:
         data += b"\n"
     buf = np.frombuffer(data, dtype=np.uint8)
     flat = np.empty(count * ncol, dtype=np.float64)
-    slow = np.empty((count * ncol, 3), dtype=np.int64)  # untouched pages cost nothing
-    status, row, col, n_slow = _parse_kernel(buf, count, ncol, flat, flat.view(np.uint64), slow)
-    if status != OK:
-        return Parsed(int(status), int(row), int(col), None)
-    for start, end, k in slow[:n_slow].tolist():  # rare: long mantissas, extreme exponents
+    parts = min(_MAX_RANGES, count // _ROWS_PER_RANGE) if ranges is None else max(1, int(ranges))
+    slow_tokens = _parse_ranges(data, buf, count, ncol, flat, parts, threads) if parts > 1 else None
+    if slow_tokens is None:
+        slow = np.empty((count * ncol, 3), dtype=np.int64)  # untouched pages cost nothing
+        status, row, col, n_slow = _parse_kernel(buf, count, ncol, flat, flat.view(np.uint64), slow, 0, count)
+        if status != OK:
+            return Parsed(int(status), int(row), int(col), None)
+        slow_tokens = slow[:n_slow].tolist()
+    for start, end, k in slow_tokens:  # rare: long mantissas, extreme exponents
         value = float(data[start:end])
         if not math.isfinite(value):  # 1e999 and the like
             return Parsed(BAD_TOKEN, k % count, k // count, None)
@@ -384,6 +397,43 @@ def parse_rows(data: bytes, count: int, ncol: int) -> Parsed:
     # Column-major: every column is contiguous, which the per-column checks and the stacking
     # of x y z and the like read several times faster than columns strided by the row.
     return Parsed(OK, 0, 0, flat.reshape(ncol, count).T)
+
+
+# Rows per byte range: ~5 ms of work (so the main thread answers a signal within that), far
+# above a range's hand-over (~10 µs); at most _MAX_RANGES ranges (their bounds are a Python loop).
+_ROWS_PER_RANGE = 10_000
+_MAX_RANGES = 1024
+
+
+def _parse_ranges(data: bytes, buf: np.ndarray, count: int, ncol: int, flat: np.ndarray, parts: int,
+                  threads: int | None) -> list | None:
+    """Parse the rows in `parts` byte ranges on threads, into flat; the slow tokens (start, end,
+    flat index) to convert with float(), or None if the rows are irregular (the caller then
+    parses them in one range for the status)."""
+    size = len(data)
+    bounds = [0]
+    for k in range(1, parts):                   # each range ends just past a newline
+        cut = data.find(b"\n", max(bounds[-1], size * k // parts))
+        bounds.append(size if cut < 0 else cut + 1)
+    bounds.append(size)
+    rows = run_chunks(lambda k: newline_end(buf, bounds[k], bounds[k + 1], size + 1)[1], parts, threads)
+    if sum(rows) != count:                      # blank lines, rows other than announced
+        return None
+    first_row = np.concatenate([[0], np.cumsum(rows)]).tolist()
+    bits = flat.view(np.uint64)
+
+    def parse(k: int):
+        slow = np.empty((rows[k] * ncol, 3), dtype=np.int64)
+        status, _, _, n_slow = _parse_kernel(buf[bounds[k]:bounds[k + 1]], rows[k], ncol, flat, bits, slow,
+                                             first_row[k], count)
+        return status, slow[:n_slow], bounds[k]
+
+    slow_tokens = []
+    for status, slow, offset in run_chunks(parse, parts, threads):
+        if status != OK:
+            return None
+        slow_tokens += [(start + offset, end + offset, k) for start, end, k in slow.tolist()]
+    return slow_tokens
 
 
 def column_tokens(data: bytes, count: int, ncol: int, col: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
