@@ -90,15 +90,20 @@ def _rows(count: int, seed: int) -> bytes:
     return "".join(lines).encode()
 
 
-def test_rows_parsed_in_ranges_on_two_threads_are_the_one_range_table():
+def test_rows_parsed_in_ranges_on_two_threads_are_the_one_range_table(monkeypatch):
     count = 4000
     data = _rows(count, 5)
     one = parse_rows(data, count, 9, threads=1, ranges=1)
     assert one.status == OK
+    kernel, calls = fastparse._parse_kernel, []
+    monkeypatch.setattr(fastparse, "_parse_kernel", lambda buf, rows, *args: calls.append(rows) or kernel(buf, rows, *args))
     for ranges in (2, 7, 64):
+        calls.clear()
         many = parse_rows(data, count, 9, threads=2, ranges=ranges)
         assert many.status == OK
         np.testing.assert_array_equal(many.table.view(np.uint64), one.table.view(np.uint64))
+        # parsed in its ranges once, not again in one range (the way irregular rows go)
+        assert len(calls) == ranges and sum(calls) == count, calls
     expected = np.array([[float(t) for t in line.split()] for line in data.splitlines()])
     np.testing.assert_array_equal(one.table.view(np.uint64), expected.view(np.uint64))
 
