@@ -202,3 +202,38 @@ def test_a_signal_during_the_threaded_step_stops_it_promptly(step, signum):
     # 10k rows; a few times that on a machine loaded 5x) and take no other.
     assert took > 0.6, took            # a call long enough for the bound to mean something
     assert latency < took / 5, (latency, took)
+
+
+def test_read_ahead_keeps_order_raises_in_place_and_stops_with_its_consumer():
+    import threading
+
+    from contactnet.parallel import read_ahead
+
+    def items(fail_at=None):
+        for k in range(50):
+            if k == fail_at:
+                raise ValueError(f"item {k}")
+            yield k
+
+    assert list(read_ahead(items())) == list(range(50))
+    got = []
+    with pytest.raises(ValueError, match="item 7"):
+        for k in read_ahead(items(fail_at=7)):
+            got.append(k)
+    assert got == list(range(7))                        # the items before the error, then the error
+    closed = []
+
+    def endless():
+        try:
+            k = 0
+            while True:
+                yield k
+                k += 1
+        finally:
+            closed.append(True)                         # the reader's files are closed
+
+    source = endless()                                   # held here: only an explicit close ends it
+    ahead = read_ahead(source)
+    assert [next(ahead) for _ in range(3)] == [0, 1, 2]
+    ahead.close()                                        # the consumer stops early
+    assert closed == [True] and threading.active_count() == 1

@@ -15,15 +15,18 @@ from __future__ import annotations
 
 import itertools
 import os
+import queue
 import signal
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import TypeVar
 
 T = TypeVar("T")
 
 # the signals engines.interrupt turns into Interrupted (not imported: this module sits below it)
 _MAIN_THREAD_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+# how often a read-ahead helper waiting to hand over an item looks whether the consumer stopped [s]
+_HAND_OVER_POLL = 0.05
 
 
 def thread_count() -> int:
@@ -88,3 +91,58 @@ def run_chunks(work: Callable[[int], T], chunks: int, threads: int | None = None
     if errors:
         raise errors[0]
     return results
+
+
+_END = object()
+
+
+def read_ahead(items: Iterator[T], depth: int = 1) -> Iterator[T]:
+    """The items of `items`, in order, produced on a helper thread up to `depth` ahead of the
+    consumer: a reader's scan of the next frame (file reads, newline counts) runs while the
+    current one is parsed. An exception of `items` is raised here, after the items before it.
+    The helper blocks the stop signals (they stay with the main thread, whose wait for the next
+    item they interrupt); when the consumer stops, so does the helper, after its current item."""
+    ready: queue.Queue = queue.Queue(maxsize=depth)
+    stop = threading.Event()
+    done = threading.Event()
+
+    def hand_over(entry) -> bool:
+        while not stop.is_set():
+            try:
+                ready.put(entry, timeout=_HAND_OVER_POLL)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def produce() -> None:
+        try:
+            for item in items:
+                if not hand_over((item, None)):
+                    return
+            hand_over((_END, None))
+        except BaseException as exc:            # raised in the consumer, in its place
+            hand_over((_END, exc))
+        finally:
+            close = getattr(items, "close", None)
+            if close is not None:
+                close()                         # its files, in the thread that used them
+            done.set()
+
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _MAIN_THREAD_SIGNALS)
+    try:
+        helper = threading.Thread(target=produce, name="contactnet-read-ahead", daemon=True)
+        helper.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+    try:
+        while True:
+            item, exc = ready.get()             # a signal interrupts the wait: its handler raises here
+            if exc is not None:
+                raise exc
+            if item is _END:
+                return
+            yield item
+    finally:
+        stop.set()
+        done.wait()                             # not Thread.join (see run_chunks)

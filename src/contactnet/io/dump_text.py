@@ -18,6 +18,7 @@ from contactnet.io.pair_keywords import resolve_entry_names
 from contactnet.io.text_rows import parse_table, refuse_g_rounded_ids
 from contactnet.errors import ContactnetError
 from contactnet.io.compression import GZIP_MAGIC
+from contactnet.parallel import read_ahead
 from contactnet.io.text_scan import FramePlace, RawFrame, frame_offsets_from_end, read_frame_at, read_last_frame, scan_frames
 
 ATOMS_SECTION, ENTRIES_SECTION = "ATOMS", "ENTRIES"
@@ -48,7 +49,8 @@ def _reparse(place: FramePlace, parse, option):
 
 
 def _scan(path: Path, section: str, parse, option) -> Iterator[PendingFrame]:
-    for raw in scan_frames(path, section):
+    # the next frame is scanned (read, its rows counted) while the consumer parses this one
+    for raw in read_ahead(scan_frames(path, section)):
         yield PendingFrame(raw.timestep, partial(parse, raw, option),
                            partial(_reparse, FramePlace.of(raw, section), parse, option))
 
