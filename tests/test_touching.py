@@ -69,3 +69,19 @@ def test_a_dense_packing_matches_the_kd_tree():
     keep = np.linalg.norm(positions[b] - positions[a], axis=1) <= radii[a] + radii[b] + contacts.tolerance
     expected = {(int(min(x, y)) + 1, int(max(x, y)) + 1) for x, y in zip(a[keep], b[keep])}
     assert contacts.pair_set() == expected and contacts.n == len(expected) > 10_000
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e-3, 1e-120, 1e-160, 1e120])
+def test_pairs_at_exactly_touching_distance_and_one_ulp_beyond(scale):
+    # centres 2R apart (computed exactly: x = 0, 2R, 4R, ... on one axis) touch with tol = 0;
+    # one ulp further they do not: the compiled test must agree with sqrt(d²) <= Ri + Rj
+    # to the last bit, at any length scale
+    r = 0.5 * scale
+    x = np.array([0.0, 2 * r, 4 * r, np.nextafter(6 * r, np.inf), 50 * r])
+    positions = np.column_stack([x, np.zeros(5), np.zeros(5)])
+    frame = AtomFrame(0, np.arange(1, 6), positions, np.full(5, r))
+    contacts = detect_contacts(frame, relative_tolerance=0.0)
+    lo, hi = _brute_force(positions, frame.radii, frame.ids, 0.0)
+    assert contacts.pair_set() == set(zip(lo.tolist(), hi.tolist()))
+    if scale > 1e-150:                  # d² normal: the definition itself is exact here
+        assert contacts.pair_set() == {(1, 2), (2, 3)}

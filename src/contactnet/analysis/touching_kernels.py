@@ -9,6 +9,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+_BEYOND = 1.0 + 1e-12
+
 
 @numba.njit(cache=True, nogil=True)
 def sort_into_cells(positions, radii, rank, lo, width, dims):
@@ -75,7 +77,14 @@ def search(c0, c1, cell_start, dims, by_cell, tol):
                         dx = by_cell[m2, 0] - xp
                         dy = by_cell[m2, 1] - yp
                         dz = by_cell[m2, 2] - zp
-                        if np.sqrt(dx * dx + dy * dy + dz * dz) <= rp + by_cell[m2, 3] + tol:
+                        d2 = dx * dx + dy * dy + dz * dz
+                        reach = rp + by_cell[m2, 3] + tol
+                        # clearly beyond reach (by 1e-12 relative, far above the rounding of
+                        # sqrt and of reach², which is normal above 1e-140): no sqrt; else
+                        # numpy's test, exactly
+                        if d2 > reach * reach * _BEYOND and reach > 1e-140:
+                            continue
+                        if np.sqrt(d2) <= reach:
                             if found == partners.shape[0]:
                                 grown = np.empty(2 * found, dtype=np.int64)
                                 grown[:found] = partners
