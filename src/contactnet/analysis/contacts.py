@@ -29,6 +29,7 @@ from contactnet.analysis.touching import touching_pairs
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame, ContactFrame
 from contactnet.physics import ContactLaw
+from contactnet.physics.class_laws import ClassLaws
 
 CONTACT_SOURCES = ("auto", "pairs", "positions")
 FORCE_SOURCES = ("auto", "dump", "overlap")
@@ -91,9 +92,23 @@ def _unit(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return vectors / safe[:, None], length
 
 
-def _elastic_force(law: ContactLaw, overlap: np.ndarray, radius_i: np.ndarray | None,
-                   radius_j: np.ndarray | None) -> np.ndarray:
-    """k δ^1.5 of the law; for unequal spheres k scales as sqrt(R*) (k = 4/3 E* sqrt(R*))."""
+def _elastic_force(law: "ContactLaw | ClassLaws", overlap: np.ndarray, radius_i: np.ndarray | None,
+                   radius_j: np.ndarray | None, atoms: AtomFrame | None = None,
+                   index_i: np.ndarray | None = None, index_j: np.ndarray | None = None) -> np.ndarray:
+    """k δ^1.5 of the law. One ContactLaw: its E* for every pair, k scaled as sqrt(R*) for
+    unequal spheres (k = 4/3 E* sqrt(R*)). The ClassLaws of a mixture: each pair's own E*_ab
+    and R*, by the atom types of its two particles (physics.class_laws)."""
+    if isinstance(law, ClassLaws):
+        types = atoms.columns.get("type") if atoms is not None else None
+        if types is None or radius_i is None or index_i is None or index_j is None:
+            raise ContactnetError("forces from overlaps in a mixture need each particle's type and radius",
+                                  "the atom dump", "give the atom dump with its type and radius columns")
+        types = np.asarray(types, dtype=np.int64)
+        try:
+            return law.elastic_force(types[index_i], types[index_j], overlap, radius_i, radius_j)
+        except ValueError as exc:
+            raise ContactnetError(str(exc), str(atoms.source or "the atom dump"),
+                                  "analyse the dumps with the case of the run that wrote them") from None
     force = law.elastic_force(overlap)
     if radius_i is not None and radius_j is not None:
         r_star = radius_i * radius_j / (radius_i + radius_j)
@@ -138,7 +153,7 @@ def _choose_force_source(force_from: str, has_dump_force: bool, law: ContactLaw 
 
 
 def contacts_from_pairs(pairs: ContactFrame, atoms: AtomFrame | None = None, *,
-                        force_from: str = "auto", law: ContactLaw | None = None) -> ContactSet:
+                        force_from: str = "auto", law: "ContactLaw | ClassLaws | None" = None) -> ContactSet:
     """The solver's contact list as a ContactSet (source 'pairs').
 
     The normal is pos_j - pos_i from the pair dump when it carries positions, else from the
@@ -175,7 +190,7 @@ def contacts_from_pairs(pairs: ContactFrame, atoms: AtomFrame | None = None, *,
     if source == "dump":
         force = np.linalg.norm(np.asarray(pairs.force_normal, float), axis=1)
     elif source == "overlap":
-        force = _elastic_force(law, overlap, radius_i, radius_j)
+        force = _elastic_force(law, overlap, radius_i, radius_j, atoms, index_i, index_j)
     else:
         force = np.full(id_i.shape, np.nan)
     return ContactSet(pairs.timestep, id_i, id_j, index_i, index_j, normal, overlap, force,
@@ -183,7 +198,7 @@ def contacts_from_pairs(pairs: ContactFrame, atoms: AtomFrame | None = None, *,
 
 
 def detect_contacts(atoms: AtomFrame, *, relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE,
-                    law: ContactLaw | None = None, force_from: str = "auto") -> ContactSet:
+                    law: "ContactLaw | ClassLaws | None" = None, force_from: str = "auto") -> ContactSet:
     """Contacts found from positions (eq 7): |xj - xi| <= Ri + Rj + tol (source 'positions').
 
     tol = relative_tolerance × mean diameter. The pairs come from a compiled cell list
@@ -201,14 +216,14 @@ def detect_contacts(atoms: AtomFrame, *, relative_tolerance: float = DEFAULT_REL
     normal = separation / np.where(distance > 0, distance, 1.0)[:, None]
     overlap = radii[a] + radii[b] - distance
     source = _choose_force_source(force_from, False, law, True)
-    force = _elastic_force(law, overlap, radii[a], radii[b]) if source == "overlap" \
+    force = _elastic_force(law, overlap, radii[a], radii[b], atoms, a, b) if source == "overlap" \
         else np.full(a.shape, np.nan)
     return ContactSet(atoms.timestep, atoms.ids[a].astype(np.int64), atoms.ids[b].astype(np.int64),
                       a, b, normal, overlap, force, "positions", source, tol)
 
 
 def build_contacts(atoms: AtomFrame | None, pairs: ContactFrame | None, *, contacts_from: str = "auto",
-                   force_from: str = "auto", law: ContactLaw | None = None,
+                   force_from: str = "auto", law: "ContactLaw | ClassLaws | None" = None,
                    relative_tolerance: float = DEFAULT_RELATIVE_TOLERANCE) -> ContactSet:
     """Contacts from the chosen source: 'pairs' (the pair dump), 'positions' (geometry), or
     'auto' (the pair dump when there is one, else geometry)."""

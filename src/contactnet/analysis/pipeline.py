@@ -25,6 +25,7 @@ from contactnet.io.frames import AtomFrame, ContactFrame
 from contactnet.io.series import frame_choice
 from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
+from contactnet.physics.class_laws import ClassLaws
 from contactnet.analysis.measures import NetworkMeasures, network_measures
 from contactnet.analysis.mixture import (MIXTURE_MAPS_FILE, MixtureMeasures, mixture_figure, mixture_measures,
                                         write_mixture_maps)
@@ -209,7 +210,7 @@ def _provenance_of(provenance: Provenance | None, inputs: dict[str, list[str]] |
 
 def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | Path | None, *,
                    contacts_from: str = "auto", force_from: str = "auto", material: Material | None = None,
-                   modulus_formula: str = DEFAULT_MODULUS_FORMULA, law: ContactLaw | None = None,
+                   modulus_formula: str = DEFAULT_MODULUS_FORMULA, law: "ContactLaw | ClassLaws | None" = None,
                    container: ContainerGeometry | None = None,
                    relative_tolerance: float | str = DEFAULT_RELATIVE_TOLERANCE, bins_deg: float = 2.0,
                    bootstrap: int = 200, seed: int = 1, figures: bool = True,
@@ -248,7 +249,8 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     contacts = build_contacts(atoms, pairs, contacts_from=contacts_from, force_from=force_from, law=law,
                               relative_tolerance=relative_tolerance)
     progress(f"contacts: {contacts.n} from {contacts.source}, forces from {contacts.force_source}")
-    if contacts.force_source == "overlap" and len(np.unique(atoms.columns.get("type", [1]))) > 1:
+    if contacts.force_source == "overlap" and not isinstance(law, ClassLaws) \
+            and len(np.unique(atoms.columns.get("type", [1]))) > 1:
         notes.append("forces from overlaps take one E* for every type pair (scaled by each pair's R*); "
                      "a pair dump's forces carry each pair's own law")
     try:
@@ -492,6 +494,7 @@ def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any
     """The dump paths of a run folder and the analysis keywords its run.json implies (pair
     keywords, material, contact law, container, provenance), keywords already given kept."""
     from contactnet.case import parse_case, particle_classes
+    from contactnet.physics.class_laws import class_laws
     from contactnet.physics.parameters import contact_laws, geometry
 
     run_dir = Path(run_dir)
@@ -515,6 +518,8 @@ def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any
             kw["material"] = case.particles.material
             kw["law"] = contact_laws(case)[0]
             if case.mixture is not None:
+                # each pair of classes its own law: forces from overlaps take E*_ab and R*_ab
+                kw["law"] = class_laws(case, particle_classes(case))
                 kw.setdefault("type_names", particle_classes(case).species_of_type())
         if kw.get("container") is None:
             geo = (record.parameters or {}).get("geometry") or {}
@@ -539,6 +544,10 @@ def _wall_inputs(run_dir: Path, record: Any, case: Any) -> WallInputs | str:
     if not any(run_dir.glob(pattern)) or not (run_dir / CONTAINER_MESH_NAME).is_file():
         return f"the run names wall contacts ({pattern}) and {CONTAINER_MESH_NAME}, but they are not in {run_dir}"
     geo = geometry(case)
+    # runs before settlement steps had one mesh (no record of their triangles)
+    counts = record.extra.get("wall_mesh_triangles") or [0]
+    offsets = tuple(int(o) for o in np.cumsum([0] + list(counts[:-1])))
     return WallInputs(str(run_dir / pattern), tuple(record.extra.get("wall_keywords") or PAIR_KEYWORDS),
                       run_dir / CONTAINER_MESH_NAME, case.particles.material.density,
-                      case.gravity if case.has("gravity") else 0.0, hydraulic_radius(geo.shape, geo.half_width))
+                      case.gravity if case.has("gravity") else 0.0, hydraulic_radius(geo.shape, geo.half_width),
+                      offsets)

@@ -33,6 +33,20 @@ class ClassLaws:
         """(K,) array of one wall-law attribute."""
         return np.array([getattr(law, attr) for law in self.wall], float)
 
+    def elastic_force(self, type_i: np.ndarray, type_j: np.ndarray, overlap: np.ndarray,
+                      radius_i: np.ndarray, radius_j: np.ndarray) -> np.ndarray:
+        """The elastic Kuwabara-Kono force k δ^1.5 [N] of each contact with its own pair's law:
+        k = 4/3 E*_ab sqrt(R*), E*_ab of the materials of the two classes (atom types a, b,
+        1..K), R* = Ri Rj/(Ri + Rj) of the two radii as given [m]; 0 where δ <= 0."""
+        a, b = np.asarray(type_i, np.int64) - 1, np.asarray(type_j, np.int64) - 1
+        if a.size and (min(a.min(), b.min()) < 0 or max(a.max(), b.max()) >= self.count):
+            bad = int(np.concatenate([a, b])[(np.concatenate([a, b]) < 0) | (np.concatenate([a, b]) >= self.count)][0]) + 1
+            raise ValueError(f"atom type {bad} is not one of the case's {self.count} particle classes")
+        kn = self.pair_array("kn_ij")[a, b]          # 4/3 E*_ab (contact_law)
+        r_i, r_j = np.asarray(radius_i, float), np.asarray(radius_j, float)
+        r_star = r_i * r_j / (r_i + r_j)
+        return kn * np.sqrt(r_star) * np.clip(np.asarray(overlap, float), 0.0, None) ** 1.5
+
 
 def class_laws(case: Case, table: ClassTable) -> ClassLaws:
     """Every pair and wall law of a case's classes (friction 0 without the friction effect)."""
