@@ -23,11 +23,19 @@ def _scaled_material(m: Material, stiffness: float, damping: float) -> Material:
 
 
 def scale_stiffness(case: Case, stiffness: float, damping: float) -> Case:
-    """The case with every deformable material's E multiplied by `stiffness` and B by `damping`."""
-    p, w = case.particles, case.walls
+    """The case with every deformable material's E multiplied by `stiffness` and B by `damping`:
+    the particles', the walls' and, in a mixture, every particle type's (its classes' laws are
+    built from the types' materials, so scaling particles.material alone would change nothing).
+    One factor on B keeps the restitution of every pair of materials, not only of the pair the
+    root find matches: e depends on c/k (k/M*)^(2/5) v^(1/5) alone, which E x s, B x s^0.6
+    leaves as it is for any E*, B*, R*, M*."""
+    p, w, mixture = case.particles, case.walls, case.mixture
+    if mixture is not None:
+        mixture = replace(mixture, types=tuple(replace(t, material=_scaled_material(t.material, stiffness, damping))
+                                               for t in mixture.types))
     return case.with_changes(
         particles=replace(p, material=_scaled_material(p.material, stiffness, damping)),
-        walls=replace(w, material=_scaled_material(w.material, stiffness, damping)))
+        walls=replace(w, material=_scaled_material(w.material, stiffness, damping)), mixture=mixture)
 
 
 def _pair_law(case: Case):

@@ -73,6 +73,13 @@ def parse_vary(spec: str) -> Axis:
                           f"for example {VARY_EXAMPLE}; parameters: {', '.join(PARAMETERS)}")
     name, _, rest = spec.partition("=")
     name = name.strip()
+    if "." in name:
+        # a case key: the study varies numerics and models, not the scene (a mixture's friction
+        # is a matrix over its types that one number cannot stand for)
+        raise _vary_error(spec, f"{name!r} is a key of the case file, not a study parameter",
+                          "change it in the case file and run a study of each case (a mixture's frictions "
+                          "are the [friction] table, one per pair of types); study parameters: "
+                          + ", ".join(PARAMETERS))
     if name not in PARAMETERS:
         raise _vary_error(spec, f"unknown study parameter {name!r}",
                           "parameters: " + "; ".join(f"{p}: {PARAMETER_HELP[p]}" for p in PARAMETERS))
