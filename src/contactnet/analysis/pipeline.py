@@ -526,7 +526,9 @@ def run_inputs(run_dir: str | Path, **kw: Any) -> tuple[list[str], dict[str, Any
             shape = geo.get("shape") or geometry(case).shape
             half = geo.get("half_width") or geometry(case).half_width
             height = geo.get("height") or geometry(case).height
-            kw["container"] = ContainerGeometry.from_geometry(shape, float(half), height=float(height))
+            # a settlement step ends with the floor lowered below z = 0
+            floor = -case.settlement.drop(case.particles.diameter) if case.settlement is not None else 0.0
+            kw["container"] = ContainerGeometry.from_geometry(shape, float(half), height=float(height), floor=floor)
         kw.setdefault("walls", _wall_inputs(run_dir, record, case))
     kw["notes"] = list(kw.get("notes") or []) + notes
     kw.setdefault("provenance", of_run(run_dir, record))

@@ -152,17 +152,18 @@ class ContainerGeometry:
 
     @classmethod
     def from_geometry(cls, shape: str, half_width: float, assumed: str = "run parameters",
-                      height: float | None = None) -> "ContainerGeometry":
-        """The project's geometry: floor at z = 0, axis x = y = 0 (parameters.Geometry). A user's
-        mesh is taken as its enclosing cylinder (half_width its radius), and `assumed` says so."""
+                      height: float | None = None, floor: float = 0.0) -> "ContainerGeometry":
+        """The project's geometry: floor at z = 0 (at `floor` once a settlement step has lowered
+        it), axis x = y = 0 (parameters.Geometry). A user's mesh is taken as its enclosing
+        cylinder (half_width its radius), and `assumed` says so."""
         if shape == "mesh":
-            return cls("cylinder", (0.0, 0.0), (half_width, half_width), 0.0,
+            return cls("cylinder", (0.0, 0.0), (half_width, half_width), floor,
                        f"{assumed}: the enclosing cylinder of the container mesh (a hopper's cone counted as cylinder)",
                        height)
         if shape not in CONTAINER_SHAPES:
             raise ContactnetError(f"unknown container shape {shape!r}", "container",
                                   f"choose one of {', '.join(CONTAINER_SHAPES)}")
-        return cls(shape, (0.0, 0.0), (half_width, half_width), 0.0, assumed, height)
+        return cls(shape, (0.0, 0.0), (half_width, half_width), floor, assumed, height)
 
     @classmethod
     def from_bounding_box(cls, atoms: AtomFrame) -> "ContainerGeometry":

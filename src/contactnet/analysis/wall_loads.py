@@ -67,7 +67,7 @@ def _sector_clip(polygon: np.ndarray, sector: int, sectors: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class WallLoads:
-    """The wall loads of one frame. Forces [N], stresses [Pa], heights [m] above the floor.
+    """The wall loads of one frame. Forces [N], stresses [Pa], heights [m] (the floor at z = 0, or lowered below it).
 
     z_edges (B+1,) and sectors S: the side-wall bands; normal_stress, shear_stress (B, S) and
     area (B, S); band_normal_stress, band_shear_stress (B,) over all sectors (nan where a band
@@ -148,8 +148,10 @@ def wall_loads(contacts: WallContactFrame, mesh: TriangleMesh, *, weight: float,
     floor_load = float(np.sum(-load[on_floor, 2]))
     wall_load = float(np.sum(-load[~on_floor, 2]))
 
-    bands = max(1, int(math.ceil(surface / band_height)))
-    z_edges = np.linspace(0.0, bands * band_height, bands + 1)
+    # bands from the floor up: z = 0, or below it where a settlement step has lowered the floor
+    floor_z = min(0.0, float(mesh.points[:, 2].min()))
+    bands = max(1, int(math.ceil((surface - floor_z) / band_height)))
+    z_edges = floor_z + np.linspace(0.0, bands * band_height, bands + 1)
     area = band_sector_areas(mesh, ~flat, z_edges, sectors)
     point = contacts.contact_point
     band = np.clip(np.searchsorted(z_edges, point[:, 2], side="right") - 1, 0, bands - 1)

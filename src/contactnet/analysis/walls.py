@@ -9,7 +9,7 @@ contacts; for any other input `unavailable` says why, and summary.json carries t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import meshio
@@ -47,6 +47,22 @@ class WallInputs:
     density: float
     gravity: float
     hydraulic_radius: float
+    # the deck's meshes are one after the other in `mesh`: triangle t of mesh k is its
+    # mesh_offsets[k] + t (one mesh, the container: offset 0)
+    mesh_offsets: tuple[int, ...] = (0,)
+
+
+def in_container_mesh(contacts: WallContactFrame, offsets: tuple[int, ...]) -> WallContactFrame:
+    """The contacts with their triangle ids counted in the container mesh, whose triangles are
+    those of the deck's meshes in their wall/gran order (`offsets`: where each begins)."""
+    if contacts.n == 0:
+        return contacts
+    if int(contacts.mesh_id.max()) >= len(offsets) or int(contacts.mesh_id.min()) < 0:
+        raise ContactnetError(f"the wall contacts name mesh {int(contacts.mesh_id.max())}, the run's deck has "
+                              f"{len(offsets)} mesh(es)", str(contacts.source or "wall contacts"),
+                              "analyse the wall contacts of the run folder they were written in")
+    shifted = contacts.triangle_id + np.asarray(offsets, dtype=np.int64)[contacts.mesh_id]
+    return replace(contacts, triangle_id=shifted)
 
 
 @dataclass(frozen=True)
@@ -72,7 +88,8 @@ def hydraulic_radius(shape: str, half_width: float) -> float:
 
 def analyze_walls(atoms: AtomFrame, inputs: WallInputs, bins_deg: float = WALL_MAP_BINS_DEG) -> WallAnalysis:
     """Everything the module doc lists for the frame `atoms` (wall contacts of its timestep)."""
-    contacts = read_wall_contacts(inputs.pattern, keywords=inputs.keywords, frame=atoms.timestep)
+    contacts = in_container_mesh(read_wall_contacts(inputs.pattern, keywords=inputs.keywords, frame=atoms.timestep),
+                                 inputs.mesh_offsets)
     index = {int(i): k for k, i in enumerate(atoms.ids)}
     try:
         rows = np.array([index[int(p)] for p in contacts.particle_id], dtype=np.int64)

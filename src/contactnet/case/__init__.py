@@ -5,7 +5,7 @@ from contactnet.case.materials import NAMED_MATERIALS, RAPESEED, RIGID, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
                                    MAX_PARTICLES, MAX_SEED, POURED_PACKING, RANDOM_CLOSE_PACKING, WALL_KINDS, Case,
                                    Contact, Container, Filling, Mixture, Numerics, Output, Particles, ParticleType,
-                                   SizeDistribution, Walls)
+                                   Settlement, SizeDistribution, Walls)
 from contactnet.case.classes import ClassTable, ParticleClass, capacity, expected_fill_height, particle_classes
 from contactnet.case.reader import key_location, load_case, parse_case
 
@@ -13,7 +13,7 @@ __all__ = [
     "NAMED_MATERIALS", "RAPESEED", "RIGID", "Material",
     "CONTACT_MODELS", "CONTAINER_SHAPES", "DUMP_KINDS", "EFFECTS", "FILLING_METHODS", "MAX_PARTICLES", "MAX_SEED",
     "POURED_PACKING", "RANDOM_CLOSE_PACKING", "Case", "Contact", "Container", "Filling", "Numerics",
-    "Output", "Particles", "WALL_KINDS", "Walls", "capacity", "Mixture", "ParticleType", "SizeDistribution",
+    "Output", "Particles", "WALL_KINDS", "Walls", "capacity", "Mixture", "ParticleType", "Settlement", "SizeDistribution",
     "ClassTable", "ParticleClass", "particle_classes", "expected_fill_height", "key_location", "load_case",
     "parse_case",
 ]

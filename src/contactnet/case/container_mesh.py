@@ -106,6 +106,23 @@ def hopper_silo_mesh(radius: float, height: float, hopper_height: float, outlet_
     return _revolve([(outlet_radius, 0.0), (radius, hopper_height), (radius, height)], segments)
 
 
+def joined(*meshes: TriangleMesh) -> TriangleMesh:
+    """One mesh of several, their triangles in the order given (point indices shifted)."""
+    offsets = np.cumsum([0] + [m.points.shape[0] for m in meshes[:-1]])
+    return TriangleMesh(np.vstack([m.points for m in meshes]),
+                        np.vstack([m.triangles + o for m, o in zip(meshes, offsets)]).astype(np.int64))
+
+
+def split_floor(mesh: TriangleMesh) -> tuple[TriangleMesh, TriangleMesh]:
+    """(the walls, the floor) of a container: the floor is the triangles lying in the plane of
+    its lowest point (to 1e-9 of its height), the walls everything else."""
+    z = mesh.points[mesh.triangles, 2]
+    low = float(mesh.points[:, 2].min())
+    tol = 1e-9 * max(float(np.ptp(mesh.points[:, 2])), 1e-300)
+    floor = np.all(np.abs(z - low) <= tol, axis=1)
+    return TriangleMesh(mesh.points, mesh.triangles[~floor]), TriangleMesh(mesh.points, mesh.triangles[floor])
+
+
 def write_stl(path: str | Path, mesh: TriangleMesh, *, binary: bool = False) -> Path:
     """Write a mesh as STL through a temporary name (LIGGGHTS reads ASCII STL)."""
     path = Path(path)

@@ -22,7 +22,7 @@ from contactnet.case.model import Case, Container
 LABEL_FIELDS = ("name", "description", "source", "text")
 # fields added after cases were first hashed: at their default they are left out, so that the
 # hash of every earlier case (and the reuse of its runs) stays as it was
-LATER_FIELDS = {Case: {"mixture": None}, Container: {"walls": "primitive", "mesh": None, "mesh_file": None}}
+LATER_FIELDS = {Case: {"mixture": None, "settlement": None}, Container: {"walls": "primitive", "mesh": None, "mesh_file": None}}
 
 
 def _at_default(value: Any, default: Any) -> bool:

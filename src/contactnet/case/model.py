@@ -166,6 +166,34 @@ class Filling:
     fill_height_in_diameters: float
 
 
+# A settlement step lowers the floor by at most this many diameters: a few tenths of a diameter
+# make every wall contact slide (the tangential springs yield at mu Fn / kt, microns), and a bed
+# lowered by more than 2 d is being discharged, not settled.
+MAX_FLOOR_DROP_IN_DIAMETERS = 2.0
+# ... at a speed no faster than this [m/s], a tenth of the slowest impact speed the restitution
+# tables list (0.1 m/s): the bed follows the floor quasi-statically instead of falling off it.
+MAX_FLOOR_SPEED = 0.1
+
+
+@dataclass(frozen=True)
+class Settlement:
+    """What a silo engineer does after filling: once the bed has settled, the floor is lowered by
+    floor_drop_in_diameters at floor_speed [m/s] and stopped, and the bed settles again. The bed
+    slides down along the walls, which turns their friction upward everywhere (Janssen's state
+    of "filling then a small discharge"). Needs mesh walls of a generated cuboid or cylinder."""
+
+    floor_drop_in_diameters: float
+    floor_speed: float
+
+    def drop(self, d: float) -> float:
+        """How far the floor is lowered [m]."""
+        return self.floor_drop_in_diameters * d
+
+    def drop_time(self, d: float) -> float:
+        """How long the floor moves [s]."""
+        return self.drop(d) / self.floor_speed
+
+
 @dataclass(frozen=True)
 class Contact:
     model: str
@@ -227,6 +255,8 @@ class Case:
     output: Output
     # None: one type of one diameter (particles); added last so that older cases hash as before
     mixture: Mixture | None = None
+    # None: the bed is analysed as it settled after the filling (no settlement step)
+    settlement: Settlement | None = None
     source: Path | None = None
     text: str = field(default="", repr=False, compare=False)
 

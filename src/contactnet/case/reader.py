@@ -19,8 +19,9 @@ import numpy as np
 
 from contactnet.case.materials import NAMED_MATERIALS, Material
 from contactnet.case.model import (CONTACT_MODELS, CONTAINER_SHAPES, DUMP_KINDS, EFFECTS, FILLING_METHODS,
-                                   MAX_PARTICLES, MAX_SEED, RANDOM_CLOSE_PACKING, TEXT_READER, WALL_KINDS, Case,
-                                   Contact, Container, Filling, Mixture, Numerics, Output, Particles, Walls)
+                                   MAX_FLOOR_DROP_IN_DIAMETERS, MAX_FLOOR_SPEED, MAX_PARTICLES, MAX_SEED,
+                                   RANDOM_CLOSE_PACKING, TEXT_READER, WALL_KINDS, Case, Contact, Container, Filling,
+                                   Mixture, Numerics, Output, Particles, Settlement, Walls)
 from contactnet.case.classes import capacity, mean_particle_volume
 from contactnet.case.mixture_reader import MIXTURE_SECTIONS, read_mixture
 from contactnet.case.shipped import HOW_TO_SEE
@@ -48,6 +49,7 @@ _SCHEMA: dict[str, dict[str, type | tuple[type, ...]]] = {
                  "max_time": (int, float), "allow_unstable_timestep": bool},
     "effects": {"enabled": list, "gravity": (int, float)},
     "output": {"dumps": list, "every": (int, float), "vtk": bool},
+    "settlement": {"floor_drop_in_diameters": (int, float), "floor_speed": (int, float)},
 }
 _MATERIAL_KEYS = {"youngs_modulus": (int, float), "poisson_ratio": (int, float),
                   "bulk_viscosity": (int, float), "viscous_poisson": (int, float),
@@ -315,7 +317,8 @@ def parse_case(text: str, path: str | Path = "<case>") -> Case:
     gravity = float(r.positive("effects", "gravity", 9.81))
     case = Case(name=name, description=description, seed=_seed(r), particles=particles, walls=walls,
                 container=container, filling=filling, contact=contact, numerics=numerics, effects=effects,
-                gravity=gravity, output=output, mixture=mixture, source=path, text=text)
+                gravity=gravity, output=output, mixture=mixture, settlement=_settlement(r, container, effects),
+                source=path, text=text)
     _check_sizes_fit(case, r)
     if mixture is not None and case.contact.model != "kuwabara_kono":
         raise r.fail("contact", "model", f"contact.model = {case.contact.model!r} is calibrated for one particle "
@@ -433,6 +436,42 @@ def _mesh_container(r: _Reader, diameter: float) -> Container:
     width = 2.0 * float(np.hypot(mesh.points[:, 0], mesh.points[:, 1]).max())
     return Container("mesh", width / diameter, float(mesh.points[:, 2].max()) / diameter, walls="mesh",
                      mesh=mesh, mesh_file=str(file))
+
+
+# The floor's default lowering speed [m/s]: a 1 mm drop takes 0.1 s, a few hundred contact times
+# (0.2-0.3 ms, `contactnet check`), so the bed follows it quasi-statically.
+DEFAULT_FLOOR_SPEED = 0.01
+
+
+def _settlement(r: _Reader, container: Container, effects: frozenset[str]) -> Settlement | None:
+    """The [settlement] step (model.Settlement), or None without that section."""
+    if "settlement" not in r.data:
+        return None
+    r.table("settlement")
+    drop = float(r.positive("settlement", "floor_drop_in_diameters", required=True))
+    if drop > MAX_FLOOR_DROP_IN_DIAMETERS:
+        raise r.fail("settlement", "floor_drop_in_diameters",
+                     f"'floor_drop_in_diameters' = {drop:g} lowers the floor by more than "
+                     f"{MAX_FLOOR_DROP_IN_DIAMETERS:g} diameters: that discharges the bed instead of settling it",
+                     "a few tenths of a diameter make the bed slide along the whole wall: use e.g. 0.5")
+    speed = float(r.positive("settlement", "floor_speed", DEFAULT_FLOOR_SPEED))
+    if speed > MAX_FLOOR_SPEED:
+        raise r.fail("settlement", "floor_speed",
+                     f"'floor_speed' = {speed:g} m/s is faster than {MAX_FLOOR_SPEED:g} m/s: the bed would fall "
+                     "off the floor instead of following it",
+                     f"use a quasi-static speed, e.g. floor_speed = {DEFAULT_FLOOR_SPEED:g}")
+    if container.shape == "mesh":
+        raise r.fail("settlement", None, "a settlement step lowers the floor of a generated cuboid or cylinder; "
+                     f"a user's mesh ({container.mesh_file}) has its floor built into its walls",
+                     "use container.shape = \"cylinder\" or \"cuboid\" with walls = \"mesh\", or remove [settlement]")
+    if not container.mesh_walls:
+        raise r.fail("settlement", None, "a settlement step moves the floor as a mesh (LIGGGHTS fix move/mesh), "
+                     "and the wall loads it is for need mesh walls", "set container.walls = \"mesh\"")
+    for effect in ("gravity", "walls"):
+        if effect not in effects:
+            raise r.fail("settlement", None, f"a settlement step needs the {effect} effect: the bed follows the "
+                         "lowered floor under its weight", f"add \"{effect}\" to effects.enabled, or remove [settlement]")
+    return Settlement(drop, speed)
 
 
 def _filling(r: _Reader, container: Container) -> Filling:

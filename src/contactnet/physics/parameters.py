@@ -107,7 +107,9 @@ def geometry(case: Case) -> Geometry:
     d = largest_diameter(case)
     r = d / 2.0
     margin = d
-    box = ((-half - margin, half + margin), (-half - margin, half + margin), (-margin, height + margin))
+    # a settlement step lowers the floor below z = 0: the box reaches as far below it
+    lowest = -case.settlement.drop(case.particles.diameter) if case.settlement is not None else 0.0
+    box = ((-half - margin, half + margin), (-half - margin, half + margin), (lowest - margin, height + margin))
     if f.method == "in_volume" and c.mesh is not None:
         radius, z_lo = _mesh_fill_region(case)
         return Geometry(c.shape, half, height, box, "cylinder", radius, (z_lo, fill_top))

@@ -26,7 +26,7 @@ from contactnet.engines.limits import check_run_limits
 from contactnet.engines.liggghts.deck_values import DeckValueError, comment_text, deck_value, expression, refuse
 from contactnet.errors import ContactnetError
 from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
-from contactnet.engines.liggghts.meshes import CONTAINER_MESH_NAME, container_mesh, write_insertion_face
+from contactnet.engines.liggghts.meshes import CONTAINER_MESH_NAME, container_mesh, deck_meshes, write_insertion_face
 from contactnet.case.container_mesh import write_stl
 from contactnet.physics import HERTZ_MODEL_MIN_RESTITUTION
 from contactnet.physics.parameters import CaseParameters, centric_insert_every_steps, output_every_steps
@@ -362,7 +362,7 @@ def _context(case: Case, params: CaseParameters, initial: InitialState | None) -
         "atom_columns": " ".join(ATOM_COLUMNS), "atom_format": _atom_format(),
         "pair_keywords": " ".join(PAIR_KEYWORDS), "pair_columns": pair_columns, "pair_format": pair_format,
         "wall_columns": _pair_dump_layout("wall_contacts")[0], "container_mesh": _container_mesh_context(case, params),
-        "output_every": output_every_steps(case, params),
+        "output_every": output_every_steps(case, params), "settlement": _settlement_context(case, params),
         "count": case.particles.count, "initial": None,
         **_settle_context(case, params, initial),
     }
@@ -374,8 +374,22 @@ def _container_mesh_context(case: Case, params: CaseParameters) -> dict | None:
         return None
     what = (f"container mesh {case.container.mesh_file}" if case.container.shape == "mesh"
             else f"{case.container.shape} container generated as a mesh, open top, floor at z = 0")
+    meshes = deck_meshes(case, params.geometry)
     return {"file": CONTAINER_MESH_NAME, "what": what,
-            "triangles": int(container_mesh(case, params.geometry).triangles.shape[0])}
+            "triangles": int(container_mesh(case, params.geometry).triangles.shape[0]),
+            "meshes": [{"id": m.fix_id, "file": m.file, "triangles": int(m.mesh.triangles.shape[0])} for m in meshes],
+            "ids": " ".join(m.fix_id for m in meshes)}
+
+
+def _settlement_context(case: Case, params: CaseParameters) -> dict | None:
+    """The floor drop of settle.j2: how far [m], at what speed [m/s] and in how many steps (the
+    speed adjusted by under one step's worth so that the floor stops exactly at the drop)."""
+    s = case.settlement
+    if s is None:
+        return None
+    drop = s.drop(case.particles.diameter)
+    steps = max(1, round(s.drop_time(case.particles.diameter) / params.timestep))
+    return {"drop": drop, "steps": steps, "speed": drop / (steps * params.timestep), "floor": "floor"}
 
 
 def _filling_context(case: Case, params: CaseParameters) -> dict:
@@ -401,7 +415,11 @@ def _write_side_files(case: Case, params: CaseParameters, run_dir: Path,
     or a stream's face."""
     files = []
     if case.container.mesh_walls and case.has("walls"):
+        # container.stl: the container as it ends, which the analysis reads; the deck's own
+        # meshes beside it when they differ (a settlement step's walls and floor)
         files.append(write_stl(run_dir / CONTAINER_MESH_NAME, container_mesh(case, params.geometry)))
+        if case.settlement is not None:
+            files += [write_stl(run_dir / m.file, m.mesh) for m in deck_meshes(case, params.geometry)]
     return files + _filling_files(case, params, run_dir, initial)
 
 

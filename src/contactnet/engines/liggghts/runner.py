@@ -27,6 +27,7 @@ from contactnet.engines.liggghts.binary import (BINARY_ENV, INSTALL_HINT, find_l
                                                 require_liggghts)
 from contactnet.engines.liggghts.deck import RenderedDeck, render_deck
 from contactnet.engines.liggghts.log_scan import LogScan, deck_line_numbers
+from contactnet.engines.liggghts.meshes import deck_meshes
 from contactnet.engines.process import run_streaming
 from contactnet.engines.progress import RunProgress, estimated_steps
 from contactnet.engines.run_folder import PAIR_KEYWORDS, POST_DIR, WALLS_PATTERN, RunRecord, wall_contacts_dumped
@@ -97,7 +98,9 @@ class LiggghtsEngine(Engine):
         run.record.extra["deck"] = rendered.path.name
         run.record.extra["files"] = [p.name for p in rendered.files]
         if wall_contacts_dumped(run.case):
-            run.record.extra.update(walls_pattern=WALLS_PATTERN, wall_keywords=list(PAIR_KEYWORDS))
+            run.record.extra.update(walls_pattern=WALLS_PATTERN, wall_keywords=list(PAIR_KEYWORDS),
+                                    wall_mesh_triangles=[int(m.mesh.triangles.shape[0])
+                                                         for m in deck_meshes(run.case, run.params.geometry)])
 
     def execute(self, run: RunContext) -> None:
         rendered, scan = run.work.rendered, run.work.scan

@@ -99,6 +99,11 @@ def refuse_unsupported(case: Case) -> None:
             f"the mini DEM has analytic walls only (floor, planes, cylinder) and cannot run the container mesh "
             f"{case.container.mesh_file!r}", key_location(case, "container.file"),
             "run this case with LIGGGHTS (--engine liggghts), or use shape = \"cuboid\" or \"cylinder\"")
+    if case.settlement is not None:
+        raise ContactnetError(
+            "the mini DEM's floor is the fixed plane z = 0: it cannot lower it for the settlement step",
+            key_location(case, "settlement.floor_drop_in_diameters"),
+            "run this case with LIGGGHTS (--engine liggghts), or remove the [settlement] section")
     if case.output.vtk:
         raise ContactnetError("the mini DEM does not write VTK dumps (output.vtk = true)",
                               locate(where, key="output.vtk"),
