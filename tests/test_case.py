@@ -51,7 +51,9 @@ def test_all_shipped_cases_load_and_derive():
         case = load_case(path)
         params = derive(case)
         assert params.timestep <= params.timestep_limit.limit
-        assert case.particles.count in (300, 3000)
+        # smoke (300) or paper-sized (3000); the tall silo needs 800 for a bed several Janssen
+        # decay lengths deep in a 6 d shaft
+        assert case.particles.count in ((300, 3000, 800) if path.stem == "tall_silo_smoke" else (300, 3000))
 
 
 def test_unknown_top_level_key(tmp_path):

@@ -5,7 +5,8 @@ What a run folder holds (RUN_FOLDER_CONTRACT; the analysis relies on nothing els
     run.json            RunRecord below
     in.deck | scene.json  the LIGGGHTS deck, or the mini DEM's scene description
     initial.data, insertion_face.stl   the deck's data file (--initial) and insertion mesh (dispersed)
-    container.stl       the container of mesh walls
+    container.stl       the container of mesh walls (as the run ends)
+    container_walls.stl, container_floor.stl   a settlement step's two meshes (the floor is lowered)
     log.liggghts | log.minidem          the engine's log
     restart_forced_liggghts_<step>.data  what LIGGGHTS writes when a signal stops it
     post/               everything the engine dumps:
@@ -68,7 +69,9 @@ RUN_FOLDER_CONTRACT: tuple[RunFile, ...] = (
     RunFile("in.deck", "liggghts", "the LIGGGHTS deck"),
     RunFile("initial.data", "liggghts", "the read_data file of an --initial particle set"),
     RunFile("insertion_face.stl", "liggghts", "the insertion face of a dispersed fill"),
-    RunFile("container.stl", "liggghts", "the container of mesh walls (container.walls = \"mesh\")"),
+    RunFile("container.stl", "liggghts", "the container of mesh walls (container.walls = \"mesh\") as the run ends"),
+    RunFile("container_walls.stl", "liggghts", "a settlement step's side walls, which reach below the lowered floor"),
+    RunFile("container_floor.stl", "liggghts", "a settlement step's floor, the mesh fix move/mesh lowers"),
     RunFile("log.liggghts", "liggghts", "LIGGGHTS's output, as it printed it"),
     # LIGGGHTS answers SIGTERM (mpirun's, when another rank died) by writing this restart
     RunFile("restart_forced_liggghts_*.data", "liggghts", "the restart LIGGGHTS writes when a signal stops it"),
