@@ -141,3 +141,13 @@ def test_the_mini_dem_refuses_a_settlement_by_name():
     with pytest.raises(ContactnetError, match="cannot lower it") as err:
         refuse_unsupported(load_case(TALL))
     assert "settlement.floor_drop_in_diameters" in err.value.where and "liggghts" in err.value.fix
+
+
+def test_check_refuses_a_max_time_that_ends_before_the_floor_has_been_lowered(tmp_path):
+    # the floor moves 1 mm at 10 mm/s: 0.1 s; a run of 0.05 s cannot finish the step
+    short = tmp_path / "short.toml"
+    short.write_text(TEXT.replace("max_time = 3", "max_time = 0.05"))
+    out = subprocess.run([sys.executable, "-m", "contactnet", "check", str(short)], capture_output=True, text=True)
+    assert out.returncode == 2 and "numerics.max_time" in out.stderr and "lowering (0.1 s)" in out.stderr
+    ok = subprocess.run([sys.executable, "-m", "contactnet", "check", str(TALL)], capture_output=True, text=True)
+    assert ok.returncode == 0 and "floor is lowered by 1 mm" in ok.stdout

@@ -60,6 +60,11 @@ def report(case: Case, params: CaseParameters) -> str:
               f"(container height {case.container.height_in_diameters:g} d)",
               f"  estimated steps {estimated_steps(case, params)} (insertion {params.insertion_steps}, "
               f"at most {params.max_steps}, checked every {params.check_every_steps})"]
+    if case.settlement is not None:
+        s, d = case.settlement, case.particles.diameter
+        lines.append(f"  settlement step: once settled, the floor is lowered by {s.drop(d) * 1e3:.3g} mm "
+                     f"({s.floor_drop_in_diameters:g} d) at {s.floor_speed:g} m/s ({s.drop_time(d):.3g} s), "
+                     "then the bed settles again (as many quiet checks in a row as the fill needed)")
     lines += settle_lines(case, params)
     return "\n".join(lines)
 
@@ -84,6 +89,14 @@ def check_insertion_time(case: Case, params: CaseParameters) -> None:
             f"({case.particles.count} particles at {case.filling.rate:g} per second take {insertion:.4g} s)",
             key_location(case, "numerics.max_time"),
             f"raise numerics.max_time above {insertion:.4g} s plus the settling time, or raise filling.rate")
+    if case.settlement is not None:
+        lowering = case.settlement.drop_time(case.particles.diameter)
+        if insertion + lowering >= case.numerics.max_time:
+            raise ContactnetError(
+                f"numerics.max_time = {case.numerics.max_time:g} s ends before the insertion ({insertion:.4g} s) and "
+                f"the floor's lowering ({lowering:.4g} s) are done", key_location(case, "numerics.max_time"),
+                f"raise numerics.max_time above {insertion + lowering:.4g} s plus two settling times, "
+                "or raise settlement.floor_speed")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -93,7 +106,7 @@ def main(args: argparse.Namespace) -> int:
     check_timestep(case, params)    # the located error when the time step is above the limit
     print("  ok: the time step is within the stability limit")
     check_insertion_time(case, params)
-    print("  ok: max_time leaves room for the whole insertion")
+    print("  ok: max_time leaves room for the whole insertion" + (" and the floor's lowering" if case.settlement else ""))
     check_run_limits(case, params)  # steps, output size, insertion region, as a run would refuse them
     print("  ok: within the step budget and the output size limit")
     return 0
