@@ -108,11 +108,6 @@ def _outer(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (a[:, :, None] * b[:, None, :]).reshape(len(a), 9)
 
 
-def _moments(weights: np.ndarray, outer: np.ndarray) -> np.ndarray:
-    """Σ_c w_c outer_c for each row of weights (B, M) and outer products (M, 9): (B, 3, 3)."""
-    return (weights @ outer).reshape(-1, 3, 3)
-
-
 def anisotropy_tensors(normals: np.ndarray, normal_force: np.ndarray | None, tangential_force: np.ndarray | None,
                        weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """a^c, a^n, a^t (B, 3, 3) and f0 (B,) of M contacts (module docstring) for each row of
@@ -120,29 +115,50 @@ def anisotropy_tensors(normals: np.ndarray, normal_force: np.ndarray | None, tan
     weights sum to nothing, or without positive force, gives zeros where it has no value."""
     weights = np.atleast_2d(np.asarray(weights, dtype=float))
     total = weights.sum(axis=1)
-    safe = np.where(total > 0.0, total, 1.0)[:, None, None]
     zero = np.zeros((len(weights), 3, 3))
     nn = _outer(normals, normals)
-    a_c = np.where((total > 0.0)[:, None, None], 7.5 * deviators(_moments(weights, nn) / safe), 0.0)
+    a_c = contact_anisotropy(total, weights @ nn)
     if normal_force is None or not np.all(np.isfinite(normal_force)):
         return a_c, zero, zero.copy(), np.zeros(len(weights))
     # 1 + a^c:nn is the contact density relative to isotropy; it stays positive for a^c of a
     # real distribution but a second-order fit can dip below zero for extreme fabrics
     quadratic = a_c.reshape(-1, 9) @ nn.T
-    density = weights / np.maximum(1.0 + quadratic, 1e-3)
+    density = weights / np.maximum(1.0 + quadratic, DENSITY_FLOOR)
     fn = np.asarray(normal_force, dtype=float)
-    chi_n = _moments(density * fn, nn) / safe
+    chi_t_sum = None
+    if tangential_force is not None:
+        ft = np.asarray(tangential_force, dtype=float).reshape(-1, 3)
+        chi_t_sum = density @ _outer(ft, normals)
+    a_n, a_t, f0 = force_anisotropies(total, (density * fn) @ nn, chi_t_sum)
+    return a_c, a_n, a_t, f0
+
+
+# the floor of the relative contact density 1 + a^c:nn by which the force tensors divide
+DENSITY_FLOOR = 1e-3
+
+
+def contact_anisotropy(total: np.ndarray, nn_sum: np.ndarray) -> np.ndarray:
+    """a^c (B, 3, 3) from each row's weight sum Σw (B,) and Σ w n⊗n (B, 9); zero without weight."""
+    safe = np.where(total > 0.0, total, 1.0)[:, None, None]
+    return np.where((total > 0.0)[:, None, None], 7.5 * deviators(nn_sum.reshape(-1, 3, 3) / safe), 0.0)
+
+
+def force_anisotropies(total: np.ndarray, chi_n_sum: np.ndarray,
+                       chi_t_sum: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """a^n, a^t (B, 3, 3) and f0 (B,) from each row's Σw (B,), Σ w f_n n⊗n / (1 + a^c:nn) and
+    Σ w f_t⊗n / (1 + a^c:nn) (B, 9; None: no tangential force, a^t is zero)."""
+    safe = np.where(total > 0.0, total, 1.0)[:, None, None]
+    chi_n = chi_n_sum.reshape(-1, 3, 3) / safe
     f0 = np.trace(chi_n, axis1=1, axis2=2)
     loaded = (f0 > 0.0) & (total > 0.0)
     f0 = np.where(loaded, f0, 0.0)
     scale = np.where(loaded, f0, 1.0)[:, None, None]
     a_n = np.where(loaded[:, None, None], 7.5 * deviators(chi_n) / scale, 0.0)
-    a_t = zero
-    if tangential_force is not None:
-        ft = np.asarray(tangential_force, dtype=float).reshape(-1, 3)
-        chi_t = _moments(density, _outer(ft, normals)) / safe
+    a_t = np.zeros((len(total), 3, 3))
+    if chi_t_sum is not None:
+        chi_t = chi_t_sum.reshape(-1, 3, 3) / safe
         a_t = np.where(loaded[:, None, None], 5.0 * deviators(0.5 * (chi_t + chi_t.transpose(0, 2, 1))) / scale, 0.0)
-    return a_c, a_n, a_t, f0
+    return a_n, a_t, f0
 
 
 def network_anisotropy(normals: np.ndarray, normal_force: np.ndarray | None = None,

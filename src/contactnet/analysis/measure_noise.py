@@ -37,8 +37,8 @@ from typing import Callable
 
 import numpy as np
 
-from contactnet.analysis.anisotropy import anisotropy_tensors, magnitudes
-from contactnet.analysis.networks import strong_shares
+from contactnet.analysis.anisotropy import contact_anisotropy, force_anisotropies, magnitudes
+from contactnet.analysis.networks import stress_shares
 
 Z_95 = 1.959964
 
@@ -122,31 +122,55 @@ def _ratio(numerator: np.ndarray, denominator: np.ndarray) -> np.ndarray:
 CONTACT_MEASURES = ("a_c", "a_n", "a_t", "strong_pressure_share", "strong_deviator_share")
 
 
+def _kernels():
+    """The compiled sums of the resamples (numba imported at first use, not when contactnet is)."""
+    from contactnet.analysis import measure_noise_kernels
+    return measure_noise_kernels
+
+
 def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
                        layer: np.ndarray, n_layers: int) -> Callable[[np.ndarray], np.ndarray]:
     """The contact measures of every region and Janssen's K of every layer, as one row per
-    row of contact weights (B, M)."""
+    row of contact weights (B, M). The weighted sums are compiled loops (measure_noise_kernels);
+    the measures come from them by the formulas of anisotropy and networks."""
+    kernels = _kernels()
     subsets = {name: np.flatnonzero(inside) for name, inside in regions.items()}
-    diagonal = np.einsum("cii->ci", terms)
-    # (M, L) indicator of each contact's layer, so that a batch's layer sums are one product
-    in_layer = np.zeros((len(layer), n_layers))
-    placed = layer >= 0
-    in_layer[np.flatnonzero(placed), layer[placed]] = 1.0
+    diagonal = np.ascontiguousarray(np.einsum("cii->ci", terms))
+    normals = np.asarray(normals, dtype=float).reshape(-1, 3)
+    nn = np.ascontiguousarray((normals[:, :, None] * normals[:, None, :]).reshape(-1, 9))
+    ftn = np.ascontiguousarray((np.asarray(tangential, float).reshape(-1, 3)[:, :, None]
+                                * normals[:, None, :]).reshape(-1, 9))
+    flat = np.ascontiguousarray(np.asarray(terms, dtype=float).reshape(-1, 9))
+    fn = np.ascontiguousarray(normal_force, dtype=float)
+    layer = np.ascontiguousarray(layer, dtype=np.int64)
 
     def statistic(u: np.ndarray) -> np.ndarray:
+        u = np.ascontiguousarray(u, dtype=float)
+        b = len(u)
         out = []
         for sub in subsets.values():
             if len(sub) == 0:
-                out.append(np.full((len(u), len(CONTACT_MEASURES)), np.nan))
+                out.append(np.full((b, len(CONTACT_MEASURES)), np.nan))
                 continue
-            uu = u[:, sub]
-            a_c, a_n, a_t, _ = anisotropy_tensors(normals[sub], normal_force[sub], tangential[sub], uu)
-            _, _, pressure, deviator_share = strong_shares(normal_force[sub], terms[sub], uu)
+            total, s_fn = np.empty(b), np.empty(b)
+            s_nn, s_terms, s_chi_n, s_chi_t, s_strong = (np.empty((b, 9)) for _ in range(5))
+            kernels.linear_sums(u, sub, nn, fn, flat, total, s_nn, s_fn, s_terms)
+            a_c = contact_anisotropy(total, s_nn)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                mean = s_fn / total
+            kernels.density_sums(u, sub, nn, fn, ftn, flat, np.ascontiguousarray(a_c.reshape(b, 9)), mean,
+                                 s_chi_n, s_chi_t, s_strong)
+            a_n, a_t, _ = force_anisotropies(total, s_chi_n, s_chi_t)
+            pressure, deviator_share = stress_shares(s_terms, s_strong)
             columns = np.column_stack([magnitudes(a_c), magnitudes(a_n), magnitudes(a_t), pressure, deviator_share])
-            columns[uu.sum(axis=1) <= 0] = np.nan
+            columns[total <= 0] = np.nan
             out.append(columns)
-        sums = [(u * diagonal[:, k]) @ in_layer for k in range(3)]
-        out.append(_ratio(sums[0] + sums[1], 2.0 * sums[2]) if n_layers else np.zeros((len(u), 0)))
+        if n_layers:
+            sums = np.empty((3, b, n_layers))
+            kernels.layer_sums(u, layer, diagonal, sums)
+            out.append(_ratio(sums[0] + sums[1], 2.0 * sums[2]))
+        else:
+            out.append(np.zeros((b, 0)))
         return np.concatenate(out, axis=1)
     return statistic
 

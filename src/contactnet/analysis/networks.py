@@ -76,15 +76,22 @@ def strong_shares(normal_force: np.ndarray, stress_terms: np.ndarray,
         mean = (w @ fn) / w.sum(axis=1)
     strong = fn[None, :] > mean[:, None]
     flat = stress_terms.reshape(len(fn), 9)
-    total = (w @ flat).reshape(-1, 3, 3)
-    part = ((w * strong) @ flat).reshape(-1, 3, 3)
+    pressure, dev = stress_shares(w @ flat, (w * strong) @ flat)
+    return mean, strong, pressure, dev
+
+
+def stress_shares(total_sum: np.ndarray, part_sum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A part's shares of the mean stress and of the deviator magnitude (B,), from each row's
+    Σ w f⊗l over all contacts and over the part's (B, 9); NaN where the total has none."""
+    total = total_sum.reshape(-1, 3, 3)
+    part = part_sum.reshape(-1, 3, 3)
     p_total = np.trace(total, axis1=1, axis2=2)
     dev_total = magnitudes(deviators(0.5 * (total + total.transpose(0, 2, 1))))
     dev_part = magnitudes(deviators(0.5 * (part + part.transpose(0, 2, 1))))
     with np.errstate(invalid="ignore", divide="ignore"):
         pressure = np.where(p_total != 0.0, np.trace(part, axis1=1, axis2=2) / p_total, np.nan)
         dev = np.where(dev_total > 0.0, dev_part / dev_total, np.nan)
-    return mean, strong, pressure, dev
+    return pressure, dev
 
 
 def force_networks(normals: np.ndarray, normal_force: np.ndarray, stress_terms: np.ndarray) -> ForceNetworks:

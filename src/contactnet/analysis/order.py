@@ -32,7 +32,6 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.special import sph_harm_y
 
 CRYSTAL_Q6 = 0.40
 # half the distance between the FCC and HCP points in the (q4, q6) plane (0.13): a point nearer
@@ -49,9 +48,38 @@ def _angles(unit: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def harmonics(l: int, unit: np.ndarray) -> np.ndarray:
-    """Y_lm (M, 2l+1) of unit vectors, m = -l..l (complex, orthonormal on the sphere)."""
-    theta, phi = _angles(unit)
-    return np.stack([sph_harm_y(l, m, theta, phi) for m in range(-l, l + 1)], axis=1)
+    """Y_lm (M, 2l+1) of unit vectors, m = -l..l (complex, orthonormal on the sphere, with the
+    Condon–Shortley phase: scipy.special.sph_harm_y's convention, which a test holds this to).
+
+    The fully normalised associated Legendre functions come from the standard recurrences in l
+    at fixed m (stable for every degree used here): P̄_mm = -sqrt((2m+1)/2m) sinθ P̄_(m-1)(m-1),
+    P̄_(m+1)m = sqrt(2m+3) cosθ P̄_mm, P̄_lm = a (cosθ P̄_(l-1)m - b P̄_(l-2)m) with
+    a = sqrt((4l²-1)/(l²-m²)), b = sqrt(((l-1)²-m²)/(4(l-1)²-1)); Y_l(-m) = (-1)^m conj(Y_lm).
+    All orders come from one pass, instead of scipy's one call per m."""
+    theta, phi = _angles(np.asarray(unit, dtype=float).reshape(-1, 3))
+    x, sine = np.cos(theta), np.sin(theta)
+    out = np.empty((len(theta), 2 * l + 1), dtype=complex)
+    diagonal = np.full(len(theta), math.sqrt(1.0 / (4.0 * math.pi)))     # P̄_mm, m = 0 first
+    for m in range(l + 1):
+        if m > 0:
+            diagonal = -math.sqrt((2 * m + 1) / (2 * m)) * sine * diagonal
+        previous, current = np.zeros_like(x), diagonal
+        for degree in range(m + 1, l + 1):
+            if degree == m + 1:
+                previous, current = current, math.sqrt(2 * m + 3) * x * current
+                continue
+            a = math.sqrt((4 * degree * degree - 1) / (degree * degree - m * m))
+            b = math.sqrt(((degree - 1) ** 2 - m * m) / (4 * (degree - 1) ** 2 - 1))
+            previous, current = current, a * (x * current - b * previous)
+        y = current * np.exp(1j * m * phi)
+        out[:, l + m] = y
+        if m > 0:
+            out[:, l - m] = (-1) ** m * np.conj(y)
+    return out
+
+
+# harmonics of this many vectors at a time: (chunk, 2l+1) complex arrays stay a few tens of MB
+HARMONICS_CHUNK = 200_000
 
 
 @lru_cache(maxsize=None)
@@ -124,9 +152,13 @@ def bond_order(n_particles: int, index_i: np.ndarray, index_j: np.ndarray, bond:
     counts = np.bincount(owners, minlength=n_particles).astype(float)
     values: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for l in (4, 6):
-        y = harmonics(l, vectors) if len(vectors) else np.zeros((0, 2 * l + 1), complex)
         qlm = np.zeros((n_particles, 2 * l + 1), dtype=complex)
-        np.add.at(qlm, owners, y)
+        for start in range(0, len(vectors), HARMONICS_CHUNK):
+            y = harmonics(l, vectors[start:start + HARMONICS_CHUNK])
+            mine = owners[start:start + HARMONICS_CHUNK]
+            for k in range(2 * l + 1):
+                qlm[:, k] += (np.bincount(mine, y[:, k].real, n_particles)
+                              + 1j * np.bincount(mine, y[:, k].imag, n_particles))
         with np.errstate(invalid="ignore", divide="ignore"):
             qlm = qlm / counts[:, None]
         ql = np.sqrt(4.0 * np.pi / (2 * l + 1) * np.sum(np.abs(qlm) ** 2, axis=1))
@@ -183,6 +215,8 @@ def normal_power_spectrum(normals: np.ndarray, l_max: int = 12) -> PowerSpectrum
     if len(normals) == 0:
         return PowerSpectrum(degrees, power, float("nan"))
     for l in degrees[::2]:
-        mean = harmonics(int(l), normals).mean(axis=0)
+        total = sum(harmonics(int(l), normals[start:start + HARMONICS_CHUNK]).sum(axis=0)
+                    for start in range(0, len(normals), HARMONICS_CHUNK))
+        mean = total / len(normals)
         power[l] = math.sqrt(4.0 * math.pi / (2 * l + 1) * float(np.sum(np.abs(mean) ** 2)))
     return PowerSpectrum(degrees, power, 1.0 / math.sqrt(len(normals)))
