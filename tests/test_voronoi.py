@@ -189,3 +189,31 @@ def test_a_time_series_has_the_voronoi_fraction_and_mechanical_coordination_per_
     # a 5³ simple cubic lattice: every site has at least 3 contacts, no rattler at the default 2
     assert table["rattler_fraction"].tolist() == [0.0, 0.0]
     np.testing.assert_allclose(table["mechanical_coordination_number"], 2 * 3 * 25 * 4 / 125, rtol=1e-12)
+
+
+def _jittered_cube(side: int, seed: int):
+    grid = np.array([[i, j, k] for i in range(side) for j in range(side) for k in range(side)], float)
+    points = (grid + 0.5) * D + np.random.default_rng(seed).normal(scale=0.05 * D, size=grid.shape)
+    points[:, :2] -= side * D / 2
+    return points, ContainerGeometry.from_geometry("cuboid", side * D / 2), side * D
+
+
+def test_the_direct_tessellation_gives_pyvoro2_computes_cells(monkeypatch):
+    """voronoi._tessellate calls voro++ as pyvoro2.compute does, without its Python checks: the
+    same cells, to the bit (the same C++ on the same doubles), as the public call it falls back to."""
+    import pyvoro2
+
+    points, box, top = _jittered_cube(7, seed=3)
+    radii = np.full(len(points), D / 2)
+    direct = voronoi_cells(points, radii, box, top).cell_volume
+    monkeypatch.delattr(pyvoro2, "_core")           # a pyvoro2 without the internals: the public call
+    public = voronoi_cells(points, radii, box, top).cell_volume
+    np.testing.assert_array_equal(direct, public)
+    assert direct.sum() == pytest.approx(box.half_widths[0] * box.half_widths[1] * 4 * top, rel=EXACT)
+
+
+def test_centres_voro_cannot_resolve_are_a_clear_error():
+    points, box, top = _jittered_cube(4, seed=4)
+    points[5] = points[4] + [0.3e-5 * D, 0.0, 0.0]   # within voro++'s 1e-5 diameters
+    with pytest.raises(ContactnetError, match="closer than 1e-05 mean diameters.*indices 4 and 5"):
+        voronoi_cells(points, np.full(len(points), D / 2), box, top)

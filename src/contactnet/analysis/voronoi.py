@@ -70,48 +70,71 @@ def cylinder_facets(radius: float, facets: int = WALL_FACETS) -> PolygonWall:
     return PolygonWall(facets, apothem, deviation)
 
 
-def _outward(face: np.ndarray, site: np.ndarray) -> tuple[np.ndarray, float]:
-    """Unit normal (pointing away from the site) and offset of a face's plane, n·x = c (Newell)."""
-    nxt = np.roll(face, -1, axis=0)
-    normal = np.array([np.sum((face[:, 1] - nxt[:, 1]) * (face[:, 2] + nxt[:, 2])),
-                       np.sum((face[:, 2] - nxt[:, 2]) * (face[:, 0] + nxt[:, 0])),
-                       np.sum((face[:, 0] - nxt[:, 0]) * (face[:, 1] + nxt[:, 1]))])
-    normal /= np.linalg.norm(normal)
-    centre = face.mean(axis=0)
-    if np.dot(normal, centre - site) < 0:
-        normal = -normal
-    return normal, float(np.dot(normal, centre))
-
-
-def _clipped_volume(cell: dict, wall: PolygonWall, centre_xy: np.ndarray) -> float:
-    """Volume of one cell inside the polygonal wall (its own volume when it lies inside)."""
-    vertices = np.asarray(cell["vertices"], dtype=float)
+def _beyond_wall(vertices: np.ndarray, wall: PolygonWall, centre_xy: np.ndarray) -> np.ndarray:
+    """(V,) bool: the vertex lies beyond the polygon's binding facet (the one nearest in angle)."""
     rel = vertices[:, :2] - centre_xy
     radius = np.hypot(rel[:, 0], rel[:, 1])
     angle = np.arctan2(rel[:, 1], rel[:, 0])
     step = 2.0 * math.pi / wall.facets
-    # a regular polygon's binding facet for a point is the one nearest to it in angle
     nearest = np.round(angle / step)
-    beyond = radius * np.cos(angle - nearest * step) > wall.apothem * (1.0 + 1e-12)
-    if not beyond.any():
-        return float(cell["volume"])
-    # every facet that some vertex lies beyond: |angle - θ_k| < arccos(a / r)
-    facets: set[int] = set()
-    for r, phi in zip(radius[beyond], angle[beyond]):
-        reach = math.acos(min(wall.apothem / r, 1.0))
-        k_lo, k_hi = math.ceil((phi - reach) / step), math.floor((phi + reach) / step)
-        facets.update(k % wall.facets for k in range(k_lo, k_hi + 1))
+    return radius * np.cos(angle - nearest * step) > wall.apothem * (1.0 + 1e-12)
+
+
+def _clipped_volume(vertices: np.ndarray, site: np.ndarray, wall: PolygonWall, centre_xy: np.ndarray) -> float:
+    """Volume inside the polygonal wall of a convex cell (its vertices (V, 3)) that some vertex
+    leaves: the cell's own planes (its convex hull's) and the facets the vertices lie beyond."""
     from scipy.spatial import ConvexHull, HalfspaceIntersection
 
-    site = np.asarray(cell["site"], dtype=float)
-    planes = [_outward(vertices[f["vertices"]], site) for f in cell["faces"]]
-    for k in facets:
-        normal = np.array([math.cos(k * step), math.sin(k * step), 0.0])
-        planes.append((normal, wall.apothem + float(np.dot(normal[:2], centre_xy))))
-    halfspaces = np.array([[*n, -c] for n, c in planes])
+    beyond = _beyond_wall(vertices, wall, centre_xy)
+    rel = vertices[beyond, :2] - centre_xy
+    radius = np.hypot(rel[:, 0], rel[:, 1])
+    angle = np.arctan2(rel[:, 1], rel[:, 0])
+    step = 2.0 * math.pi / wall.facets
+    # every facet that some vertex lies beyond: |angle - θ_k| < arccos(a / r)
+    reach = np.arccos(np.minimum(wall.apothem / radius, 1.0))
+    lo, hi = np.ceil((angle - reach) / step).astype(int), np.floor((angle + reach) / step).astype(int)
+    facets = np.unique(np.concatenate([np.arange(a, b + 1) for a, b in zip(lo, hi)]) % wall.facets)
+    normals = np.column_stack([np.cos(facets * step), np.sin(facets * step), np.zeros(len(facets))])
+    offsets = wall.apothem + normals[:, :2] @ centre_xy
+    walls = np.column_stack([normals, -offsets])
     # the site lies inside its cell and, a radius from the wall, inside the polygon
+    halfspaces = np.concatenate([ConvexHull(vertices).equations, walls])
     points = HalfspaceIntersection(halfspaces, site).intersections
     return float(ConvexHull(points).volume)
+
+
+def _tessellate(pyvoro2, points: np.ndarray, lengths: tuple[float, float, float], vertices: bool) -> list[dict]:
+    """voro++'s cells of points (N, 3) in the box [0, L]³ (units of the mean diameter).
+
+    pyvoro2.compute checks its input in Python before the C++ call (a per-point scan for
+    points closer than voro++ can resolve, 1e-5, and per-element validation): 2/3 of the time
+    of a box (benchmarks/bench_voronoi.py). The same check is done here with a k-d tree and the
+    C++ tessellation called as compute calls it; a pyvoro2 whose internals differ is called the
+    public way (test_voronoi holds both to the same volumes)."""
+    from scipy.spatial import cKDTree
+
+    close = cKDTree(points).query_pairs(BACKEND_SAFETY_DISTANCE, output_type="ndarray")
+    if len(close):
+        i, j = (int(k) for k in close[0])
+        raise ContactnetError(f"{len(close)} pair(s) of particle centres lie closer than "
+                              f"{BACKEND_SAFETY_DISTANCE:g} mean diameters (first: indices {i} and {j}), "
+                              "which voro++ cannot resolve", "the atom frame's positions",
+                              "remove the duplicated particles from the dump")
+    box = pyvoro2.Box(tuple((0.0, float(length)) for length in lengths))
+    try:
+        from pyvoro2._internal.spatial.domain_geometry import geometry3d
+        geometry = geometry3d(box)
+        blocks = geometry.resolve_block_counts(n_sites=len(points), blocks=None, block_size=None)
+        return pyvoro2._core.compute_box_standard(
+            np.ascontiguousarray(points, dtype=np.float64), np.arange(len(points), dtype=np.int32),
+            geometry.native_bounds, blocks, geometry.periodic_axes, 8, (vertices, False, False))
+    except (ImportError, AttributeError, TypeError):
+        return pyvoro2.compute(points, domain=box, output="cells", return_vertices=vertices,
+                               return_faces=False, return_adjacency=False)
+
+
+# voro++'s resolution (pyvoro2's BACKEND_SAFETY_DISTANCE): closer points raise in pyvoro2.compute
+BACKEND_SAFETY_DISTANCE = 1e-5
 
 
 @dataclass(frozen=True)
@@ -153,22 +176,28 @@ def voronoi_cells(positions: np.ndarray, radii: np.ndarray, container: Any, lid_
     pyvoro2 = _pyvoro2()
     scale = 2.0 * float(np.mean(radii))
     origin = np.array([centre[0] - hx, centre[1] - hy, container.floor_z])
-    box = pyvoro2.Box(((0.0, 2.0 * hx / scale), (0.0, 2.0 * hy / scale), (0.0, height / scale)))
-    geometry = wall is not None      # only a cylinder's cells need their faces (to be clipped)
-    cells = pyvoro2.compute((positions - origin) / scale, domain=box, output="cells", return_vertices=geometry,
-                            return_faces=geometry, return_adjacency=False)
+    # only a cylinder's cells need their vertices (to be clipped)
+    cells = _tessellate(pyvoro2, (positions - origin) / scale, (2.0 * hx / scale, 2.0 * hy / scale, height / scale),
+                        wall is not None)
+    ids = np.fromiter((cell["id"] for cell in cells), dtype=np.int64, count=len(cells))
     volume = np.zeros(n)
+    volume[ids] = np.fromiter((cell["volume"] for cell in cells), dtype=float, count=len(cells))
     clipped = 0
-    local_wall = None if wall is None else PolygonWall(wall.facets, wall.apothem / scale,
-                                                       wall.max_radial_deviation / scale)
-    local_centre = (centre - origin[:2]) / scale
-    for cell in cells:
-        if local_wall is None:
-            volume[cell["id"]] = cell["volume"]
-            continue
-        v = _clipped_volume(cell, local_wall, local_centre)
-        clipped += v != cell["volume"]
-        volume[cell["id"]] = v
+    if wall is not None:
+        local_wall = PolygonWall(wall.facets, wall.apothem / scale, wall.max_radial_deviation / scale)
+        local_centre = (centre - origin[:2]) / scale
+        counts = np.fromiter((len(cell["vertices"]) for cell in cells), dtype=np.int64, count=len(cells))
+        vertices = np.array([v for cell in cells for v in cell["vertices"]], dtype=float).reshape(-1, 3)
+        # the cells some vertex of which lies beyond the wall, found for all vertices at once
+        owner = np.repeat(np.arange(len(cells)), counts)
+        leaving = np.unique(owner[_beyond_wall(vertices, local_wall, local_centre)])
+        starts = np.concatenate([[0], np.cumsum(counts)])
+        for k in leaving:
+            cell = cells[k]
+            v = _clipped_volume(vertices[starts[k]:starts[k + 1]], np.asarray(cell["site"], dtype=float),
+                                local_wall, local_centre)
+            clipped += v != cell["volume"]
+            volume[cell["id"]] = v
     volume *= scale ** 3
     solid = 4.0 / 3.0 * math.pi * radii ** 3
     return VoronoiPacking(volume, solid, solid / volume, area * height, lid_z, wall, int(clipped))
