@@ -2,14 +2,19 @@
 each step, and how they grow with N (1 is linear).
 
 Run: .venv/bin/python benchmarks/bench_analysis_scaling.py [N1 N2 ...] [--million] [--repeats 5]
-(default 3000 30000 300000; --million adds 1 000 000: minutes on the shared machine)
+     [--million-repeats 3]
+(default 3000 30000 300000; --million adds 1 000 000: tens of minutes on the shared machine, so
+sizes of 1 M and more are timed --million-repeats times, at least 3, the others --repeats, at least 5)
 
 Frames are jittered simple-cubic lattices of touching spheres in a cuboid (each sphere has about
 six contacts, as in a packing), so every measure has work to do. Each repeat runs, for every
 size in turn (interleaved, so that load changes hit every size), the steps analyze_frames runs,
 timed one by one (contacts, projection, coordination, packing profile, fabric and θ profile,
-bootstrap of 200 resamples, network measures), then analyze_frames itself writing every output
-but the figures (maps.npz, summary.json, contacts.csv.gz, particles.vtu, contacts.vtu). Printed:
+bootstrap of the map (200 resamples), bond order, Voronoi cells and their summary, the network
+measures without their noise (which include bond order and Voronoi) and with the noise of 200
+resamples; "network noise" is the difference of the last two, round by round), then
+analyze_frames itself writing every output but the figures (maps.npz, summary.json,
+contacts.csv.gz, particles.vtu, contacts.vtu, container.vtu). Printed:
 min and median of each step per size, the growth exponent of each step against the smallest
 size, log(t/t0)/log(N/N0), and each step's peak of numpy memory (tracemalloc; what numba
 allocates inside its kernels is not traced) and its growth exponent. Goal: 1 M under 15 s.
@@ -28,10 +33,13 @@ from pathlib import Path
 import numpy as np
 
 from contactnet.analysis.contacts import build_contacts
+from contactnet.analysis.measures import DEFAULT_WALL_LAYER_IN_DIAMETERS
+from contactnet.analysis.order import NEIGHBOUR_CUTOFF_IN_DIAMETERS, bond_order, neighbours_within
 from contactnet.analysis.pipeline import analyze_frames, frame_measures
 from contactnet.analysis.projection import angles, binning, cells, project
 from contactnet.analysis.stats import (ContactOwners, ContainerGeometry, bootstrap_noise, coordination, fabric,
                                        packing_profile, theta_profile)
+from contactnet.analysis.voronoi import voronoi_summary
 from contactnet.io.frames import AtomFrame
 
 RADIUS = 0.001
@@ -67,15 +75,31 @@ def steps(frame: AtomFrame, box: ContainerGeometry, out: Path) -> list[tuple[str
         c = state["c"]
         bootstrap_noise(state["cells"], RESAMPLES, 1, ContactOwners(c.index_i, c.index_j, frame.n))
 
+    def order():
+        bond_order(frame.n, *neighbours_within(frame.positions, NEIGHBOUR_CUTOFF_IN_DIAMETERS * 2 * RADIUS))
+
+    def voronoi():
+        top = float(np.max(frame.positions[:, 2] + frame.radii))
+        voronoi_summary(frame.positions, frame.radii, box, top, DEFAULT_WALL_LAYER_IN_DIAMETERS * 2 * RADIUS)
+
     return [("contacts", contacts), ("projection", projection),
             ("coordination", lambda: coordination(state["c"], frame.n)),
             ("packing profile", lambda: packing_profile(frame, box)),
             ("fabric + θ profile", lambda: (fabric(state["c"].normal),
                                             theta_profile(state["map"].probability, binning(2.0)))),
-            (f"bootstrap ({RESAMPLES})", bootstrap),
-            ("network measures", lambda: frame_measures(frame, None, state["c"], box)),
-            ("analyze_frames, every output", lambda: analyze_frames(
+            (f"map bootstrap ({RESAMPLES})", bootstrap),
+            ("bond order q4 q6 w4 w6", order),
+            ("Voronoi", voronoi),
+            ("network measures, no noise", lambda: frame_measures(frame, None, state["c"], box)),
+            (f"network measures + noise ({RESAMPLES})",
+             lambda: frame_measures(frame, None, state["c"], box, RESAMPLES, 1)),
+            (ANALYZE, lambda: analyze_frames(
                 frame, None, out, container=box, bootstrap=RESAMPLES, figures=False, progress=lambda _m: None))]
+
+
+ANALYZE = "analyze_frames, every output"
+NOISE = f"network noise ({RESAMPLES}) = difference"
+MILLION = 1_000_000
 
 
 def main() -> None:
@@ -83,17 +107,22 @@ def main() -> None:
     parser.add_argument("sizes", nargs="*", type=int, default=[3000, 30000, 300000])
     parser.add_argument("--million", action="store_true", help="add 1 000 000 particles")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--million-repeats", type=int, default=3, help="timed rounds of sizes >= 1 M (at least 3)")
     args = parser.parse_args()
-    sizes = args.sizes + ([1_000_000] if args.million else [])
+    sizes = args.sizes + ([MILLION] if args.million else [])
+    repeats = {n: max(args.million_repeats, 3) if n >= MILLION else max(args.repeats, 5) for n in sizes}
     frames = {n: lattice_frame(n) for n in sizes}
     times: dict[int, dict[str, list[float]]] = {n: {} for n in sizes}
     memory: dict[int, dict[str, int]] = {n: {} for n in sizes}
     with tempfile.TemporaryDirectory(prefix="bench_scaling_") as tmp:
-        for repeat in range(max(args.repeats, 5) + 1):          # round 0: warm-up (compilation)
+        # round 0: warm-up (compilation); round 1: memory (tracemalloc slows Python); then the timed ones
+        for round_ in range(max(repeats.values()) + 2):
             for n in sizes:
+                if round_ >= repeats[n] + 2:
+                    continue
                 frame, box = frames[n]
                 for name, step in steps(frame, box, Path(tmp) / str(n)):
-                    trace = repeat == 1                          # memory once (tracemalloc slows Python)
+                    trace = round_ == 1
                     if trace:
                         tracemalloc.start()
                     t0 = time.perf_counter()
@@ -102,24 +131,31 @@ def main() -> None:
                     if trace:
                         memory[n][name] = tracemalloc.get_traced_memory()[1]
                         tracemalloc.stop()
-                    elif repeat:
+                    elif round_:
                         times[n].setdefault(name, []).append(elapsed)
-            print(f"round {repeat} done", flush=True)
+            print(f"round {round_} done ({time.strftime('%H:%M:%S')})", flush=True)
+    for n in sizes:
+        with_noise, without = times[n][f"network measures + noise ({RESAMPLES})"], times[n]["network measures, no noise"]
+        times[n][NOISE] = [a - b for a, b in zip(with_noise, without)]
     n0 = sizes[0]
     names = list(times[n0])
     for n in sizes:
-        print(f"\nN = {frames[n][0].n:,}")
-        print(f"  {'step':<30} {'min s':>8} {'median s':>9} {'time growth':>11} {'peak MB':>8} {'mem growth':>10}")
+        print(f"\nN = {frames[n][0].n:,}, {len(times[n][ANALYZE])} timed rounds")
+        print(f"  {'step':<40} {'min s':>8} {'median s':>9} {'time growth':>11} {'peak MB':>8} {'mem growth':>10}")
+        ratio = math.log(frames[n][0].n / frames[n0][0].n)
         for name in names:
             best, median = min(times[n][name]), statistics.median(times[n][name])
-            ratio = math.log(frames[n][0].n / frames[n0][0].n)
-            growth = math.log(best / min(times[n0][name])) / ratio if n != n0 else float("nan")
-            mem = memory[n][name] / 1e6
-            mem_growth = math.log(memory[n][name] / max(memory[n0][name], 1)) / ratio if n != n0 else float("nan")
-            print(f"  {name:<30} {best:>8.3f} {median:>9.3f} {growth:>11.2f} {mem:>8.1f} {mem_growth:>10.2f}")
-        total = statistics.median(times[n]["analyze_frames, every output"])
-        if frames[n][0].n >= 1_000_000:
-            print(f"  1 M particles, every output but figures: median {total:.1f} s (goal < 15 s)")
+            growth = math.log(max(best, 1e-9) / max(min(times[n0][name]), 1e-9)) / ratio if n != n0 else float("nan")
+            line = f"  {name:<40} {best:>8.3f} {median:>9.3f} {growth:>11.2f}"
+            if name in memory[n]:
+                mem = memory[n][name] / 1e6
+                mem_growth = (math.log(memory[n][name] / max(memory[n0][name], 1)) / ratio
+                              if n != n0 else float("nan"))
+                line += f" {mem:>8.1f} {mem_growth:>10.2f}"
+            print(line)
+        if n >= MILLION:
+            total = statistics.median(times[n][ANALYZE])
+            print(f"  {frames[n][0].n:,} particles, every output but figures: median {total:.1f} s (goal < 15 s)")
 
 
 if __name__ == "__main__":
