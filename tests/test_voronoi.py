@@ -205,8 +205,10 @@ def test_the_direct_tessellation_gives_pyvoro2_computes_cells(monkeypatch):
 
     points, box, top = _jittered_cube(7, seed=3)
     radii = np.full(len(points), D / 2)
-    direct = voronoi_cells(points, radii, box, top).cell_volume
-    monkeypatch.delattr(pyvoro2, "_core")           # a pyvoro2 without the internals: the public call
+    with monkeypatch.context() as patch:             # the direct call does not go through compute
+        patch.setattr(pyvoro2, "compute", None)
+        direct = voronoi_cells(points, radii, box, top).cell_volume
+    monkeypatch.setitem(sys.modules, "pyvoro2._core", None)   # a pyvoro2 without the internals: the public call
     public = voronoi_cells(points, radii, box, top).cell_volume
     np.testing.assert_array_equal(direct, public)
     assert direct.sum() == pytest.approx(box.half_widths[0] * box.half_widths[1] * 4 * top, rel=EXACT)

@@ -122,19 +122,21 @@ def _tessellate(pyvoro2, points: np.ndarray, lengths: tuple[float, float, float]
                               "remove the duplicated particles from the dump")
     box = pyvoro2.Box(tuple((0.0, float(length)) for length in lengths))
     try:
+        from pyvoro2 import _core
         from pyvoro2._internal.spatial.domain_geometry import geometry3d
-        geometry = geometry3d(box)
-        blocks = geometry.resolve_block_counts(n_sites=len(points), blocks=None, block_size=None)
-        return pyvoro2._core.compute_box_standard(
-            np.ascontiguousarray(points, dtype=np.float64), np.arange(len(points), dtype=np.int32),
-            geometry.native_bounds, blocks, geometry.periodic_axes, 8, (vertices, False, False))
-    except (ImportError, AttributeError, TypeError):
+        native = _core.compute_box_standard
+    except ImportError:
         return pyvoro2.compute(points, domain=box, output="cells", return_vertices=vertices,
                                return_faces=False, return_adjacency=False)
+    geometry = geometry3d(box)
+    blocks = geometry.resolve_block_counts(n_sites=len(points), blocks=None, block_size=None)
+    return native(np.ascontiguousarray(points, dtype=np.float64), np.arange(len(points), dtype=np.int32),
+                  geometry.native_bounds, blocks, geometry.periodic_axes, INIT_MEMORY, (vertices, False, False))
 
 
 # voro++'s resolution (pyvoro2's BACKEND_SAFETY_DISTANCE): closer points raise in pyvoro2.compute
 BACKEND_SAFETY_DISTANCE = 1e-5
+INIT_MEMORY = 8          # voro++'s initial particles per block, pyvoro2.compute's default
 
 
 @dataclass(frozen=True)
