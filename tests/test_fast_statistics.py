@@ -131,3 +131,39 @@ def test_both_bootstraps_are_seeded():
     owners = ContactOwners(np.arange(200_000), 200_000 + np.arange(200_000), 400_000)
     p = bootstrap_noise(c, resamples=20, seed=4, owners=owners)
     assert p.probability_std == bootstrap_noise(c, resamples=20, seed=4, owners=owners).probability_std
+
+
+def _draw_by_draw(seeds, n, starts, cell_of, counts, size):
+    """The particle resampling as first written: each draw adds its particle's views at once
+    (the same splitmix64 stream, in Python integers)."""
+    mask = (1 << 64) - 1
+    out, weights = np.zeros((len(seeds), size)), np.zeros(len(seeds))
+    for b, seed in enumerate(seeds):
+        state = int(seed) & mask
+        for _ in range(n):
+            state = (state + 0x9E3779B97F4A7C15) & mask
+            z = state
+            z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+            z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+            p = int(float((z ^ (z >> 31)) >> 11) * (n / 9007199254740992.0))
+            for k in range(starts[p], starts[p + 1]):
+                out[b, cell_of[k]] += counts[k]
+                weights[b] += counts[k]
+    return out, weights
+
+
+def test_counting_the_draws_first_gives_the_draw_by_draw_maps_to_the_bit():
+    """resample_kernels counts each particle's draws, then adds its views times the count:
+    whole numbers, so the sums are exact and equal the draw-by-draw ones bit for bit."""
+    from contactnet.analysis.resample_kernels import resample_particles
+
+    normals, i, j = _random_contacts(150, 600, seed=6)
+    grid = binning(10.0)
+    starts, cell_of, counts = particle_views(cells(normals, grid).index, i, j, 150, grid)
+    size = grid.n_theta * grid.n_phi
+    seeds = np.random.default_rng(3).integers(0, np.iinfo(np.int64).max, 4, dtype=np.int64)
+    out, weights = np.zeros((4, size)), np.zeros(4)
+    resample_particles(seeds, 150, starts, cell_of, counts, size, out, weights)
+    want_out, want_weights = _draw_by_draw(seeds, 150, starts, cell_of, counts, size)
+    np.testing.assert_array_equal(out, want_out)
+    np.testing.assert_array_equal(weights, want_weights)
