@@ -11,10 +11,12 @@ six contacts, as in a packing), so every measure has work to do. Each repeat run
 size in turn (interleaved, so that load changes hit every size), the steps analyze_frames runs,
 timed one by one (contacts, projection, coordination, packing profile, fabric and θ profile,
 bootstrap of the map (200 resamples), bond order, Voronoi cells and their summary, the network
-measures without their noise (which include bond order and Voronoi) and with the noise of 200
+measures without their noise (which include bond order, not Voronoi) and with the noise of 200
 resamples; "network noise" is the difference of the last two, round by round), then
-analyze_frames itself writing every output but the figures (maps.npz, summary.json,
-contacts.csv.gz, particles.vtu, contacts.vtu, container.vtu). Printed:
+analyze_frames itself with --voronoi off, writing every output but the figures (maps.npz,
+summary.json, contacts.csv.gz, particles.vtu, contacts.vtu, container.vtu): each Voronoi is
+timed once per round (at 1 M it takes minutes), and an analysis with it takes about the sum of
+the two, as printed. Printed:
 min and median of each step per size, the growth exponent of each step against the smallest
 size, log(t/t0)/log(N/N0), and each step's peak of numpy memory (tracemalloc; what numba
 allocates inside its kernels is not traced) and its growth exponent. Goal: 1 M under 15 s.
@@ -90,14 +92,15 @@ def steps(frame: AtomFrame, box: ContainerGeometry, out: Path) -> list[tuple[str
             (f"map bootstrap ({RESAMPLES})", bootstrap),
             ("bond order q4 q6 w4 w6", order),
             ("Voronoi", voronoi),
-            ("network measures, no noise", lambda: frame_measures(frame, None, state["c"], box)),
+            ("network measures, no noise", lambda: frame_measures(frame, None, state["c"], box, voronoi=False)),
             (f"network measures + noise ({RESAMPLES})",
-             lambda: frame_measures(frame, None, state["c"], box, RESAMPLES, 1)),
+             lambda: frame_measures(frame, None, state["c"], box, RESAMPLES, 1, voronoi=False)),
             (ANALYZE, lambda: analyze_frames(
-                frame, None, out, container=box, bootstrap=RESAMPLES, figures=False, progress=lambda _m: None))]
+                frame, None, out, container=box, bootstrap=RESAMPLES, figures=False, progress=lambda _m: None,
+                voronoi="off"))]
 
 
-ANALYZE = "analyze_frames, every output"
+ANALYZE = "analyze_frames, all but Voronoi"
 NOISE = f"network noise ({RESAMPLES}) = difference"
 MILLION = 1_000_000
 
@@ -115,11 +118,11 @@ def main() -> None:
     times: dict[int, dict[str, list[float]]] = {n: {} for n in sizes}
     memory: dict[int, dict[str, int]] = {n: {} for n in sizes}
     with tempfile.TemporaryDirectory(prefix="bench_scaling_") as tmp:
-        # round 0: warm-up (compilation); round 1: memory (tracemalloc slows Python); then the timed ones
+        # round 0: warm-up (compilation, smallest size); round 1: memory (tracemalloc slows Python); then the timed ones
         for round_ in range(max(repeats.values()) + 2):
             for n in sizes:
-                if round_ >= repeats[n] + 2:
-                    continue
+                if round_ >= repeats[n] + 2 or (round_ == 0 and n != sizes[0]):
+                    continue                                     # compilation is the same at every size
                 frame, box = frames[n]
                 for name, step in steps(frame, box, Path(tmp) / str(n)):
                     trace = round_ == 1
@@ -153,9 +156,9 @@ def main() -> None:
                               if n != n0 else float("nan"))
                 line += f" {mem:>8.1f} {mem_growth:>10.2f}"
             print(line)
-        if n >= MILLION:
-            total = statistics.median(times[n][ANALYZE])
-            print(f"  {frames[n][0].n:,} particles, every output but figures: median {total:.1f} s (goal < 15 s)")
+        total, cells = statistics.median(times[n][ANALYZE]), statistics.median(times[n]["Voronoi"])
+        print(f"  every output but figures: median {total:.1f} s without Voronoi, about {total + cells:.1f} s "
+              f"with it (+ the Voronoi step's median){' (goal < 15 s)' if n >= MILLION else ''}")
 
 
 if __name__ == "__main__":

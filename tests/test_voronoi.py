@@ -19,6 +19,7 @@ import pytest
 from contactnet.analysis.stats import ContainerGeometry
 from contactnet.analysis.voronoi import (VoronoiUnavailable, cylinder_facets, voronoi_cells, voronoi_summary)
 from contactnet.errors import ContactnetError
+from contactnet.io.frames import AtomFrame
 
 from test_network_measures import central, fcc, hcp, simple_cubic
 
@@ -219,3 +220,36 @@ def test_centres_voro_cannot_resolve_are_a_clear_error():
     points[5] = points[4] + [0.3e-5 * D, 0.0, 0.0]   # within voro++'s 1e-5 diameters
     with pytest.raises(ContactnetError, match="closer than 1e-05 mean diameters.*indices 4 and 5"):
         voronoi_cells(points, np.full(len(points), D / 2), box, top)
+
+
+def test_voronoi_off_and_auto_above_its_limit_are_said_in_summary_and_notes(monkeypatch):
+    """--voronoi off, and auto above VORONOI_AUTO_LIMIT particles, leave the Voronoi packing out
+    and say why; on computes it whatever the size; the other measures are the same."""
+    from contactnet.analysis import voronoi_choice
+    from contactnet.analysis.pipeline import analyze_frames
+
+    points, box, top = _jittered_cube(5, seed=5)
+    atoms = AtomFrame(0, np.arange(1, len(points) + 1), points, np.full(len(points), D / 2 * 0.999))
+    run = lambda choice: analyze_frames(atoms, None, None, container=box, bootstrap=10, figures=False,
+                                        progress=lambda _m: None, voronoi=choice)
+    on, off = run("on"), run("off")
+    assert on.measures.voronoi is not None and on.summary["voronoi_choice"]["computed"] is True
+    assert off.measures.voronoi is None and off.summary["network_measures"]["voronoi"] is None
+    assert off.summary["voronoi_choice"] == {"option": "off", "computed": False,
+                                             "auto_limit_particles": voronoi_choice.VORONOI_AUTO_LIMIT,
+                                             "skipped_because": "no Voronoi packing fraction: --voronoi off"}
+    assert off.summary["network_measures"]["bond_order"] == on.summary["network_measures"]["bond_order"]
+    assert run("auto").measures.voronoi is not None                  # 125 particles: below the limit
+    monkeypatch.setattr(voronoi_choice, "VORONOI_AUTO_LIMIT", len(points) - 1)
+    auto = run("auto")
+    assert auto.measures.voronoi is None
+    assert any(f"{len(points)} particles is more than --voronoi auto's {len(points) - 1}" in n for n in auto.notes)
+    assert run("on").measures.voronoi is not None
+
+
+def test_an_unknown_voronoi_choice_is_a_located_error():
+    from contactnet.analysis.voronoi_choice import voronoi_choice
+
+    with pytest.raises(ContactnetError) as info:
+        voronoi_choice("yes", 10)
+    assert info.value.where == "--voronoi" and "auto, on or off" in info.value.fix

@@ -18,6 +18,7 @@ import numpy as np
 from contactnet.analysis import export, vtk_scene
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
 from contactnet.analysis.folder import take_folder, write_manifest
+from contactnet.analysis.voronoi_choice import VORONOI_AUTO_LIMIT, voronoi_choice
 from contactnet.errors import ContactnetError
 from contactnet.io import (ATOMS, CONTACTS, DumpSeries, Format, check_consistent, names_compute_columns,
                            sort_by_kind)
@@ -218,7 +219,7 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
                    type_names: dict[int, str] | None = None,
                    rattler_threshold: int = RATTLER_MIN_CONTACTS,
                    wall_contacts: np.ndarray | None = None,
-                   walls: WallInputs | str | None = None) -> AnalysisResult:
+                   walls: WallInputs | str | None = None, voronoi: str = "auto") -> AnalysisResult:
     """Contacts, maps, statistics, and (when out_dir is given) files and figures of one frame.
     type_names: the case's particle type of each dump type, for the mixture analysis.
 
@@ -229,8 +230,14 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
 
     relative_tolerance is the geometric contact tolerance relative to the mean diameter, or
     'print' for the bound of %g-printed positions (contacts.print_precision_tolerance).
+
+    voronoi: 'on', 'off', or 'auto' (on up to VORONOI_AUTO_LIMIT particles): the Voronoi packing
+    fraction among the network measures; summary.json's "voronoi_choice" says what was done.
     """
     notes = list(notes or [])
+    with_voronoi, voronoi_skipped = voronoi_choice(voronoi, atoms.n)
+    if voronoi_skipped:
+        notes.append(voronoi_skipped)
     if pairs is not None:
         check_consistent(atoms, pairs)
     if law is None and atoms.n:     # a frame without particles has no radius for a law (and no contact)
@@ -290,7 +297,7 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     owners = (ContactOwners(contacts.index_i, contacts.index_j, atoms.n)
               if contacts.n and np.all(contacts.index_i >= 0) else None)
     noise = bootstrap_noise(grid_cells, bootstrap, seed, owners)
-    measures = frame_measures(atoms, pairs, contacts, container, bootstrap, seed)
+    measures = frame_measures(atoms, pairs, contacts, container, bootstrap, seed, voronoi=with_voronoi)
     if measures is not None and measures.voronoi_missing:
         notes.append(measures.voronoi_missing)
         progress(f"note: {measures.voronoi_missing}")
@@ -306,6 +313,8 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     summary["walls"] = (wall_analysis.summary() if wall_analysis is not None else
                         {"available": False, "why": walls if isinstance(walls, str) else NEEDS_MESH_WALLS})
     summary["coordination_wall_contacts"] = coord.wall_contacts
+    summary["voronoi_choice"] = {"option": voronoi, "computed": measures is not None and measures.voronoi is not None,
+                                 "auto_limit_particles": VORONOI_AUTO_LIMIT, "skipped_because": voronoi_skipped}
     solver_force = pairs.force if contacts.source == "pairs" and pairs is not None else None
     result = AnalysisResult(atoms, contacts, cmap, coord, packing, fab, profile, eq, noise, summary, notes=notes,
                             provenance=made_by, measures=measures, mixture=mixture, walls=wall_analysis,
@@ -327,10 +336,12 @@ def container_file(result: AnalysisResult, out_dir: Path) -> Path | None:
 
 
 def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: ContactSet,
-                   container: ContainerGeometry | None, resamples: int = 0, seed: int = 1) -> NetworkMeasures | None:
+                   container: ContainerGeometry | None, resamples: int = 0, seed: int = 1,
+                   voronoi: bool = True) -> NetworkMeasures | None:
     """The network measures of one frame (analysis.measures), with the solver's force vectors
     where the pair dump has them, and their standard errors from `resamples` particle
-    bootstrap resamples (none below 2). None without particles or container."""
+    bootstrap resamples (none below 2); the Voronoi packing unless voronoi is False. None
+    without particles or container."""
     if atoms.n == 0 or container is None:
         return None
     positions = np.asarray(atoms.positions, dtype=float)
@@ -345,7 +356,8 @@ def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: Conta
                             midpoints=0.5 * (positions[i] + positions[j]), force_on_j=force_on_j,
                             normal_force=normal_force, container=container,
                             bed_top=float(np.max(positions[:, 2] + atoms.radii)),
-                            diameter=2.0 * float(np.mean(atoms.radii)), radii=np.asarray(atoms.radii, float),
+                            diameter=2.0 * float(np.mean(atoms.radii)),
+                            radii=np.asarray(atoms.radii, float) if voronoi else None,
                             index_i=i, index_j=j, resamples=resamples, seed=seed)
 
 

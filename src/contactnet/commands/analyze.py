@@ -16,6 +16,7 @@ import math
 
 from contactnet.analysis.contacts import CONTACT_SOURCES, DEFAULT_RELATIVE_TOLERANCE, FORCE_SOURCES
 from contactnet.analysis.stats import RATTLER_MIN_CONTACTS
+from contactnet.analysis.voronoi_choice import VORONOI_AUTO_LIMIT, VORONOI_CHOICES
 from contactnet.errors import ContactnetError
 from contactnet.commands import at_least
 from contactnet.commands.common_options import add_bins, add_out
@@ -115,6 +116,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a particle with fewer than K contacts is a rattler, removed iteratively for the "
                              "mechanical coordination number Z_m (default %(default)s; recorded in summary.json)")
     parser.add_argument("--no-figures", action="store_true", help="skip the PNG/PDF figures")
+    parser.add_argument("--voronoi", choices=VORONOI_CHOICES, default="auto",
+                        help=f"the Voronoi packing fraction: auto computes it up to {VORONOI_AUTO_LIMIT:,} particles "
+                             "(above, voro++ takes most of the analysis), on and off always and never")
 
 
 def _number(value: float, spec: str) -> str:
@@ -162,6 +166,7 @@ def main(args: argparse.Namespace) -> int:
         kw["container"] = args.container
     kw["relative_tolerance"] = args.tolerance
     kw["rattler_threshold"] = args.rattler_threshold
+    kw["voronoi"] = args.voronoi
     if args.frames is not None:
         return _series(args, out_dir, keywords, {**kw, **modulus})
     result = analyze(args.paths, out_dir, frame=args.frame, contacts_from=args.contacts_from,
