@@ -2,13 +2,15 @@
 each step, and how they grow with N (1 is linear).
 
 Run: .venv/bin/python benchmarks/bench_analysis_scaling.py [N1 N2 ...] [--million] [--repeats 5]
-     [--million-repeats 3]
+     [--large-repeats 3] [--large-from 1000000]
 (default 3000 30000 300000; --million adds 1 000 000: tens of minutes on the shared machine, so
-sizes of 1 M and more are timed --million-repeats times, at least 3, the others --repeats, at least 5)
+sizes from --large-from on are timed --large-repeats times, the others --repeats, at least 5; the
+header of each size says how many rounds its figures come from)
 
 Frames are jittered simple-cubic lattices of touching spheres in a cuboid (each sphere has about
-six contacts, as in a packing), so every measure has work to do. Each repeat runs, for every
-size in turn (interleaved, so that load changes hit every size), the steps analyze_frames runs,
+six contacts, as in a packing), so every measure has work to do. After a warm-up on 1000
+particles (compilation), each round runs, for every size in turn (interleaved, so that load
+changes hit every size), the steps analyze_frames runs,
 timed one by one (contacts, projection, coordination, packing profile, fabric and θ profile,
 bootstrap of the map (200 resamples), bond order, Voronoi cells and their summary, the network
 measures without their noise (which include bond order, not Voronoi) and with the noise of 200
@@ -110,19 +112,25 @@ def main() -> None:
     parser.add_argument("sizes", nargs="*", type=int, default=[3000, 30000, 300000])
     parser.add_argument("--million", action="store_true", help="add 1 000 000 particles")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--million-repeats", type=int, default=3, help="timed rounds of sizes >= 1 M (at least 3)")
+    parser.add_argument("--large-repeats", type=int, default=3,
+                        help="timed rounds of sizes >= --large-from (3 or more for a figure; 1 is one measurement)")
+    parser.add_argument("--large-from", type=int, default=MILLION)
     args = parser.parse_args()
     sizes = args.sizes + ([MILLION] if args.million else [])
-    repeats = {n: max(args.million_repeats, 3) if n >= MILLION else max(args.repeats, 5) for n in sizes}
+    repeats = {n: max(args.large_repeats, 1) if n >= args.large_from else max(args.repeats, 5) for n in sizes}
+    warm, warm_box = lattice_frame(1000)
+    with tempfile.TemporaryDirectory(prefix="bench_scaling_warm_") as tmp:
+        for _name, step in steps(warm, warm_box, Path(tmp)):    # compilation and imports, the same at every size
+            step()
     frames = {n: lattice_frame(n) for n in sizes}
     times: dict[int, dict[str, list[float]]] = {n: {} for n in sizes}
     memory: dict[int, dict[str, int]] = {n: {} for n in sizes}
     with tempfile.TemporaryDirectory(prefix="bench_scaling_") as tmp:
-        # round 0: warm-up (compilation, smallest size); round 1: memory (tracemalloc slows Python); then the timed ones
-        for round_ in range(max(repeats.values()) + 2):
+        # round 1: memory (tracemalloc slows Python); then the timed ones (the warm-up was above)
+        for round_ in range(1, max(repeats.values()) + 2):
             for n in sizes:
-                if round_ >= repeats[n] + 2 or (round_ == 0 and n != sizes[0]):
-                    continue                                     # compilation is the same at every size
+                if round_ >= repeats[n] + 2:
+                    continue
                 frame, box = frames[n]
                 for name, step in steps(frame, box, Path(tmp) / str(n)):
                     trace = round_ == 1
