@@ -58,12 +58,16 @@ def harmonics(l: int, unit: np.ndarray) -> np.ndarray:
     All orders come from one pass, instead of scipy's one call per m."""
     theta, phi = _angles(np.asarray(unit, dtype=float).reshape(-1, 3))
     x, sine = np.cos(theta), np.sin(theta)
-    out = np.empty((len(theta), 2 * l + 1), dtype=complex)
+    # rows m = -l..l, each contiguous (the callers read one order at a time); returned transposed
+    out = np.empty((2 * l + 1, len(theta)), dtype=complex)
+    turn = np.exp(1j * phi)                        # e^{imφ} by one product per order
+    phase = np.ones(len(theta), dtype=complex)
     diagonal = np.full(len(theta), math.sqrt(1.0 / (4.0 * math.pi)))     # P̄_mm, m = 0 first
     for m in range(l + 1):
         if m > 0:
             diagonal = -math.sqrt((2 * m + 1) / (2 * m)) * sine * diagonal
-        previous, current = np.zeros_like(x), diagonal
+            phase = phase * turn
+        previous, current = None, diagonal
         for degree in range(m + 1, l + 1):
             if degree == m + 1:
                 previous, current = current, math.sqrt(2 * m + 3) * x * current
@@ -71,11 +75,12 @@ def harmonics(l: int, unit: np.ndarray) -> np.ndarray:
             a = math.sqrt((4 * degree * degree - 1) / (degree * degree - m * m))
             b = math.sqrt(((degree - 1) ** 2 - m * m) / (4 * (degree - 1) ** 2 - 1))
             previous, current = current, a * (x * current - b * previous)
-        y = current * np.exp(1j * m * phi)
-        out[:, l + m] = y
+        np.multiply(current, phase, out=out[l + m])
         if m > 0:
-            out[:, l - m] = (-1) ** m * np.conj(y)
-    return out
+            np.conjugate(out[l + m], out=out[l - m])
+            if m % 2:
+                np.negative(out[l - m], out=out[l - m])
+    return out.T
 
 
 # harmonics of this many vectors at a time: (chunk, 2l+1) complex arrays stay a few tens of MB
