@@ -253,3 +253,14 @@ def test_an_unknown_voronoi_choice_is_a_located_error():
     with pytest.raises(ContactnetError) as info:
         voronoi_choice("yes", 10)
     assert info.value.where == "--voronoi" and "auto, on or off" in info.value.fix
+
+
+def test_a_cell_crossing_one_facet_is_cut_at_that_facet():
+    """A box cell [a - 0.5, a + 0.5] x [-0.2, 0.2] x [0, 1] against a square wall (4 facets,
+    apothem a): only the facet x = a cuts it, leaving half, 0.2 (exact up to rounding)."""
+    from contactnet.analysis.voronoi import PolygonWall, _clipped_volume
+
+    a = 3.0
+    corners = np.array([[x, y, z] for x in (a - 0.5, a + 0.5) for y in (-0.2, 0.2) for z in (0.0, 1.0)])
+    volume = _clipped_volume(corners, np.array([a - 0.25, 0.0, 0.5]), PolygonWall(4, a, 0.0), np.zeros(2))
+    assert volume == pytest.approx(0.2, rel=EXACT)
