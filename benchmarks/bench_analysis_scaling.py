@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import statistics
 import tempfile
 import time
@@ -107,6 +108,10 @@ NOISE = f"network noise ({RESAMPLES}) = difference"
 MILLION = 1_000_000
 
 
+def _stop(_signal, _frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sizes", nargs="*", type=int, default=[3000, 30000, 300000])
@@ -125,26 +130,39 @@ def main() -> None:
     frames = {n: lattice_frame(n) for n in sizes}
     times: dict[int, dict[str, list[float]]] = {n: {} for n in sizes}
     memory: dict[int, dict[str, int]] = {n: {} for n in sizes}
-    with tempfile.TemporaryDirectory(prefix="bench_scaling_") as tmp:
-        # round 1: memory (tracemalloc slows Python); then the timed ones (the warm-up was above)
-        for round_ in range(1, max(repeats.values()) + 2):
-            for n in sizes:
-                if round_ >= repeats[n] + 2:
-                    continue
-                frame, box = frames[n]
-                for name, step in steps(frame, box, Path(tmp) / str(n)):
-                    trace = round_ == 1
-                    if trace:
-                        tracemalloc.start()
-                    t0 = time.perf_counter()
-                    step()
-                    elapsed = time.perf_counter() - t0
-                    if trace:
-                        memory[n][name] = tracemalloc.get_traced_memory()[1]
-                        tracemalloc.stop()
-                    elif round_:
-                        times[n].setdefault(name, []).append(elapsed)
-            print(f"round {round_} done ({time.strftime('%H:%M:%S')})", flush=True)
+    timed_rounds = max(repeats.values())
+    signal.signal(signal.SIGTERM, _stop)     # kill PID: the same as Ctrl-C (a background job ignores SIGINT)
+    try:
+        with tempfile.TemporaryDirectory(prefix="bench_scaling_") as tmp:
+            # one timed round of every size, the memory round (tracemalloc slows Python), then
+            # the other timed rounds: a run stopped early (Ctrl-C, kill) still prints what it timed
+            for round_ in [0, "memory", *range(1, timed_rounds)]:
+                for n in sizes:
+                    if round_ != "memory" and round_ >= repeats[n]:
+                        continue
+                    frame, box = frames[n]
+                    for name, step in steps(frame, box, Path(tmp) / str(n)):
+                        trace = round_ == "memory"
+                        if trace:
+                            tracemalloc.start()
+                        t0 = time.perf_counter()
+                        step()
+                        elapsed = time.perf_counter() - t0
+                        if trace:
+                            memory[n][name] = tracemalloc.get_traced_memory()[1]
+                            tracemalloc.stop()
+                        else:
+                            times[n].setdefault(name, []).append(elapsed)
+                        print(f"  N={n} round {round_} {name}: {elapsed:.3f} s"
+                              + (f", peak {memory[n][name] / 1e6:.1f} MB" if trace else ""), flush=True)
+                print(f"round {round_} done ({time.strftime('%H:%M:%S')})", flush=True)
+    except KeyboardInterrupt:
+        tracemalloc.stop()
+        print("stopped: the table holds the rounds finished so far", flush=True)
+        sizes = [n for n in sizes if times[n].get(ANALYZE)]
+        for n in sizes:      # whole rounds only
+            rounds = len(times[n][ANALYZE])
+            times[n] = {k: v[:rounds] for k, v in times[n].items()}
     for n in sizes:
         with_noise, without = times[n][f"network measures + noise ({RESAMPLES})"], times[n]["network measures, no noise"]
         times[n][NOISE] = [a - b for a, b in zip(with_noise, without)]
@@ -158,7 +176,7 @@ def main() -> None:
             best, median = min(times[n][name]), statistics.median(times[n][name])
             growth = math.log(max(best, 1e-9) / max(min(times[n0][name]), 1e-9)) / ratio if n != n0 else float("nan")
             line = f"  {name:<40} {best:>8.3f} {median:>9.3f} {growth:>11.2f}"
-            if name in memory[n]:
+            if name in memory[n] and name in memory[n0]:
                 mem = memory[n][name] / 1e6
                 mem_growth = (math.log(memory[n][name] / max(memory[n0][name], 1)) / ratio
                               if n != n0 else float("nan"))
