@@ -107,6 +107,7 @@ def wigner_3j(j1: int, j2: int, j3: int, m1: int, m2: int, m3: int) -> float:
 def _w_from_qlm(l: int, qlm: np.ndarray) -> np.ndarray:
     """w_l of each row of q_lm (N, 2l+1)."""
     total = np.zeros(qlm.shape[0], dtype=complex)
+    rows = np.ascontiguousarray(qlm.T)      # one order per row: the products stream through memory
     for m1 in range(-l, l + 1):
         for m2 in range(-l, l + 1):
             m3 = -m1 - m2
@@ -114,7 +115,7 @@ def _w_from_qlm(l: int, qlm: np.ndarray) -> np.ndarray:
                 continue
             c = wigner_3j(l, l, l, m1, m2, m3)
             if c:
-                total += c * qlm[:, m1 + l] * qlm[:, m2 + l] * qlm[:, m3 + l]
+                total += c * rows[m1 + l] * rows[m2 + l] * rows[m3 + l]
     norm = np.sum(np.abs(qlm) ** 2, axis=1) ** 1.5
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(norm > 0.0, total.real / np.where(norm > 0.0, norm, 1.0), np.nan)
@@ -157,13 +158,14 @@ def bond_order(n_particles: int, index_i: np.ndarray, index_j: np.ndarray, bond:
     counts = np.bincount(owners, minlength=n_particles).astype(float)
     values: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for l in (4, 6):
-        qlm = np.zeros((n_particles, 2 * l + 1), dtype=complex)
+        rows = np.zeros((2 * l + 1, n_particles), dtype=complex)     # one order per row, as summed
         for start in range(0, len(vectors), HARMONICS_CHUNK):
             y = harmonics(l, vectors[start:start + HARMONICS_CHUNK])
             mine = owners[start:start + HARMONICS_CHUNK]
             for k in range(2 * l + 1):
-                qlm[:, k] += (np.bincount(mine, y[:, k].real, n_particles)
-                              + 1j * np.bincount(mine, y[:, k].imag, n_particles))
+                rows[k] += (np.bincount(mine, y[:, k].real, n_particles)
+                            + 1j * np.bincount(mine, y[:, k].imag, n_particles))
+        qlm = np.ascontiguousarray(rows.T)
         with np.errstate(invalid="ignore", divide="ignore"):
             qlm = qlm / counts[:, None]
         ql = np.sqrt(4.0 * np.pi / (2 * l + 1) * np.sum(np.abs(qlm) ** 2, axis=1))
