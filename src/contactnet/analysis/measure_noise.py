@@ -134,8 +134,9 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
     row of contact weights (B, M). The weighted sums are compiled loops (measure_noise_kernels);
     the measures come from them by the formulas of anisotropy and networks."""
     kernels = _kernels()
-    subsets = {name: np.flatnonzero(inside) for name, inside in regions.items()}
-    diagonal = np.ascontiguousarray(np.einsum("cii->ci", terms))
+    member = np.ascontiguousarray(np.column_stack([np.asarray(inside, bool) for inside in regions.values()])
+                                  .reshape(len(normal_force), len(regions)).astype(np.uint8))
+    empty = ~member.any(axis=0)
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     nn = np.ascontiguousarray((normals[:, :, None] * normals[:, None, :]).reshape(-1, 9))
     ftn = np.ascontiguousarray((np.asarray(tangential, float).reshape(-1, 3)[:, :, None]
@@ -143,34 +144,31 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
     flat = np.ascontiguousarray(np.asarray(terms, dtype=float).reshape(-1, 9))
     fn = np.ascontiguousarray(normal_force, dtype=float)
     layer = np.ascontiguousarray(layer, dtype=np.int64)
+    r = len(regions)
 
     def statistic(u: np.ndarray) -> np.ndarray:
         u = np.ascontiguousarray(u, dtype=float)
         b = len(u)
+        total, s_fn = np.empty((r, b)), np.empty((r, b))
+        s_nn, s_terms, s_chi_n, s_chi_t, s_strong = (np.empty((r, b, 9)) for _ in range(5))
+        layers = np.empty((3, b, n_layers))
+        kernels.linear_sums(u, member, nn, fn, flat, layer, total, s_nn, s_fn, s_terms, layers)
+        a_c = np.stack([contact_anisotropy(total[k], s_nn[k]).reshape(b, 9) for k in range(r)]) if r else s_nn
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean = s_fn / total
+        kernels.density_sums(u, member, nn, fn, ftn, flat, np.ascontiguousarray(a_c), mean, s_chi_n, s_chi_t, s_strong)
         out = []
-        for sub in subsets.values():
-            if len(sub) == 0:
+        for k in range(r):
+            if empty[k]:
                 out.append(np.full((b, len(CONTACT_MEASURES)), np.nan))
                 continue
-            total, s_fn = np.empty(b), np.empty(b)
-            s_nn, s_terms, s_chi_n, s_chi_t, s_strong = (np.empty((b, 9)) for _ in range(5))
-            kernels.linear_sums(u, sub, nn, fn, flat, total, s_nn, s_fn, s_terms)
-            a_c = contact_anisotropy(total, s_nn)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                mean = s_fn / total
-            kernels.density_sums(u, sub, nn, fn, ftn, flat, np.ascontiguousarray(a_c.reshape(b, 9)), mean,
-                                 s_chi_n, s_chi_t, s_strong)
-            a_n, a_t, _ = force_anisotropies(total, s_chi_n, s_chi_t)
-            pressure, deviator_share = stress_shares(s_terms, s_strong)
-            columns = np.column_stack([magnitudes(a_c), magnitudes(a_n), magnitudes(a_t), pressure, deviator_share])
-            columns[total <= 0] = np.nan
+            a_n, a_t, _ = force_anisotropies(total[k], s_chi_n[k], s_chi_t[k])
+            pressure, deviator_share = stress_shares(s_terms[k], s_strong[k])
+            columns = np.column_stack([magnitudes(a_c[k].reshape(b, 3, 3)), magnitudes(a_n), magnitudes(a_t),
+                                       pressure, deviator_share])
+            columns[total[k] <= 0] = np.nan
             out.append(columns)
-        if n_layers:
-            sums = np.empty((3, b, n_layers))
-            kernels.layer_sums(u, layer, diagonal, sums)
-            out.append(_ratio(sums[0] + sums[1], 2.0 * sums[2]))
-        else:
-            out.append(np.zeros((b, 0)))
+        out.append(_ratio(layers[0] + layers[1], 2.0 * layers[2]) if n_layers else np.zeros((b, 0)))
         return np.concatenate(out, axis=1)
     return statistic
 

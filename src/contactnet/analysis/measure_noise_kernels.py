@@ -16,61 +16,59 @@ import numpy as np
 
 
 @numba.njit(cache=True, nogil=True)
-def linear_sums(u, sub, nn, fn, terms, total, s_nn, s_fn, s_terms):
-    """For each row b of contact weights u (B, M), over the contacts `sub`: Σu, Σu nn (9),
-    Σu f_n and Σu f⊗l (9), into total (B,), s_nn (B, 9), s_fn (B,), s_terms (B, 9)."""
-    for b in range(u.shape[0]):
-        t = 0.0
-        f = 0.0
-        for k in range(9):
-            s_nn[b, k] = 0.0
-            s_terms[b, k] = 0.0
-        for c in sub:
-            w = u[b, c]
-            t += w
-            f += w * fn[c]
-            for k in range(9):
-                s_nn[b, k] += w * nn[c, k]
-                s_terms[b, k] += w * terms[c, k]
-        total[b] = t
-        s_fn[b] = f
-
-
-@numba.njit(cache=True, nogil=True)
-def density_sums(u, sub, nn, fn, ftn, terms, a_c, mean, s_chi_n, s_chi_t, s_strong):
-    """For each row b of u (B, M), over the contacts `sub`, with d_c = max(1 + a_c[b]:nn_c, 1e-3)
-    (anisotropy.anisotropy_tensors): Σ u f_n nn / d, Σ u (f_t ⊗ n) / d and the Σ u f⊗l of the
-    contacts whose f_n exceeds mean[b] (networks.strong_shares), into (B, 9) arrays."""
-    for b in range(u.shape[0]):
-        for k in range(9):
-            s_chi_n[b, k] = 0.0
-            s_chi_t[b, k] = 0.0
-            s_strong[b, k] = 0.0
-        cut = mean[b]
-        for c in sub:
-            w = u[b, c]
-            q = 0.0
-            for k in range(9):
-                q += a_c[b, k] * nn[c, k]
-            d = w / max(1.0 + q, 1e-3)
-            g = d * fn[c]
-            for k in range(9):
-                s_chi_n[b, k] += g * nn[c, k]
-                s_chi_t[b, k] += d * ftn[c, k]
-            if fn[c] > cut:
-                for k in range(9):
-                    s_strong[b, k] += w * terms[c, k]
-
-
-@numba.njit(cache=True, nogil=True)
-def layer_sums(u, layer, diagonal, out):
-    """out[k, b, l] = Σ over the contacts c in layer l (layer[c] >= 0) of u[b, c] diagonal[c, k]."""
-    out[:] = 0.0
+def linear_sums(u, member, nn, fn, terms, layer, total, s_nn, s_fn, s_terms, s_layers):
+    """For each row b of contact weights u (B, M) and each region r (member (M, R): the contact
+    is in it), over its contacts: Σu, Σu nn (9), Σu f_n and Σu f⊗l (9), into total (R, B),
+    s_nn (R, B, 9), s_fn (R, B), s_terms (R, B, 9); and per stress layer (layer (M,), -1: none)
+    the diagonal of Σu f⊗l into s_layers (3, B, L). One pass over the contacts serves every
+    region (they overlap: the whole bed holds the others), so each contact is read once."""
+    regions = member.shape[1]
+    total[:] = 0.0
+    s_nn[:] = 0.0
+    s_fn[:] = 0.0
+    s_terms[:] = 0.0
+    s_layers[:] = 0.0
     for b in range(u.shape[0]):
         for c in range(u.shape[1]):
-            l = layer[c]
-            if l < 0:
-                continue
             w = u[b, c]
-            for k in range(3):
-                out[k, b, l] += w * diagonal[c, k]
+            for r in range(regions):
+                if not member[c, r]:
+                    continue
+                total[r, b] += w
+                s_fn[r, b] += w * fn[c]
+                for k in range(9):
+                    s_nn[r, b, k] += w * nn[c, k]
+                    s_terms[r, b, k] += w * terms[c, k]
+            l = layer[c]
+            if l >= 0:
+                for k in range(3):
+                    s_layers[k, b, l] += w * terms[c, 4 * k]
+
+
+@numba.njit(cache=True, nogil=True)
+def density_sums(u, member, nn, fn, ftn, terms, a_c, mean, s_chi_n, s_chi_t, s_strong):
+    """For each row b of u (B, M) and region r, over its contacts, with
+    d_c = max(1 + a_c[r, b]:nn_c, 1e-3) (anisotropy.anisotropy_tensors): Σ u f_n nn / d,
+    Σ u (f_t ⊗ n) / d and the Σ u f⊗l of the contacts whose f_n exceeds mean[r, b]
+    (networks.strong_shares), into (R, B, 9) arrays."""
+    regions = member.shape[1]
+    s_chi_n[:] = 0.0
+    s_chi_t[:] = 0.0
+    s_strong[:] = 0.0
+    for b in range(u.shape[0]):
+        for c in range(u.shape[1]):
+            w = u[b, c]
+            for r in range(regions):
+                if not member[c, r]:
+                    continue
+                q = 0.0
+                for k in range(9):
+                    q += a_c[r, b, k] * nn[c, k]
+                d = w / max(1.0 + q, 1e-3)
+                g = d * fn[c]
+                for k in range(9):
+                    s_chi_n[r, b, k] += g * nn[c, k]
+                    s_chi_t[r, b, k] += d * ftn[c, k]
+                if fn[c] > mean[r, b]:
+                    for k in range(9):
+                        s_strong[r, b, k] += w * terms[c, k]
