@@ -7,9 +7,9 @@ from __future__ import annotations
 
 from contactnet.errors import ContactnetError
 
-# The Voronoi tessellation costs most of an analysis of a large frame (voro++ itself, one core:
-# benchmarks/bench_analysis_scaling.py measured 36 s of C++ at 300 000 particles on the shared
-# machine, linear in N), so --voronoi auto computes it up to this many particles only.
+# The Voronoi tessellation (voro++, one core, about linear in N) is one of the largest parts of an
+# analysis of a large frame: 40 s of CPU at 1 M particles, a third of the rest of the analysis
+# (docs/scaling.md), so --voronoi auto computes it up to this many particles only.
 VORONOI_AUTO_LIMIT = 200_000
 VORONOI_CHOICES = ("auto", "on", "off")
 
