@@ -19,6 +19,7 @@ import pytest
 from contactnet.analysis.stats import ContainerGeometry
 from contactnet.analysis.voronoi import (VoronoiUnavailable, cylinder_facets, voronoi_cells, voronoi_summary)
 from contactnet.errors import ContactnetError
+from contactnet.io.frames import AtomFrame
 
 from test_network_measures import central, fcc, hcp, simple_cubic
 
@@ -189,3 +190,77 @@ def test_a_time_series_has_the_voronoi_fraction_and_mechanical_coordination_per_
     # a 5³ simple cubic lattice: every site has at least 3 contacts, no rattler at the default 2
     assert table["rattler_fraction"].tolist() == [0.0, 0.0]
     np.testing.assert_allclose(table["mechanical_coordination_number"], 2 * 3 * 25 * 4 / 125, rtol=1e-12)
+
+
+def _jittered_cube(side: int, seed: int):
+    grid = np.array([[i, j, k] for i in range(side) for j in range(side) for k in range(side)], float)
+    points = (grid + 0.5) * D + np.random.default_rng(seed).normal(scale=0.05 * D, size=grid.shape)
+    points[:, :2] -= side * D / 2
+    return points, ContainerGeometry.from_geometry("cuboid", side * D / 2), side * D
+
+
+def test_the_direct_tessellation_gives_pyvoro2_computes_cells(monkeypatch):
+    """voronoi._tessellate calls voro++ as pyvoro2.compute does, without its Python checks: the
+    same cells, to the bit (the same C++ on the same doubles), as the public call it falls back to."""
+    import pyvoro2
+
+    points, box, top = _jittered_cube(7, seed=3)
+    radii = np.full(len(points), D / 2)
+    with monkeypatch.context() as patch:             # the direct call does not go through compute
+        patch.setattr(pyvoro2, "compute", None)
+        direct = voronoi_cells(points, radii, box, top).cell_volume
+    monkeypatch.setitem(sys.modules, "pyvoro2._core", None)   # a pyvoro2 without the internals: the public call
+    public = voronoi_cells(points, radii, box, top).cell_volume
+    np.testing.assert_array_equal(direct, public)
+    assert direct.sum() == pytest.approx(box.half_widths[0] * box.half_widths[1] * 4 * top, rel=EXACT)
+
+
+def test_centres_voro_cannot_resolve_are_a_clear_error():
+    points, box, top = _jittered_cube(4, seed=4)
+    points[5] = points[4] + [0.3e-5 * D, 0.0, 0.0]   # within voro++'s 1e-5 diameters
+    with pytest.raises(ContactnetError, match="closer than 1e-05 mean diameters.*indices 4 and 5"):
+        voronoi_cells(points, np.full(len(points), D / 2), box, top)
+
+
+def test_voronoi_off_and_auto_above_its_limit_are_said_in_summary_and_notes(monkeypatch):
+    """--voronoi off, and auto above VORONOI_AUTO_LIMIT particles, leave the Voronoi packing out
+    and say why; on computes it whatever the size; the other measures are the same."""
+    from contactnet.analysis import voronoi_choice
+    from contactnet.analysis.pipeline import analyze_frames
+
+    points, box, top = _jittered_cube(5, seed=5)
+    atoms = AtomFrame(0, np.arange(1, len(points) + 1), points, np.full(len(points), D / 2 * 0.999))
+    run = lambda choice: analyze_frames(atoms, None, None, container=box, bootstrap=10, figures=False,
+                                        progress=lambda _m: None, voronoi=choice)
+    on, off = run("on"), run("off")
+    assert on.measures.voronoi is not None and on.summary["voronoi_choice"]["computed"] is True
+    assert off.measures.voronoi is None and off.summary["network_measures"]["voronoi"] is None
+    assert off.summary["voronoi_choice"] == {"option": "off", "computed": False,
+                                             "auto_limit_particles": voronoi_choice.VORONOI_AUTO_LIMIT,
+                                             "skipped_because": "no Voronoi packing fraction: --voronoi off"}
+    assert off.summary["network_measures"]["bond_order"] == on.summary["network_measures"]["bond_order"]
+    assert run("auto").measures.voronoi is not None                  # 125 particles: below the limit
+    monkeypatch.setattr(voronoi_choice, "VORONOI_AUTO_LIMIT", len(points) - 1)
+    auto = run("auto")
+    assert auto.measures.voronoi is None
+    assert any(f"{len(points)} particles is more than --voronoi auto's {len(points) - 1}" in n for n in auto.notes)
+    assert run("on").measures.voronoi is not None
+
+
+def test_an_unknown_voronoi_choice_is_a_located_error():
+    from contactnet.analysis.voronoi_choice import voronoi_choice
+
+    with pytest.raises(ContactnetError) as info:
+        voronoi_choice("yes", 10)
+    assert info.value.where == "--voronoi" and "auto, on or off" in info.value.fix
+
+
+def test_a_cell_crossing_one_facet_is_cut_at_that_facet():
+    """A box cell [a - 0.5, a + 0.5] x [-0.2, 0.2] x [0, 1] against a square wall (4 facets,
+    apothem a): only the facet x = a cuts it, leaving half, 0.2 (exact up to rounding)."""
+    from contactnet.analysis.voronoi import PolygonWall, _clipped_volume
+
+    a = 3.0
+    corners = np.array([[x, y, z] for x in (a - 0.5, a + 0.5) for y in (-0.2, 0.2) for z in (0.0, 1.0)])
+    volume = _clipped_volume(corners, np.array([a - 0.25, 0.0, 0.5]), PolygonWall(4, a, 0.0), np.zeros(2))
+    assert volume == pytest.approx(0.2, rel=EXACT)
