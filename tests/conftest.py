@@ -30,6 +30,11 @@ REQUIRE_SLURM_ENV = "CONTACTNET_REQUIRE_SLURM"
 _REQUIRED = {"liggghts": REQUIRE_ENV, "slurm": REQUIRE_SLURM_ENV}
 CI_DIR = Path(__file__).resolve().parents[1] / ".ci"
 
+# The tests integrate every collision they use, and leave the user's cache folder alone: the
+# on-disk collision cache (physics.collision_cache) is off here (subprocesses inherit it);
+# its own tests turn it on in a temporary folder.
+os.environ["CONTACTNET_NO_CACHE"] = "1"
+
 
 def _slurm_answers() -> bool:
     if shutil.which("sinfo") is None:

@@ -175,3 +175,19 @@ def test_wall_loads_of_known_contacts_on_a_cylinder():
     assert loads.balance == pytest.approx(0.0, abs=1e-12)
     assert loads.mobilised_friction == pytest.approx(tau / F, rel=1e-12)
     assert loads.floor_area == pytest.approx(math.pi * R ** 2 * 48 / (2 * math.pi) * math.sin(2 * math.pi / 48))
+
+
+def test_ascii_stl_is_the_file_meshio_writes(tmp_path):
+    # write_stl writes ASCII STL itself (meshio is slow to import); the file must be meshio's own,
+    # byte for byte (decks written before and after refer to the same walls), for generated
+    # meshes and for one with irregular coordinates (the number formatting is what could differ)
+    import meshio
+
+    rng = np.random.default_rng(3)
+    jittered = TriangleMesh(cuboid_mesh(0.01, 0.03).points * (1 + 1e-3 * rng.standard_normal((1, 3))),
+                            cuboid_mesh(0.01, 0.03).triangles)
+    for k, mesh in enumerate((cylinder_mesh(0.01, 0.03), hopper_silo_mesh(0.01, 0.05, 0.01, 0.003), jittered)):
+        ours = write_stl(tmp_path / f"ours{k}.stl", mesh)
+        theirs = tmp_path / f"meshio{k}.stl"
+        meshio.write_points_cells(str(theirs), mesh.points, [("triangle", mesh.triangles)], file_format="stl")
+        assert ours.read_bytes() == theirs.read_bytes()

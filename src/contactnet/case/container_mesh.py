@@ -1,6 +1,7 @@
-"""Containers as triangle meshes: the cuboid and the cylinder generated, a hopper silo, reading and
-writing STL through meshio (one path for all), and the geometry a mesh implies (open edges,
-enclosed volume, cross-section radius).
+"""Containers as triangle meshes: the cuboid and the cylinder generated, a hopper silo, reading
+meshes through meshio, writing STL (ASCII: the lines meshio's writer gives, without importing
+meshio, which costs a run ~0.1-0.5 s of start-up; binary: through meshio), and the geometry a
+mesh implies (open edges, enclosed volume, cross-section radius).
 
 Conventions: axis z, floor (the lowest point) at z = 0, centred on x = y = 0 (case.model's
 Container). Triangles are oriented with their normals pointing out of the container, so that
@@ -14,7 +15,6 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-import meshio
 import numpy as np
 
 from contactnet.atomic import atomic_path
@@ -110,15 +110,40 @@ def write_stl(path: str | Path, mesh: TriangleMesh, *, binary: bool = False) -> 
     """Write a mesh as STL through a temporary name (LIGGGHTS reads ASCII STL)."""
     path = Path(path)
     with atomic_path(path) as tmp:
-        meshio.write_points_cells(str(tmp), mesh.points, [("triangle", mesh.triangles)],
-                                  file_format="stl", binary=binary)
+        if binary:
+            import meshio  # here: only a binary STL needs it, and it is slow to import
+
+            meshio.write_points_cells(str(tmp), mesh.points, [("triangle", mesh.triangles)],
+                                      file_format="stl", binary=True)
+        else:
+            _write_ascii_stl(tmp, mesh)
     return path
+
+
+def _write_ascii_stl(path: Path, mesh: TriangleMesh) -> None:
+    """ASCII STL as meshio 5.3 writes it (its stl._write_ascii, which test_container_mesh compares
+    byte for byte): unit normals from the cross product, numbers formatted as numpy floats."""
+    pts = np.asarray(mesh.points)[np.asarray(mesh.triangles)]
+    normals = np.cross(pts[:, 1] - pts[:, 0], pts[:, 2] - pts[:, 0])
+    nrm = np.sqrt(np.einsum("ij,ij->i", normals, normals))
+    normals = (normals.T / nrm).T
+    with open(path, "w") as fh:
+        fh.write("solid\n")
+        for local_pts, normal in zip(pts, normals):
+            fh.write("\n".join(["facet normal {} {} {}".format(*normal), " outer loop",
+                                "  vertex {} {} {}".format(*local_pts[0]),
+                                "  vertex {} {} {}".format(*local_pts[1]),
+                                "  vertex {} {} {}".format(*local_pts[2]),
+                                " endloop", "endfacet"]) + "\n")
+        fh.write("endsolid\n")
 
 
 def read_mesh(path: str | Path) -> TriangleMesh:
     """The triangles of a mesh file meshio reads (STL ASCII or binary, and the others it knows),
     with coincident points merged (STL repeats every point per facet). Raises OSError or
     meshio's errors on a file it cannot read; case.reader turns them into located errors."""
+    import meshio  # here: only reading a mesh file needs it, and it is slow to import
+
     with warnings.catch_warnings():
         # meshio's STL reader tests for the binary layout with a product that overflows on ASCII files
         warnings.simplefilter("ignore", RuntimeWarning)

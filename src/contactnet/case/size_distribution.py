@@ -20,7 +20,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 from contactnet.case.model import MAX_SIZE_CLASSES, MIN_SIZE_CLASSES, SizeDistribution
 
@@ -66,6 +65,7 @@ def number_fractions(diameters, fractions, basis: str, density=1.0) -> np.ndarra
 
 def _law(size: SizeDistribution):
     """The scipy law of a continuous distribution and whether it is binned in ln d."""
+    from scipy import stats  # here: scipy.stats takes ~1 s to import, and only a continuous mixture needs it
     if size.kind == "normal":
         return stats.norm(loc=size.mean, scale=size.std), False
     if size.kind == "lognormal":

@@ -10,23 +10,41 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from contactnet.case import Case
-from contactnet.engines.base import ENGINES, Engine, check_engine_name
-from contactnet.engines.launch import LaunchProfile
-from contactnet.engines.lifecycle import execute_run
-from contactnet.engines.limits import check_run_limits
 from contactnet.engines.liggghts.binary import INSTALL_HINT, find_liggghts
-from contactnet.engines.run_folder import RunRecord, prepare_run_dir
 from contactnet.errors import SetupError
-from contactnet.physics.parameters import derive
+
+if TYPE_CHECKING:
+    from contactnet.case import Case
+    from contactnet.engines.base import Engine
+    from contactnet.engines.launch import LaunchProfile
+    from contactnet.engines.run_folder import RunRecord
 
 __all__ = ["ENGINES", "engine_named", "find_liggghts", "run_case", "prepare_run_dir", "select_engine"]
+
+# Names offered from their modules on first use (a module `__getattr__`): a command that needs
+# one engine module (check: the limits) does not import the life cycle, the runner and its
+# templates (jinja2) by importing this package.
+_LAZY = {"ENGINES": "contactnet.engines.base", "Engine": "contactnet.engines.base",
+         "check_engine_name": "contactnet.engines.base", "LaunchProfile": "contactnet.engines.launch",
+         "execute_run": "contactnet.engines.lifecycle", "check_run_limits": "contactnet.engines.limits",
+         "RunRecord": "contactnet.engines.run_folder", "prepare_run_dir": "contactnet.engines.run_folder",
+         "derive": "contactnet.physics.parameters"}
+
+
+def __getattr__(name: str):
+    import importlib
+
+    if name not in _LAZY:
+        raise AttributeError(f"module 'contactnet.engines' has no attribute {name!r}")
+    return getattr(importlib.import_module(_LAZY[name]), name)
 
 
 def select_engine(engine: str) -> str:
     """'liggghts' or 'minidem' for a requested engine; 'auto' takes LIGGGHTS when it is installed."""
+    from contactnet.engines.base import check_engine_name
+
     check_engine_name(engine)
     if engine == "auto":
         if find_liggghts():
@@ -65,6 +83,10 @@ def run_case(case: Case, out_dir: str | Path, *, engine: str = "auto", np: int =
     the given launch `profile`. A time-limited run is returned with status 'time_limit';
     failures raise SetupError or RunError with run.json left 'failed' (or 'interrupted').
     """
+    from contactnet.engines.lifecycle import execute_run
+    from contactnet.engines.limits import check_run_limits
+    from contactnet.physics.parameters import derive
+
     params = derive(case, check_timestep=check_timestep)
     check_run_limits(case, params)     # steps, output size, insertion region: for both engines
     chosen = select_engine(engine)

@@ -12,7 +12,6 @@ from __future__ import annotations
 from contactnet.case import Case, key_location
 from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS
 from contactnet.errors import ContactnetError
-from contactnet.io.pair_keywords import PAIR_KEYWORD_COLUMNS
 from contactnet.physics.parameters import CaseParameters, output_every_steps
 
 # At the measured ~6e3 steps per second of a 3000-sphere run on one core (LIGGGHTS.md: 35 s for
@@ -54,6 +53,8 @@ def frame_bytes(case: Case) -> int:
     """Estimated bytes of one frame of the case's dumps (atoms, pairs, VTK) at BYTES_PER_VALUE."""
     n = case.particles.count
     atom_row = len(ATOM_COLUMNS) * BYTES_PER_VALUE
+    from contactnet.io.pair_keywords import PAIR_KEYWORD_COLUMNS  # here: the io package is not light
+
     pair_row = sum(len(PAIR_KEYWORD_COLUMNS[k]) for k in PAIR_KEYWORDS) * BYTES_PER_VALUE
     total = 0.0
     if "atoms" in case.output.dumps:

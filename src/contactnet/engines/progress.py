@@ -16,8 +16,6 @@ import sys
 import time
 from pathlib import Path
 
-from tqdm import tqdm
-
 from contactnet.atomic import write_text_atomic
 
 from contactnet.case import Case
@@ -52,6 +50,8 @@ class RunProgress:
         self._written_at = -STATUS_INTERVAL
         # tracked here too: a disabled tqdm bar (the file's case) keeps no count
         self._step, self._planned, self._inserted = 0, max(1, planned_steps), 0
+        from tqdm import tqdm  # here: `check` uses this module's estimates, not its bar
+
         self._bar = tqdm(total=max(1, planned_steps), desc=label, unit="step", unit_scale=True,
                          disable=enabled is not True, file=sys.stderr, dynamic_ncols=True, leave=True)
         self._bar.set_postfix_str(f"inserted 0/{requested}")

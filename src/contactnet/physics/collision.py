@@ -4,11 +4,12 @@ time and peak overlap that every engine must reproduce (docs/physics.md)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
 from typing import Callable
 
 import numpy as np
 
+from contactnet.physics import collision_cache
 from contactnet.physics.contact_law import (HERTZ_MODEL_MIN_RESTITUTION, HERTZ_TIME_PREFACTOR, ContactLaw,
                                             hertz_contact_time, kk_normal_force, liggghts_hertz_force)
 
@@ -78,11 +79,19 @@ def integrate_collision(mass: float, force: Callable[[float, float], float], imp
 
 def kuwabara_kono_collision(law: ContactLaw, impact_speed: float, limit_force: bool = True,
                             rtol: float = 1e-12) -> CollisionResult:
-    """Head-on collision under the Kuwabara-Kono law of `law` (pair or wall)."""
+    """Head-on collision under the Kuwabara-Kono law of `law` (pair or wall); the integrated
+    numbers are kept in collision_cache, so a case checked or run again does not integrate."""
+    inputs = (*astuple(law), impact_speed, limit_force, rtol)
+    if (cached := collision_cache.lookup("kuwabara_kono_collision", inputs)) is not None:
+        return CollisionResult(impact_speed, *cached)
+
     def force(x: float, v: float) -> float:
         return float(kk_normal_force(law.k, law.c, x, v, False))    # signed: the integrator clips it
     scale = hertz_contact_time(law, impact_speed)
-    return integrate_collision(law.M_star, force, impact_speed, scale, limit_force, rtol)
+    result = integrate_collision(law.M_star, force, impact_speed, scale, limit_force, rtol)
+    collision_cache.store("kuwabara_kono_collision", inputs,
+                          [result.restitution, result.contact_time, result.peak_overlap])
+    return result
 
 
 def restitution_curve(law: ContactLaw, speeds, limit_force: bool = True) -> list[CollisionResult]:
@@ -110,7 +119,10 @@ def hertz_input_restitution(law: ContactLaw, youngs_star: float, target: float, 
     impact_speed rebounds with `target`. The Tsuji-type damping yields e only approximately for
     a Hertz spring (strongly damped: measured 0.29 for an input of 0.16), so the input is found
     by a root search on the integrated collision. Raises ValueError if no input in
-    (0.05, 1] reaches the target."""
+    (0.05, 1] reaches the target. The input found is kept in collision_cache."""
+    inputs = (*astuple(law), youngs_star, target, impact_speed, limit_force)
+    if (cached := collision_cache.lookup("hertz_input_restitution", inputs)) is not None:
+        return cached[0]
     from scipy.optimize import brentq
 
     def miss(e_in: float) -> float:
@@ -120,4 +132,6 @@ def hertz_input_restitution(law: ContactLaw, youngs_star: float, target: float, 
         raise ValueError(f"model hertz cannot rebound as slowly as e = {target:.4g}: its smallest input "
                          f"e = {HERTZ_MODEL_MIN_RESTITUTION} already gives "
                          f"{miss(lo) + target:.4g}")
-    return brentq(miss, lo, hi, xtol=1e-10, rtol=1e-10)
+    found = brentq(miss, lo, hi, xtol=1e-10, rtol=1e-10)
+    collision_cache.store("hertz_input_restitution", inputs, [found])
+    return found
