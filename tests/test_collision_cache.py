@@ -27,7 +27,7 @@ HEAVY = ("scipy", "pandas", "numba", "matplotlib", "meshio", "jinja2")
 def cache(tmp_path, monkeypatch):
     monkeypatch.delenv(collision_cache.NO_CACHE_ENV, raising=False)
     monkeypatch.setenv(collision_cache.CACHE_DIR_ENV, str(tmp_path / "cache"))
-    return tmp_path / "cache"
+    return tmp_path / "cache" / "collisions"
 
 
 def _pair():

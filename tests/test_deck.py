@@ -248,3 +248,34 @@ def test_initial_dump_is_checked_before_a_liggghts_deck_is_written(tmp_path):
     with pytest.raises(ContactnetError, match=r"particle types \[1, 2\]"):
         render_deck(case, params, tmp_path / "type", initial=dump("type.dump", inside, [1, 2]))
     assert not (tmp_path / "out" / "in.deck").exists() and not (tmp_path / "type" / "in.deck").exists()
+
+
+def test_templates_compiled_from_the_disk_cache_render_the_same_deck(tmp_path, monkeypatch):
+    # the compiled templates (user_cache "templates") skip jinja2's compilation on later runs;
+    # the deck must be the one compiled fresh, byte for byte
+    import jinja2
+
+    from contactnet.engines.liggghts import deck as deck_module
+
+    case = _case("cylinder_dispersed")
+    params = derive(case)
+    run = tmp_path / "run"
+    run.mkdir()
+    deck_module._environment_for.cache_clear()
+    request_clear = deck_module._environment_for.cache_clear
+    try:
+        off = render_deck(case, params, run).text                  # conftest: caches off
+        monkeypatch.delenv("CONTACTNET_NO_CACHE")
+        monkeypatch.setenv("CONTACTNET_CACHE_DIR", str(tmp_path / "cache"))
+        request_clear()
+        cold = render_deck(case, params, run).text
+        assert list((tmp_path / "cache" / "templates").glob("*/__jinja2_*.cache"))
+        request_clear()
+
+        def no_compile(*args, **kwargs):
+            raise AssertionError("compiled although the cache holds the template")
+        monkeypatch.setattr(jinja2.Environment, "compile", no_compile)
+        warm = render_deck(case, params, run).text
+    finally:
+        request_clear()
+    assert cold == off and warm == off

@@ -37,6 +37,25 @@ def read_status(path: Path) -> dict | None:
     return data if isinstance(data, dict) else None
 
 
+class _HiddenBar:
+    """What RunProgress asks of a tqdm bar, for a bar that is not drawn (--no-progress, a status file)."""
+
+    def __init__(self, total: int):
+        self.total, self.n = total, 0
+
+    def update(self, n: int) -> None:
+        self.n += n
+
+    def set_postfix_str(self, text: str, refresh: bool = True) -> None:
+        pass
+
+    def refresh(self) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 class RunProgress:
     """A tqdm bar over simulation steps that also shows particles inserted of requested.
 
@@ -50,10 +69,13 @@ class RunProgress:
         self._written_at = -STATUS_INTERVAL
         # tracked here too: a disabled tqdm bar (the file's case) keeps no count
         self._step, self._planned, self._inserted = 0, max(1, planned_steps), 0
-        from tqdm import tqdm  # here: `check` uses this module's estimates, not its bar
+        if enabled is True:
+            from tqdm import tqdm  # here: only a drawn bar needs it (~0.05-0.15 s to import)
 
-        self._bar = tqdm(total=max(1, planned_steps), desc=label, unit="step", unit_scale=True,
-                         disable=enabled is not True, file=sys.stderr, dynamic_ncols=True, leave=True)
+            self._bar = tqdm(total=max(1, planned_steps), desc=label, unit="step", unit_scale=True,
+                             file=sys.stderr, dynamic_ncols=True, leave=True)
+        else:
+            self._bar = _HiddenBar(max(1, planned_steps))
         self._bar.set_postfix_str(f"inserted 0/{requested}")
         self._write_status(force=True)
 

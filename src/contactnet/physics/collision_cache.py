@@ -1,18 +1,18 @@
 """The results of integrated collisions kept on disk, so that a command repeating a case does not
 import scipy.integrate (0.5-1.5 s of start-up on shared cores) to integrate them again.
 
-A collision is a pure function of a few floats (the law's M*, k, c, the impact speed, the flags
+A collision is a pure function of a few floats (every field of the law, the impact speed, the flags
 and tolerance); the cache keeps the integrator's own numbers, keyed by those inputs exactly
 (float.hex) and by what produced them: the source of collision.py and contact_law.py and the
 versions of scipy and numpy (their version.py files, read without importing them). A changed
 integrator, law or library therefore misses the cache instead of reusing old numbers, and a
-hit gives the very floats a fresh integration gives (tests/test_physics.py checks it).
+hit gives the very floats a fresh integration gives (tests/test_collision_cache.py checks it).
 
 One small JSON file per result, written atomically: concurrent runs (Slurm tasks of a study)
-share the folder without locks. The folder is $CONTACTNET_CACHE_DIR, else
-$XDG_CACHE_HOME/contactnet/collisions, else ~/.cache/contactnet/collisions;
-CONTACTNET_NO_CACHE=1 turns the cache off (the test suite does, so every test integrates).
-A cache that cannot be read or written is skipped: it only saves time, never changes a result.
+share the folder without locks. The folder is the `collisions` part of contactnet.user_cache
+(~/.cache/contactnet/collisions; CONTACTNET_CACHE_DIR moves it, CONTACTNET_NO_CACHE=1 turns it
+off: the test suite does, so every test integrates). A cache that cannot be read or written is
+skipped: it only saves time, never changes a result.
 """
 
 from __future__ import annotations
@@ -21,25 +21,18 @@ import functools
 import hashlib
 import importlib.util
 import json
-import os
 from pathlib import Path
 from typing import Any
 
 from contactnet.atomic import write_text_atomic
+from contactnet.user_cache import CACHE_DIR_ENV, NO_CACHE_ENV, user_cache_dir  # noqa: F401 (the names tests set)
 
-NO_CACHE_ENV = "CONTACTNET_NO_CACHE"
-CACHE_DIR_ENV = "CONTACTNET_CACHE_DIR"
 _SOURCES = ("collision.py", "contact_law.py")
 
 
 def cache_dir() -> Path | None:
     """The folder of the cache, or None when CONTACTNET_NO_CACHE turns it off."""
-    if os.environ.get(NO_CACHE_ENV, "") not in ("", "0"):
-        return None
-    if os.environ.get(CACHE_DIR_ENV):
-        return Path(os.environ[CACHE_DIR_ENV])
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "contactnet" / "collisions"
+    return user_cache_dir("collisions")
 
 
 def _library_version_text(package: str) -> bytes:

@@ -10,6 +10,7 @@ and the environment variable CONTACTNET_TEMPLATES points to edited copies.
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 import os
 from dataclasses import dataclass, field
@@ -25,6 +26,7 @@ from contactnet.engines.initial_set import InitialState, read_initial_state
 from contactnet.engines.limits import check_run_limits
 from contactnet.engines.liggghts.deck_values import DeckValueError, comment_text, deck_value, expression, refuse
 from contactnet.errors import ContactnetError
+from contactnet.user_cache import user_cache_dir
 from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, normalize_keywords
 from contactnet.engines.liggghts.meshes import CONTAINER_MESH_NAME, container_mesh, write_insertion_face
 from contactnet.case.container_mesh import write_stl
@@ -89,13 +91,29 @@ def _environment() -> jinja2.Environment:
     return _environment_for(templates_dir())
 
 
+def _bytecode_cache() -> jinja2.BytecodeCache | None:
+    """Compiled templates kept on disk (contactnet.user_cache): compiling the nine templates costs
+    every run ~0.1-0.3 s. jinja2 checks each entry against its template's source; the folder is
+    named by this module's source and the jinja2 version, since the environment's options
+    (trim_blocks, finalize, filters, written here) shape the compiled code too."""
+    folder = user_cache_dir("templates")
+    if folder is None:
+        return None
+    producer = hashlib.sha256(Path(__file__).read_bytes() + jinja2.__version__.encode()).hexdigest()[:16]
+    try:
+        (folder / producer).mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None     # an unwritable home: the templates are compiled, as without a cache
+    return jinja2.FileSystemBytecodeCache(str(folder / producer))
+
+
 @functools.lru_cache(maxsize=4)
 def _environment_for(directory: Path) -> jinja2.Environment:
     # one environment per template folder: its compiled templates serve every later deck of
     # the process (studies render many); auto_reload still picks up edited templates
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(directory)),
                              undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
-                             keep_trailing_newline=True, finalize=deck_value)
+                             keep_trailing_newline=True, finalize=deck_value, bytecode_cache=_bytecode_cache())
     env.filters["g"] = _g
     env.filters["gs"] = lambda values: " ".join(_g(v) for v in values)
     env.filters["comment"] = comment_text
