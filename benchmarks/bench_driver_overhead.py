@@ -9,6 +9,11 @@ min and median wall and median CPU of each, the ratio B/A, and
 overhead = (wall(A) - wall(B)) / wall(A) on the medians. Goal: < 2 % from 10 s runs up.
 
     .venv/bin/python benchmarks/bench_driver_overhead.py [--repeats 5] [--paper] [--paper-np 2] [--paper-max-time 0.15]
+        [--cold] [--against /work/main/src] [--no-smoke]
+
+The driver runs with the caches of contactnet.user_cache in the benchmark's folder, filled by
+its first (untimed) run, as every run of a case after its first finds them; --cold adds the
+run with them off, --against the same run from another source tree, in the same rounds.
 
 The paper case (cases/paper/cylinder_in_volume.toml, 3000 spheres; --paper) runs with
 numerics.max_time shortened to --paper-max-time seconds of simulated time (0 = the case's own):
@@ -46,13 +51,23 @@ def shortened_case(case_path: Path, max_time: float, work: Path) -> Path:
     return copy
 
 
-def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float = 0.0) -> None:
+def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float = 0.0,
+            cold: bool = False, against: str = "") -> None:
     case_file = shortened_case(case_path, max_time, work)
     out = work / f"{case_path.stem}_driver"
-    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    # the caches of contactnet.user_cache (integrated collisions, compiled templates) in a
+    # folder of this benchmark, filled by the first run: what every run of a case after its first finds
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "CONTACTNET_CACHE_DIR": str(work / "cache")}
+    env.pop("CONTACTNET_NO_CACHE", None)
     driver = [sys.executable, "-m", "contactnet.cli", "run", str(case_file), "-o", str(out), "--force",
               "--no-analyze", "--no-progress", "--engine", "liggghts", "--np", str(np)]
     run_process(driver, env=env)             # writes the deck the bare run copies
+    extra = {}
+    if cold:     # a case never run before: caches off, collisions integrated, templates compiled
+        extra["contactnet run, caches off"] = lambda: run_process(driver, env={**env, "CONTACTNET_NO_CACHE": "1"})
+    if against:  # the same command from another source tree (e.g. the code before a change)
+        other = [*driver[:6], str(work / f"{case_path.stem}_against"), *driver[7:]]
+        extra[f"contactnet run [{against}]"] = lambda: run_process(other, env={**env, "PYTHONPATH": against})
     scratch = work / f"{case_path.stem}_bare"
     scratch.mkdir()
     (scratch / "post").mkdir()
@@ -66,7 +81,7 @@ def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float 
             return run_process(bare, cwd=scratch, stdout=log)
 
     samples, _ = interleaved({"contactnet run (whole process)": lambda: run_process(driver, env=env),
-                              "bare liggghts (whole process)": bare_run}, repeats)
+                              "bare liggghts (whole process)": bare_run, **extra}, repeats)
     label = f"{case_path.relative_to(ROOT)} np={np}" + (f", max_time {max_time:g} s" if max_time > 0 else "")
     report(label, samples, "contactnet run (whole process)")
     a = statistics.median(samples["contactnet run (whole process)"].wall)
@@ -84,13 +99,18 @@ def main() -> None:
     parser.add_argument("--paper-np", type=int, default=2, help="MPI processes for the paper case")
     parser.add_argument("--paper-max-time", type=float, default=0.15,
                         help="simulated seconds of the paper case (0: run it to settling)")
+    parser.add_argument("--cold", action="store_true", help="also the run with the caches off (a case never run)")
+    parser.add_argument("--against", default="", help="also the run from another source tree (PYTHONPATH)")
+    parser.add_argument("--no-smoke", action="store_true", help="only the paper case")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory(prefix="bench_driver_") as tmp:
         work = Path(tmp)
-        measure(ROOT / "cases/smoke/cylinder_in_volume.toml", 1, args.repeats, work)
+        if not args.no_smoke:
+            measure(ROOT / "cases/smoke/cylinder_in_volume.toml", 1, args.repeats, work,
+                    cold=args.cold, against=args.against)
         if args.paper:
             measure(ROOT / "cases/paper/cylinder_in_volume.toml", args.paper_np, args.repeats, work,
-                    args.paper_max_time)
+                    args.paper_max_time, cold=args.cold, against=args.against)
 
 
 if __name__ == "__main__":

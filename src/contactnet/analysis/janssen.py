@@ -14,7 +14,6 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy.optimize import curve_fit
 
 from contactnet.errors import ContactnetError
 
@@ -62,6 +61,8 @@ def fit_janssen(depth: np.ndarray, stress: np.ndarray, bulk_density: float, grav
                               "wall loads", "analyse a taller bed, or use thinner height bands")
     deepest = float(depth.max())
     guess = (float(stress.max()) * 1.2, deepest / 2.0)
+    from scipy.optimize import curve_fit  # here: ~0.3-1.5 s to import, and only a run with walls fits
+
     try:
         (sat, z0), cov = curve_fit(lambda z, s, l: s * (1.0 - np.exp(-z / l)), depth, stress, p0=guess,
                                    bounds=([0.0, 1e-12], [np.inf, np.inf]), maxfev=20000)
