@@ -61,13 +61,17 @@ def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float 
     env.pop("CONTACTNET_NO_CACHE", None)
     driver = [sys.executable, "-m", "contactnet.cli", "run", str(case_file), "-o", str(out), "--force",
               "--no-analyze", "--no-progress", "--engine", "liggghts", "--np", str(np)]
-    run_process(driver, env=env)             # writes the deck the bare run copies
+    # a run shortened by max_time ends 'time_limit', which `contactnet run` reports with exit status 1
+    ok = (0, 1) if max_time > 0 else (0,)
+    run_process(driver, env=env, ok_status=ok)             # writes the deck the bare run copies
     extra = {}
     if cold:     # a case never run before: caches off, collisions integrated, templates compiled
-        extra["contactnet run, caches off"] = lambda: run_process(driver, env={**env, "CONTACTNET_NO_CACHE": "1"})
+        extra["contactnet run, caches off"] = lambda: run_process(driver, env={**env, "CONTACTNET_NO_CACHE": "1"},
+                                                                  ok_status=ok)
     if against:  # the same command from another source tree (e.g. the code before a change)
         other = [*driver[:6], str(work / f"{case_path.stem}_against"), *driver[7:]]
-        extra[f"contactnet run [{against}]"] = lambda: run_process(other, env={**env, "PYTHONPATH": against})
+        extra[f"contactnet run [{against}]"] = lambda: run_process(other, env={**env, "PYTHONPATH": against},
+                                                                   ok_status=ok)
     scratch = work / f"{case_path.stem}_bare"
     scratch.mkdir()
     (scratch / "post").mkdir()
@@ -80,7 +84,7 @@ def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float 
         with open(scratch / "log.bare", "w") as log:
             return run_process(bare, cwd=scratch, stdout=log)
 
-    samples, _ = interleaved({"contactnet run (whole process)": lambda: run_process(driver, env=env),
+    samples, _ = interleaved({"contactnet run (whole process)": lambda: run_process(driver, env=env, ok_status=ok),
                               "bare liggghts (whole process)": bare_run, **extra}, repeats)
     label = f"{case_path.relative_to(ROOT)} np={np}" + (f", max_time {max_time:g} s" if max_time > 0 else "")
     report(label, samples, "contactnet run (whole process)")

@@ -95,11 +95,14 @@ def report(title: str, samples: Mapping[str, Samples], reference: str, goal: str
 
 
 def run_process(argv: Sequence[str], cwd: Path | None = None, env: Mapping[str, str] | None = None,
-                stdout=subprocess.DEVNULL) -> Measured:
-    """A whole process timed from outside (start-up included): wall, and its CPU (user + system)."""
+                stdout=subprocess.DEVNULL, ok_status: Sequence[int] = (0,)) -> Measured:
+    """A whole process timed from outside (start-up included): wall, and its CPU (user + system).
+    An exit status outside ok_status is an error (CalledProcessError)."""
     child0, t0 = _children_cpu(), time.perf_counter()
-    subprocess.run(list(argv), cwd=cwd, env=None if env is None else dict(env), stdout=stdout,
-                   stderr=subprocess.STDOUT, check=True)
+    done = subprocess.run(list(argv), cwd=cwd, env=None if env is None else dict(env), stdout=stdout,
+                          stderr=subprocess.STDOUT)
+    if done.returncode not in ok_status:
+        raise subprocess.CalledProcessError(done.returncode, list(argv))
     return Measured(time.perf_counter() - t0, _children_cpu() - child0)
 
 

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from contactnet.engines.executors.base import Calls
-from contactnet.engines.pool import run_calls
 
 
 @dataclass(frozen=True)
@@ -18,5 +17,8 @@ class LocalExecutor:
 
     def run(self, calls: Calls, *, jobs: int = 1, in_process: bool = False,
             on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
+        # here: a single `contactnet run` makes this executor but never calls it (no pool to import)
+        from contactnet.engines.pool import run_calls
+
         return run_calls(calls.fn, calls.args, calls.labels, jobs, what=calls.what, where=calls.where,
                          fix=calls.fix, on_result=on_result, in_process=in_process)
