@@ -17,7 +17,7 @@ from contactnet.errors import ContactnetError
 
 ROOT = Path(__file__).resolve().parents[1]
 HEAVY = ("scipy", "pandas", "numba", "matplotlib")
-ENV = {"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin"}
+ENV = {"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "CONTACTNET_NO_CACHE": "1"}   # conftest: no user cache
 
 
 def _python(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
