@@ -145,27 +145,40 @@ _CHILD = textwrap.dedent("""
     import numpy as np
     from contactnet.engines.interrupt import Interrupted, signals_interrupt
     step = sys.argv[1]
-    if step == "contacts":
-        from contactnet.analysis.touching import touching_pairs
-        side = 90
-        g = np.arange(side, dtype=float)
-        positions = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
-        positions += np.random.default_rng(1).normal(scale=0.01, size=positions.shape)
-        radii = np.full(len(positions), 0.5)
-        ids = np.arange(len(positions))
-        run = lambda: touching_pairs(positions, radii, ids, 1e-6, threads=2)
-    else:
+
+    def make(scale):
+        # a call of the threaded step, `scale` times the base size
+        if step == "contacts":
+            from contactnet.analysis.touching import touching_pairs
+            side = int(round(90 * scale ** (1 / 3)))
+            g = np.arange(side, dtype=float)
+            positions = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+            positions += np.random.default_rng(1).normal(scale=0.01, size=positions.shape)
+            radii = np.full(len(positions), 0.5)
+            ids = np.arange(len(positions))
+            return lambda: touching_pairs(positions, radii, ids, 1e-6, threads=2)
         from contactnet.io.fastparse import parse_rows
         row = b"12345 1 0.0123456 -0.0234567 0.0345678 0.00123 -0.00234 1.2e-05 0.00150 \\n"
-        count = 2_000_000
+        count = int(2_000_000 * scale)
         data = row * count
-        run = lambda: parse_rows(data, count, 9, threads=2)
+        return lambda: parse_rows(data, count, 9, threads=2)
+
     with signals_interrupt():
         try:
+            run = make(1.0)
             run()                                      # compiled or loaded from the cache
-            t0 = time.perf_counter()
-            run()
-            print("took", time.perf_counter() - t0, flush=True)
+            # the problem grows until one call takes 0.6 s or more: the latency bound of the test
+            # means something only against a long call, whatever this machine's speed and load
+            scale = 1.0
+            while True:
+                t0 = time.perf_counter()
+                run()
+                took = time.perf_counter() - t0
+                if took > 0.6 or scale >= 16:
+                    break
+                scale *= min(8.0, max(1.5, 0.9 / took))
+                run = make(scale)
+            print("took", took, flush=True)
             while True:
                 print("call", flush=True)
                 run()
