@@ -43,7 +43,12 @@ def rejudge(data: dict[str, Any]) -> claims_mod.ClaimsTable:
             container, _, filling = name.partition("_")
         kinds[name] = claims_mod.CaseKind(container, filling)
         per_case[name] = [m for m in (stored_measures(r) for r in case["runs"]) if m is not None]
-    return claims_mod.claims_table(per_case, kinds)
+    # the modulus row compares the variant's runs with its base case's, as the reproduction did
+    variant, base = data.get("modulus_variant"), (data.get("command") or {}).get("modulus_case")
+    modulus = None
+    if variant and base in per_case:
+        modulus = (base, [m for m in (stored_measures(r) for r in variant["runs"]) if m is not None])
+    return claims_mod.claims_table(per_case, kinds, modulus)
 
 
 def rejudge_file(path: Path) -> claims_mod.ClaimsTable:
