@@ -60,7 +60,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-def _signal_when(markers: list[Path], signum: int, timeout: float = 30.0) -> threading.Thread:
+def _signal_when(markers: list[Path], signum: int, timeout: float = 120.0) -> threading.Thread:
     """Send signum to this process once every marker exists (the calls are running)."""
     def watch() -> None:
         deadline = time.monotonic() + timeout

@@ -246,7 +246,14 @@ def test_read_ahead_keeps_order_raises_in_place_and_stops_with_its_consumer():
             closed.append(True)                         # the reader's files are closed
 
     source = endless()                                   # held here: only an explicit close ends it
+    before = set(threading.enumerate())                  # other tests of the session may leave threads
     ahead = read_ahead(source)
     assert [next(ahead) for _ in range(3)] == [0, 1, 2]
     ahead.close()                                        # the consumer stops early
-    assert closed == [True] and threading.active_count() == 1
+    # close() returns once the helper has closed the source and finished (it signals that last,
+    # so the thread itself may take a moment more to exit): none of its threads is left running
+    assert closed == [True]
+    started = [t for t in threading.enumerate() if t not in before]
+    for thread in started:
+        thread.join(timeout=5)
+    assert not [t for t in started if t.is_alive()]
