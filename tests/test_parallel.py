@@ -198,9 +198,10 @@ def test_a_signal_during_the_threaded_step_stops_it_promptly(step, signum):
     try:
         took = float(proc.stdout.readline().split()[1])
         assert proc.stdout.readline().strip() == "call"
-        # a quarter of the way into a call: in the threaded search (the cell sort before it
-        # takes ~15 % of a call) or parse (the split takes ~1 %)
-        time.sleep(took / 4)
+        # half way into a call: in the threaded search, past the cell sort before it (one chunk
+        # on one thread: ~15 % of a call on a loaded machine, more on an idle one, where the
+        # search runs on both cores and the sort on one), or in the parse (the split takes ~1 %)
+        time.sleep(took / 2)
         sent = time.perf_counter()
         proc.send_signal(signum)
         out, err = proc.communicate(timeout=120)
@@ -210,11 +211,11 @@ def test_a_signal_during_the_threaded_step_stops_it_promptly(step, signum):
     # the Interrupted reached the main thread, and no helper thread was left running
     assert proc.returncode == 2 and last.split()[:3] == ["stopped", str(int(signum)), "1"], (out, err)
     latency = float(last.split()[3]) - sent         # signal sent -> threads joined, exception caught
-    # Without the stop flag the helper threads take the remaining chunks (half or more of a
-    # call) before the wait ends. With it, they end their chunk (~5 ms of work: 20k spheres or
-    # 10k rows; a few times that on a machine loaded 5x) and take no other.
+    # Without the stop flag the helper threads take the remaining chunks (about half a call)
+    # before the wait ends. With it, they end their chunk (~5 ms of work: 20k spheres or 10k
+    # rows; a few times that on a machine loaded 5x) and take no other.
     assert took > 0.6, took            # a call long enough for the bound to mean something
-    assert latency < took / 5, (latency, took)
+    assert latency < took / 4, (latency, took)
 
 
 def test_read_ahead_keeps_order_raises_in_place_and_stops_with_its_consumer():
