@@ -123,3 +123,16 @@ def test_a_run_folder_of_a_mixture_gives_the_analysis_every_pair_law(tmp_path):
     got = forces_by_pair(contacts)
     for pair, force in expected.items():
         assert got[pair] == pytest.approx(force, rel=1e-12), pair
+
+
+@pytest.mark.reliability
+@pytest.mark.parametrize("wrong_type", [0, 3])
+def test_an_atom_type_outside_the_cases_classes_is_a_user_error(wrong_type):
+    """Dumps analysed with another case's classes (a type the case has not): a ContactnetError
+    naming the type and the fix, not an IndexError from the law table."""
+    from contactnet.errors import ContactnetError
+    case = parse_case(CASE)
+    atoms, _ = scene(case)
+    atoms.columns["type"][1] = wrong_type
+    with pytest.raises(ContactnetError, match=f"atom type {wrong_type} is not one of the case's 2 particle classes"):
+        detect_contacts(atoms, law=class_laws(case, particle_classes(case)), force_from="overlap")

@@ -39,9 +39,10 @@ class ClassLaws:
         k = 4/3 E*_ab sqrt(R*), E*_ab of the materials of the two classes (atom types a, b,
         1..K), R* = Ri Rj/(Ri + Rj) of the two radii as given [m]; 0 where δ <= 0."""
         a, b = np.asarray(type_i, np.int64) - 1, np.asarray(type_j, np.int64) - 1
-        if a.size and (min(a.min(), b.min()) < 0 or max(a.max(), b.max()) >= self.count):
-            bad = int(np.concatenate([a, b])[(np.concatenate([a, b]) < 0) | (np.concatenate([a, b]) >= self.count)][0]) + 1
-            raise ValueError(f"atom type {bad} is not one of the case's {self.count} particle classes")
+        both = np.concatenate([a, b])
+        bad = both[(both < 0) | (both >= self.count)]
+        if bad.size:
+            raise ValueError(f"atom type {int(bad[0]) + 1} is not one of the case's {self.count} particle classes")
         kn = self.pair_array("kn_ij")[a, b]          # 4/3 E*_ab (contact_law)
         r_i, r_j = np.asarray(radius_i, float), np.asarray(radius_j, float)
         r_star = r_i * r_j / (r_i + r_j)
