@@ -221,15 +221,12 @@ def markdown(result: SweepResult) -> str:
 
 
 def _available(case: Case, k: int, runs_dir: Path, options: PaperOptions, engine: str) -> bool:
-    """Is seed k of the case done already: a reusable run folder, or an entry in the ledger?"""
-    from contactnet.paper.ledger import Ledger
-    from contactnet.paper.reproduce import reuse_of, seeded
-    case_k = seeded(case, k)
-    if reuse_of(runs_dir / case.name / f"seed{k}", case_k, options, engine).reusable:
+    """Is seed k of the case done already: a reusable run folder, or an entry in the ledger
+    (the same two questions, in the same order, as reproduce.run_seed asks)?"""
+    from contactnet.paper.reproduce import ledger_entry, reuse_of, seeded
+    if reuse_of(runs_dir / case.name / f"seed{k}", seeded(case, k), options, engine).reusable:
         return True
-    if options.ledger_dir is None or options.rerun:
-        return False
-    return Ledger(options.ledger_dir).find(case_k, engine, options.np, case.name, k)[0] is not None
+    return ledger_entry(case, k, options, engine)[0] is not None
 
 
 def _within_budget(cases: list[Case], seeds: int, runs_dir: Path, options: PaperOptions, engine: str,

@@ -222,6 +222,14 @@ def _run(seeded_case: Case, run_dir: Path, options: PaperOptions, engine: str,
     provenance.stamp_fingerprint(run_dir, seeded_case, engine, options.np, outcome)
 
 
+def ledger_entry(case: Case, k: int, options: PaperOptions, engine: str) -> tuple[SeedRun | None, str]:
+    """Seed k of the case as the ledger holds it, where the options read a ledger (the sweep),
+    or None and why not ("": no entry, or no ledger to read)."""
+    if options.ledger_dir is None or not options.ledger_read or options.rerun:
+        return None, ""
+    return Ledger(options.ledger_dir).find(seeded(case, k), engine, options.np, case.name, k)
+
+
 def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
              run_case: Callable[..., Any], analyze_run: Callable[..., Any], engine: str = "",
              progress: Path | bool = False) -> SeedRun:
@@ -235,8 +243,8 @@ def run_seed(case: Case, k: int, case_dir: Path, options: PaperOptions,
     reused = verdict.reusable
     redone = "" if reused or verdict.reasons == ["no run yet"] else verdict.why
     ledger = Ledger(options.ledger_dir) if options.ledger_dir is not None else None
-    if ledger is not None and options.ledger_read and not reused and not options.rerun:
-        kept, why_not = ledger.find(seeded_case, engine, options.np, case.name, k)
+    if not reused:
+        kept, why_not = ledger_entry(case, k, options, engine)
         if kept is not None:
             _log(options, f"{case.name} seed{k}: from the ledger ({ledger.path_of(seeded_case, engine, options.np).name})")
             return kept
