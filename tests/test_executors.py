@@ -200,3 +200,84 @@ def test_detach_without_slurm_and_missing_hostfile(tmp_path):
     done = _cli("run", str(SMOKE), "-o", str(tmp_path / "r"), "--np", "2", "--hostfile", str(tmp_path / "nohosts"))
     assert done.returncode == 2 and "the MPI hostfile" in done.stderr and "does not exist" in done.stderr
     assert not (tmp_path / "r").exists()        # refused before anything was written
+
+
+def _fake_submission(monkeypatch, tmp_path, during_submit):
+    """A SlurmExecutor whose sbatch is replaced by `during_submit` and a record of two tasks:
+    the window between starting a submission and waiting, without a cluster."""
+    import time as time_module
+
+    from contactnet.engines.executors import slurm as slurm_module
+    from contactnet.engines.executors.job_record import Submitted
+
+    def submit(self, calls, indices, record):
+        during_submit()
+        tasks = []
+        for i in indices:
+            submitted = Submitted(job_id=f"77_{i}", folder=str(tmp_path), label=calls.labels[i], stdout="o",
+                                  stderr=f"e{i}", result=str(tmp_path / f"r{i}"), submitted_at=time_module.time())
+            record.put(calls.keys[i], submitted)
+            tasks.append(slurm_module._Task(i, submitted))
+        record.save()
+        return tasks
+
+    monkeypatch.setattr(slurm_module, "require_slurm", lambda: None)
+    monkeypatch.setattr(slurm_module.SlurmExecutor, "_submit", submit)
+    # the two tasks stay queued: only an interruption ends the wait
+    monkeypatch.setattr(slurm_module, "task_states", lambda ids: {i: "PENDING" for i in ids})
+    calls = Calls(pow, [(2, 1), (2, 2)], ["p1", "p2"], ["k1", "k2"], what="two points", where=str(tmp_path),
+                  fix="again", state_dir=tmp_path)
+    return slurm_module.SlurmExecutor(progress=False, poll_s=0.01), calls
+
+
+def test_ctrl_c_during_the_submission_is_held_until_the_array_is_recorded(tmp_path, monkeypatch):
+    # seen in CI: a Ctrl-C just after sbatch left a bare KeyboardInterrupt that named no task
+    import signal as signal_module
+
+    from contactnet.engines.interrupt import Interrupted
+
+    executor, calls = _fake_submission(monkeypatch, tmp_path, lambda: os.kill(os.getpid(), signal_module.SIGINT))
+    # a bare KeyboardInterrupt (the bug) must fail this test, not stop the session
+    with pytest.raises(KeyboardInterrupt) as caught:
+        executor.run(calls)
+    assert isinstance(caught.value, Interrupted)
+    report = caught.value.report()
+    # both tasks were recorded and are named, with the way to collect them or stop them
+    assert "2 unfinished point(s) keep running on Slurm (job 77)" in report, report
+    assert "p1 (task 77_0)" in report and "p2 (task 77_1)" in report and "scancel 77" in report
+    assert "k1" in (tmp_path / "jobs.json").read_text() and "k2" in (tmp_path / "jobs.json").read_text()
+
+
+def test_a_second_ctrl_c_during_the_submission_raises_at_once(tmp_path, monkeypatch):
+    import signal as signal_module
+
+    from contactnet.engines.interrupt import Interrupted
+
+    reached = []
+
+    def hung_sbatch():
+        os.kill(os.getpid(), signal_module.SIGINT)      # held back
+        os.kill(os.getpid(), signal_module.SIGINT)      # the user insists
+        reached.append(True)
+
+    executor, calls = _fake_submission(monkeypatch, tmp_path, hung_sbatch)
+    with pytest.raises(Interrupted):
+        executor.run(calls)
+    assert not reached and not (tmp_path / "jobs.json").exists()
+
+
+def test_ctrl_c_while_waiting_names_the_tasks_left_on_slurm(tmp_path, monkeypatch):
+    import signal as signal_module
+    import threading
+
+    from contactnet.engines.interrupt import Interrupted
+
+    executor, calls = _fake_submission(monkeypatch, tmp_path, lambda: None)
+    timer = threading.Timer(0.3, os.kill, (os.getpid(), signal_module.SIGINT))
+    timer.start()
+    # a bare KeyboardInterrupt (the bug) must fail this test, not stop the session
+    with pytest.raises(KeyboardInterrupt) as caught:
+        executor.run(calls)
+    timer.join()
+    assert isinstance(caught.value, Interrupted)
+    assert "keep running on Slurm (job 77)" in caught.value.report()

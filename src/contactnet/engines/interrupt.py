@@ -129,6 +129,44 @@ def signals_interrupt() -> Iterator[None]:
             signal.signal(s, h)
 
 
+class _Deferred:
+    """The first signal that arrived within a signals_deferred() block, if any."""
+
+    signum: int | None = None
+
+    def raise_pending(self) -> None:
+        """Raise Interrupted for the signal held back in the block; a no-op if none came."""
+        if self.signum is not None:
+            signum, self.signum = self.signum, None
+            raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[_Deferred]:
+    """Within the block, SIGINT, SIGTERM and SIGHUP are held back, not raised: a step that must
+    finish once begun (submitting a job array and recording its ids: cut short, the array would
+    run unrecorded and be submitted again) runs to its end. The first signal is kept on the
+    yielded object; its raise_pending() raises it where the caller can report it. A second
+    signal raises at once: the user insists (a hung sbatch must not hold the terminal). A
+    signal ignored on purpose stays ignored; outside the main thread the block runs unchanged."""
+    deferred = _Deferred()
+    if threading.current_thread() is not threading.main_thread():
+        yield deferred
+        return
+
+    def handler(signum, frame):
+        if deferred.signum is not None:
+            raise Interrupted(signum)
+        deferred.signum = signum
+
+    previous = {s: signal.signal(s, handler) for s in HANDLED_SIGNALS if signal.getsignal(s) is not signal.SIG_IGN}
+    try:
+        yield deferred
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
 @contextlib.contextmanager
 def signals_ignored() -> Iterator[None]:
     """Within the block, SIGINT, SIGTERM and SIGHUP are ignored (in the main thread): a command

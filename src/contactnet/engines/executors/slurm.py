@@ -14,6 +14,7 @@ Points that finished earlier never reach the executor: the caller's fingerprints
 from __future__ import annotations
 
 import shlex
+import signal
 import sys
 import time
 from dataclasses import dataclass, field
@@ -24,7 +25,7 @@ from contactnet.engines.executors.base import WARNING_SIGNAL, Calls, Detached, I
 from contactnet.engines.executors.cluster_config import ClusterOptions
 from contactnet.engines.executors.job_record import JobRecord, Submitted
 from contactnet.engines.executors.slurm_queue import ACTIVE, QUEUED, RUNNING, require_slurm, task_states
-from contactnet.engines.interrupt import Interrupted
+from contactnet.engines.interrupt import Interrupted, signals_deferred
 from contactnet.engines.pool import RemoteTraceback
 from contactnet.errors import ContactnetError, SetupError
 
@@ -94,15 +95,26 @@ class SlurmExecutor:
         errors: list[BaseException] = []
         tasks, to_submit = self._reattach(calls, record, results, on_result)
         if to_submit:
-            for task in self._submit(calls, to_submit, record):
-                tasks[task.index] = task
-        if self.detach and tasks:
-            ids = sorted({t.submitted.array_id for t in tasks.values()})
-            raise Detached(f"{calls.what}: {len(tasks)} point(s) on Slurm (job {', '.join(ids)}), "
-                           f"{len(results)} collected now\n  where: {calls.state_dir}\n"
-                           f"  next:  run the same command again (without --detach to wait) to collect them; "
-                           f"squeue -j {','.join(ids)} shows them")
-        self._wait(calls, tasks, record, results, failures, errors, on_result)
+            # a Ctrl-C while sbatch runs would leave an array on Slurm that jobs.json does not
+            # know (the next invocation would submit it again): it is held back until recorded
+            with signals_deferred() as deferred:
+                submitted = self._submit(calls, to_submit, record)
+            tasks.update((task.index, task) for task in submitted)
+        else:
+            deferred = None
+        try:
+            if deferred is not None:
+                deferred.raise_pending()
+            if self.detach and tasks:
+                ids = sorted({t.submitted.array_id for t in tasks.values()})
+                raise Detached(f"{calls.what}: {len(tasks)} point(s) on Slurm (job {', '.join(ids)}), "
+                               f"{len(results)} collected now\n  where: {calls.state_dir}\n"
+                               f"  next:  run the same command again (without --detach to wait) to collect them; "
+                               f"squeue -j {','.join(ids)} shows them")
+            self._wait(calls, tasks, record, results, failures, errors, on_result)
+        except KeyboardInterrupt as exc:
+            # from the submission's end to the last poll: the unfinished tasks keep running
+            raise self._left_running(calls, tasks, exc) from None
         if len(calls.args) == 1 and errors:
             raise errors[0]
         if failures:
@@ -196,18 +208,24 @@ class SlurmExecutor:
                 bar.update(len(results) + len(failures) - done_before)
                 if tasks:
                     time.sleep(self.poll_s)
-        except KeyboardInterrupt as exc:
-            signum = exc.signum if isinstance(exc, Interrupted) else 2
-            ids = sorted({t.submitted.array_id for t in tasks.values()})
-            raise Interrupted(signum, where=str(calls.state_dir),
-                              what=f"waiting for {calls.what} stopped; its {len(tasks)} unfinished point(s) keep "
-                                   f"running on Slurm (job {', '.join(ids)})",
-                              details=tuple(f"  on Slurm: {calls.labels[i]} (task {t.submitted.task_id})"
-                                            for i, t in sorted(tasks.items())),
-                              fix=f"run the same command again to collect them (finished points are reused, "
-                                  f"running ones are waited for); scancel {' '.join(ids)} stops them") from None
         finally:
             bar.close()
+
+    @staticmethod
+    def _left_running(calls: Calls, tasks: dict[int, _Task], exc: KeyboardInterrupt) -> Interrupted:
+        """The interruption of a wait, naming the tasks left on Slurm and how to collect them."""
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        if not tasks:
+            return Interrupted(signum, where=str(calls.state_dir), what=f"{calls.what} stopped; nothing is on Slurm",
+                               fix="run the same command again: finished points are reused")
+        ids = sorted({t.submitted.array_id for t in tasks.values()})
+        return Interrupted(signum, where=str(calls.state_dir),
+                           what=f"waiting for {calls.what} stopped; its {len(tasks)} unfinished point(s) keep "
+                                f"running on Slurm (job {', '.join(ids)})",
+                           details=tuple(f"  on Slurm: {calls.labels[i]} (task {t.submitted.task_id})"
+                                         for i, t in sorted(tasks.items())),
+                           fix=f"run the same command again to collect them (finished points are reused, "
+                               f"running ones are waited for); scancel {' '.join(ids)} stops them")
 
     def _collect(self, calls: Calls, tasks: dict[int, _Task], record: JobRecord, results: dict[int, Any],
                  failures: list[str], errors: list[BaseException],
