@@ -36,12 +36,16 @@ def test_smoke_case_settles_in_its_container(tmp_path, path):
     assert saved.steps > 0 and saved.simulated_time == pytest.approx(saved.steps * params.timestep)
     assert saved.parameters["timestep"] == params.timestep and saved.case_text == case.text
     # the fingerprint names the version LIGGGHTS printed (the same the binary gives when asked),
-    # the templates and the case, so the run is reusable for this case and no other engine
+    # the deck it was given and the case, so the run is reusable for this case and no other engine
     from contactnet.case.fingerprint import case_hash
-    from contactnet.engines.fingerprint import reuse_verdict, templates_hash
+    from contactnet.engines.fingerprint import reuse_verdict
+    from contactnet.engines.liggghts.deck_hash import deck_content_hash, expected_deck_hash
     from contactnet.engines.liggghts import liggghts_version
     assert saved.fingerprint["engine_version"] == saved.engine_version == liggghts_version()
-    assert saved.fingerprint["templates_hash"] == templates_hash() and saved.fingerprint["case_hash"] == case_hash(case)
+    # the hash of the deck in the folder, and the one the same case renders to now
+    written = [run / name for name in saved.extra["files"]]
+    assert saved.fingerprint["deck_hash"] == deck_content_hash(written, run) == expected_deck_hash(case)
+    assert saved.fingerprint["case_hash"] == case_hash(case)
     assert reuse_verdict(run, case, "liggghts", 1) == (True, [])
     assert reuse_verdict(run, case, "minidem", 1) == (False, ["engine liggghts → minidem"])
 

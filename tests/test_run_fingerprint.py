@@ -1,5 +1,5 @@
 """Run fingerprints: every run records what it was made from, and a run folder is reusable only
-for the same case, engine, versions, templates, np and initial particles."""
+for the same case, engine, versions, LIGGGHTS deck, np and initial particles."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ from contactnet import __version__
 from contactnet.case import load_case
 from contactnet.case.fingerprint import case_hash
 from contactnet.engines import run_case
-from contactnet.engines.fingerprint import (RunFingerprint, recorded_fingerprint, reuse_verdict, run_fingerprint,
-                                            templates_hash)
+from contactnet.engines.fingerprint import RunFingerprint, recorded_fingerprint, reuse_verdict, run_fingerprint
+from contactnet.engines.liggghts.deck_hash import expected_deck_hash
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "cases/smoke"
@@ -40,7 +40,7 @@ def test_a_run_records_its_fingerprint(minidem_run):
     assert data["case_hash"] == case_hash(case)
     assert data["engine"] == "minidem" and data["engine_version"] == __version__
     assert data["contactnet_version"] == __version__ and data["np"] == 1
-    assert data["templates_hash"] is None and data["initial_hash"] is None
+    assert data["deck_hash"] is None and data["initial_hash"] is None
     assert recorded_fingerprint(out) == RunFingerprint.from_json(data)
 
 
@@ -62,8 +62,8 @@ def test_another_engine_is_not_reusable(minidem_run, monkeypatch):
     case, out = minidem_run
     ok, reasons = reuse_verdict(out, case, "liggghts", 1)
     assert not ok and reasons[0] == "engine minidem → liggghts"
-    # the deck templates do not count across engines: the engine line says it all
-    assert not any(r.startswith("deck templates") for r in reasons)
+    # the deck does not count across engines: the engine line says it all
+    assert not any(r.startswith("LIGGGHTS deck") for r in reasons)
 
 
 def test_a_renamed_case_is_still_reusable(minidem_run):
@@ -88,27 +88,81 @@ def test_an_unsettled_or_foreign_folder_is_not_reusable(minidem_run, tmp_path):
     assert not ok and reasons[0].startswith("no run.json")
 
 
-def test_liggghts_fingerprints_name_templates_np_and_initial(tmp_path, monkeypatch):
+def test_liggghts_fingerprints_name_deck_np_and_initial(tmp_path, monkeypatch):
     case = _small()
     base = run_fingerprint(case, "liggghts", 1, engine_version="LIGGGHTS-PUBLIC 3.8.0")
-    assert base.templates_hash == templates_hash() and base.np == 1
+    assert base.deck_hash == expected_deck_hash(case) and base.np == 1
     two = run_fingerprint(case, "liggghts", 2, engine_version="LIGGGHTS-PUBLIC 3.8.0")
     assert base.differences(two) == ["np 1 → 2"]
     newer = run_fingerprint(case, "liggghts", 1, engine_version="LIGGGHTS-PUBLIC 3.8.1")
     assert base.differences(newer) == ["liggghts version LIGGGHTS-PUBLIC 3.8.0 → LIGGGHTS-PUBLIC 3.8.1"]
     start = tmp_path / "start.dump"
     start.write_text("ITEM: TIMESTEP\n0\n")
-    seeded = run_fingerprint(case, "liggghts", 1, initial=start, engine_version="LIGGGHTS-PUBLIC 3.8.0")
-    assert base.differences(seeded) == [f"initial particles none → {seeded.initial_hash}"]
-    # an edited template (CONTACTNET_TEMPLATES points to a copy) changes the fingerprint
+    # (not a readable particle set, so its deck is not rendered: the initial hash is the point)
+    bare = run_fingerprint(case, "liggghts", 1, engine_version="LIGGGHTS-PUBLIC 3.8.0", with_deck=False)
+    seeded = run_fingerprint(case, "liggghts", 1, initial=start, engine_version="LIGGGHTS-PUBLIC 3.8.0",
+                             with_deck=False)
+    assert bare.differences(seeded) == [f"initial particles none → {seeded.initial_hash}"]
+    assert RunFingerprint.from_json(json.loads(json.dumps(base.to_json()))) == base
+
+
+def _edited_templates(tmp_path, monkeypatch, edit):
+    """CONTACTNET_TEMPLATES pointing to a copy of the shipped templates with settle.j2 edited."""
     import shutil
     edited = tmp_path / "templates"
     shutil.copytree(ROOT / "liggghts_templates", edited)
-    (edited / "settle.j2").write_text((edited / "settle.j2").read_text() + "# edited\n")
+    (edited / "settle.j2").write_text(edit((edited / "settle.j2").read_text()))
     monkeypatch.setenv("CONTACTNET_TEMPLATES", str(edited))
-    other = run_fingerprint(case, "liggghts", 1, engine_version="LIGGGHTS-PUBLIC 3.8.0")
-    assert base.differences(other) == [f"deck templates {base.templates_hash} → {other.templates_hash}"]
-    assert RunFingerprint.from_json(json.loads(json.dumps(other.to_json()))) == other
+
+
+def test_a_template_edit_that_changes_a_command_changes_the_fingerprint(tmp_path, monkeypatch):
+    case = _small()
+    base = run_fingerprint(case, "liggghts", 1, engine_version="v")
+    _edited_templates(tmp_path, monkeypatch, lambda text: text + "thermo_modify    lost warn\n")
+    other = run_fingerprint(case, "liggghts", 1, engine_version="v")
+    assert base.differences(other) == [f"LIGGGHTS deck {base.deck_hash} → {other.deck_hash}"]
+
+
+def test_a_comment_or_blank_line_in_a_template_keeps_finished_runs_reusable(tmp_path, monkeypatch):
+    # the point of hashing the deck rather than the template folder (issue 18: a comment edit
+    # had made every run of the paper's ledger stale)
+    case = _small()
+    base = run_fingerprint(case, "liggghts", 1, engine_version="v")
+    _edited_templates(tmp_path, monkeypatch, lambda text: "# why this block is here\n\n" + text + "   # trailing\n")
+    assert run_fingerprint(case, "liggghts", 1, engine_version="v") == base
+
+
+def test_a_deck_value_the_python_fills_in_changes_the_fingerprint(monkeypatch):
+    # a change in the code that fills the templates, which a template hash could not see
+    from contactnet.engines.liggghts import deck
+    case = _small()
+    base = run_fingerprint(case, "liggghts", 1, engine_version="v")
+    monkeypatch.setattr(deck, "_g", lambda value: f"{float(value):.6g}")      # fewer digits in every number
+    other = run_fingerprint(case, "liggghts", 1, engine_version="v")
+    assert other.deck_hash != base.deck_hash and other.case_hash == base.case_hash
+
+
+def test_the_deck_hash_ignores_the_folder_and_the_case_files_path(tmp_path):
+    # the same case from another path (a clone elsewhere) and into another folder: the same deck
+    import shutil
+    case = _small()
+    moved = tmp_path / "elsewhere" / "cuboid_in_volume.toml"
+    moved.parent.mkdir()
+    shutil.copy(SMOKE / "cuboid_in_volume.toml", moved)
+    again = load_case(moved)
+    again = again.with_changes(particles=replace(again.particles, count=40))
+    assert expected_deck_hash(again) == expected_deck_hash(case)
+    # and a different seed is a different deck (the insertion's random seeds)
+    assert expected_deck_hash(replace(case, seed=case.seed + 1)) != expected_deck_hash(case)
+
+
+def test_a_run_made_before_deck_hashes_is_not_reusable_and_says_why():
+    case = _small()
+    new = run_fingerprint(case, "liggghts", 1, engine_version="v")
+    old = {**new.to_json(), "templates_hash": "0123456789abcdef"}
+    del old["deck_hash"]
+    assert RunFingerprint.from_json(old).differences(new) == [
+        f"LIGGGHTS deck not recorded (a run made before decks were hashed) → {new.deck_hash}"]
 
 
 def test_the_liggghts_version_is_asked_of_the_binary(tmp_path, monkeypatch):

@@ -48,6 +48,7 @@ class RunContext:
     initial: Any = None            # a dump path, or an AtomFrame (mini DEM)
     progress: bool = True
     work: Any = None               # the engine's own working values between its steps (its own dataclass)
+    input_hash: str | None = None  # the hash of the input files the engine wrote (LIGGGHTS: its deck), for the fingerprint
 
 
 @dataclass(frozen=True)

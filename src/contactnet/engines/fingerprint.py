@@ -2,7 +2,8 @@
 case, engine and code.
 
 The fingerprint holds the normalised case and its hash (contactnet.case.fingerprint), the
-engine and its version, the contactnet version, the hash of the LIGGGHTS deck templates and the
+engine and its version, the contactnet version, the hash of the LIGGGHTS deck the run was given
+(its commands and the files it reads, without comments: engines.liggghts.deck_hash) and the
 number of MPI processes. Every run writes it into run.json (RunRecord.fingerprint);
 `reuse_verdict` compares a run folder's fingerprint with the one a new run would have and says,
 one line per difference, why the old run cannot stand for the new one
@@ -30,14 +31,15 @@ REUSABLE_STATUSES = ("settled",)
 @dataclass(frozen=True)
 class RunFingerprint:
     """What a run is made of. `engine_version` is None where it is not known (LIGGGHTS not
-    installed here); `templates_hash` is None for the mini DEM, which uses no templates;
-    `np` is 1 for the mini DEM, which runs in one process."""
+    installed here); `deck_hash` is None for the mini DEM, which reads no deck, and for a
+    LIGGGHTS run that stopped before its deck was written; `np` is 1 for the mini DEM, which
+    runs in one process."""
 
     case_hash: str
     engine: str
     engine_version: str | None
     contactnet_version: str
-    templates_hash: str | None
+    deck_hash: str | None
     np: int
     initial_hash: str | None = None   # the --initial particle set's content, when a run started from one
     case: dict[str, Any] = field(default_factory=dict, compare=False)   # the normalised case, for words
@@ -52,7 +54,9 @@ class RunFingerprint:
             return cls(case_hash=str(data["case_hash"]), engine=str(data["engine"]),
                        engine_version=None if data.get("engine_version") is None else str(data["engine_version"]),
                        contactnet_version=str(data["contactnet_version"]),
-                       templates_hash=None if data.get("templates_hash") is None else str(data["templates_hash"]),
+                       # a run made before deck hashes has a templates_hash instead: None here,
+                       # so it differs from every deck (its deck is not known)
+                       deck_hash=None if data.get("deck_hash") is None else str(data["deck_hash"]),
                        np=int(data["np"]),
                        initial_hash=None if data.get("initial_hash") is None else str(data["initial_hash"]),
                        case=dict(data.get("case") or {}))
@@ -72,25 +76,14 @@ class RunFingerprint:
             lines.append(f"{self.engine} version {self.engine_version} → {new.engine_version}")
         if self.contactnet_version != new.contactnet_version:
             lines.append(f"contactnet version {self.contactnet_version} → {new.contactnet_version}")
-        if self.templates_hash != new.templates_hash and self.engine == new.engine:
-            lines.append(f"deck templates {self.templates_hash} → {new.templates_hash}")
+        if self.deck_hash != new.deck_hash and self.engine == new.engine:
+            old = self.deck_hash or "not recorded (a run made before decks were hashed)"
+            lines.append(f"LIGGGHTS deck {old} → {new.deck_hash}")
         if self.np != new.np:
             lines.append(f"np {self.np} → {new.np}")
         if self.initial_hash != new.initial_hash:
             lines.append(f"initial particles {self.initial_hash or 'none'} → {new.initial_hash or 'none'}")
         return lines
-
-
-def templates_hash() -> str:
-    """SHA-256 (16 hex digits) of the LIGGGHTS templates a deck is rendered from: every *.j2 of
-    the template folder in use (includes are chosen by case values, so the whole folder counts),
-    names and contents."""
-    from contactnet.engines.liggghts.deck import templates_dir
-
-    digest = hashlib.sha256()
-    for path in sorted(templates_dir().glob("*.j2")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()[:16]
 
 
 def initial_hash(initial: Any) -> str | None:
@@ -133,16 +126,22 @@ def current_engine_version(engine: str) -> str | None:
 
 
 def run_fingerprint(case: Case, engine: str, np: int = 1, *, initial: Any = None,
-                    engine_version: str | None = None) -> RunFingerprint:
+                    engine_version: str | None = None, with_deck: bool = True) -> RunFingerprint:
     """The fingerprint a run of `case` with `engine` ('auto', 'liggghts', 'minidem') on `np`
     processes (from the particle set `initial`, if any) has. The engine version is asked of
-    the installed engine unless given (a run passes the version its engine reported)."""
+    the installed engine unless given (a run passes the version its engine reported). The
+    LIGGGHTS deck is rendered into a scratch folder and hashed, unless `with_deck` is False
+    (a run hashes the deck it writes itself)."""
     chosen = resolve_engine(engine)
+    deck_hash = None
+    if chosen == "liggghts" and with_deck:
+        from contactnet.engines.liggghts.deck_hash import expected_deck_hash
+        deck_hash = expected_deck_hash(case, initial)
     return RunFingerprint(
         case_hash=case_hash(case), engine=chosen,
         engine_version=engine_version if engine_version is not None else current_engine_version(chosen),
         contactnet_version=__version__,
-        templates_hash=templates_hash() if chosen == "liggghts" else None,
+        deck_hash=deck_hash,
         np=max(1, int(np)) if chosen == "liggghts" else 1,
         initial_hash=initial_hash(initial), case=normalised_case(case))
 
@@ -175,7 +174,11 @@ def reuse_verdict(run_dir: str | Path, case: Case, engine: str, np: int = 1, *, 
         return False, [exc.what]
     if old is None:
         return False, ["the run has no fingerprint (made by an older contactnet)"]
-    reasons = old.differences(run_fingerprint(case, engine, np, initial=initial))
+    try:
+        new = run_fingerprint(case, engine, np, initial=initial)
+    except ContactnetError as exc:       # a case its deck refuses: no run can stand for it
+        return False, [exc.what]
+    reasons = old.differences(new)
     status = data.get("status")
     if status not in statuses:
         reasons.append(f"status {status} (reusable: {', '.join(statuses)})")

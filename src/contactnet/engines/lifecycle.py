@@ -39,7 +39,8 @@ def new_record(engine: Engine, case: Case, params: CaseParameters) -> RunRecord:
 
 def _fingerprint(run: RunContext, base: RunFingerprint) -> dict[str, Any]:
     version = run.record.engine_version
-    return replace(base, engine_version=None if version == UNKNOWN_VERSION else version).to_json()
+    return replace(base, engine_version=None if version == UNKNOWN_VERSION else version,
+                   deck_hash=run.input_hash).to_json()
 
 
 class _Timer:
@@ -79,7 +80,8 @@ def execute_run(engine: Engine, case: Case, params: CaseParameters, out_dir: str
     (status settled or time_limit). Failures raise ContactnetError (SetupError, RunError) with
     run.json left failed or interrupted; Ctrl-C and SIGTERM/SIGHUP raise Interrupted."""
     engine.check(case, params, np)                   # before the folder is touched
-    base = run_fingerprint(case, engine.name, np, initial=initial, engine_version=UNKNOWN_VERSION)
+    # the deck's hash is that of the deck the run writes (write_input), not rendered twice
+    base = run_fingerprint(case, engine.name, np, initial=initial, engine_version=UNKNOWN_VERSION, with_deck=False)
     # the signals are handled here too, not only by the CLI: a run in a study's worker process
     # must stop its engine's tree on SIGTERM as well
     with claim_run_folder(out_dir, force) as folder, signals_interrupt():
@@ -96,7 +98,8 @@ def _run_phases(engine: Engine, run: RunContext, base: RunFingerprint) -> RunRec
         run.record.fingerprint = _fingerprint(run, base)
         write_record(folder, run.record)
         engine.write_input(run)
-        write_record(folder, run.record)         # with the input files and the particles requested
+        run.record.fingerprint = _fingerprint(run, base)
+        write_record(folder, run.record)         # with the input files, their hash and the particles requested
         timer.start()
         try:
             engine.execute(run)

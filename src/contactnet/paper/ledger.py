@@ -5,9 +5,9 @@ A fill-settings sweep at full size (issue 18) is ~100 runs of 3000 spheres, up t
 each: more than one sitting of a 2-core machine, and the run folders (dumps of several MB)
 are not committed. The ledger keeps, per run, what the claims table reads (the run's claim
 measures, status, wall time, provenance) under the run's full fingerprint (case hash, engine
-and its version, contactnet version, deck templates, np: engines.fingerprint). A later
+and its version, contactnet version, the hash of the deck's commands, np: engines.fingerprint). A later
 invocation, on another machine, takes an entry only when the fingerprint a new run would have
-matches it exactly; any difference (a changed case, deck template or LIGGGHTS version) makes the
+matches it exactly; any difference (a changed case, deck command or LIGGGHTS version) makes the
 run be done again, never a mixed result. An entry lacks the maps and figures, so only claim
 tables are judged from it (the sweep), never a report with figures (the reproduction writes
 entries but reads its own run folders).

@@ -26,6 +26,7 @@ from contactnet.engines.lifecycle import execute_run
 from contactnet.engines.liggghts.binary import (BINARY_ENV, INSTALL_HINT, find_liggghts, liggghts_version,
                                                 require_liggghts)
 from contactnet.engines.liggghts.deck import RenderedDeck, render_deck
+from contactnet.engines.liggghts.deck_hash import deck_content_hash
 from contactnet.engines.liggghts.log_scan import LogScan, deck_line_numbers
 from contactnet.engines.liggghts.meshes import deck_meshes
 from contactnet.engines.process import run_streaming
@@ -94,6 +95,7 @@ class LiggghtsEngine(Engine):
     def write_input(self, run: RunContext) -> None:
         rendered = render_deck(run.case, run.params, run.folder, initial=run.initial)
         run.work = DeckRun(rendered, LogScan(deck_line_numbers(rendered.text)))
+        run.input_hash = deck_content_hash(rendered.files, run.folder)
         run.record.particles_requested = rendered.particles
         run.record.extra["deck"] = rendered.path.name
         run.record.extra["files"] = [p.name for p in rendered.files]
