@@ -62,6 +62,9 @@ def test_bad_sweep_files_name_the_key(tmp_path):
     with pytest.raises(ContactnetError, match="vary\\[0\\].seeds"):
         load_sweep(_write(tmp_path, f'cases = "{smoke}"\n[[vary]]\nparameter = "numerics.timestep_rayleigh_fraction"\n'
                                     'factors = [0.5]\nseeds = 0\n'))
+    with pytest.raises(ContactnetError, match="sweep.toml: report"):
+        load_sweep(_write(tmp_path, f'cases = "{smoke}"\nreport = 3\n[[vary]]\nfilling = "centric"\n'
+                                    'parameter = "rate"\nfactors = [2.0]\n'))
     # "all" cases is for the settings outside [filling]; a fill setting names its method
     with pytest.raises(ContactnetError, match="vary\\[0\\].filling"):
         load_sweep(_write(tmp_path, f'cases = "{smoke}"\n[[vary]]\nfilling = "all"\nparameter = "rate"\nfactors = [2.0]\n'))
@@ -96,6 +99,7 @@ def test_sweep_reports_which_verdicts_change(tmp_path):
 
     smoke = ROOT / "cases" / "smoke"
     path = _write(tmp_path, f'cases = "{smoke}"\nseeds = 1\nonly = ["cylinder_centric", "cylinder_dispersed"]\n'
+                            'report = "committed"\n'
                             '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [1.0, 4.0]\n')
     fake = RateSensitive()
     result = run_sweep(load_sweep(path), tmp_path / "out", PaperOptions(progress=False),
@@ -110,6 +114,10 @@ def test_sweep_reports_which_verdicts_change(tmp_path):
     md = (tmp_path / "out" / "sweep.md").read_text()
     assert "**changes**" in md and "equator_excess (cylinder_centric)" in md
     assert json.loads((tmp_path / "out" / "sweep.json").read_text())["rows"] == json.loads(json.dumps(result.rows))
+    # the report folder the file names (beside the sweep file) gets the same two files
+    committed = path.parent / "committed"
+    assert (committed / "sweep.md").read_text() == md
+    assert json.loads((committed / "sweep.json").read_text())["rows"] == json.loads(json.dumps(result.rows))
 
 
 @pytest.mark.liggghts

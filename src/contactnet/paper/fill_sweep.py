@@ -17,11 +17,14 @@ default for it, or one method) and give its own `seeds` (the 0.05 t_R check need
 Settings are varied one at a time around the baseline (every case as its file says): a point
 reruns only the cases of its filling method and takes the others from the baseline, and each
 point's claims table is judged like the reproduction's. Output: sweep.json (every point's table)
-and sweep.md (per claim and case, the verdict at each point; "changes" where any differs).
+and sweep.md (per claim and case, the verdict at each point; "changes" where any differs), in
+the output folder and, when the file names one, in its `report` folder (committed beside the
+ledger: the run folders under the output folder are not).
 """
 
 from __future__ import annotations
 
+import os
 import tomllib
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -72,6 +75,7 @@ class Sweep:
     only: tuple[str, ...]
     vary: tuple[Vary, ...]
     ledger: Path | None = None      # where analysed runs are kept between sittings (paper.ledger)
+    report: Path | None = None      # a second folder for sweep.md and sweep.json (committed)
 
 
 def _error(path: Path, key: str, what: str, fix: str) -> ContactnetError:
@@ -124,8 +128,12 @@ def load_sweep(path: Path) -> Sweep:
     ledger = data.get("ledger")
     if ledger is not None and not isinstance(ledger, str):
         raise _error(path, "ledger", f"{ledger!r} is not a folder name", 'give ledger = "../results/fill_sweep/ledger"')
+    report = data.get("report")
+    if report is not None and not isinstance(report, str):
+        raise _error(path, "report", f"{report!r} is not a folder name", 'give report = "../results/fill_sweep"')
     return Sweep(path, (path.parent / cases).resolve(), seeds, tuple(only), tuple(vary),
-                 (path.parent / ledger).resolve() if ledger else None)
+                 (path.parent / ledger).resolve() if ledger else None,
+                 (path.parent / report).resolve() if report else None)
 
 
 def point_label(vary: Vary, factor: float) -> str:
@@ -290,11 +298,13 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
         per_case = {name: r.measures() for name, r in merged.items()}
         tables[label] = claims_mod.claims_table(per_case, kinds)
     result = SweepResult(sweep, tables, verdict_rows(tables) if BASELINE in tables else [], failed, pending)
-    out.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(out / "sweep.json", {"sweep": str(sweep.source), "cases": str(sweep.cases_dir),
-                                           "seeds": sweep.seeds, "rows": result.rows, "failed": failed,
-                                           "pending": pending, "ledger": str(ledger_dir) if ledger_dir else None,
-                                           "tables": {k: t.to_json() for k, t in tables.items()}})
-    write_text_atomic(out / "sweep.md", markdown(result))
+    record = {"sweep": sweep.source.name, "cases": sweep.cases_dir.name, "seeds": sweep.seeds, "rows": result.rows,
+              "failed": failed, "pending": pending, "tables": {k: t.to_json() for k, t in tables.items()}}
+    for folder in dict.fromkeys([out, *([sweep.report] if sweep.report else [])]):
+        folder.mkdir(parents=True, exist_ok=True)
+        # the ledger as seen from the folder: a committed report names no machine's paths
+        ledger = os.path.relpath(ledger_dir, folder.resolve()) if ledger_dir else None
+        write_json_atomic(folder / "sweep.json", {**record, "ledger": ledger})
+        write_text_atomic(folder / "sweep.md", markdown(result))
     return result
 
