@@ -122,3 +122,26 @@ def test_auto_source_prefers_the_pair_dump():
     assert build_contacts(atoms, None).n == 12 and build_contacts(atoms, None).source == "positions"
     with pytest.raises(ContactnetError):
         build_contacts(atoms, None, contacts_from="pairs")
+
+
+def _with_a_twin(atoms: AtomFrame) -> AtomFrame:
+    """The lattice with its first particle written a second time under a new id (same centre)."""
+    twin_id = int(atoms.ids.max()) + 1
+    return AtomFrame(0, np.append(atoms.ids, twin_id), np.vstack([atoms.positions, atoms.positions[:1]]),
+                     np.append(atoms.radii, atoms.radii[0]))
+
+
+def test_particles_at_the_same_centre_are_refused_by_name_from_positions():
+    # a zero branch vector has no normal: it used to be counted at (phi, theta) = (0, pi/2),
+    # the equator, where the maps' strongest claims are judged
+    atoms = _with_a_twin(simple_cubic(3))
+    with pytest.raises(ContactnetError, match=rf"1 contact\(s\) join two particles at the same centre.*"
+                                              rf"ids {int(atoms.ids[0])}-{int(atoms.ids[-1])}"):
+        detect_contacts(atoms)
+
+
+def test_particles_at_the_same_centre_are_refused_by_name_from_pairs():
+    atoms = _with_a_twin(simple_cubic(3))
+    twin = len(atoms.ids) - 1
+    with pytest.raises(ContactnetError, match=rf"ids {int(atoms.ids[0])}-{int(atoms.ids[twin])}"):
+        contacts_from_pairs(_pair_frame(atoms, [(1, twin + 1), (1, 2)], with_pos=False), atoms)   # 1-based

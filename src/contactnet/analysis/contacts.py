@@ -86,6 +86,18 @@ def print_precision_tolerance(positions: np.ndarray, diameter: float, significan
     return 2.0 * math.sqrt(3.0) * half_unit / diameter
 
 
+def _refuse_coincident(coincident: np.ndarray, id_i: np.ndarray, id_j: np.ndarray, where: str) -> None:
+    """A contact between two particles at the same centre has no normal (it would be counted at
+    an arbitrary direction): the dump is damaged, or a particle is in it twice."""
+    if not np.any(coincident):
+        return
+    pairs = [f"{int(i)}-{int(j)}" for i, j in zip(id_i[coincident][:5], id_j[coincident][:5])]
+    raise ContactnetError(f"{int(np.count_nonzero(coincident))} contact(s) join two particles at the same "
+                          f"centre, which have no contact normal (ids {', '.join(pairs)})", where,
+                          "check the dump: a particle written twice under two ids, or a damaged file; "
+                          "regenerate it from the run")
+
+
 def _unit(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     length = np.linalg.norm(vectors, axis=1)
     safe = np.where(length > 0.0, length, 1.0)
@@ -174,9 +186,7 @@ def contacts_from_pairs(pairs: ContactFrame, atoms: AtomFrame | None = None, *,
         raise ContactnetError("the pair dump has no positions and no atom frame was given", where,
                               "add 'pos' to the pair/gran/local keywords or give the atom dump too")
     normal, distance = _unit(separation)
-    if np.any(distance == 0.0):
-        raise ContactnetError("two particles of a contact sit at the same position", where,
-                              "check the dump: coincident centres have no contact normal")
+    _refuse_coincident(distance == 0.0, id_i, id_j, where)
     radius_i = atoms.radii[index_i] if atoms is not None else None
     radius_j = atoms.radii[index_j] if atoms is not None else None
     if pairs.delta is not None:
@@ -214,6 +224,7 @@ def detect_contacts(atoms: AtomFrame, *, relative_tolerance: float = DEFAULT_REL
     tol = float(relative_tolerance) * (2.0 * float(np.mean(radii)) if radii.size else 0.0)
     # the pairs within reach in id order (id of a < id of b), with their normals and overlaps
     a, b, normal, overlap = touching_pairs(positions, radii, atoms.ids, tol)
+    _refuse_coincident(~np.any(normal != 0.0, axis=1), atoms.ids[a], atoms.ids[b], str(atoms.source or "the atom dump"))
     source = _choose_force_source(force_from, False, law, True)
     force = _elastic_force(law, overlap, radii[a], radii[b], atoms, a, b) if source == "overlap" \
         else np.full(a.shape, np.nan)
