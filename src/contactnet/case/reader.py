@@ -160,8 +160,8 @@ class _Reader:
         problem = _magnitude_problem(value)
         if problem:
             raise self.fail(section, key, f"'{label}' = {value!r} {problem}",
-                            f"give {label} as a finite SI value (e.g. 0.002 for a 2 mm diameter); "
-                            "check the exponent")
+                            f"give {label} as a finite number in SI units (metres, seconds, kilograms, "
+                            "pascals; a ratio as it is) and check its exponent")
 
     def positive(self, section: str, key: str, default: Any = None, *, required: bool = False,
                  allow_zero: bool = False) -> Any:
