@@ -299,6 +299,22 @@ def test_full_disk_during_a_run(tmp_path):
 
 
 @needs_mounts
+def test_full_disk_during_the_analysis_of_a_run_keeps_the_run_and_says_how_to_analyse_it(tmp_path):
+    # 400 KiB hold a settled 120-sphere run (~110 kB: record, log, final atoms and pairs) but not
+    # its analysis (the maps alone are ~520 kB): the run is kept, and the message says so
+    out = tmp_path / "full"
+    result = run_cli_on_tmpfs(out, "size=400k", tmp_path / "copy", "run", str(_small_case(tmp_path, count=120)),
+                              "-o", str(out), "--engine", "minidem", "--no-progress")
+    data = assert_clean_failure(result, None, "the run settled and is kept in", "the disk is full",
+                                f"contactnet analyze {out}", record=tmp_path / "copy" / "run.json")
+    assert data["status"] == "settled"
+    # where: the file that did not fit, not '?' (a write through an open file names none itself)
+    where = next(line for line in result.stderr.splitlines() if line.startswith("  where: "))
+    assert where.startswith(f"  where: {out / 'analysis'}/"), where
+    assert not list((tmp_path / "copy").rglob(".*tmp*"))       # no half-written file is left
+
+
+@needs_mounts
 def test_full_disk_for_generate(tmp_path):
     # one 4 KiB page: the lock file takes it, the deck finds no room
     out = tmp_path / "full"

@@ -25,6 +25,12 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as exc:
+        if exc.filename is None and exc.errno is not None:     # (an OSError("text") keeps its text)
+            # a write through an open file (a full disk met by gzip, numpy or meshio) names no
+            # file: name the one being written, so the message can say where
+            exc.filename = str(path)
+        raise
     finally:
         tmp.unlink(missing_ok=True)
 

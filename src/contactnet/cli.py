@@ -85,7 +85,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     except OSError as exc:
         # a failure of the file system the command's own code did not expect: still no traceback
-        print(f"contactnet {args.command}: error: {setup_error(exc, 'write or read a file').message}", file=sys.stderr)
+        where = getattr(args, "out", None)      # the output folder, where the error names no file
+        print(f"contactnet {args.command}: error: {setup_error(exc, 'write or read a file', where).message}",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt as exc:
         print(f"contactnet {args.command}: {interrupted_message(exc)}", file=sys.stderr)

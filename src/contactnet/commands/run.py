@@ -16,6 +16,7 @@ from contactnet.case import load_case
 from contactnet.case.fingerprint import case_hash
 from contactnet.engines import run_case
 from contactnet.engines.executors import Calls
+from contactnet.engines.faults import setup_error
 from contactnet.engines.launch import LAUNCHERS, Mpirun
 from contactnet.commands.cluster_options import add_executor_arguments, executor_from_args
 from contactnet.commands.common_options import add_bins, add_engine, add_np, add_out, add_quiet
@@ -68,7 +69,18 @@ def run_and_analyze(args: argparse.Namespace) -> int:
     if args.no_analyze:
         return 0
     from contactnet.analysis.pipeline import analyze_run  # imported here: matplotlib is not needed for --no-analyze
-    result = analyze_run(args.out, bins_deg=args.bins)
+    try:
+        result = analyze_run(args.out, bins_deg=args.bins)
+    except (ContactnetError, OSError) as exc:
+        # the run itself is done and kept: say so, and how to analyse it without running it again
+        again = f"analyse the run without running it again: contactnet analyze {args.out}"
+        if isinstance(exc, ContactnetError):
+            error, fix = exc, (f"{exc.fix}; then {again}" if exc.fix else again)
+        else:
+            error = setup_error(exc, "write the analysis", args.out, then=again)
+            fix = error.fix
+        raise ContactnetError(f"the run {record.status} and is kept in {args.out}, but its analysis failed: {error.what}",
+                              error.where, fix) from None
     for name, path in result.files.items():
         print(f"  {name}: {path}")
     return 0
