@@ -131,3 +131,15 @@ def test_check_with_a_warm_cache_imports_no_heavy_library_and_prints_the_same(tm
     warm_text, warm = _check_modules(env)
     assert [m for m in HEAVY if m in warm] == []
     assert warm_text == cold_text                        # the cached numbers print the same report
+
+
+def test_the_cache_keeps_the_newest_entries_and_removes_the_oldest(cache, monkeypatch):
+    # a bound instead of years of growth: beyond KEEP_ENTRIES the least recently written go
+    monkeypatch.setattr(collision_cache, "KEEP_ENTRIES", 3)
+    for k in range(5):
+        monkeypatch.setattr(collision_cache, "_pruned", False)     # each store as in a new process
+        collision_cache.store("test", (float(k),), [float(k)])
+        path = collision_cache._path(cache, collision_cache._key_text("test", (float(k),)))
+        os.utime(path, (1000.0 + k, 1000.0 + k))                  # written in order, one second apart
+    kept = [k for k in range(5) if collision_cache.lookup("test", (float(k),)) is not None]
+    assert kept == [2, 3, 4] and len(list(cache.glob("*.json"))) == 3

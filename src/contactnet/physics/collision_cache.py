@@ -25,9 +25,15 @@ from pathlib import Path
 from typing import Any
 
 from contactnet.atomic import write_text_atomic
-from contactnet.user_cache import CACHE_DIR_ENV, NO_CACHE_ENV, user_cache_dir  # noqa: F401 (the names tests set)
+from contactnet.user_cache import CACHE_DIR_ENV, NO_CACHE_ENV, prune_oldest, user_cache_dir  # noqa: F401 (the names tests set)
 
 _SOURCES = ("collision.py", "contact_law.py")
+
+
+# entries kept (a few hundred bytes each; a case's check stores about ten): thousands of distinct
+# cases before the oldest is integrated again, a few MB at most
+KEEP_ENTRIES = 20_000
+_pruned = False
 
 
 def cache_dir() -> Path | None:
@@ -93,4 +99,8 @@ def store(kind: str, inputs: tuple, values: list[float]) -> None:
         folder.mkdir(parents=True, exist_ok=True)
         write_text_atomic(_path(folder, key), json.dumps(record) + "\n")
     except OSError:
-        pass    # a read-only or full home: the next command integrates again, with the same result
+        return  # a read-only or full home: the next command integrates again, with the same result
+    global _pruned
+    if not _pruned:         # once per process: a listing of the folder costs milliseconds
+        _pruned = True
+        prune_oldest(folder, KEEP_ENTRIES)
