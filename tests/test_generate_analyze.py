@@ -40,3 +40,25 @@ def test_a_generated_deck_run_by_hand_is_analysed(tmp_path, capsys):
     summary = json.loads((out / "analysis/summary.json").read_text())
     assert summary["n_particles"] == 300 and summary["n_contacts"] > 0
     assert summary["source"] == "pairs"       # the pair dump and its keywords came from run.json
+
+
+@pytest.mark.liggghts
+def test_a_generated_mesh_wall_deck_run_by_hand_gives_its_wall_loads(tmp_path, capsys):
+    # run.json of generate names the wall-contact dumps as a run's does: without them the
+    # analysis of the hand-run deck said "wall loads need mesh walls" of a mesh-wall run
+    case = tmp_path / "mesh_cylinder.toml"
+    text = CASE.read_text()
+    assert "[container]\n" in text
+    case.write_text(text.replace("[container]\n", '[container]\nwalls = "mesh"\n'))
+    out = tmp_path / "deck"
+    assert cli.main(["generate", str(case), "-o", str(out)]) == 0
+    done = subprocess.run([find_liggghts(), "-in", "in.deck", "-log", "log.liggghts"], cwd=out,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:]
+    capsys.readouterr()
+    assert cli.main(["analyze", str(out), "--no-figures", "--bootstrap", "2"]) == 0
+    walls = json.loads((out / "analysis/summary.json").read_text())["walls"]
+    assert walls["available"], walls
+    # a settled bed of 300 spheres in a cylinder: its outer ring touches the side wall, its
+    # bottom layer the floor (tens of contacts at least, out of ~100 outer particles)
+    assert walls["n_wall_contacts"] > 30 and walls["particles_touching_walls"] > 30

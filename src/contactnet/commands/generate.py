@@ -14,7 +14,7 @@ from contactnet.commands.common_options import add_out
 from contactnet.engines.faults import setup_error
 from contactnet.engines.liggghts.deck import render_deck
 from contactnet.engines.lifecycle import UNKNOWN_VERSION
-from contactnet.engines.liggghts.runner import LOG_NAME
+from contactnet.engines.liggghts.runner import LOG_NAME, deck_record_fields
 from contactnet.engines.run_folder import RunRecord, claim_run_folder, write_record
 from contactnet.physics.parameters import derive
 
@@ -36,7 +36,7 @@ def generated_record(case, params, rendered) -> RunRecord:
                      seed=case.seed, parameters=params.to_dict(), status="generated",
                      particles_requested=rendered.particles,
                      message=f"deck written by contactnet generate, to be run by hand: {' '.join(command)}",
-                     extra={"log": LOG_NAME, "deck": rendered.path.name, "files": [p.name for p in rendered.files]})
+                     extra={"log": LOG_NAME, **deck_record_fields(case, params, rendered)})
 
 
 def main(args: argparse.Namespace) -> int:

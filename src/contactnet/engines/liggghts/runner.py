@@ -70,6 +70,17 @@ class DeckRun:
     scan: LogScan
 
 
+def deck_record_fields(case, params, rendered: RenderedDeck) -> dict:
+    """What run.json's extra says about a rendered deck, for the analysis of its run (by
+    `contactnet run`, or by hand after `contactnet generate`): the deck, the files written with
+    it and, where the deck dumps wall contacts, their files, keywords and mesh sizes."""
+    fields = {"deck": rendered.path.name, "files": [p.name for p in rendered.files]}
+    if wall_contacts_dumped(case):
+        fields.update(walls_pattern=WALLS_PATTERN, wall_keywords=list(PAIR_KEYWORDS),
+                      wall_mesh_triangles=[int(m.mesh.triangles.shape[0]) for m in deck_meshes(case, params.geometry)])
+    return fields
+
+
 class LiggghtsEngine(Engine):
     """LIGGGHTS as an Engine: check the binary and launcher, render the deck, run it, read its output."""
 
@@ -97,12 +108,7 @@ class LiggghtsEngine(Engine):
         run.work = DeckRun(rendered, LogScan(deck_line_numbers(rendered.text)))
         run.input_hash = deck_content_hash(rendered.files, run.folder)
         run.record.particles_requested = rendered.particles
-        run.record.extra["deck"] = rendered.path.name
-        run.record.extra["files"] = [p.name for p in rendered.files]
-        if wall_contacts_dumped(run.case):
-            run.record.extra.update(walls_pattern=WALLS_PATTERN, wall_keywords=list(PAIR_KEYWORDS),
-                                    wall_mesh_triangles=[int(m.mesh.triangles.shape[0])
-                                                         for m in deck_meshes(run.case, run.params.geometry)])
+        run.record.extra.update(deck_record_fields(run.case, run.params, rendered))
 
     def execute(self, run: RunContext) -> None:
         rendered, scan = run.work.rendered, run.work.scan
