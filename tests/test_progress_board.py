@@ -59,3 +59,20 @@ def test_paper_shows_every_run_and_the_whole(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "paper runs: 100%" in err and "2/2" in err
     assert not (tmp_path / PROGRESS_DIR).exists()
+
+
+def test_the_step_estimate_counts_a_settlement_step():
+    # the bar's total for a silo whose floor is lowered: the lowering (drop / speed) and the second
+    # settling are steps of the run, and were left out of it
+    from dataclasses import replace
+
+    from contactnet.case import load_case
+    from contactnet.engines.progress import SETTLE_ALLOWANCE, estimated_steps
+    from contactnet.physics.parameters import derive
+
+    silo = load_case(Path(__file__).resolve().parents[1] / "cases/examples/tall_silo_smoke.toml")
+    plain = replace(silo, settlement=None)
+    params = derive(silo)
+    extra = silo.settlement.drop_time(silo.particles.diameter) + SETTLE_ALLOWANCE
+    # int() of each total: the two differ by the extra seconds' steps to within one step
+    assert abs(estimated_steps(silo, params) - estimated_steps(plain, derive(plain)) - extra / params.timestep) <= 1

@@ -123,9 +123,12 @@ SETTLE_ALLOWANCE = 0.15
 
 def estimated_steps(case: Case, params: CaseParameters) -> int:
     """Steps a run is expected to take: the insertion, a fall from the release height (twice
-    the free-fall time, for the bounces) and SETTLE_ALLOWANCE; never more than max_steps."""
+    the free-fall time, for the bounces) and SETTLE_ALLOWANCE, and with a settlement step the
+    floor's lowering and a second SETTLE_ALLOWANCE; never more than max_steps."""
     height = release_height(case)
     g = case.gravity if case.has("gravity") else 0.0
     fall = 2.0 * free_fall_time(height, 0.0, g) if g > 0 else 0.0
-    settle = int((fall + SETTLE_ALLOWANCE) / params.timestep)
-    return min(params.max_steps, params.insertion_steps + settle)
+    seconds = fall + SETTLE_ALLOWANCE
+    if case.settlement is not None:
+        seconds += case.settlement.drop_time(case.particles.diameter) + SETTLE_ALLOWANCE
+    return min(params.max_steps, params.insertion_steps + int(seconds / params.timestep))
