@@ -250,3 +250,25 @@ def test_a_ledger_that_cannot_be_written_fails_the_seed_with_the_folder_and_keep
     (tmp_path / "ledger").unlink()
     again = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
     assert len(fake.runs) == 6 and not again.failed and len(list((tmp_path / "ledger").glob("*.json"))) == 6
+
+
+def test_a_point_of_fewer_seeds_is_compared_with_the_baseline_on_the_same_seeds(tmp_path):
+    # The time-step point has one seed per case against the baseline's two. The substitute
+    # backends ignore the time step, so the point's runs are the baseline's first seed again:
+    # nothing may be flagged as changed, although some verdicts of one seed differ from those of
+    # two (fewer seeds decide less), which comparing with the full baseline would flag.
+    smoke = ROOT / "cases" / "smoke"
+    path = _write(tmp_path, f'cases = "{smoke}"\nseeds = 2\nonly = ["cylinder_centric", "cylinder_dispersed"]\n'
+                            '[[vary]]\nparameter = "numerics.timestep_rayleigh_fraction"\nfactors = [0.5]\nseeds = 1\n')
+    fake = FakeBackends()
+    result = run_sweep(load_sweep(path), tmp_path / "out", PaperOptions(progress=False),
+                       run_case=fake.run_case, analyze_run=fake.analyze_run)
+    point = "all numerics.timestep_rayleigh_fraction x0.5"
+    assert result.references == {point: "baseline, 1 seed"}
+    assert list(result.tables) == [BASELINE, "baseline, 1 seed", point]
+    assert len(fake.runs) == 2 * 2 + 2          # 2 cases x 2 seeds, then 1 seed of each again
+    assert not any(r["changes"] for r in result.rows)
+    differ = [r for r in result.rows if r["verdicts"]["baseline, 1 seed"] != r["verdicts"][BASELINE]]
+    assert differ, "the fake should give some verdict that one seed cannot decide"
+    assert all(r["verdicts"][point] == r["verdicts"]["baseline, 1 seed"] for r in result.rows)
+    assert "compared with the baseline judged on the same first seeds" in (tmp_path / "out" / "sweep.md").read_text()

@@ -185,11 +185,24 @@ class SweepResult:
     rows: list[dict[str, Any]]
     failed: list[str]
     pending: dict[str, str] = field(default_factory=dict)    # point -> "k of n runs" (not judged yet)
+    references: dict[str, str] = field(default_factory=dict)  # point -> the table it is compared with
 
 
-def verdict_rows(tables: dict[str, claims_mod.ClaimsTable]) -> list[dict[str, Any]]:
+def baseline_label(seeds: int, sweep_seeds: int) -> str:
+    """The table a point of `seeds` seeds is compared with: the baseline, or for a point of fewer
+    seeds the baseline judged on the same first seeds (a verdict that needs three seeds to be
+    decided must not count as changed by a setting because the point has one)."""
+    return BASELINE if seeds >= sweep_seeds else f"{BASELINE}, {seeds} seed{'s' if seeds > 1 else ''}"
+
+
+def verdict_rows(tables: dict[str, claims_mod.ClaimsTable],
+                 references: dict[str, str] | None = None) -> list[dict[str, Any]]:
     """Per claim and case (and the claim's overall verdict): the verdict at every point, and
-    whether any point's differs from the baseline's."""
+    whether any point's differs from that of its reference table (references[point], default
+    the baseline; the reference tables themselves are compared with nothing)."""
+    references = references or {}
+    compared_with = {label: references.get(label, BASELINE) for label in tables}
+    reference_tables = {BASELINE, *references.values()}
     base = tables[BASELINE]
     rows = []
     for claim in base.claims:
@@ -201,7 +214,8 @@ def verdict_rows(tables: dict[str, claims_mod.ClaimsTable]) -> list[dict[str, An
                     continue
                 verdicts[label] = other.verdict if case == "overall" else (
                     other.cells[case].verdict if case in other.cells else None)
-            changes = any(v is not None and v != verdicts[BASELINE] for v in verdicts.values())
+            changes = any(v is not None and label not in reference_tables and v != verdicts.get(compared_with[label])
+                          for label, v in verdicts.items())
             rows.append({"claim": claim.key, "case": case, "verdicts": verdicts, "changes": changes})
     return rows
 
@@ -219,6 +233,11 @@ def markdown(result: SweepResult) -> str:
                          + (f", {v.seeds} seed(s) per point" if v.seeds else "")
                          + (f" ({v.why})" if v.why else "") for v in result.sweep.vary)
     changed = sorted({f"{r['claim']} ({r['case']})" for r in result.rows if r["changes"]})
+    fewer = {point: ref for point, ref in result.references.items() if ref != BASELINE}
+    if fewer:
+        settings += ("\n\nA point of fewer seeds is compared with the baseline judged on the same first seeds ("
+                     + "; ".join(f"{point}: {ref}" for point, ref in fewer.items())
+                     + "), so that a verdict is not counted as changed because fewer seeds cannot decide it.")
     pending = "".join(f"\n- {label}: {done}" for label, done in result.pending.items())
     pending = (f"\n\nPoints not judged yet (their runs are not all done; rerun the same command to go on):{pending}"
                if pending else "")
@@ -276,6 +295,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
     tables: dict[str, claims_mod.ClaimsTable] = {}
     failed: list[str] = []
     pending: dict[str, str] = {}
+    references: dict[str, str] = {}
     budget = options.max_new_runs
     seeds_of = point_seeds(sweep)
     for label, point_cases in sweep_points(sweep, cases):
@@ -294,10 +314,19 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
         elif BASELINE in pending:
             pending[label] += " (all in), waiting for the baseline"
             continue
-        merged = {**baseline, **{r.name: r for r in results}}
+        reference = baseline_label(seeds, sweep.seeds)
+        if label != BASELINE:
+            references[label] = reference
+        # cases a point does not rerun come from the baseline, on as many seeds as the point has
+        on_seeds = {name: replace(r, runs=r.runs[:seeds]) for name, r in baseline.items()}
+        if reference not in tables and label != BASELINE:
+            # the baseline on the point's own (first) seeds, for a point of fewer seeds
+            tables[reference] = claims_mod.claims_table({n: r.measures() for n, r in on_seeds.items()}, kinds)
+        merged = {**on_seeds, **{r.name: r for r in results}}
         per_case = {name: r.measures() for name, r in merged.items()}
         tables[label] = claims_mod.claims_table(per_case, kinds)
-    result = SweepResult(sweep, tables, verdict_rows(tables) if BASELINE in tables else [], failed, pending)
+    result = SweepResult(sweep, tables, verdict_rows(tables, references) if BASELINE in tables else [], failed,
+                         pending, references)
     record = {"sweep": sweep.source.name, "cases": sweep.cases_dir.name, "seeds": sweep.seeds, "rows": result.rows,
               "failed": failed, "pending": pending, "tables": {k: t.to_json() for k, t in tables.items()}}
     for folder in dict.fromkeys([out, *([sweep.report] if sweep.report else [])]):
