@@ -4,6 +4,7 @@ through the CLI and is resumed without recomputing anything."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pandas as pd
@@ -77,3 +78,21 @@ def test_small_study_end_to_end_and_resumed(tmp_path, capsys):
     assert cli_main(args) == 0
     assert "6 tasks, 6 reused, 0 to run" in capsys.readouterr().err
     assert {p: p.stat().st_mtime_ns for p in out.glob("*/*/result.json")} == before
+    # a point made by another LIGGGHTS (its run.json says so) and a collision probe made by
+    # another contactnet are run again, and the study says why; the others are still reused
+    packing = next(out.glob("points/*/run/run.json"))
+    record = json.loads(packing.read_text())
+    record["fingerprint"]["engine_version"] = "LIGGGHTS-PUBLIC 3.7.0"
+    packing.write_text(json.dumps(record))
+    damped = next(out.glob("collisions/*/damped/run.json"))
+    record = json.loads(damped.read_text())
+    record["fingerprint"]["contactnet_version"] = "0.0.1"
+    damped.write_text(json.dumps(record))
+    assert cli_main(args) == 0
+    err = capsys.readouterr().err
+    assert "6 tasks, 4 reused, 2 to run" in err and "2 finished task(s) are run again" in err, err
+    assert "liggghts version LIGGGHTS-PUBLIC 3.7.0 → LIGGGHTS-PUBLIC 3.8" in err
+    assert "damped run: contactnet version 0.0.1 → " in err
+    # and the two it ran again now carry this code's fingerprints: a third run reuses all six
+    assert cli_main(args) == 0
+    assert "6 tasks, 6 reused, 0 to run" in capsys.readouterr().err

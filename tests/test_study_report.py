@@ -101,9 +101,13 @@ def test_outputs_exist_and_flag_above_limit(finished_study):
     assert paths["figure"].stat().st_size < 300_000
 
 
-def test_finished_points_are_reused_not_recomputed(finished_study):
+def test_finished_points_are_reused_not_recomputed(finished_study, monkeypatch):
     case, axes, study_dir, results = finished_study
     # every task has a complete result.json: the study returns them without starting a pool
+    # (their bare result.json files have no runs, whose fingerprints test_study_engines checks)
+    from contactnet.study import runner
+    monkeypatch.setattr(runner, "stale_because", lambda *args: [])
+    monkeypatch.setattr(runner, "run_task", lambda *args: pytest.fail("a finished task was computed again"))
     again = run_study(case, axes, study_dir, engine="liggghts", jobs=1, progress=False)
     assert [r.key for r in again] == [r.key for r in results]
 

@@ -53,7 +53,11 @@ def test_cli_exits_2_and_names_failed_points(tmp_path, monkeypatch, capsys):
     assert "3 task(s) failed" in err and "packing seed 1: setup_failed: disk full" in err
 
 
-def test_a_changed_case_is_redone_with_a_line_saying_why(tmp_path, capsys):
+def test_a_changed_case_is_redone_with_a_line_saying_why(tmp_path, capsys, monkeypatch):
+    # the finished points here are bare result.json files: their runs' fingerprints are the
+    # subject of test_study_engines (a point made by another LIGGGHTS is run again)
+    from contactnet.study import runner
+    monkeypatch.setattr(runner, "stale_because", lambda *args: [])
     case = load_case(SMOKE)
     axes = build_axes(["seed=1"])
     out = tmp_path / "s"

@@ -39,6 +39,7 @@ from contactnet.study.grid import (Axis, Point, apply_point, expand_grid, point_
                                   setting_of)
 from contactnet.study.results import (FAILED, RESULT_VERSION, SETUP_FAILED, CollisionErrors, PackingSummary,
                                      TaskResult)
+from contactnet.study.staleness import stale_because
 
 RESULT_JSON = "result.json"
 STUDY_JSON = "study.json"
@@ -243,12 +244,20 @@ def run_study(case: Case, axes: list[Axis], out_dir: Path, *, engine: str = "lig
     write_json_atomic(out_dir / STUDY_JSON, _plan_record(case, axes, engine, tasks))
     results: dict[str, TaskResult] = {}
     todo = []
+    stale: list[str] = []
     for t in tasks:
         done = load_result(t)
-        if done is None:
+        reasons = stale_because(t.kind, t.point, t.folder, case, engine) if done is not None else []
+        if done is None or reasons:
             todo.append(t)
+            stale += [f"{t.kind} {point_label(t.point)}: " + "; ".join(reasons)] if reasons else []
         else:
             results[t.key] = done
+    if stale:
+        # always said: a user must know why finished points cost time again
+        print(f"study {case.name}: {len(stale)} finished task(s) are run again, made by another code or "
+              f"engine than would make them now:\n  " + "\n  ".join(stale[:5])
+              + (f"\n  ... and {len(stale) - 5} more" if len(stale) > 5 else ""), file=sys.stderr)
     executor = executor or LocalExecutor()
     if progress:
         where = f"{jobs or default_jobs(engine)} jobs" if executor.name == "local" else f"executor {executor.name}"
