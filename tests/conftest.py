@@ -85,3 +85,23 @@ def pytest_runtest_makereport(item, call):
             report.longrepr = (f"a test marked `{marker}` was skipped while {env}=1 "
                                f"(CI must run every {marker} test): {reason}")
             return
+
+
+@pytest.fixture(autouse=True)
+def hangup_not_ignored(request):
+    """A test that sends SIGHUP gets it handled: under `nohup make test` (or a CI step started
+    by nohup) SIGHUP is inherited as ignored, and contactnet keeps a signal ignored on purpose
+    ignored (engines.interrupt), so those tests would see no interruption. Only the modules
+    that send SIGHUP (SENDS_SIGHUP = True) get the default disposition back, for the test's
+    own duration; their subprocesses inherit it."""
+    if not getattr(request.module, "SENDS_SIGHUP", False):
+        yield
+        return
+    import signal
+    previous = signal.getsignal(signal.SIGHUP)
+    if previous is signal.SIG_IGN:
+        signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGHUP, previous)

@@ -22,6 +22,9 @@ from contactnet.engines.minidem import MiniDemEngine
 from contactnet.errors import ContactnetError, RunError, SetupError
 from contactnet.physics.parameters import derive
 
+# these tests send SIGHUP: conftest.hangup_not_ignored un-ignores it (a nohup launch ignores it)
+SENDS_SIGHUP = True
+
 ROOT = Path(__file__).resolve().parents[1]
 CASE = load_case(ROOT / "cases/smoke/cuboid_in_volume.toml")
 PARAMS = derive(CASE)

@@ -18,6 +18,9 @@ from contactnet.engines.interrupt import Interrupted, signals_interrupt
 from contactnet.engines.pool import RESUME, run_calls
 from contactnet.errors import SetupError
 
+# these tests send SIGHUP: conftest.hangup_not_ignored un-ignores it (a nohup launch ignores it)
+SENDS_SIGHUP = True
+
 
 def _square(x: int) -> int:
     return x * x

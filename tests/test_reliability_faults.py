@@ -27,6 +27,9 @@ from pathlib import Path
 
 import pytest
 
+# these tests send SIGHUP: conftest.hangup_not_ignored un-ignores it (a nohup launch ignores it)
+SENDS_SIGHUP = True
+
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "cases/smoke"
 FINAL_STATES = {"settled", "time_limit", "failed", "interrupted"}
