@@ -85,3 +85,17 @@ def pytest_runtest_makereport(item, call):
             report.longrepr = (f"a test marked `{marker}` was skipped while {env}=1 "
                                f"(CI must run every {marker} test): {reason}")
             return
+
+
+@pytest.fixture(scope="module", params=["float()", "compiled"])
+def parse_path(request):
+    """The text dump tests of a module run on both row parsers: the small frames' (plain_parse,
+    float(), no numba) and the compiled one (fastparse; pandas where numba is missing), by
+    moving the size bounds that choose between them. Module-scoped: hypothesis tests may use it."""
+    from contactnet.io import text_lines, text_rows
+
+    small = request.param == "float()"
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(text_rows, "SMALL_TOKENS", 2**62 if small else -1)
+        patch.setattr(text_lines, "SMALL_LINES", 2**62 if small else -1)
+        yield request.param

@@ -15,6 +15,9 @@ from contactnet.errors import ContactnetError
 from contactnet.io import iter_atom_frames, iter_contact_frames, read_atoms, read_contacts
 from test_io_support import atom_frame_text, atom_table, frame_text, write
 
+# every test on both row parsers (conftest.parse_path): the same frames and the same errors
+pytestmark = pytest.mark.usefixtures("parse_path")
+
 HEADER_LINES = 9
 
 

@@ -1,11 +1,11 @@
 """The compiled row parser (contactnet.io.fastparse): values bit-identical to float(), every
-irregularity reported as a status (never raised), and the readers' pandas fallback."""
+irregularity reported as a status (never raised), and the readers' pandas fallback; and the
+small frames' parser (io.plain_parse) accepts the same rows with the same values, bit for bit."""
 
 from __future__ import annotations
 
 import math
 import random
-import re
 import struct
 
 import numpy as np
@@ -14,13 +14,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from contactnet.errors import ContactnetError
-from contactnet.io import fast_path, fastparse, read_atoms
+from contactnet.io import fast_path, fastparse, plain_parse, read_atoms
 from contactnet.io.fastparse import BAD_TOKEN, OK, ROW_COUNT, ROW_LENGTH, parse_rows
 from test_io_support import atom_frame_text, atom_table, write
 
 pytestmark = pytest.mark.skipif(not fastparse.AVAILABLE, reason="numba is not installed")
-
-TOKEN = re.compile(rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 
 
 def _bits(values) -> np.ndarray:
@@ -37,6 +35,8 @@ def _check_tokens(tokens: list[str], ncol: int = 7) -> None:
     expected = np.array([float(t) for t in tokens]).reshape(len(rows), ncol)
     mismatch = np.flatnonzero(_bits(parsed.table).ravel() != _bits(expected).ravel())
     assert mismatch.size == 0, [(tokens[i], parsed.table.ravel()[i], expected.ravel()[i]) for i in mismatch[:5]]
+    plain = plain_parse.parse_rows(data, len(rows), ncol)
+    assert plain is not None and np.array_equal(_bits(plain), _bits(parsed.table))
 
 
 def _random_doubles(n: int, seed: int) -> np.ndarray:
@@ -97,9 +97,11 @@ def test_halfway_cases_between_doubles():
 
 
 def test_whitespace_layouts():
-    data = b"1 2 3 \n  4\t5\r6\r\n7   8 9"
+    data = b"1 2 3 \n  4\t5\r6\r\n7 \x0b 8\x0c9"
     parsed = parse_rows(data, 3, 3)
     assert parsed.status == OK and np.array_equal(parsed.table, [[1, 2, 3], [4, 5, 6], [7, 8, 9]])
+    assert np.array_equal(plain_parse.parse_rows(data, 3, 3), parsed.table)
+    assert plain_parse.parse_rows(b"", 0, 3).shape == (0, 3)
     assert parse_rows(b"", 0, 3).status == OK and parse_rows(b"", 0, 3).table.shape == (0, 3)
 
 
@@ -132,6 +134,7 @@ def test_whitespace_layouts():
 def test_anomalies_are_statuses(data, count, status, row, col):
     parsed = parse_rows(data, count, 3)
     assert (parsed.status, parsed.row, parsed.col, parsed.table) == (status, row, col, None)
+    assert plain_parse.parse_rows(data, count, 3) is None
 
 
 def test_empty_field_is_a_short_row_and_the_reader_names_it(tmp_path):
@@ -149,25 +152,6 @@ def test_long_tokens_and_many_slow_tokens():
     # Every token outside both fast methods (25 significant digits, subnormals): all go to float().
     values = _random_doubles(3000, seed=11)
     _check_tokens(["%.25e" % v for v in values] + ["%.17g" % (v * 1e-310) for v in values[:500]])
-
-
-def _careful(data: bytes, count: int, ncol: int) -> np.ndarray | None:
-    """What the readers' careful path accepts: whitespace split, the token grammar, finite."""
-    rows = data.split(b"\n") if data else []
-    if data.endswith(b"\n"):
-        rows.pop()
-    if len(rows) != count:
-        return None
-    out = []
-    for row in rows:
-        tokens = row.split()
-        if len(tokens) != ncol or not all(TOKEN.fullmatch(t) for t in tokens):
-            return None
-        values = [float(t) for t in tokens]
-        if not all(map(math.isfinite, values)):
-            return None
-        out.append(values)
-    return np.array(out, dtype=np.float64).reshape(count, ncol)
 
 
 _FORMATS = ["%g", "%.17g", "%r", "%e", "%.3f", "%d", "%.20e", "%+g", "%.0e"]
@@ -223,7 +207,7 @@ def test_property_mangled_bytes_give_a_status_or_the_careful_table(case, data):
     raw = bytes(raw)
     count = max(count + data.draw(st.integers(-1, 1)), 0)
     parsed = parse_rows(raw, count, ncol)
-    careful = _careful(raw, count, ncol)
+    careful = plain_parse.parse_rows(raw, count, ncol)  # float() per token: the small frames' parser
     if parsed.status == OK:
         assert careful is not None and np.array_equal(_bits(parsed.table), _bits(careful))
     else:
@@ -234,6 +218,7 @@ def test_exponent_token_spans():
     data = b"1 2.5e+06 3\n4  1234567  6 \n7 8E6 9\n"
     starts, ends, has_exponent = fastparse.column_tokens(data, 3, 3, 1)
     assert [data[s:e] for s, e in zip(starts, ends)] == [b"2.5e+06", b"1234567", b"8E6"]
+    assert plain_parse.column_tokens(data, 3, 3, 1) == [b"2.5e+06", b"1234567", b"8E6"]
     assert has_exponent.tolist() == [True, False, True]
 
 
@@ -290,6 +275,6 @@ def test_long_digit_runs_with_leading_zeros_are_bit_identical():
 
 
 def test_table_columns_are_contiguous():
-    parsed = parse_rows(b"1 2 3\n4 5 6\n", 2, 3)
-    assert parsed.table.tolist() == [[1, 2, 3], [4, 5, 6]]
-    assert all(parsed.table[:, k].flags["C_CONTIGUOUS"] for k in range(3))
+    for table in (parse_rows(b"1 2 3\n4 5 6\n", 2, 3).table, plain_parse.parse_rows(b"1 2 3\n4 5 6\n", 2, 3)):
+        assert table.tolist() == [[1, 2, 3], [4, 5, 6]]
+        assert all(table[:, k].flags["C_CONTIGUOUS"] for k in range(3))

@@ -21,6 +21,9 @@ from contactnet.io.frames import AtomFrame, ContactFrame
 from test_io_support import (atom_frame_text, atom_table, compute_header, contact_rows, frame_text,
                              legacy_vtk_atoms, legacy_vtk_contacts, vtp_contacts, vtu_atoms)
 
+# every test on both row parsers (conftest.parse_path): the same frames and the same errors
+pytestmark = pytest.mark.usefixtures("parse_path")
+
 KEYWORDS = "pos id force delta"
 GARBAGE = [b"nan", b"inf", b"abc", b"1e400", b"1.23457e+06", b"-", b"ITEM:", b"ITEM: TIMESTEP", b"1_0",
            b"0x1f", b"3.5", b"", b"\x00", b"\xff\xfe", b"<", b"</VTKFile>", b"POINTS", b"99999999999"]

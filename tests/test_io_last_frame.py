@@ -14,6 +14,9 @@ from contactnet.io.text_scan import frame_offsets_from_end, scan_frames
 
 from test_io_support import atom_frame_text, atom_table, compute_header, contact_rows, frame_text
 
+# every test on both row parsers (conftest.parse_path): the same frames and the same errors
+pytestmark = pytest.mark.usefixtures("parse_path")
+
 KEYWORDS = "pos id force force_normal delta"
 
 

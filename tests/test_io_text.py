@@ -17,6 +17,9 @@ from contactnet.io import expand_paths, iter_atom_frames, read_atoms
 from contactnet.io.text_lines import LineReader
 from test_io_support import ATOM_COLUMNS, atom_frame_text, atom_table, frame_text, g_round, write
 
+# every test on both row parsers (conftest.parse_path): the same frames and the same errors
+pytestmark = pytest.mark.usefixtures("parse_path")
+
 
 def _xyz(cols, names=("x", "y", "z")):
     return g_round(np.column_stack([cols[n] for n in names]))

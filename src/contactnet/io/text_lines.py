@@ -16,6 +16,12 @@ _CHUNK = 1 << 22
 # No dump line comes near this; a longer one means the file is not a text dump, and
 # buffering it further would only grow memory.
 _MAX_LINE = 1 << 24
+# Up to this many lines at once are counted by numpy, above by fastparse.newline_end. Measured
+# (whole takes of 110-byte rows, loaded machine): 3000 lines 0.10 ms numpy / 0.05 ms compiled,
+# 20 000 lines 0.6 / 0.2 ms, 100 000 lines 15 / 2 ms; the compiled count's first call in a
+# process loads numba (~1 s), which a small frame's analysis avoids altogether. The same
+# bound as text_rows.SMALL_TOKENS in rows of 5 columns, so a frame takes one path or the other.
+SMALL_LINES = 20_000
 
 
 class LineReader:
@@ -23,7 +29,7 @@ class LineReader:
 
     The chunks go into one reused buffer (readinto: no fresh multi-megabyte allocation, and so
     no page faults, per chunk). Newlines are searched only as far as the lines asked for: one
-    line is a memchr, n lines one compiled count (fastparse.newline_end; numpy without numba),
+    line is a memchr, n lines one compiled count (fastparse.newline_end; numpy for few lines or without numba),
     so the rows of a frame cost one pass over their bytes, not a list of every newline's offset.
     Counts the lines and bytes consumed (for error messages, and for where a frame starts);
     a reader over a stream already moved to a frame's start is told that frame's place.
@@ -38,8 +44,6 @@ class LineReader:
         self._view = np.frombuffer(self._buf, dtype=np.uint8)  # the same bytes, for the counters
         self._size = 0  # valid bytes in _buf
         self._pos = 0
-        fastparse = fastparse_module()
-        self._newline_end = None if fastparse is None else fastparse.newline_end
         self.lines_read = lines_before
         self.bytes_read = bytes_before
 
@@ -72,8 +76,8 @@ class LineReader:
         if n == 1:
             end = self._buf.find(b"\n", pos, size)
             return (end + 1, 1) if end >= 0 else (pos, 0)
-        if self._newline_end is not None:
-            end, found = self._newline_end(self._view, pos, size, n)
+        if n > SMALL_LINES and (fastparse := fastparse_module()) is not None:
+            end, found = fastparse.newline_end(self._view, pos, size, n)
             if found < n:
                 end = self._buf.rfind(b"\n", pos, size) + 1 if found else pos
             return int(end), int(found)

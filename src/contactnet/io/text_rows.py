@@ -1,7 +1,8 @@
 """Parsing the rows of a text dump frame into a float64 table, exactly and with located errors.
 
 Rows are parsed in one compiled pass (fastparse: numba, values bit-identical to float();
-pandas' C tokenizer where numba is missing); only when that fast path meets something
+pandas' C tokenizer where numba is missing), a small frame's by float() itself (plain_parse:
+the same values and the same rows refused, without loading numba); only when that fast path meets something
 irregular does a per-line pass run, to either normalise the whitespace or name the exact
 line and token that is wrong.
 """
@@ -17,6 +18,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from contactnet.errors import ContactnetError
+from contactnet.io import plain_parse
 from contactnet.io.fast_path import fastparse_module
 from contactnet.io.problems import FIX_CORRUPT, FIX_IDS
 from contactnet.io.text_scan import RawFrame
@@ -24,6 +26,14 @@ from contactnet.io.text_scan import RawFrame
 # LIGGGHTS prints with %g (6 significant digits): integers from 1e6 on come out rounded in
 # exponent form, e.g. 1234567 -> 1.23457e+06.
 _G_ROUNDING_START = 1e6
+
+# Up to this many tokens a frame is parsed by plain_parse (float()), above by fastparse. Measured
+# (rows of id and %.17g x y z and %g radius, loaded machine): 15 000 tokens 1.7-17 ms by float()
+# against 0.3 ms compiled, 150 000 tokens 0.21 s against 13 ms (~1.3 µs a token more); but the
+# compiled parser's first call loads numba (~1.2 s: import 0.35 s, first kernel 0.9 s), of which
+# this parse's share is a sixth (six kernels on the analyze path): ~0.2 s, the cost of ~150 000
+# tokens by float(). 100 000 (20 000 rows of 5) keeps a margin for slower float() runs.
+SMALL_TOKENS = 100_000
 
 _FLOAT_TOKEN = re.compile(rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _NONFINITE_TOKEN = re.compile(rb"[+-]?(?:nan|inf|infinity)(?:\(.*\))?", re.IGNORECASE)
@@ -66,6 +76,8 @@ def _fast_table(data: bytes, count: int, ncol: int) -> np.ndarray | None:
     """
     if count == 0:
         return np.empty((0, ncol), dtype=np.float64)
+    if count * ncol <= SMALL_TOKENS:
+        return plain_parse.parse_rows(data, count, ncol)
     if (fastparse := fastparse_module()) is not None:
         return fastparse.parse_rows(data, count, ncol).table
     try:
@@ -139,6 +151,10 @@ def refuse_g_rounded_ids(frame: RawFrame, table: np.ndarray, canonical: bytes,
 def _first_exponent_token(canonical: bytes, count: int, ncol: int, k: int,
                           rows: np.ndarray) -> tuple[int, str] | None:
     """Of the given rows, the first whose column k is printed with an exponent, and its text."""
+    if count * ncol <= SMALL_TOKENS:
+        tokens = plain_parse.column_tokens(canonical, count, ncol, k)
+        hits = [int(row) for row in rows if b"e" in tokens[row] or b"E" in tokens[row]]
+        return (hits[0], tokens[hits[0]].decode("latin-1")) if hits else None
     if (fastparse := fastparse_module()) is not None:  # rows it accepted: any whitespace
         starts, ends, has_exponent = fastparse.column_tokens(canonical, count, ncol, k)
         hits = rows[has_exponent[rows]]
