@@ -1,5 +1,6 @@
-"""The compiled cell list behind geometric contact detection (issue 16): the same pairs, in the
-same order, as the definition |xj - xi| <= Ri + Rj + tol evaluated on every pair."""
+"""The compiled cell list behind geometric contact detection (issue 16), and its numpy version for
+small sets: the same pairs, in the same order, as the definition |xj - xi| <= Ri + Rj + tol
+evaluated on every pair; and the two give the same pairs, normals and overlaps, bit for bit."""
 
 from __future__ import annotations
 
@@ -7,8 +8,16 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from contactnet.analysis import touching
 from contactnet.analysis.contacts import detect_contacts
 from contactnet.io.frames import AtomFrame
+
+
+@pytest.fixture(autouse=True, params=["numpy", "compiled"])
+def search_path(request, monkeypatch):
+    """Every test on both searches: the numpy one (small sets) and the compiled one."""
+    monkeypatch.setattr(touching, "SMALL_SPHERES", 2**62 if request.param == "numpy" else -1)
+    return request.param
 
 
 def _brute_force(positions, radii, ids, tol):
@@ -85,3 +94,17 @@ def test_pairs_at_exactly_touching_distance_and_one_ulp_beyond(scale):
     assert contacts.pair_set() == set(zip(lo.tolist(), hi.tolist()))
     if scale > 1e-150:                  # d² normal: the definition itself is exact here
         assert contacts.pair_set() == {(1, 2), (2, 3)}
+
+
+@pytest.mark.parametrize("n, spread", [(2, 1.0), (300, 1.0), (2000, 10.0)])
+def test_numpy_and_compiled_searches_agree_bit_for_bit(n, spread, monkeypatch):
+    frame = _polydisperse(n, 11, spread, box=0.2 * n ** (1 / 3))
+    positions, radii = frame.positions, frame.radii
+    positions[-1] = positions[0]                                  # coincident centres: normal 0/1
+    small = touching.numpy_touching_pairs(positions, radii, frame.ids, 1e-4)
+    monkeypatch.setattr(touching, "SMALL_SPHERES", -1)
+    compiled = touching.touching_pairs(positions, radii, frame.ids, 1e-4, chunks=3)
+    assert len(small[0]) >= 1
+    for got, want in zip(small, compiled):
+        assert got.dtype == want.dtype and got.shape == want.shape
+        assert np.array_equal(got.view(np.uint8), want.view(np.uint8))
