@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from contactnet.analysis.projection import binning, cells, counts_map
-from contactnet.analysis.resample import contact_resamples, particle_resamples, particle_views
+from contactnet.analysis.resample import contact_resamples, numpy_resample_particles, particle_resamples, particle_views
 from contactnet.analysis.stats import ContactOwners, bootstrap_noise, slab_volumes
 
 
@@ -167,3 +167,25 @@ def test_counting_the_draws_first_gives_the_draw_by_draw_maps_to_the_bit():
     want_out, want_weights = _draw_by_draw(seeds, 150, starts, cell_of, counts, size)
     np.testing.assert_array_equal(out, want_out)
     np.testing.assert_array_equal(weights, want_weights)
+    # the small sets' numpy draws: the same streams, the same whole-number sums, bit for bit
+    small_out, small_weights = numpy_resample_particles(seeds, 150, starts, cell_of, counts, size)
+    np.testing.assert_array_equal(small_out, want_out)
+    np.testing.assert_array_equal(small_weights, want_weights)
+
+
+def test_numpy_splitmix_streams_are_the_kernels_on_a_large_set():
+    """On 3000 particles and 20 resamples (seeds at both ends of int64), the numpy draws give
+    the compiled loop's maps to the bit."""
+    from contactnet.analysis.resample_kernels import resample_particles
+
+    normals, i, j = _random_contacts(3000, 9000, seed=8)
+    grid = binning(2.0)
+    starts, cell_of, counts = particle_views(cells(normals, grid).index, i, j, 3000, grid)
+    size = grid.n_theta * grid.n_phi
+    seeds = np.concatenate([[0, 1, np.iinfo(np.int64).max - 1],
+                            np.random.default_rng(5).integers(0, np.iinfo(np.int64).max, 17, dtype=np.int64)])
+    out, weights = np.zeros((20, size)), np.zeros(20)
+    resample_particles(seeds, 3000, starts, cell_of, counts, size, out, weights)
+    small_out, small_weights = numpy_resample_particles(seeds, 3000, starts, cell_of, counts, size)
+    np.testing.assert_array_equal(small_out, out)
+    np.testing.assert_array_equal(small_weights, weights)

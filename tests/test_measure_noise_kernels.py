@@ -1,4 +1,5 @@
-"""The compiled sums of the network-measure bootstrap (analysis.measure_noise_kernels) give the
+"""The compiled sums of the network-measure bootstrap (analysis.measure_noise_kernels), and the
+matrix products that replace them for small sets (measure_noise._numpy_sums), give the
 measures of the numpy formulas they replace (anisotropy.anisotropy_tensors, networks.strong_shares,
 Janssen's K from layer sums), for resample weights of every kind; and the recurrence for Y_lm
 (order.harmonics) gives scipy's spherical harmonics.
@@ -16,6 +17,7 @@ import pytest
 from scipy.special import sph_harm_y
 
 from contactnet.analysis.anisotropy import anisotropy_tensors, magnitudes
+from contactnet.analysis import measure_noise
 from contactnet.analysis.measure_noise import CONTACT_MEASURES, _contact_statistic, _ratio
 from contactnet.analysis.networks import strong_shares
 from contactnet.analysis.order import _angles, harmonics
@@ -60,8 +62,15 @@ def _reference(u, normals, fn, tangential, terms, regions, layer, n_layers):
     return np.concatenate(out, axis=1)
 
 
+@pytest.fixture(params=["compiled", "numpy"])
+def sums(request, monkeypatch):
+    """The statistic on both sum backends: the compiled loops and the small sets' matrix products."""
+    monkeypatch.setattr(measure_noise, "SMALL_CONTACTS", -1 if request.param == "compiled" else 2**62)
+    return request.param
+
+
 @pytest.mark.parametrize("kind", ["ones", "particle draws", "contact draws"])
-def test_compiled_statistic_equals_the_numpy_formulas(kind):
+def test_compiled_statistic_equals_the_numpy_formulas(kind, sums):
     m, n_layers = 3000, 4
     normals, fn, tangential, terms, regions, layer = _network(m, seed=5)
     rng = np.random.default_rng(6)
@@ -83,7 +92,7 @@ def test_compiled_statistic_equals_the_numpy_formulas(kind):
     np.testing.assert_allclose(got[finite], want[finite], rtol=1e-10, atol=0)
 
 
-def test_a_region_whose_weights_vanish_gives_nan():
+def test_a_region_whose_weights_vanish_gives_nan(sums):
     m = 200
     normals, fn, tangential, terms, regions, layer = _network(m, seed=7)
     u = np.ones((2, m))

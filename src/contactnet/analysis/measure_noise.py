@@ -37,7 +37,7 @@ from typing import Callable
 
 import numpy as np
 
-from contactnet.analysis.anisotropy import contact_anisotropy, force_anisotropies, magnitudes
+from contactnet.analysis.anisotropy import DENSITY_FLOOR, contact_anisotropy, force_anisotropies, magnitudes
 from contactnet.analysis.networks import stress_shares
 
 Z_95 = 1.959964
@@ -122,6 +122,11 @@ def _ratio(numerator: np.ndarray, denominator: np.ndarray) -> np.ndarray:
 CONTACT_MEASURES = ("a_c", "a_n", "a_t", "strong_pressure_share", "strong_deviator_share")
 
 
+# Up to this many contacts the resamples' sums are numpy matrix products (_numpy_sums), above the
+# compiled loops: the figures are in _numpy_sums' docstring.
+SMALL_CONTACTS = 20_000
+
+
 def _kernels():
     """The compiled sums of the resamples (numba imported at first use, not when contactnet is)."""
     from contactnet.analysis import measure_noise_kernels
@@ -131,9 +136,9 @@ def _kernels():
 def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
                        layer: np.ndarray, n_layers: int) -> Callable[[np.ndarray], np.ndarray]:
     """The contact measures of every region and Janssen's K of every layer, as one row per
-    row of contact weights (B, M). The weighted sums are compiled loops (measure_noise_kernels);
-    the measures come from them by the formulas of anisotropy and networks."""
-    kernels = _kernels()
+    row of contact weights (B, M). The weighted sums are compiled loops (measure_noise_kernels),
+    up to SMALL_CONTACTS contacts numpy's matrix products (_numpy_sums: the same sums in another
+    order); the measures come from them by the formulas of anisotropy and networks."""
     member = np.ascontiguousarray(np.column_stack([np.asarray(inside, bool) for inside in regions.values()])
                                   .reshape(len(normal_force), len(regions)).astype(np.uint8))
     empty = ~member.any(axis=0)
@@ -145,18 +150,31 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
     fn = np.ascontiguousarray(normal_force, dtype=float)
     layer = np.ascontiguousarray(layer, dtype=np.int64)
     r = len(regions)
+    if len(fn) <= SMALL_CONTACTS:
+        linear_sums, density_sums = _numpy_sums(member, nn, fn, ftn, flat, layer, n_layers)
+    else:
+        kernels = _kernels()
+
+        def linear_sums(u, b):
+            total, s_fn = np.empty((r, b)), np.empty((r, b))
+            s_nn, s_terms = np.empty((r, b, 9)), np.empty((r, b, 9))
+            layers = np.empty((3, b, n_layers))
+            kernels.linear_sums(u, member, nn, fn, flat, layer, total, s_nn, s_fn, s_terms, layers)
+            return total, s_nn, s_fn, s_terms, layers
+
+        def density_sums(u, a_c, mean):
+            s_chi_n, s_chi_t, s_strong = (np.empty((r, len(u), 9)) for _ in range(3))
+            kernels.density_sums(u, member, nn, fn, ftn, flat, a_c, mean, s_chi_n, s_chi_t, s_strong)
+            return s_chi_n, s_chi_t, s_strong
 
     def statistic(u: np.ndarray) -> np.ndarray:
         u = np.ascontiguousarray(u, dtype=float)
         b = len(u)
-        total, s_fn = np.empty((r, b)), np.empty((r, b))
-        s_nn, s_terms, s_chi_n, s_chi_t, s_strong = (np.empty((r, b, 9)) for _ in range(5))
-        layers = np.empty((3, b, n_layers))
-        kernels.linear_sums(u, member, nn, fn, flat, layer, total, s_nn, s_fn, s_terms, layers)
+        total, s_nn, s_fn, s_terms, layers = linear_sums(u, b)
         a_c = np.stack([contact_anisotropy(total[k], s_nn[k]).reshape(b, 9) for k in range(r)]) if r else s_nn
         with np.errstate(invalid="ignore", divide="ignore"):
             mean = s_fn / total
-        kernels.density_sums(u, member, nn, fn, ftn, flat, np.ascontiguousarray(a_c), mean, s_chi_n, s_chi_t, s_strong)
+        s_chi_n, s_chi_t, s_strong = density_sums(u, np.ascontiguousarray(a_c), mean)
         out = []
         for k in range(r):
             if empty[k]:
@@ -171,6 +189,46 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
         out.append(_ratio(layers[0] + layers[1], 2.0 * layers[2]) if n_layers else np.zeros((b, 0)))
         return np.concatenate(out, axis=1)
     return statistic
+
+
+def _numpy_sums(member, nn, fn, ftn, terms, layer, n_layers):
+    """The sums of measure_noise_kernels.linear_sums and density_sums as matrix products:
+    (linear_sums(u, B), density_sums(u, a_c, mean)) returning the arrays the kernels fill.
+    The linear sums are one product of u with the contacts' columns [1, nn, f_n, f⊗l] of each
+    region and the layer diagonals; the density sums one product per region. Measured (a
+    statistic of 200 resamples of the test network, 3 regions, 4 layers, loaded machine, best
+    of 5; compiled after numba is loaded): 5807 contacts 0.24 s numpy (0.055 s with
+    OPENBLAS_NUM_THREADS=1: the narrow products suffer from BLAS threads on busy cores) / 0.15 s
+    compiled, 20 000 contacts 0.49 / 0.37 s: below the ~0.2 s share of numba's start-up
+    (~1.2 s over six kernels) that the compiled path would add."""
+    m, regions = member.shape
+    inside = member.astype(float)
+    columns = np.concatenate([np.ones((m, 1)), nn, fn[:, None], terms], axis=1)       # (M, 20)
+    in_layer = np.zeros((m, n_layers))
+    placed = np.flatnonzero(layer >= 0)
+    in_layer[placed, layer[placed]] = 1.0
+    diagonal = terms[:, [0, 4, 8]]
+    linear = np.concatenate([(inside[:, :, None] * columns[:, None, :]).reshape(m, regions * 20),
+                             (diagonal[:, :, None] * in_layer[:, None, :]).reshape(m, 3 * n_layers)], axis=1)
+    forced = np.concatenate([fn[:, None] * nn, ftn], axis=1)                          # (M, 18)
+
+    def linear_sums(u, b):
+        sums = u @ linear
+        per_region = sums[:, :regions * 20].reshape(b, regions, 20).transpose(1, 0, 2)
+        layers = sums[:, regions * 20:].reshape(b, 3, n_layers).transpose(1, 0, 2)
+        return (per_region[:, :, 0], per_region[:, :, 1:10], per_region[:, :, 10], per_region[:, :, 11:20],
+                layers)
+
+    def density_sums(u, a_c, mean):
+        s_chi = np.empty((regions, len(u), 18))
+        s_strong = np.empty((regions, len(u), 9))
+        for k in range(regions):
+            weight = u * inside[:, k]
+            density = weight / np.maximum(1.0 + a_c[k] @ nn.T, DENSITY_FLOOR)
+            s_chi[k] = density @ forced
+            s_strong[k] = (weight * (fn[None, :] > mean[k][:, None])) @ terms
+        return s_chi[:, :, :9], s_chi[:, :, 9:], s_strong
+    return linear_sums, density_sums
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,11 @@ aggregated once and each resample works on the aggregate:
   compiled loop (one core: see analysis.touching on numba's threads). Each resample has its own
   seed drawn from the caller's generator.
 
+Small sets (up to SMALL_DRAWS draws of particles over all resamples) take numpy_resample_particles:
+the same splitmix64 streams (counter-based: the k-th state is seed + k·golden, wrapping, so a
+whole stream is one uint64 array), the same draws and whole-number sums, so the same maps bit
+for bit, without loading numba.
+
 Map cells are flat indices of the full (n_theta, n_phi) map; a view on the pole goes to
 column 0 of its polar row (n up: row 0, its -n: the last row).
 """
@@ -23,6 +28,16 @@ from __future__ import annotations
 import numpy as np
 
 from contactnet.analysis.projection import Binning, mirror_map
+
+
+# Up to this many draws (resamples x particles) the particle resamples are drawn in numpy.
+# Measured (3000 particles, 6000 contacts, 2° map, loaded machine, best of 5; compiled after
+# numba is loaded): 200 resamples (600 000 draws) 60 ms numpy / 37 ms compiled, ~40 ns a draw
+# more. The first compiled call loads numba (~1.2 s); this step's share, a sixth (~0.2 s), is
+# numpy's extra at ~5 M draws; 4 M (200 resamples of 20 000 particles, the readers' bound,
+# io.text_rows.SMALL_TOKENS) keeps a frame on one path.
+SMALL_DRAWS = 4_000_000
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 
 
 def _kernels():
@@ -79,11 +94,43 @@ def particle_resamples(index: np.ndarray, index_i: np.ndarray, index_j: np.ndarr
     size = grid.n_theta * grid.n_phi
     starts, cells, counts = particle_views(index, index_i, index_j, n_particles, grid)
     seeds = rng.integers(0, np.iinfo(np.int64).max, resamples, dtype=np.int64)
-    out = np.zeros((resamples, size))
-    weights = np.zeros(resamples)
-    _kernels()(seeds, n_particles, starts, cells, counts, size, out, weights)
+    if resamples * n_particles <= SMALL_DRAWS:
+        out, weights = numpy_resample_particles(seeds, n_particles, starts, cells, counts, size)
+    else:
+        out = np.zeros((resamples, size))
+        weights = np.zeros(resamples)
+        _kernels()(seeds, n_particles, starts, cells, counts, size, out, weights)
     maps = out.reshape(resamples, *grid.shape)
     positive = weights > 0
     maps[positive] /= weights[positive, None, None]
     maps[~positive] = 0.0
     return maps
+
+
+def splitmix64(seed: np.ndarray, n: int) -> np.ndarray:
+    """The first n outputs of splitmix64 from each seed (B,) as a (B, n) uint64 array: the k-th
+    state is seed + k·0x9E3779B97F4A7C15 (k = 1 .. n, wrapping), each then mixed; as
+    resample_kernels._splitmix steps it."""
+    with np.errstate(over="ignore"):
+        z = seed.astype(np.uint64)[:, None] + np.arange(1, n + 1, dtype=np.uint64) * _GOLDEN
+        z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+        z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return z ^ (z >> np.uint64(31))
+
+
+def numpy_resample_particles(seeds: np.ndarray, n_particles: int, starts: np.ndarray, cells: np.ndarray,
+                             counts: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """resample_kernels.resample_particles in numpy: (out (B, size), weights (B,)). The draws
+    are the kernel's (53 random bits scaled to [0, n), truncated), each particle's views times
+    its number of draws added into the map; whole numbers, so every sum is exact in float64
+    and the maps equal the kernel's bit for bit."""
+    resamples = seeds.shape[0]
+    scale = n_particles / 9007199254740992.0      # 2**53: 53 random bits -> [0, n)
+    drawn_particle = ((splitmix64(seeds, n_particles) >> np.uint64(11)).astype(np.float64) * scale).astype(np.int64)
+    offsets = (np.arange(resamples, dtype=np.int64) * n_particles)[:, None]
+    drawn = np.bincount((drawn_particle + offsets).ravel(), minlength=resamples * n_particles)
+    owner = np.repeat(np.arange(n_particles), np.diff(starts))
+    added = counts * drawn.reshape(resamples, n_particles)[:, owner]    # (B, views)
+    where = cells + (np.arange(resamples, dtype=np.int64) * size)[:, None]
+    out = np.bincount(where.ravel(), weights=added.ravel(), minlength=resamples * size).reshape(resamples, size)
+    return out, added.sum(axis=1)
