@@ -2,7 +2,10 @@
 
 Floats are written with 17 significant digits (trailing zeros dropped), laid out as C's %.17g
 lays them out, so each reads back to the identical float64, as the %.17g text written before
-did. The digits come from one 64x64-bit multiply by a power of ten (the Eisel-Lemire table of
+did. Small tables (SMALL_ROWS) are written by %.17g itself, without loading numba: the same
+text but where the compiled digits are a neighbour of the correctly rounded ones that reads back
+the same (none of the 52 000 values of a 5807-contact table, 0.5 % of random doubles of every
+magnitude, mostly beyond 1e±100): the values read back identical either way. The digits come from one 64x64-bit multiply by a power of ten (the Eisel-Lemire table of
 fastparse); the candidate and its neighbours are checked by parsing them back (Eisel-Lemire
 again), so a written value is never one that reads back different. The rare values that check
 cannot settle (subnormals, exact ties) send their block of rows to Python's own %r formatting.
@@ -24,6 +27,12 @@ from pathlib import Path
 
 import numpy as np
 
+# Tables of up to this many rows are formatted by Python's %.17g (_printf_rows), larger ones by
+# the compiled formatter. Measured (the 9 columns of contacts.csv.gz, 5807 rows, loaded machine,
+# best of 5; compiled after numba is loaded): 45 ms by Python, 8 ms compiled (7.8 against 1.4 µs
+# a row). The compiled formatter's first call loads numba (~1.2 s); this writer's share, a
+# sixth (~0.2 s), is Python's extra at ~31 000 rows.
+SMALL_ROWS = 30_000
 GZIP_LEVEL = 1            # 2.6 s for 150 MB of CSV against 34 s at level 9, 7 % larger (measured)
 BLOCK_ROWS = 1 << 17
 _MAX_FLOAT_CHARS = 25     # -d.dddddddddddddddde-308, and its comma
@@ -45,6 +54,20 @@ def _python_rows(columns: Sequence[np.ndarray], start: int, stop: int) -> bytes:
                                           else repr(value))
     lists = [np.asarray(c[start:stop]).tolist() for c in columns]
     return "".join(",".join(map(text, row)) + "\n" for row in zip(*lists)).encode("ascii")
+
+
+def _printf_rows(columns: Sequence[np.ndarray], start: int, stop: int) -> bytes:
+    """The rows by C's %.17g (Python's, correctly rounded) and %d: the layout and number format
+    of the compiled formatter (NaN an empty field, ±inf 'inf'/'-inf'), each value reading back
+    identical. The digits are the correctly rounded 17; the compiled formatter may write a
+    neighbour that reads back the same, so the two texts can differ in a last digit."""
+    def text(values: list, integer: bool) -> list[str]:
+        if integer:
+            return [str(v) for v in values]
+        return ["" if v != v else "%.17g" % v for v in values]
+    lists = [text(np.asarray(c[start:stop]).tolist(), np.issubdtype(np.asarray(c).dtype, np.integer))
+             for c in columns]
+    return "".join(",".join(row) + "\n" for row in zip(*lists)).encode("ascii")
 
 
 class _Table:
@@ -70,6 +93,8 @@ class _Table:
 
     def rows(self, start: int, stop: int) -> bytes:
         """Rows start..stop as CSV bytes, each ending in a newline."""
+        if self.n <= SMALL_ROWS:
+            return _printf_rows(self.columns, start, stop)
         out = np.empty((stop - start) * self.row_bytes, dtype=np.uint8)
         pieces = []
         while start < stop:
