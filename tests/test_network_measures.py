@@ -279,3 +279,24 @@ def test_power_spectrum_of_isotropic_normals_stays_at_the_noise_level():
         k = 2 * l + 1
         bound = math.sqrt(scipy_stats.chi2.ppf(1 - 1e-3 / 6, k) / k)
         assert spectrum.power[l] < bound * spectrum.noise, l
+
+
+@pytest.mark.parametrize("n", [2, 500, 3000])
+def test_neighbours_without_scipy_are_the_k_d_trees_pairs_in_the_same_order(n, monkeypatch):
+    """The small sets' numpy cell search and scipy's k-d tree give the same pairs, sorted by
+    (i, j), and the same bond vectors, bit for bit; and they are the definition |xj - xi| <= cutoff
+    (random points: no distance within an ulp of the cutoff, where the two tests could differ)."""
+    from contactnet.analysis import touching
+    rng = np.random.default_rng(n)
+    positions = rng.uniform(0.0, (n / 0.3) ** (1 / 3), (n, 3))      # ~4 neighbours within 1 each
+    monkeypatch.setattr(touching, "SMALL_SPHERES", 2**62)
+    small = neighbours_within(positions, 1.0)
+    monkeypatch.setattr(touching, "SMALL_SPHERES", -1)
+    tree = neighbours_within(positions, 1.0)
+    for got, want in zip(small, tree):
+        assert got.dtype == want.dtype and np.array_equal(got, want)
+    if n <= 500:
+        d = np.linalg.norm(positions[None] - positions[:, None], axis=2)
+        i, j = np.nonzero(np.triu(d <= 1.0, k=1))
+        assert np.array_equal(small[0], i) and np.array_equal(small[1], j)
+        assert np.array_equal(small[2], positions[j] - positions[i])      # from i to j

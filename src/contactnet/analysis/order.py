@@ -33,6 +33,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from contactnet.analysis import touching
+
 CRYSTAL_Q6 = 0.40
 # half the distance between the FCC and HCP points in the (q4, q6) plane (0.13): a point nearer
 # than this to one of them is nearer to it than to the other by construction
@@ -188,13 +190,29 @@ def bond_order(n_particles: int, index_i: np.ndarray, index_j: np.ndarray, bond:
 
 
 def neighbours_within(positions: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """All pairs closer than `cutoff` [m]: (index_i, index_j, bond vectors from i to j)."""
-    from scipy.spatial import cKDTree
+    """All pairs closer than `cutoff` [m]: (index_i, index_j, bond vectors from i to j), i < j,
+    ordered by (i, j), so the bond order's sums run in one order whichever search found them.
+
+    Up to touching.SMALL_SPHERES points the pairs come from the numpy cell search of contact
+    detection (spheres of radius cutoff / 2: reach exactly the cutoff), above from scipy's k-d tree.
+    Measured (jittered lattices, cutoff 1.2 d, loaded machine, best of 5): 2744 points 16 ms
+    numpy / 2 ms k-d tree, 29 791 points 151 / 28 ms; importing scipy.spatial costs 0.2-0.7 s,
+    which numpy's extra reaches near 30 000 points. The two differ
+    only for a distance within an ulp of the cutoff (sqrt(d²) against d² <= cutoff²)."""
     positions = np.asarray(positions, dtype=float).reshape(-1, 3)
-    pairs = cKDTree(positions).query_pairs(cutoff, output_type="ndarray")
-    if pairs.size == 0:
+    n = len(positions)
+    if n < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3))
-    i, j = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+    if n <= touching.SMALL_SPHERES:
+        i, j, _, _ = touching.numpy_touching_pairs(np.ascontiguousarray(positions), np.full(n, 0.5 * cutoff),
+                                                   np.arange(n), 0.0)
+    else:
+        from scipy.spatial import cKDTree
+        pairs = cKDTree(positions).query_pairs(cutoff, output_type="ndarray")
+        if pairs.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3))
+        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
+        i, j = pairs[order, 0].astype(np.int64), pairs[order, 1].astype(np.int64)
     return i, j, positions[j] - positions[i]
 
 
