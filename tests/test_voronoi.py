@@ -264,3 +264,16 @@ def test_a_cell_crossing_one_facet_is_cut_at_that_facet():
     corners = np.array([[x, y, z] for x in (a - 0.5, a + 0.5) for y in (-0.2, 0.2) for z in (0.0, 1.0)])
     volume = _clipped_volume(corners, np.array([a - 0.25, 0.0, 0.5]), PolygonWall(4, a, 0.0), np.zeros(2))
     assert volume == pytest.approx(0.2, rel=EXACT)
+
+
+@pytest.mark.parametrize("search", ["numpy", "k-d tree"])
+def test_centres_voro_cannot_resolve_are_named(search, monkeypatch):
+    """Two centres closer than voro++'s resolution (1e-5 mean diameters) are an error naming the
+    first pair, found by either neighbour search (order.neighbours_within)."""
+    from contactnet.analysis import touching
+    monkeypatch.setattr(touching, "SMALL_SPHERES", 2**62 if search == "numpy" else -1)
+    points = simple_cubic(4, 1.0)
+    points[7] = points[3] + [0.0, 0.0, 5e-6]           # 5e-6 diameters from particle 3
+    points, box, top = _box_around(points, 1.0)
+    with pytest.raises(ContactnetError, match=r"1 pair\(s\) of particle centres[\s\S]*indices 3 and 7"):
+        voronoi_cells(points, np.full(len(points), 0.5), box, top)

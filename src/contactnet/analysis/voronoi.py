@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from contactnet.analysis.order import neighbours_within
 from contactnet.analysis.regions import bed_regions, side_wall_distance
 from contactnet.errors import ContactnetError
 
@@ -108,15 +109,14 @@ def _tessellate(pyvoro2, points: np.ndarray, lengths: tuple[float, float, float]
 
     pyvoro2.compute checks its input in Python before the C++ call (a per-point scan for
     points closer than voro++ can resolve, 1e-5, and per-element validation): 2/3 of the time
-    of a box (benchmarks/bench_voronoi.py). The same check is done here with a k-d tree and the
-    C++ tessellation called as compute calls it; a pyvoro2 whose internals differ is called the
+    of a box (benchmarks/bench_voronoi.py). The same check is done here with a cell search
+    (order.neighbours_within: numpy for small sets, a k-d tree for large) and the C++
+    tessellation called as compute calls it; a pyvoro2 whose internals differ is called the
     public way (test_voronoi holds both to the same volumes)."""
-    from scipy.spatial import cKDTree
-
-    close = cKDTree(points).query_pairs(BACKEND_SAFETY_DISTANCE, output_type="ndarray")
-    if len(close):
-        i, j = (int(k) for k in close[0])
-        raise ContactnetError(f"{len(close)} pair(s) of particle centres lie closer than "
+    close_i, close_j, _ = neighbours_within(points, BACKEND_SAFETY_DISTANCE)
+    if len(close_i):
+        i, j = int(close_i[0]), int(close_j[0])
+        raise ContactnetError(f"{len(close_i)} pair(s) of particle centres lie closer than "
                               f"{BACKEND_SAFETY_DISTANCE:g} mean diameters (first: indices {i} and {j}), "
                               "which voro++ cannot resolve", "the atom frame's positions",
                               "remove the duplicated particles from the dump")
