@@ -91,3 +91,31 @@ def test_profile_rows_without_contacts_are_not_drawn_on_a_log_axis():
     density = theta_profile(cmap.probability, cmap.binning).density
     assert np.isnan(shown[density == 0]).all() and (density == 0).sum() > 10
     np.testing.assert_array_equal(shown[density > 0], density[density > 0])
+
+
+def test_the_measures_figure_keeps_its_laid_out_panels_clear_of_each_other_in_every_format(tmp_path, monkeypatch):
+    """The constrained layout is solved at the first format's draw and kept for the next (the
+    PDF): the panels, with their titles, tick labels and axis labels, do not overlap, and the
+    layout is not matplotlib's default grid (which would mean no layout ran)."""
+    from contactnet.analysis import measure_plots
+    from contactnet.analysis.pipeline import analyze
+    from test_small_analysis import _lattice_dump
+
+    result = analyze([_lattice_dump(tmp_path / "atoms.dump", side=6)], tmp_path / "a", figures=False,
+                     progress=lambda _m: None)
+    figures = []
+    monkeypatch.setattr(measure_plots.plt, "close", figures.append)
+    written = measure_plots.measures_figure(result.measures, result.contacts.normal_force, tmp_path, "footer")
+    assert [p.suffix for p in written] == [".png", ".pdf"] and all(p.stat().st_size > 0 for p in written)
+    [fig] = figures
+    panels = fig.axes[:6]
+    renderer = fig.canvas.get_renderer()
+    boxes = [ax.get_tightbbox(renderer) for ax in panels]
+    for a in range(6):
+        for b in range(a + 1, 6):
+            width = min(boxes[a].x1, boxes[b].x1) - max(boxes[a].x0, boxes[b].x0)
+            height = min(boxes[a].y1, boxes[b].y1) - max(boxes[a].y0, boxes[b].y0)
+            assert width <= 0 or height <= 0, (a, b, width, height)     # no common area
+    default = plt.figure(figsize=fig.get_size_inches()).subplotpars
+    assert panels[0].get_position().x0 < default.left - 0.01         # constrained: tighter than 0.125
+    plt.close("all")

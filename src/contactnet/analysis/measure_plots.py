@@ -19,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from contactnet.analysis.measures import NetworkMeasures  # noqa: E402
-from contactnet.analysis.plots import FIGURE_FORMATS  # noqa: E402
+from contactnet.analysis.plots import FIGURE_FORMATS, savefig_options  # noqa: E402
 from contactnet.analysis.order import CRYSTAL_Q6, LATTICE_Q4_Q6  # noqa: E402
 from contactnet.atomic import atomic_path  # noqa: E402
 
@@ -141,7 +141,11 @@ def measures_figure(measures: NetworkMeasures, normal_force: np.ndarray, out_dir
     for ext in FIGURE_FORMATS:
         path = Path(out_dir) / f"{stem}.{ext}"
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110)
+            fig.savefig(tmp, dpi=110, **savefig_options(ext))
         written.append(path)
+        # the first format's draw laid the panels out; the next formats keep that layout instead
+        # of solving it again (constrained layout is most of a draw: ~0.1-0.9 s of the PDF's
+        # 1-1.8 s measured under load)
+        fig.set_layout_engine("none")
     plt.close(fig)
     return written

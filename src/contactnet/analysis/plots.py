@@ -164,6 +164,15 @@ def add_footer(fig, text: str) -> None:
 
 
 FIGURE_FORMATS = ("png", "pdf")     # every figure of an analysis is written in each of these
+# zlib level of the PNGs: the same pixels as the default 6, ~0.1-0.3 s less per figure (the
+# 14x10 in network figure at 130 dpi: 0.67-0.79 s against 0.82-1.0 s a save, loaded machine),
+# files ~16 % larger (505 against 435 kB)
+PNG_COMPRESSION = 1
+
+
+def savefig_options(ext: str) -> dict:
+    """The savefig keywords of a format beyond dpi (the PNG's compression level)."""
+    return {"pil_kwargs": {"compress_level": PNG_COMPRESSION}} if ext == "png" else {}
 
 
 def save_figure(fig, stem: Path) -> list[Path]:
@@ -172,7 +181,7 @@ def save_figure(fig, stem: Path) -> list[Path]:
     for ext in FIGURE_FORMATS:
         path = Path(f"{stem}.{ext}")
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=ext, dpi=130)
+            fig.savefig(tmp, format=ext, dpi=130, **savefig_options(ext))
         out.append(path)
     plt.close(fig)
     return out
