@@ -108,3 +108,20 @@ def test_numpy_and_compiled_searches_agree_bit_for_bit(n, spread, monkeypatch):
     for got, want in zip(small, compiled):
         assert got.dtype == want.dtype and got.shape == want.shape
         assert np.array_equal(got.view(np.uint8), want.view(np.uint8))
+
+
+def test_a_cluster_in_widened_cells_leaves_numpy_for_the_compiled_search(monkeypatch):
+    """3000 spheres in one small cluster and one far outlier: the widened cells put the cluster
+    in a cell or two, millions of candidates for numpy, which gives way (None); the compiled
+    search then finds the same pairs as the definition."""
+    rng = np.random.default_rng(9)
+    positions = rng.uniform(0.0, 0.5, (3000, 3))
+    positions[0] = [1e7, 1e7, 1e7]
+    radii = np.full(3000, 0.01)
+    ids = np.arange(1, 3001)
+    assert touching.numpy_touching_pairs(positions, radii, ids, 0.0) is None
+    a, b, _, _ = touching.touching_pairs(positions, radii, ids, 0.0)
+    lo, hi = _brute_force(positions, radii, ids, 0.0)
+    assert len(a) > 100
+    np.testing.assert_array_equal(ids[a], lo)
+    np.testing.assert_array_equal(ids[b], hi)

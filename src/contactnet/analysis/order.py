@@ -203,9 +203,12 @@ def neighbours_within(positions: np.ndarray, cutoff: float) -> tuple[np.ndarray,
     n = len(positions)
     if n < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3))
+    small = None
     if n <= touching.SMALL_SPHERES:
-        i, j, _, _ = touching.numpy_touching_pairs(np.ascontiguousarray(positions), np.full(n, 0.5 * cutoff),
-                                                   np.arange(n), 0.0)
+        small = touching.numpy_touching_pairs(np.ascontiguousarray(positions), np.full(n, 0.5 * cutoff),
+                                              np.arange(n), 0.0)
+    if small is not None:
+        i, j = small[0], small[1]
     else:
         from scipy.spatial import cKDTree
         pairs = cKDTree(positions).query_pairs(cutoff, output_type="ndarray")

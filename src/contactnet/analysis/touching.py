@@ -37,6 +37,9 @@ _SPHERES_PER_CHUNK = 20_000
 # path, ~0.2 s), equals numpy's extra near 75 000 spheres. 20 000, the readers' bound
 # (io.text_rows.SMALL_TOKENS in rows of 5), keeps a frame on one path.
 SMALL_SPHERES = 20_000
+# The numpy search holds its candidates at once (~50 bytes each): beyond this many a sphere
+# (a packing has ~27, its neighbour cells' spheres) it gives way to the compiled search.
+MAX_CANDIDATES_PER_SPHERE = 200
 
 
 def _kernels():
@@ -100,8 +103,8 @@ def touching_pairs(positions: np.ndarray, radii: np.ndarray, ids: np.ndarray, to
         return (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros(0))
     positions = np.ascontiguousarray(positions, dtype=np.float64)
     radii = np.ascontiguousarray(radii, dtype=np.float64)
-    if n <= SMALL_SPHERES:
-        return numpy_touching_pairs(positions, radii, ids, tol)
+    if n <= SMALL_SPHERES and (pairs := numpy_touching_pairs(positions, radii, ids, tol)) is not None:
+        return pairs
     dims, cell_start, members, by_cell = cell_grid(positions, radii, ids, tol)
     _, search, place = _kernels()
     chunks = max(1, n // _SPHERES_PER_CHUNK) if chunks is None else max(1, int(chunks))
@@ -124,11 +127,15 @@ def touching_pairs(positions: np.ndarray, radii: np.ndarray, ids: np.ndarray, to
 
 
 def numpy_touching_pairs(positions: np.ndarray, radii: np.ndarray, ids: np.ndarray, tol: float
-                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """touching_pairs in numpy (n >= 2, float64 arrays): the cells of the compiled search (the
     same cell of each sphere), each sphere paired with every sphere of higher rank in its 27
     cells, kept by the same test sqrt((dx² + dy²) + dz²) <= (Ri + Rj) + tol; then sorted by
-    (rank a, rank b) and given the normals and overlaps of `place`'s arithmetic."""
+    (rank a, rank b) and given the normals and overlaps of `place`'s arithmetic.
+
+    None when the cells hold more than MAX_CANDIDATES_PER_SPHERE candidate pairs a sphere (a
+    cluster in widened cells, beside a far outlier, or a few large spheres among many small):
+    numpy would hold every candidate at once, the compiled search holds only the pairs found."""
     n = positions.shape[0]
     rank = np.empty(n, dtype=np.int64)
     rank[np.argsort(ids, kind="stable")] = np.arange(n)
@@ -138,11 +145,15 @@ def numpy_touching_pairs(positions: np.ndarray, radii: np.ndarray, ids: np.ndarr
     members = np.argsort(flat, kind="stable")
     cell_start = np.searchsorted(flat[members], np.arange(int(np.prod(dims)) + 1))
     firsts, seconds = [], []
+    budget = MAX_CANDIDATES_PER_SPHERE * n + 100_000
     for offset in np.stack(np.meshgrid(*[[-1, 0, 1]] * 3, indexing="ij"), axis=-1).reshape(-1, 3):
         near = cell + offset
         inside = np.flatnonzero(((near >= 0) & (near < dims)).all(axis=1))
         other = (near[inside, 0] * dims[1] + near[inside, 1]) * dims[2] + near[inside, 2]
         start, count = cell_start[other], cell_start[other + 1] - cell_start[other]
+        budget -= int(count.sum())
+        if budget < 0:
+            return None
         a = np.repeat(inside, count)
         # place k of a's run in that cell: start + (k - the run's first place in the flat list)
         b = members[np.repeat(start - np.cumsum(count) + count, count) + np.arange(int(count.sum()))]
