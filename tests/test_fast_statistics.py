@@ -173,9 +173,13 @@ def test_counting_the_draws_first_gives_the_draw_by_draw_maps_to_the_bit():
     np.testing.assert_array_equal(small_weights, want_weights)
 
 
-def test_numpy_splitmix_streams_are_the_kernels_on_a_large_set():
+@pytest.mark.parametrize("batch_numbers", [2_000_000, 1, 40_000])
+def test_numpy_splitmix_streams_are_the_kernels_on_a_large_set(batch_numbers, monkeypatch):
     """On 3000 particles and 20 resamples (seeds at both ends of int64), the numpy draws give
-    the compiled loop's maps to the bit."""
+    the compiled loop's maps to the bit, drawn all at once, one resample at a time, or in
+    uneven batches."""
+    from contactnet.analysis import resample
+    monkeypatch.setattr(resample, "_BATCH_NUMBERS", batch_numbers)
     from contactnet.analysis.resample_kernels import resample_particles
 
     normals, i, j = _random_contacts(3000, 9000, seed=8)

@@ -37,6 +37,7 @@ from contactnet.analysis.projection import Binning, mirror_map
 # numpy's extra at ~5 M draws; 4 M (200 resamples of 20 000 particles, the readers' bound,
 # io.text_rows.SMALL_TOKENS) keeps a frame on one path.
 SMALL_DRAWS = 4_000_000
+_BATCH_NUMBERS = 2_000_000     # resamples drawn at once: their (batch, views) arrays ~16 MB each
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 
 
@@ -126,11 +127,18 @@ def numpy_resample_particles(seeds: np.ndarray, n_particles: int, starts: np.nda
     and the maps equal the kernel's bit for bit."""
     resamples = seeds.shape[0]
     scale = n_particles / 9007199254740992.0      # 2**53: 53 random bits -> [0, n)
-    drawn_particle = ((splitmix64(seeds, n_particles) >> np.uint64(11)).astype(np.float64) * scale).astype(np.int64)
-    offsets = (np.arange(resamples, dtype=np.int64) * n_particles)[:, None]
-    drawn = np.bincount((drawn_particle + offsets).ravel(), minlength=resamples * n_particles)
     owner = np.repeat(np.arange(n_particles), np.diff(starts))
-    added = counts * drawn.reshape(resamples, n_particles)[:, owner]    # (B, views)
-    where = cells + (np.arange(resamples, dtype=np.int64) * size)[:, None]
-    out = np.bincount(where.ravel(), weights=added.ravel(), minlength=resamples * size).reshape(resamples, size)
-    return out, added.sum(axis=1)
+    out, weights = np.empty((resamples, size)), np.empty(resamples)
+    step = max(1, _BATCH_NUMBERS // max(len(owner), n_particles, 1))   # (batch, views) temporaries
+    for first in range(0, resamples, step):
+        batch = seeds[first:first + step]
+        b = len(batch)
+        drawn_particle = ((splitmix64(batch, n_particles) >> np.uint64(11)).astype(np.float64) * scale
+                          ).astype(np.int64)
+        offsets = (np.arange(b, dtype=np.int64) * n_particles)[:, None]
+        drawn = np.bincount((drawn_particle + offsets).ravel(), minlength=b * n_particles)
+        added = counts * drawn.reshape(b, n_particles)[:, owner]        # (batch, views)
+        where = cells + (np.arange(b, dtype=np.int64) * size)[:, None]
+        out[first:first + b] = np.bincount(where.ravel(), weights=added.ravel(), minlength=b * size).reshape(b, size)
+        weights[first:first + b] = added.sum(axis=1)
+    return out, weights
