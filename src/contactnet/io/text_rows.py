@@ -28,11 +28,12 @@ from contactnet.io.text_scan import RawFrame
 _G_ROUNDING_START = 1e6
 
 # Up to this many tokens a frame is parsed by plain_parse (float()), above by fastparse. Measured
-# (rows of id and %.17g x y z and %g radius, loaded machine): 15 000 tokens 1.7-17 ms by float()
-# against 0.3 ms compiled, 150 000 tokens 0.21 s against 13 ms (~1.3 µs a token more); but the
-# compiled parser's first call loads numba (~1.2 s: import 0.35 s, first kernel 0.9 s), of which
-# this parse's share is a sixth (six kernels on the analyze path): ~0.2 s, the cost of ~150 000
-# tokens by float(). 100 000 (20 000 rows of 5) keeps a margin for slower float() runs.
+# (rows of id and %.17g x y z and %g radius, loaded machine, best of 5): 5000 tokens 1.7 ms by
+# float() against 0.09 ms compiled, 15 000 tokens 17 / 0.3 ms, 150 000 tokens 0.21 s / 13 ms
+# (~1.3 µs a token more); but the compiled parser's first call loads numba (~1.2 s: import
+# 0.35 s, first kernel 0.9 s), of which this parse's share is a sixth (six kernels on the analyze
+# path): ~0.2 s, the cost of ~150 000 tokens by float(). 100 000 (20 000 rows of 5) keeps a
+# margin for slower float() runs.
 SMALL_TOKENS = 100_000
 
 _FLOAT_TOKEN = re.compile(rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
