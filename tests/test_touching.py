@@ -1,5 +1,6 @@
-"""The compiled cell list behind geometric contact detection (issue 16): the same pairs, in the
-same order, as the definition |xj - xi| <= Ri + Rj + tol evaluated on every pair."""
+"""The compiled cell list behind geometric contact detection (issue 16), and its numpy version for
+small sets: the same pairs, in the same order, as the definition |xj - xi| <= Ri + Rj + tol
+evaluated on every pair; and the two give the same pairs, normals and overlaps, bit for bit."""
 
 from __future__ import annotations
 
@@ -7,8 +8,16 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from contactnet.analysis import touching
 from contactnet.analysis.contacts import detect_contacts
 from contactnet.io.frames import AtomFrame
+
+
+@pytest.fixture(autouse=True, params=["numpy", "compiled"])
+def search_path(request, monkeypatch):
+    """Every test on both searches: the numpy one (small sets) and the compiled one."""
+    monkeypatch.setattr(touching, "SMALL_SPHERES", 2**62 if request.param == "numpy" else -1)
+    return request.param
 
 
 def _brute_force(positions, radii, ids, tol):
@@ -85,3 +94,34 @@ def test_pairs_at_exactly_touching_distance_and_one_ulp_beyond(scale):
     assert contacts.pair_set() == set(zip(lo.tolist(), hi.tolist()))
     if scale > 1e-150:                  # d² normal: the definition itself is exact here
         assert contacts.pair_set() == {(1, 2), (2, 3)}
+
+
+@pytest.mark.parametrize("n, spread", [(2, 1.0), (300, 1.0), (2000, 10.0)])
+def test_numpy_and_compiled_searches_agree_bit_for_bit(n, spread, monkeypatch):
+    frame = _polydisperse(n, 11, spread, box=0.2 * n ** (1 / 3))
+    positions, radii = frame.positions, frame.radii
+    positions[-1] = positions[0]                                  # coincident centres: normal 0/1
+    small = touching.numpy_touching_pairs(positions, radii, frame.ids, 1e-4)
+    monkeypatch.setattr(touching, "SMALL_SPHERES", -1)
+    compiled = touching.touching_pairs(positions, radii, frame.ids, 1e-4, chunks=3)
+    assert len(small[0]) >= 1
+    for got, want in zip(small, compiled):
+        assert got.dtype == want.dtype and got.shape == want.shape
+        assert np.array_equal(got.view(np.uint8), want.view(np.uint8))
+
+
+def test_a_cluster_in_widened_cells_leaves_numpy_for_the_compiled_search(monkeypatch):
+    """3000 spheres in one small cluster and one far outlier: the widened cells put the cluster
+    in a cell or two, millions of candidates for numpy, which gives way (None); the compiled
+    search then finds the same pairs as the definition."""
+    rng = np.random.default_rng(9)
+    positions = rng.uniform(0.0, 0.5, (3000, 3))
+    positions[0] = [1e7, 1e7, 1e7]
+    radii = np.full(3000, 0.01)
+    ids = np.arange(1, 3001)
+    assert touching.numpy_touching_pairs(positions, radii, ids, 0.0) is None
+    a, b, _, _ = touching.touching_pairs(positions, radii, ids, 0.0)
+    lo, hi = _brute_force(positions, radii, ids, 0.0)
+    assert len(a) > 100
+    np.testing.assert_array_equal(ids[a], lo)
+    np.testing.assert_array_equal(ids[b], hi)
