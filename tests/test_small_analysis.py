@@ -95,3 +95,14 @@ def test_the_small_and_the_compiled_paths_give_the_same_outputs(tmp_path, monkey
             assert math.isclose(a[key], b[key], rel_tol=1e-9, abs_tol=1e-15), (key, a[key], b[key])
         else:
             assert a[key] == b[key], (key, a[key], b[key])
+
+
+def test_the_command_line_runs_blas_on_one_thread_unless_the_user_says_otherwise():
+    # set before numpy loads OpenBLAS (cli.py): narrow bootstrap products are slower threaded
+    import os
+    probe = "import contactnet.cli, numpy, os; print(os.environ['OPENBLAS_NUM_THREADS'])"
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1] / "src")
+    assert subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True).stdout.strip() == "1"
+    env["OPENBLAS_NUM_THREADS"] = "2"
+    assert subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True).stdout.strip() == "2"

@@ -12,8 +12,16 @@ matplotlib are loaded by the commands that need them.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Sequence
+
+# One BLAS thread, set before numpy loads OpenBLAS: the analysis's matrix products are narrow
+# (a bootstrap's sums, B x 9), where OpenBLAS's threads cost more than they give (a 3000-sphere
+# `analyze --no-figures` took 2.0-2.6 s with them and 1.5-1.8 s without, 3 interleaved runs on 2
+# busy cores), and contactnet's own kernels take the cores (contactnet.parallel). A value the
+# user set wins.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 from contactnet import __version__
 from contactnet.commands.common_options import require_out
