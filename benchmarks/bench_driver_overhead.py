@@ -54,7 +54,7 @@ def shortened_case(case_path: Path, max_time: float, work: Path) -> Path:
 def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float = 0.0,
             cold: bool = False, against: str = "") -> None:
     case_file = shortened_case(case_path, max_time, work)
-    out = work / f"{case_path.stem}_driver"
+    out = work / f"{case_path.parent.name}_{case_path.stem}_driver"
     # the caches of contactnet.user_cache (integrated collisions, compiled templates) in a
     # folder of this benchmark, filled by the first run: what every run of a case after its first finds
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src"), "CONTACTNET_CACHE_DIR": str(work / "cache")}
@@ -69,10 +69,10 @@ def measure(case_path: Path, np: int, repeats: int, work: Path, max_time: float 
         extra["contactnet run, caches off"] = lambda: run_process(driver, env={**env, "CONTACTNET_NO_CACHE": "1"},
                                                                   ok_status=ok)
     if against:  # the same command from another source tree (e.g. the code before a change)
-        other = [*driver[:6], str(work / f"{case_path.stem}_against"), *driver[7:]]
+        other = [*driver[:6], str(work / f"{case_path.parent.name}_{case_path.stem}_against"), *driver[7:]]
         extra[f"contactnet run [{against}]"] = lambda: run_process(other, env={**env, "PYTHONPATH": against},
                                                                    ok_status=ok)
-    scratch = work / f"{case_path.stem}_bare"
+    scratch = work / f"{case_path.parent.name}_{case_path.stem}_bare"
     scratch.mkdir()
     (scratch / "post").mkdir()
     for name in DECK_FILES:
