@@ -241,7 +241,9 @@ def markdown(result: SweepResult) -> str:
     pending = "".join(f"\n- {label}: {done}" for label, done in result.pending.items())
     pending = (f"\n\nPoints not judged yet (their runs are not all done; rerun the same command to go on):{pending}"
                if pending else "")
-    return (f"# Fill-settings sweep: {result.sweep.source.name}\n\nCases {result.sweep.cases_dir}, "
+    # the cases folder as the sweep file names it (relative to it): a committed sweep.md names no machine's path
+    cases = Path(os.path.relpath(result.sweep.cases_dir, result.sweep.source.resolve().parent)).as_posix()
+    return (f"# Fill-settings sweep: {result.sweep.source.name}\n\nCases {cases} (from the sweep file), "
             f"{result.sweep.seeds} seed(s) per point; one setting varied at a time around the baseline "
             f"(each case as its file says):\n{settings}\n\n" + "\n".join(lines)
             + "\n\nVerdicts that change with a fill setting: " + (", ".join(changed) or "none") + pending + "\n")
