@@ -195,3 +195,26 @@ def test_probing_the_version_leaves_no_log_in_the_current_folder(tmp_path, monke
     monkeypatch.chdir(tmp_path)
     assert binary.liggghts_version() is not None
     assert not (tmp_path / "log.liggghts").exists()
+
+
+def test_the_same_initial_particles_from_two_paths_give_one_deck_and_others_another(tmp_path):
+    # the data file's title names the dump it came from, which LIGGGHTS skips: the same particles
+    # from another folder are the same deck (their content is the fingerprint's initial_hash)
+    import numpy as np
+
+    from contactnet.io import write_atom_dump
+    from contactnet.io.frames import AtomFrame
+    case = load_case(SMOKE / "cylinder_in_volume.toml")
+    r = case.particles.radius
+    x = np.array([[0.0, 0.0, r], [3 * r, 0.0, r], [0.0, 3 * r, r]])
+    frame = AtomFrame(0, np.array([10, 20, 30]), x, np.full(3, r), velocities=np.zeros((3, 3)),
+                      columns={"type": np.ones(3, dtype=np.int64)})
+    columns = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius")
+    paths = [tmp_path / "a" / "start.dump", tmp_path / "b" / "other_name.dump"]
+    for path in paths:
+        path.parent.mkdir()
+        write_atom_dump(path, frame, columns=columns)
+    assert expected_deck_hash(case, paths[0]) == expected_deck_hash(case, paths[1])
+    moved = AtomFrame(0, frame.ids, x + [r, 0.0, 0.0], frame.radii, velocities=frame.velocities, columns=frame.columns)
+    write_atom_dump(tmp_path / "moved.dump", moved, columns=columns)
+    assert expected_deck_hash(case, tmp_path / "moved.dump") != expected_deck_hash(case, paths[0])
