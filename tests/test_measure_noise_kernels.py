@@ -101,6 +101,51 @@ def test_a_region_whose_weights_vanish_gives_nan(sums):
     assert np.isfinite(got[1, :5]).all() and np.isnan(got[1, 5:10]).all() and np.isfinite(got[0, 5:10]).all()
 
 
+def test_a_contact_at_the_mean_force_is_weak_on_both_backends(sums):
+    """networks.strong_shares cuts at f_n > <f_n>: forces 1, 2, 3 (mean exactly 2.0 in doubles)
+    put the middle third at the cut, so a >= would move the strong shares by a third of the
+    middle contacts' stress; random forces never tie and cannot see it."""
+    m = 300
+    normals, _fn, tangential, terms, regions, layer = _network(m, seed=13)
+    fn = np.tile([1.0, 2.0, 3.0], m // 3)
+    force = fn[:, None] * normals + tangential
+    terms = np.einsum("ci,cj->cij", force, normals)
+    u = np.ones((2, m))
+    u[1, 3:] = np.where(fn[3:] == 2.0, 0.0, 2.0)      # one tie left, the others doubled: the mean stays 2
+    got = _contact_statistic(regions, normals, fn, tangential, terms, layer, 4)(u)
+    want = _reference(u, normals, fn, tangential, terms, regions, layer, 4)
+    finite = np.isfinite(want)
+    np.testing.assert_allclose(got[finite], want[finite], rtol=1e-10, atol=0)
+
+
+@pytest.mark.parametrize("block", [1, 5, 64])
+def test_blocks_of_resamples_give_the_bootstrap_of_one_resample_at_a_time(block, monkeypatch):
+    """The compiled statistic takes resamples in blocks of columns (counts as bytes); the
+    dyadic bootstrap must come out as the same doubles as feeding it the (B, M) weights one
+    batch at a time: the draws are the same, and every sum adds the same products in the same
+    contact order, so equality is exact (13 resamples: full blocks and a remainder)."""
+    monkeypatch.setattr(measure_noise, "SMALL_CONTACTS", -1)
+    monkeypatch.setattr(measure_noise, "BLOCK", block)
+    m, n = 3000, 1000
+    normals, fn, tangential, terms, regions, layer = _network(m, seed=11)
+    rng = np.random.default_rng(12)
+    index_i, index_j = rng.integers(0, n, m), rng.integers(0, n, m)
+    statistic = _contact_statistic(regions, normals, fn, tangential, terms, layer, 4)
+    assert hasattr(statistic, "of_columns")
+    blocked = measure_noise.dyadic_bootstrap(statistic, index_i, index_j, n, 13, seed=2)
+    by_rows = measure_noise.dyadic_bootstrap(lambda u: statistic(u), index_i, index_j, n, 13, seed=2)
+    for got, want in zip(blocked, by_rows):
+        np.testing.assert_array_equal(got, want)
+    assert np.isfinite(blocked[0][:5]).all() and (blocked[0][:5] > 0).all()
+
+
+def test_counts_above_a_byte_are_kept_exactly():
+    counts = np.array([[0, 3, 255], [256, 1, 70000]])
+    np.testing.assert_array_equal(measure_noise._compact(counts[0]), counts[0])
+    assert measure_noise._compact(counts[0]).dtype == np.uint8
+    np.testing.assert_array_equal(measure_noise._compact(counts[1]), counts[1])
+
+
 @pytest.mark.parametrize("l", [0, 1, 2, 4, 6, 12])
 def test_harmonics_are_scipys(l):
     rng = np.random.default_rng(l)

@@ -78,26 +78,76 @@ def _batches(resamples: int, size: int):
         yield min(step, resamples - start)
 
 
-def _draws(rng: np.random.Generator, batch: int, n: int) -> np.ndarray:
-    """(batch, n) counts of n draws with replacement among n, one row per resample."""
+def _counts(rng: np.random.Generator, batch: int, n: int) -> np.ndarray:
+    """(batch, n) integer counts of n draws with replacement among n, one row per resample."""
     picks = rng.integers(0, n, (batch, n)) + n * np.arange(batch)[:, None]
-    return np.bincount(picks.ravel(), minlength=batch * n).reshape(batch, n).astype(float)
+    return np.bincount(picks.ravel(), minlength=batch * n).reshape(batch, n)
+
+
+def _draws(rng: np.random.Generator, batch: int, n: int) -> np.ndarray:
+    """(batch, n) counts of n draws with replacement among n, one row per resample, as floats."""
+    return _counts(rng, batch, n).astype(float)
+
+
+# resamples per pass of the compiled sums over the contacts (measure_noise_kernels: 75 ms a
+# resample one at a time, 19 ms in blocks of 64 on 900 000 contacts); their counts are held as
+# bytes, (M + N) * 64 bytes a block: 210 MB at a million particles
+BLOCK = 64
+
+
+def _compact(counts: np.ndarray) -> np.ndarray:
+    """Counts as bytes, exactly (a count above 255 keeps 32 bits: it would take 256 of n draws
+    on one item, which happens only for tiny n)."""
+    return counts.astype(np.uint8 if counts.max(initial=0) <= 255 else np.int32)
+
+
+class _Blocks:
+    """Rows of resample counts gathered into (n, BLOCK) columns for the compiled statistic."""
+
+    def __init__(self, evaluate: Callable[[np.ndarray], np.ndarray]):
+        self.evaluate, self.rows, self.results = evaluate, [], []
+
+    def add(self, counts: np.ndarray) -> None:
+        self.rows.extend(_compact(row) for row in counts)
+        if len(self.rows) >= BLOCK:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.rows:
+            self.results.append(self.evaluate(np.stack(self.rows, axis=1)))
+            self.rows = []
+
+    def samples(self) -> np.ndarray:
+        self.flush()
+        return np.concatenate(self.results)
 
 
 def dyadic_bootstrap(statistic: Callable[[np.ndarray], np.ndarray], index_i: np.ndarray, index_j: np.ndarray,
                      n_particles: int, resamples: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Standard errors of `statistic(weights (B, M)) -> (B, K)` of M contacts between particles
-    index_i, index_j: by particle (dyadic, module docstring) and by contact."""
+    index_i, index_j: by particle (dyadic, module docstring) and by contact. A statistic with
+    `of_columns(counts (n, T), index_i, index_j)` (the compiled one: weights as columns, by
+    particle when indices are given) is evaluated on blocks of resamples; the draws, and so the
+    result, are the same either way."""
     index_i = np.asarray(index_i, dtype=np.int64)
     index_j = np.asarray(index_j, dtype=np.int64)
     m = len(index_i)
     rng = np.random.default_rng(seed)
-    by_particle, by_contact = [], []
+    of_columns = getattr(statistic, "of_columns", None)
+    if of_columns is not None:
+        by_particle = _Blocks(lambda columns: of_columns(columns, index_i, index_j))
+        by_contact = _Blocks(lambda columns: of_columns(columns, None, None))
+        for batch in _batches(resamples, max(m, n_particles)):
+            by_particle.add(_counts(rng, batch, n_particles))
+            by_contact.add(_counts(rng, batch, m))
+        var_p, var_c = _variance(by_particle.samples()), _variance(by_contact.samples())
+        return np.sqrt(np.maximum(var_p - var_c, 0.0)), np.sqrt(var_c)
+    particle_samples, contact_samples = [], []
     for batch in _batches(resamples, max(m, n_particles)):
         w = _draws(rng, batch, n_particles)
-        by_particle.append(statistic(w[:, index_i] + w[:, index_j] - 1.0))
-        by_contact.append(statistic(_draws(rng, batch, m)))
-    var_p, var_c = _variance(np.concatenate(by_particle)), _variance(np.concatenate(by_contact))
+        particle_samples.append(statistic(w[:, index_i] + w[:, index_j] - 1.0))
+        contact_samples.append(statistic(_draws(rng, batch, m)))
+    var_p, var_c = _variance(np.concatenate(particle_samples)), _variance(np.concatenate(contact_samples))
     return np.sqrt(np.maximum(var_p - var_c, 0.0)), np.sqrt(var_c)
 
 
@@ -150,26 +200,37 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
     fn = np.ascontiguousarray(normal_force, dtype=float)
     layer = np.ascontiguousarray(layer, dtype=np.int64)
     r = len(regions)
-    if len(fn) <= SMALL_CONTACTS:
-        linear_sums, density_sums = _numpy_sums(member, nn, fn, ftn, flat, layer, n_layers)
+    small = len(fn) <= SMALL_CONTACTS
+    if small:
+        numpy_linear, numpy_density = _numpy_sums(member, nn, fn, ftn, flat, layer, n_layers)
     else:
         kernels = _kernels()
+    no_index = np.zeros(0, dtype=np.int64)
 
-        def linear_sums(u, b):
+    def compiled_sums(columns, index_i, index_j):
+        """(linear_sums(b), density_sums(u, a_c, mean)) of the compiled loops for the resamples
+        of columns (n, b), in the (R, b, ...) layout the measures take."""
+        by_particle = index_i is not None
+        i, j = (index_i, index_j) if by_particle else (no_index, no_index)
+        b = columns.shape[1]
+
+        def linear_sums(_u, _b):
             total, s_fn = np.empty((r, b)), np.empty((r, b))
-            s_nn, s_terms = np.empty((r, b, 9)), np.empty((r, b, 9))
-            layers = np.empty((3, b, n_layers))
-            kernels.linear_sums(u, member, nn, fn, flat, layer, total, s_nn, s_fn, s_terms, layers)
-            return total, s_nn, s_fn, s_terms, layers
+            s_nn, s_terms = np.empty((r, 9, b)), np.empty((r, 9, b))
+            layers = np.empty((3, n_layers, b))
+            kernels.linear_sums(columns, i, j, by_particle, member, nn, fn, flat, layer, total, s_nn, s_fn,
+                                s_terms, layers)
+            return total, s_nn.transpose(0, 2, 1), s_fn, s_terms.transpose(0, 2, 1), layers.transpose(0, 2, 1)
 
-        def density_sums(u, a_c, mean):
-            s_chi_n, s_chi_t, s_strong = (np.empty((r, len(u), 9)) for _ in range(3))
-            kernels.density_sums(u, member, nn, fn, ftn, flat, a_c, mean, s_chi_n, s_chi_t, s_strong)
-            return s_chi_n, s_chi_t, s_strong
+        def density_sums(_u, a_c, mean):
+            s_chi_n, s_chi_t, s_strong = (np.empty((r, 9, b)) for _ in range(3))
+            kernels.density_sums(columns, i, j, by_particle, member, nn, fn, ftn, flat,
+                                 np.ascontiguousarray(a_c.transpose(0, 2, 1)), np.ascontiguousarray(mean),
+                                 s_chi_n, s_chi_t, s_strong)
+            return s_chi_n.transpose(0, 2, 1), s_chi_t.transpose(0, 2, 1), s_strong.transpose(0, 2, 1)
+        return linear_sums, density_sums
 
-    def statistic(u: np.ndarray) -> np.ndarray:
-        u = np.ascontiguousarray(u, dtype=float)
-        b = len(u)
+    def measures(u, b, linear_sums, density_sums) -> np.ndarray:
         total, s_nn, s_fn, s_terms, layers = linear_sums(u, b)
         a_c = np.stack([contact_anisotropy(total[k], s_nn[k]).reshape(b, 9) for k in range(r)]) if r else s_nn
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -188,6 +249,18 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
             out.append(columns)
         out.append(_ratio(layers[0] + layers[1], 2.0 * layers[2]) if n_layers else np.zeros((b, 0)))
         return np.concatenate(out, axis=1)
+
+    def statistic(u: np.ndarray) -> np.ndarray:
+        u = np.ascontiguousarray(u, dtype=float)
+        if small:
+            return measures(u, len(u), numpy_linear, numpy_density)
+        return of_columns(np.ascontiguousarray(u.T), None, None)
+
+    def of_columns(columns: np.ndarray, index_i: np.ndarray | None, index_j: np.ndarray | None) -> np.ndarray:
+        return measures(None, columns.shape[1], *compiled_sums(columns, index_i, index_j))
+
+    if not small:
+        statistic.of_columns = of_columns
     return statistic
 
 

@@ -7,6 +7,15 @@ resample's own contact density 1 + a^c:nn, the strong network is cut at its own 
 each resample takes two passes over its contacts: the linear sums first, then the sums that
 depend on them. One loop per pass, on one core (see analysis.touching on numba's threads),
 replaces the (B, M) temporaries numpy would build for each product.
+
+Each pass serves a block of resamples at once: the weights come as columns (one row per contact
+or particle, one column per resample), the sums as (..., block) arrays, so a contact's numbers
+are read once per block and the innermost loop runs over the block's resamples, which the
+compiler turns into SIMD lanes. Every sum still adds its terms in contact order with the
+operations of the one-resample loop, so the sums are the same doubles. Measured
+(a synthetic network of 900 000 contacts in 3 regions, thread CPU, min of 3): 75 ms a
+resample for the one-resample loops with their (B, M) weight array, 43 ms in blocks of 8, 24 ms
+in blocks of 32, 19 ms in blocks of 64.
 """
 
 from __future__ import annotations
@@ -16,59 +25,96 @@ import numpy as np
 
 
 @numba.njit(cache=True, nogil=True)
-def linear_sums(u, member, nn, fn, terms, layer, total, s_nn, s_fn, s_terms, s_layers):
-    """For each row b of contact weights u (B, M) and each region r (member (M, R): the contact
-    is in it), over its contacts: Σu, Σu nn (9), Σu f_n and Σu f⊗l (9), into total (R, B),
-    s_nn (R, B, 9), s_fn (R, B), s_terms (R, B, 9); and per stress layer (layer (M,), -1: none)
-    the diagonal of Σu f⊗l into s_layers (3, B, L). One pass over the contacts serves every
-    region (they overlap: the whole bed holds the others), so each contact is read once."""
+def _block_weights(columns, index_i, index_j, by_particle, c, u):
+    """Contact c's weight in each resample of the block into u: by particle, the weights of its
+    two particles' rows less one (measure_noise's dyadic weights u = w_i + w_j - 1), else row c."""
+    if by_particle:
+        a = index_i[c]
+        e = index_j[c]
+        for t in range(u.shape[0]):
+            u[t] = (float(columns[a, t]) + float(columns[e, t])) - 1.0
+    else:
+        for t in range(u.shape[0]):
+            u[t] = float(columns[c, t])
+
+
+@numba.njit(cache=True, nogil=True)
+def linear_sums(columns, index_i, index_j, by_particle, member, nn, fn, terms, layer,
+                total, s_nn, s_fn, s_terms, s_layers):
+    """For each resample t of the block (columns: (M, T) contact weights, or with by_particle
+    (N, T) particle weights and the contacts' particles index_i, index_j) and each region r
+    (member (M, R): the contact is in it), over its contacts: Σu, Σu nn (9), Σu f_n and Σu f⊗l
+    (9), into total (R, T), s_nn (R, 9, T), s_fn (R, T), s_terms (R, 9, T); and per stress layer
+    (layer (M,), -1: none) the diagonal of Σu f⊗l into s_layers (3, L, T). One pass over the
+    contacts serves every region (they overlap: the whole bed holds the others)."""
     regions = member.shape[1]
     total[:] = 0.0
     s_nn[:] = 0.0
     s_fn[:] = 0.0
     s_terms[:] = 0.0
     s_layers[:] = 0.0
-    for b in range(u.shape[0]):
-        for c in range(u.shape[1]):
-            w = u[b, c]
-            for r in range(regions):
-                if not member[c, r]:
-                    continue
-                total[r, b] += w
-                s_fn[r, b] += w * fn[c]
-                for k in range(9):
-                    s_nn[r, b, k] += w * nn[c, k]
-                    s_terms[r, b, k] += w * terms[c, k]
-            l = layer[c]
-            if l >= 0:
-                for k in range(3):
-                    s_layers[k, b, l] += w * terms[c, 4 * k]
+    block = columns.shape[1]
+    u = np.empty(block)
+    for c in range(nn.shape[0]):
+        _block_weights(columns, index_i, index_j, by_particle, c, u)
+        f = fn[c]
+        for r in range(regions):
+            if not member[c, r]:
+                continue
+            for t in range(block):
+                total[r, t] += u[t]
+                s_fn[r, t] += u[t] * f
+            for k in range(9):
+                x = nn[c, k]
+                y = terms[c, k]
+                for t in range(block):
+                    s_nn[r, k, t] += u[t] * x
+                    s_terms[r, k, t] += u[t] * y
+        l = layer[c]
+        if l >= 0:
+            for k in range(3):
+                y = terms[c, 4 * k]
+                for t in range(block):
+                    s_layers[k, l, t] += u[t] * y
 
 
 @numba.njit(cache=True, nogil=True)
-def density_sums(u, member, nn, fn, ftn, terms, a_c, mean, s_chi_n, s_chi_t, s_strong):
-    """For each row b of u (B, M) and region r, over its contacts, with
-    d_c = max(1 + a_c[r, b]:nn_c, 1e-3) (anisotropy.anisotropy_tensors): Σ u f_n nn / d,
-    Σ u (f_t ⊗ n) / d and the Σ u f⊗l of the contacts whose f_n exceeds mean[r, b]
-    (networks.strong_shares), into (R, B, 9) arrays."""
+def density_sums(columns, index_i, index_j, by_particle, member, nn, fn, ftn, terms, a_c, mean,
+                 s_chi_n, s_chi_t, s_strong):
+    """For each resample t of the block (weights as in linear_sums) and region r, over its
+    contacts, with d_c = max(1 + a_c[r, :, t]:nn_c, 1e-3) (anisotropy.anisotropy_tensors):
+    Σ u f_n nn / d, Σ u (f_t ⊗ n) / d and the Σ u f⊗l of the contacts whose f_n exceeds
+    mean[r, t] (networks.strong_shares), into (R, 9, T) arrays; a_c is (R, 9, T)."""
     regions = member.shape[1]
     s_chi_n[:] = 0.0
     s_chi_t[:] = 0.0
     s_strong[:] = 0.0
-    for b in range(u.shape[0]):
-        for c in range(u.shape[1]):
-            w = u[b, c]
-            for r in range(regions):
-                if not member[c, r]:
-                    continue
-                q = 0.0
-                for k in range(9):
-                    q += a_c[r, b, k] * nn[c, k]
-                d = w / max(1.0 + q, 1e-3)
-                g = d * fn[c]
-                for k in range(9):
-                    s_chi_n[r, b, k] += g * nn[c, k]
-                    s_chi_t[r, b, k] += d * ftn[c, k]
-                if fn[c] > mean[r, b]:
-                    for k in range(9):
-                        s_strong[r, b, k] += w * terms[c, k]
+    block = columns.shape[1]
+    u = np.empty(block)
+    q = np.empty(block)
+    d = np.empty(block)
+    for c in range(nn.shape[0]):
+        _block_weights(columns, index_i, index_j, by_particle, c, u)
+        f = fn[c]
+        for r in range(regions):
+            if not member[c, r]:
+                continue
+            for t in range(block):
+                q[t] = 0.0
+            for k in range(9):
+                x = nn[c, k]
+                for t in range(block):
+                    q[t] += a_c[r, k, t] * x
+            for t in range(block):
+                d[t] = u[t] / max(1.0 + q[t], 1e-3)
+            for k in range(9):
+                x = nn[c, k]
+                y = ftn[c, k]
+                for t in range(block):
+                    s_chi_n[r, k, t] += (d[t] * f) * x
+                    s_chi_t[r, k, t] += d[t] * y
+            for k in range(9):
+                y = terms[c, k]
+                for t in range(block):
+                    # adding 0.0 leaves a sum that starts at +0.0 unchanged: the select vectorises
+                    s_strong[r, k, t] += u[t] * y if f > mean[r, t] else 0.0
