@@ -118,12 +118,13 @@ def test_a_contact_at_the_mean_force_is_weak_on_both_backends(sums):
     np.testing.assert_allclose(got[finite], want[finite], rtol=1e-10, atol=0)
 
 
-@pytest.mark.parametrize("block", [1, 5, 64])
-def test_blocks_of_resamples_give_the_bootstrap_of_one_resample_at_a_time(block, monkeypatch):
-    """The compiled statistic takes resamples in blocks of columns (counts as bytes); the
-    dyadic bootstrap must come out as the same doubles as feeding it the (B, M) weights one
-    batch at a time: the draws are the same, and every sum adds the same products in the same
-    contact order, so equality is exact (13 resamples: full blocks and a remainder)."""
+@pytest.mark.parametrize("block, threads", [(1, 1), (5, 1), (5, 2), (64, 2)])
+def test_blocks_of_resamples_give_the_bootstrap_of_one_resample_at_a_time(block, threads, monkeypatch):
+    """The compiled statistic takes resamples in blocks of columns (counts as bytes), on one
+    or two threads; the dyadic bootstrap must come out as the same doubles as feeding it the
+    (B, M) weights one batch at a time: the draws are the same stream, and every sum adds the
+    same products in the same contact order, so equality is exact (13 resamples: 13 blocks of
+    one, 3 of five (5, 5, 3) taken by two threads in either order, one of 13)."""
     monkeypatch.setattr(measure_noise, "SMALL_CONTACTS", -1)
     monkeypatch.setattr(measure_noise, "BLOCK", block)
     m, n = 3000, 1000
@@ -132,7 +133,7 @@ def test_blocks_of_resamples_give_the_bootstrap_of_one_resample_at_a_time(block,
     index_i, index_j = rng.integers(0, n, m), rng.integers(0, n, m)
     statistic = _contact_statistic(regions, normals, fn, tangential, terms, layer, 4)
     assert hasattr(statistic, "of_columns")
-    blocked = measure_noise.dyadic_bootstrap(statistic, index_i, index_j, n, 13, seed=2)
+    blocked = measure_noise.dyadic_bootstrap(statistic, index_i, index_j, n, 13, seed=2, threads=threads)
     by_rows = measure_noise.dyadic_bootstrap(lambda u: statistic(u), index_i, index_j, n, 13, seed=2)
     for got, want in zip(blocked, by_rows):
         np.testing.assert_array_equal(got, want)

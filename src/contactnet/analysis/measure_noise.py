@@ -31,6 +31,8 @@ come out as 0 (clipped): a figure for a paper wants `--bootstrap 2000`.
 
 from __future__ import annotations
 
+import itertools
+import threading
 import warnings
 from dataclasses import dataclass
 from typing import Callable
@@ -89,9 +91,9 @@ def _draws(rng: np.random.Generator, batch: int, n: int) -> np.ndarray:
     return _counts(rng, batch, n).astype(float)
 
 
-# resamples per pass of the compiled sums over the contacts (measure_noise_kernels: 75 ms a
-# resample one at a time, 19 ms in blocks of 64 on 900 000 contacts); their counts are held as
-# bytes, (M + N) * 64 bytes a block: 210 MB at a million particles
+# resamples per pass of the compiled sums over the contacts at most (measure_noise_kernels: 75 ms
+# a resample one at a time, 19 ms in blocks of 64 on 900 000 contacts); their counts are held as
+# bytes, (M + N) bytes a resample: 210 MB a block of 64 at a million particles
 BLOCK = 64
 
 
@@ -101,53 +103,65 @@ def _compact(counts: np.ndarray) -> np.ndarray:
     return counts.astype(np.uint8 if counts.max(initial=0) <= 255 else np.int32)
 
 
-class _Blocks:
-    """Rows of resample counts gathered into (n, BLOCK) columns for the compiled statistic."""
+def _draw_pairs(rng: np.random.Generator, resamples: int, n_particles: int, m: int):
+    """(particle counts (N,), contact counts (M,)) of each resample as bytes (_compact), drawn
+    in batches as dyadic_bootstrap always drew them (the batch sizes decide the random stream)."""
+    for batch in _batches(resamples, max(m, n_particles)):
+        particles, contacts = _counts(rng, batch, n_particles), _counts(rng, batch, m)
+        for p, c in zip(particles, contacts):
+            yield _compact(p), _compact(c)
 
-    def __init__(self, evaluate: Callable[[np.ndarray], np.ndarray]):
-        self.evaluate, self.rows, self.results = evaluate, [], []
 
-    def add(self, counts: np.ndarray) -> None:
-        self.rows.extend(_compact(row) for row in counts)
-        if len(self.rows) >= BLOCK:
-            self.flush()
+def _blocked_samples(of_columns, index_i, index_j, n_particles: int, m: int, resamples: int,
+                     seed: int, threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Resamples of the compiled statistic by particle and by contact, in blocks of at most
+    BLOCK columns on both cores (parallel.run_chunks: the kernels release the GIL). The draws
+    stay one stream: a block's draws are taken under a lock in block order, whichever thread
+    takes them, so the samples are the same on any number of threads; the blocks are equal in
+    size so that two threads finish together."""
+    from contactnet.parallel import run_chunks
+    blocks = -(-resamples // BLOCK)
+    size = -(-resamples // blocks)
+    pairs = _draw_pairs(np.random.default_rng(seed), resamples, n_particles, m)
+    lock = threading.Lock()
+    order = itertools.count()
 
-    def flush(self) -> None:
-        if self.rows:
-            self.results.append(self.evaluate(np.stack(self.rows, axis=1)))
-            self.rows = []
-
-    def samples(self) -> np.ndarray:
-        self.flush()
-        return np.concatenate(self.results)
+    def block(_chunk: int) -> tuple[int, np.ndarray, np.ndarray]:
+        with lock:
+            k = next(order)
+            drawn = list(itertools.islice(pairs, size))
+        by_particle = np.stack([p for p, _ in drawn], axis=1)
+        by_contact = np.stack([c for _, c in drawn], axis=1)
+        del drawn
+        return k, of_columns(by_particle, index_i, index_j), of_columns(by_contact, None, None)
+    done = sorted(run_chunks(block, blocks, threads), key=lambda result: result[0])
+    return np.concatenate([p for _, p, _ in done]), np.concatenate([c for _, _, c in done])
 
 
 def dyadic_bootstrap(statistic: Callable[[np.ndarray], np.ndarray], index_i: np.ndarray, index_j: np.ndarray,
-                     n_particles: int, resamples: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+                     n_particles: int, resamples: int, seed: int,
+                     threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Standard errors of `statistic(weights (B, M)) -> (B, K)` of M contacts between particles
     index_i, index_j: by particle (dyadic, module docstring) and by contact. A statistic with
     `of_columns(counts (n, T), index_i, index_j)` (the compiled one: weights as columns, by
-    particle when indices are given) is evaluated on blocks of resamples; the draws, and so the
-    result, are the same either way."""
+    particle when indices are given) is evaluated on blocks of resamples on `threads` threads
+    (default: the cores); the draws, and so the result, are the same either way."""
     index_i = np.asarray(index_i, dtype=np.int64)
     index_j = np.asarray(index_j, dtype=np.int64)
     m = len(index_i)
-    rng = np.random.default_rng(seed)
     of_columns = getattr(statistic, "of_columns", None)
-    if of_columns is not None:
-        by_particle = _Blocks(lambda columns: of_columns(columns, index_i, index_j))
-        by_contact = _Blocks(lambda columns: of_columns(columns, None, None))
+    if of_columns is not None and resamples > 0:
+        particle_samples, contact_samples = _blocked_samples(of_columns, index_i, index_j, n_particles, m,
+                                                             resamples, seed, threads)
+    else:
+        rng = np.random.default_rng(seed)
+        by_particle, by_contact = [], []
         for batch in _batches(resamples, max(m, n_particles)):
-            by_particle.add(_counts(rng, batch, n_particles))
-            by_contact.add(_counts(rng, batch, m))
-        var_p, var_c = _variance(by_particle.samples()), _variance(by_contact.samples())
-        return np.sqrt(np.maximum(var_p - var_c, 0.0)), np.sqrt(var_c)
-    particle_samples, contact_samples = [], []
-    for batch in _batches(resamples, max(m, n_particles)):
-        w = _draws(rng, batch, n_particles)
-        particle_samples.append(statistic(w[:, index_i] + w[:, index_j] - 1.0))
-        contact_samples.append(statistic(_draws(rng, batch, m)))
-    var_p, var_c = _variance(np.concatenate(particle_samples)), _variance(np.concatenate(contact_samples))
+            w = _draws(rng, batch, n_particles)
+            by_particle.append(statistic(w[:, index_i] + w[:, index_j] - 1.0))
+            by_contact.append(statistic(_draws(rng, batch, m)))
+        particle_samples, contact_samples = np.concatenate(by_particle), np.concatenate(by_contact)
+    var_p, var_c = _variance(particle_samples), _variance(contact_samples)
     return np.sqrt(np.maximum(var_p - var_c, 0.0)), np.sqrt(var_c)
 
 
