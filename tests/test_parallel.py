@@ -157,6 +157,23 @@ _CHILD = textwrap.dedent("""
             radii = np.full(len(positions), 0.5)
             ids = np.arange(len(positions))
             return lambda: touching_pairs(positions, radii, ids, 1e-6, threads=2)
+        if step == "noise":
+            from contactnet.analysis import measure_noise
+            measure_noise.CONTACT_PART = 10_000        # parts of ~5 ms, as the other steps' chunks
+            rng = np.random.default_rng(2)
+            m = int(60_000 * scale)
+            n = m // 3
+            normals = rng.normal(size=(m, 3))
+            normals /= np.linalg.norm(normals, axis=1)[:, None]
+            fn = rng.exponential(1.0, m)
+            tangential = rng.normal(scale=0.1, size=(m, 3))
+            terms = np.einsum("ci,cj->cij", fn[:, None] * normals + tangential, normals)
+            regions = {"whole": np.ones(m, bool), "bulk": rng.uniform(size=m) < 0.7}
+            statistic = measure_noise._contact_statistic(regions, normals, fn, tangential, terms,
+                                                         rng.integers(-1, 5, m), 5)
+            i, j = rng.integers(0, n, m), rng.integers(0, n, m)
+            # two blocks of 64 resamples, one per thread: without the parts, a stop waits for a block
+            return lambda: measure_noise.dyadic_bootstrap(statistic, i, j, n, 128, seed=1, threads=2)
         from contactnet.io.fastparse import parse_rows
         row = b"12345 1 0.0123456 -0.0234567 0.0345678 0.00123 -0.00234 1.2e-05 0.00150 \\n"
         count = int(2_000_000 * scale)
@@ -189,7 +206,7 @@ _CHILD = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("step", ["contacts", "parse"])
+@pytest.mark.parametrize("step", ["contacts", "parse", "noise"])
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_during_the_threaded_step_stops_it_promptly(step, signum):
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
@@ -213,7 +230,8 @@ def test_a_signal_during_the_threaded_step_stops_it_promptly(step, signum):
     latency = float(last.split()[3]) - sent         # signal sent -> threads joined, exception caught
     # Without the stop flag the helper threads take the remaining chunks (about half a call)
     # before the wait ends. With it, they end their chunk (~5 ms of work: 20k spheres or 10k
-    # rows; a few times that on a machine loaded 5x) and take no other.
+    # rows, or for the network noise the part of a pass over 10k contacts; a few times that on
+    # a machine loaded 5x) and take no other.
     assert took > 0.6, took            # a call long enough for the bound to mean something
     assert latency < took / 4, (latency, took)
 

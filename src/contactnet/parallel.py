@@ -37,6 +37,17 @@ def thread_count() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+_helper = threading.local()     # in a run_chunks thread: .stop, that call's stop flag
+
+
+def stopping() -> bool:
+    """In a thread of run_chunks: has its call been stopped (a signal, or another chunk failed)?
+    A chunk of more than milliseconds polls it between its parts and returns early, so that a
+    Ctrl-C is not kept waiting for the chunk; its result is never used."""
+    stop = getattr(_helper, "stop", None)
+    return bool(stop and stop[0])
+
+
 def run_chunks(work: Callable[[int], T], chunks: int, threads: int | None = None) -> list[T]:
     """[work(0), ..., work(chunks - 1)] in chunk order, on up to `threads` threads (default:
     thread_count()) that take the chunks from one counter. `work` should spend its time in
@@ -51,6 +62,7 @@ def run_chunks(work: Callable[[int], T], chunks: int, threads: int | None = None
     errors: list[BaseException] = []
 
     def take_chunks(done: threading.Event) -> None:
+        _helper.stop = stop
         try:
             while not stop[0] and (k := next(counter)) < chunks:
                 results[k] = work(k)

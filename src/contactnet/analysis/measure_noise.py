@@ -41,6 +41,7 @@ import numpy as np
 
 from contactnet.analysis.anisotropy import DENSITY_FLOOR, contact_anisotropy, force_anisotropies, magnitudes
 from contactnet.analysis.networks import stress_shares
+from contactnet.parallel import run_chunks, stopping
 
 Z_95 = 1.959964
 
@@ -91,6 +92,16 @@ def _draws(rng: np.random.Generator, batch: int, n: int) -> np.ndarray:
     return _counts(rng, batch, n).astype(float)
 
 
+# contacts per call of a compiled pass: a pass is taken in parts so that a stopped call waits
+# for one part (~0.1 s for a block of 64 resamples at 2e5 contacts), and the parts add up in
+# contact order to the same sums
+CONTACT_PART = 200_000
+
+
+class _Stopped(Exception):
+    """The run_chunks call of this block was stopped (parallel.stopping)."""
+
+
 # resamples per pass of the compiled sums over the contacts at most (measure_noise_kernels: 75 ms
 # a resample one at a time, 19 ms in blocks of 64 on 900 000 contacts); their counts are held as
 # bytes, (M + N) bytes a resample: 210 MB a block of 64 at a million particles
@@ -119,21 +130,23 @@ def _blocked_samples(of_columns, index_i, index_j, n_particles: int, m: int, res
     stay one stream: a block's draws are taken under a lock in block order, whichever thread
     takes them, so the samples are the same on any number of threads; the blocks are equal in
     size so that two threads finish together."""
-    from contactnet.parallel import run_chunks
     blocks = -(-resamples // BLOCK)
     size = -(-resamples // blocks)
     pairs = _draw_pairs(np.random.default_rng(seed), resamples, n_particles, m)
     lock = threading.Lock()
     order = itertools.count()
 
-    def block(_chunk: int) -> tuple[int, np.ndarray, np.ndarray]:
+    def block(_chunk: int) -> tuple[int, np.ndarray, np.ndarray] | None:
         with lock:
             k = next(order)
             drawn = list(itertools.islice(pairs, size))
         by_particle = np.stack([p for p, _ in drawn], axis=1)
         by_contact = np.stack([c for _, c in drawn], axis=1)
         del drawn
-        return k, of_columns(by_particle, index_i, index_j), of_columns(by_contact, None, None)
+        try:
+            return k, of_columns(by_particle, index_i, index_j), of_columns(by_contact, None, None)
+        except _Stopped:
+            return None                 # the call was stopped: run_chunks raises its reason
     done = sorted(run_chunks(block, blocks, threads), key=lambda result: result[0])
     return np.concatenate([p for _, p, _ in done]), np.concatenate([c for _, _, c in done])
 
@@ -228,19 +241,26 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
         i, j = (index_i, index_j) if by_particle else (no_index, no_index)
         b = columns.shape[1]
 
+        def in_parts(kernel, *arrays) -> None:
+            # the pass in parts of CONTACT_PART contacts: a stopped run_chunks call (Ctrl-C)
+            # waits for one part, not for the pass; the sums come out the same
+            for first in range(0, len(fn), CONTACT_PART):
+                if stopping():
+                    raise _Stopped
+                kernel(columns, i, j, by_particle, *arrays[:-1], first, min(first + CONTACT_PART, len(fn)),
+                       *arrays[-1])
+
         def linear_sums(_u, _b):
-            total, s_fn = np.empty((r, b)), np.empty((r, b))
-            s_nn, s_terms = np.empty((r, 9, b)), np.empty((r, 9, b))
-            layers = np.empty((3, n_layers, b))
-            kernels.linear_sums(columns, i, j, by_particle, member, nn, fn, flat, layer, total, s_nn, s_fn,
-                                s_terms, layers)
+            total, s_fn = np.zeros((r, b)), np.zeros((r, b))
+            s_nn, s_terms = np.zeros((r, 9, b)), np.zeros((r, 9, b))
+            layers = np.zeros((3, n_layers, b))
+            in_parts(kernels.linear_sums, member, nn, fn, flat, layer, (total, s_nn, s_fn, s_terms, layers))
             return total, s_nn.transpose(0, 2, 1), s_fn, s_terms.transpose(0, 2, 1), layers.transpose(0, 2, 1)
 
         def density_sums(_u, a_c, mean):
-            s_chi_n, s_chi_t, s_strong = (np.empty((r, 9, b)) for _ in range(3))
-            kernels.density_sums(columns, i, j, by_particle, member, nn, fn, ftn, flat,
-                                 np.ascontiguousarray(a_c.transpose(0, 2, 1)), np.ascontiguousarray(mean),
-                                 s_chi_n, s_chi_t, s_strong)
+            s_chi_n, s_chi_t, s_strong = (np.zeros((r, 9, b)) for _ in range(3))
+            in_parts(kernels.density_sums, member, nn, fn, ftn, flat, np.ascontiguousarray(a_c.transpose(0, 2, 1)),
+                     np.ascontiguousarray(mean), (s_chi_n, s_chi_t, s_strong))
             return s_chi_n.transpose(0, 2, 1), s_chi_t.transpose(0, 2, 1), s_strong.transpose(0, 2, 1)
         return linear_sums, density_sums
 

@@ -39,23 +39,20 @@ def _block_weights(columns, index_i, index_j, by_particle, c, u):
 
 
 @numba.njit(cache=True, nogil=True)
-def linear_sums(columns, index_i, index_j, by_particle, member, nn, fn, terms, layer,
+def linear_sums(columns, index_i, index_j, by_particle, member, nn, fn, terms, layer, first, last,
                 total, s_nn, s_fn, s_terms, s_layers):
     """For each resample t of the block (columns: (M, T) contact weights, or with by_particle
     (N, T) particle weights and the contacts' particles index_i, index_j) and each region r
     (member (M, R): the contact is in it), over its contacts: Σu, Σu nn (9), Σu f_n and Σu f⊗l
     (9), into total (R, T), s_nn (R, 9, T), s_fn (R, T), s_terms (R, 9, T); and per stress layer
     (layer (M,), -1: none) the diagonal of Σu f⊗l into s_layers (3, L, T). One pass over the
-    contacts serves every region (they overlap: the whole bed holds the others)."""
+    contacts serves every region (they overlap: the whole bed holds the others). Contacts first
+    to last - 1 are added to the sums as they stand (the caller zeroes them: a pass can be
+    taken in parts, in contact order, with the same result)."""
     regions = member.shape[1]
-    total[:] = 0.0
-    s_nn[:] = 0.0
-    s_fn[:] = 0.0
-    s_terms[:] = 0.0
-    s_layers[:] = 0.0
     block = columns.shape[1]
     u = np.empty(block)
-    for c in range(nn.shape[0]):
+    for c in range(first, last):
         _block_weights(columns, index_i, index_j, by_particle, c, u)
         f = fn[c]
         for r in range(regions):
@@ -79,21 +76,19 @@ def linear_sums(columns, index_i, index_j, by_particle, member, nn, fn, terms, l
 
 
 @numba.njit(cache=True, nogil=True)
-def density_sums(columns, index_i, index_j, by_particle, member, nn, fn, ftn, terms, a_c, mean,
+def density_sums(columns, index_i, index_j, by_particle, member, nn, fn, ftn, terms, a_c, mean, first, last,
                  s_chi_n, s_chi_t, s_strong):
     """For each resample t of the block (weights as in linear_sums) and region r, over its
     contacts, with d_c = max(1 + a_c[r, :, t]:nn_c, 1e-3) (anisotropy.anisotropy_tensors):
     Σ u f_n nn / d, Σ u (f_t ⊗ n) / d and the Σ u f⊗l of the contacts whose f_n exceeds
-    mean[r, t] (networks.strong_shares), into (R, 9, T) arrays; a_c is (R, 9, T)."""
+    mean[r, t] (networks.strong_shares), into (R, 9, T) arrays; a_c is (R, 9, T). Contacts
+    first to last - 1, added to the sums as they stand (as in linear_sums)."""
     regions = member.shape[1]
-    s_chi_n[:] = 0.0
-    s_chi_t[:] = 0.0
-    s_strong[:] = 0.0
     block = columns.shape[1]
     u = np.empty(block)
     q = np.empty(block)
     d = np.empty(block)
-    for c in range(nn.shape[0]):
+    for c in range(first, last):
         _block_weights(columns, index_i, index_j, by_particle, c, u)
         f = fn[c]
         for r in range(regions):
