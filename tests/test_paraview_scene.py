@@ -19,8 +19,8 @@ from contactnet.analysis.vtk_scene import (CYLINDER_SEGMENTS, container_surface,
 from contactnet.io import read_contacts
 
 
-def _area(mesh: meshio.Mesh) -> float:
-    tri = mesh.points[mesh.cells[0].data]
+def _area(grid) -> float:
+    tri = grid.points[grid.cells]
     return float(0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum())
 
 

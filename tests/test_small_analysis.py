@@ -26,7 +26,8 @@ from contactnet.io import csv_text, text_lines, text_rows, write_atom_dump
 from contactnet.io.frames import AtomFrame
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-HEAVY = ("numba", "scipy", "pandas", "matplotlib")
+# (meshio: ~0.2 s of import for all its formats; io.vtu_writer writes the VTU files without it)
+HEAVY = ("numba", "scipy", "pandas", "matplotlib", "meshio")
 
 
 def _lattice_dump(path: Path, side: int = 8, seed: int = 3) -> Path:
@@ -41,7 +42,7 @@ def _lattice_dump(path: Path, side: int = 8, seed: int = 3) -> Path:
     return path
 
 
-def test_a_small_analysis_without_figures_imports_no_numba_scipy_pandas_or_matplotlib(tmp_path):
+def test_a_small_analysis_without_figures_imports_no_numba_scipy_pandas_matplotlib_or_meshio(tmp_path):
     dump = _lattice_dump(tmp_path / "atoms.dump")
     script = ("import runpy, sys\n"
               f"sys.argv = ['contactnet', 'analyze', {str(dump)!r}, '-o', {str(tmp_path / 'out')!r}, '--no-figures']\n"

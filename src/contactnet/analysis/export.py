@@ -22,7 +22,6 @@ import math
 from pathlib import Path
 from typing import Any
 
-import meshio
 import numpy as np
 
 from contactnet.atomic import atomic_path
@@ -32,6 +31,7 @@ from contactnet.analysis.projection import ContactMap
 from contactnet.analysis.provenance import Provenance
 from contactnet.engines.run_folder import write_json_atomic
 from contactnet.io.csv_text import write_csv_gz
+from contactnet.io.vtu_writer import Grid, write_vtu
 
 MAPS_FILE = "maps.npz"
 SUMMARY_FILE = "summary.json"
@@ -116,21 +116,14 @@ def write_paraview(out_dir: Path, atoms: AtomFrame, contacts: ContactSet, coordi
     out_dir = Path(out_dir)
     n = atoms.n
     velocity = atoms.velocities if atoms.velocities is not None else np.zeros((n, 3))
-    particles = meshio.Mesh(
-        np.asarray(atoms.positions, dtype=np.float64),
-        [("vertex", np.arange(n, dtype=np.int64)[:, None])],
-        point_data={"radius": np.asarray(atoms.radii, float), "velocity": np.asarray(velocity, float),
-                    "coordination": np.asarray(coordination, dtype=np.int64),
-                    "id": np.asarray(atoms.ids, dtype=np.int64), **(particle_arrays or {})})
+    particles = Grid(np.asarray(atoms.positions, dtype=np.float64), "vertex", np.arange(n, dtype=np.int64)[:, None],
+                     point_data={"radius": np.asarray(atoms.radii, float), "velocity": np.asarray(velocity, float),
+                                 "coordination": np.asarray(coordination, dtype=np.int64),
+                                 "id": np.asarray(atoms.ids, dtype=np.int64), **(particle_arrays or {})})
     lines = np.stack([contacts.index_i, contacts.index_j], axis=1).astype(np.int64)
     force = np.nan_to_num(contacts.normal_force, nan=0.0)
-    network = meshio.Mesh(np.asarray(atoms.positions, dtype=np.float64), [("line", lines)],
-                          cell_data={"force": [force], "overlap": [np.asarray(contacts.overlap, float)],
-                                     **{k: [v] for k, v in (contact_arrays or {}).items()}})
-    written = []
-    for name, mesh in ((PARTICLES_VTU, particles), (CONTACTS_VTU, network)):
-        path = out_dir / name
-        with atomic_path(path) as tmp:
-            meshio.write(tmp, mesh, file_format="vtu")
-        written.append(path)
+    network = Grid(np.asarray(atoms.positions, dtype=np.float64), "line", lines,
+                   cell_data={"force": force, "overlap": np.asarray(contacts.overlap, float),
+                              **(contact_arrays or {})})
+    written = [write_vtu(out_dir / name, grid) for name, grid in ((PARTICLES_VTU, particles), (CONTACTS_VTU, network))]
     return written[0], written[1]

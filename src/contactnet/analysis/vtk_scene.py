@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import math
 
-import meshio
 import numpy as np
 
 from contactnet.analysis.stats import ContainerGeometry
-from contactnet.atomic import atomic_path
+from contactnet.io.vtu_writer import Grid, write_vtu
 
 CONTAINER_VTU = "container.vtu"
 # facets around a cylinder's wall: the polygon's area is within 0.3 % of the circle's
@@ -37,7 +36,7 @@ def tangential_force_vectors(normal: np.ndarray, force_on_i: np.ndarray | None) 
     return on_j - np.sum(on_j * normal, axis=1)[:, None] * normal
 
 
-def container_surface(container: ContainerGeometry, height: float) -> meshio.Mesh:
+def container_surface(container: ContainerGeometry, height: float) -> Grid:
     """The container's floor and walls, open at the top, as triangles from floor_z to floor_z + height."""
     cx, cy = container.centre_xy
     z0, z1 = container.floor_z, container.floor_z + height
@@ -59,11 +58,10 @@ def container_surface(container: ContainerGeometry, height: float) -> meshio.Mes
     floor = np.stack([np.full(k, 2 * k), nxt, here], axis=1)
     triangles = np.vstack([walls, floor]).astype(np.int64)
     part = np.concatenate([np.ones(len(walls), np.int64), np.zeros(len(floor), np.int64)])
-    return meshio.Mesh(points, [("triangle", triangles)], cell_data={"wall": [part]})
+    return Grid(points, "triangle", triangles, cell_data={"wall": part})
 
 
 def write_container(path, container: ContainerGeometry, height: float):
     """container.vtu: the container_surface, written atomically; returns its path."""
-    with atomic_path(path) as tmp:
-        meshio.write(tmp, container_surface(container, height), file_format="vtu")
+    write_vtu(path, container_surface(container, height))
     return path

@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import meshio
 import numpy as np
 
 from contactnet.analysis.projection import angles, binning
@@ -21,6 +20,7 @@ from contactnet.atomic import atomic_path
 from contactnet.case.container_mesh import read_mesh, volume_below
 from contactnet.errors import ContactnetError
 from contactnet.io.frames import AtomFrame
+from contactnet.io.vtu_writer import Grid, write_vtu
 from contactnet.io.wall_contacts import WallContactFrame, read_wall_contacts
 
 WALL_CONTACTS_VTU = "wall_contacts.vtu"
@@ -118,13 +118,11 @@ def write_wall_files(out_dir: Path, walls: WallAnalysis) -> dict[str, Path]:
     c = walls.contacts
     normal = c.normals()
     normal_force = -np.einsum("ij,ij->i", c.force, normal)      # the wall pushes the particle away
-    mesh = meshio.Mesh(np.asarray(c.contact_point, float), [("vertex", np.arange(c.n, dtype=np.int64)[:, None])],
-                       point_data={"force": np.asarray(c.force, float), "normal": normal,
-                                   "normal_force": normal_force, "particle_id": c.particle_id.astype(np.int64),
-                                   "triangle_id": c.triangle_id.astype(np.int64)})
-    vtu = out_dir / WALL_CONTACTS_VTU
-    with atomic_path(vtu) as tmp:
-        meshio.write(tmp, mesh, file_format="vtu")
+    grid = Grid(np.asarray(c.contact_point, float), "vertex", np.arange(c.n, dtype=np.int64)[:, None],
+                point_data={"force": np.asarray(c.force, float), "normal": normal,
+                            "normal_force": normal_force, "particle_id": c.particle_id.astype(np.int64),
+                            "triangle_id": c.triangle_id.astype(np.int64)})
+    vtu = write_vtu(out_dir / WALL_CONTACTS_VTU, grid)
     npz = out_dir / WALL_MAP_FILE
     with atomic_path(npz) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, counts=walls.map_counts, theta_edges=walls.map_edges[0], phi_edges=walls.map_edges[1])
