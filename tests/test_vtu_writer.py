@@ -24,7 +24,7 @@ def test_points_cells_and_every_array_type_read_back_exactly(tmp_path):
     n = 5000                                          # positions: 120 kB, four zlib blocks
     points = rng.normal(size=(n, 3))
     lines = rng.integers(0, n, size=(7000, 2))
-    point_data = {"radius": rng.uniform(1e-4, 2e-4, n), "velocity": rng.normal(size=(n, 3)),
+    point_data = {"radius & <size> \"d\"": rng.uniform(1e-4, 2e-4, n), "velocity": rng.normal(size=(n, 3)),
                   "id": np.arange(1, n + 1, dtype=np.int64), "kind": rng.integers(0, 3, n).astype(np.int32),
                   "small": rng.integers(0, 200, n).astype(np.uint8), "single": rng.normal(size=n).astype(np.float32)}
     cell_data = {"force": rng.exponential(size=7000), "strong": rng.uniform(size=7000) < 0.4,

@@ -15,7 +15,6 @@ import sys
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -66,10 +65,15 @@ def encoded(data: np.ndarray) -> str:
     return base64.b64encode(header.tobytes()).decode() + base64.b64encode(b"".join(blocks)).decode()
 
 
+def _attribute(text: str) -> str:
+    """text as a quoted XML attribute (xml.sax.saxutils.quoteattr would import urllib: ~35 ms)."""
+    return '"' + text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;") + '"'
+
+
 def _data_array(name: str, data: np.ndarray) -> str:
     data = _native(data)
     components = f' NumberOfComponents="{data.shape[1]}"' if data.ndim == 2 else ""
-    return (f'<DataArray type="{_VTK_TYPES[data.dtype]}" Name={quoteattr(name)}{components} format="binary">'
+    return (f'<DataArray type="{_VTK_TYPES[data.dtype]}" Name={_attribute(name)}{components} format="binary">'
             f"{encoded(data)}</DataArray>\n")
 
 
