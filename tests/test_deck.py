@@ -279,3 +279,69 @@ def test_templates_compiled_from_the_disk_cache_render_the_same_deck(tmp_path, m
     finally:
         request_clear()
     assert cold == off and warm == off
+
+
+def test_an_insertion_region_near_liggghts_default_volume_limit_gets_its_own(tmp_path):
+    """LIGGGHTS refuses an all_in region whose volume (the part a whole sphere fits in) is below
+    the region's volume_limit, 1e-10 m³ unless set (region.cpp volume_mc): the centric inlet of
+    1 mm spheres at 500/s holds 4.7e-11 m³ of centres. Such a deck sets the limit to a
+    thousandth of the region's volume; the paper's own inlet (2 mm at 250/s, 3.8e-10 m³) keeps
+    the default, and its deck."""
+    from contactnet.engines.liggghts.deck import LIGGGHTS_VOLUME_LIMIT, OWN_VOLUME_LIMIT_FRACTION
+    base = load_case(ROOT / "cases/paper/cylinder_centric.toml")
+    small = base.replace({"particles.diameter": 0.001, "filling.rate": 500.0})
+    geometry = derive(small).geometry
+    r = small.particles.diameter / 2
+    (lo, hi), w = geometry.insertion_z, geometry.insertion_half_width
+    # the cylinder of centres: radius w - r, height (hi - lo) - 2r
+    volume = math.pi * (w - r) ** 2 * (hi - lo - 2 * r)
+    assert geometry.all_in_volume(r) == pytest.approx(volume, rel=1e-12)
+    assert volume < LIGGGHTS_VOLUME_LIMIT < derive(base).geometry.all_in_volume(base.particles.diameter / 2)
+    inlet = [line for line in _deck(small, tmp_path).splitlines() if line.startswith("region          inlet")]
+    assert len(inlet) == 1 and inlet[0].endswith(f" units box volume_limit {OWN_VOLUME_LIMIT_FRACTION * volume:.12g}")
+    assert "volume_limit" not in _deck(base, tmp_path / "base")
+    # a block region: (2 (w - r))² (h - 2r)
+    block = dataclasses.replace(geometry, insertion_shape="block", insertion_half_width=2 * r,
+                                insertion_z=(0.0, 5 * r))
+    assert block.all_in_volume(r) == pytest.approx((2 * r) ** 2 * 3 * r, rel=1e-12)
+
+
+def test_a_centric_rate_the_inlet_cannot_deliver_one_by_one_is_refused_with_the_way_out():
+    """Between two centric insertions the previous sphere must fall a diameter: from 0.5 m/s
+    under gravity 2 mm take 3.854 ms, so 259/s is the fastest rate (the paper's 250/s is below
+    it). 1000/s gives the next sphere no room; the message gives the rate and the inlet speed
+    that would, and both suggestions pass."""
+    from contactnet.physics.parameters import centric_rate_limit
+    base = load_case(ROOT / "cases/paper/cylinder_centric.toml")
+    tau = (math.sqrt(0.5 ** 2 + 2 * base.gravity * 0.002) - 0.5) / base.gravity
+    assert centric_rate_limit(base) == pytest.approx(1 / tau, rel=1e-12) and 250 < 1 / tau < 260
+    fast = base.replace({"filling.rate": 1000.0})
+    with pytest.raises(ContactnetError, match="no room on the axis") as err:
+        derive(fast)
+    text = str(err.value)
+    assert "key 'filling.rate'" in text and "at most 259/s" in text and "at least 2 m/s" in text
+    derive(fast.replace({"filling.initial_speed": 2.0}))
+    derive(base.replace({"filling.rate": 259.0}))
+    with pytest.raises(ContactnetError, match="no room on the axis"):
+        derive(base.replace({"filling.rate": 260.0}))
+    # a mixture: the largest class must fall its own diameter (2.4 mm in the bidisperse example)
+    from contactnet.case import particle_classes
+    mixed = load_case(ROOT / "cases/examples/bidisperse_smoke.toml").replace(
+        {"filling.method": "centric", "filling.drop_height_in_diameters": 13.0})
+    large = particle_classes(mixed).largest.diameter
+    assert large > mixed.particles.diameter
+    tau = (math.sqrt(0.5 ** 2 + 2 * mixed.gravity * large) - 0.5) / mixed.gravity
+    assert centric_rate_limit(mixed) == pytest.approx(1 / tau, rel=1e-12)
+    # in-volume and dispersed fills are not one by one
+    derive(load_case(ROOT / "cases/paper/cylinder_dispersed.toml").replace({"filling.rate": 20000.0}))
+
+
+def test_an_insertion_region_with_no_room_for_the_largest_sphere_is_refused_by_key():
+    from contactnet.engines.liggghts.deck import region_volume_limit
+    case = load_case(ROOT / "cases/paper/cylinder_in_volume.toml")
+    params = derive(case)
+    narrow = dataclasses.replace(params, geometry=dataclasses.replace(
+        params.geometry, insertion_half_width=0.4 * case.particles.diameter))
+    with pytest.raises(ContactnetError, match="no room for a whole sphere") as err:
+        region_volume_limit(case, narrow)
+    assert "fill_height_in_diameters" in str(err.value)

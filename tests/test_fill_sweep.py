@@ -47,6 +47,18 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     assert point_seeds(sweep)["dispersed rate x10"] == 3
 
 
+def test_a_point_the_engines_refuse_is_refused_before_any_run(tmp_path):
+    """Centric rate x4 (1000/s) cannot be delivered one by one from a 0.5 m/s inlet (the sphere
+    before falls 0.5 mm of its 2 mm between two): run, it would fill at ~259/s and be judged as
+    if it were 1000/s. The sweep refuses the point with its case and key before running anything."""
+    smoke = ROOT / "cases" / "smoke"
+    sweep = load_sweep(_write(tmp_path, f'cases = "{smoke}"\nseeds = 1\n'
+                                        '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [4.0]\n'))
+    with pytest.raises(ContactnetError, match="centric rate x4 gives cuboid_centric a case the engines refuse") as err:
+        sweep_points(sweep, load_cases(sweep.cases_dir))
+    assert err.value.where == "cuboid_centric: filling.rate" and "at most 259/s" in err.value.fix
+
+
 def _write(tmp_path: Path, text: str) -> Path:
     path = tmp_path / "sweep.toml"
     path.write_text(text, encoding="utf-8")
@@ -76,20 +88,20 @@ def test_bad_sweep_files_name_the_key(tmp_path):
 
 
 def test_sweep_reports_which_verdicts_change(tmp_path):
-    # Substitute backends: centric fills are crystals, except when their drop rate was raised:
+    # Substitute backends: centric fills are crystals, except when their drop rate was lowered:
     # then they come out isotropic, so every claim the crystal decided changes its verdict
     class RateSensitive(FakeBackends):
         def __init__(self):
             super().__init__()
-            self.fast: set[Path] = set()
+            self.slow: set[Path] = set()
 
         def run_case(self, case, out_dir, **kw):
-            if case.filling.method == "centric" and case.filling.rate > 250.0:
-                self.fast.add(Path(out_dir).resolve())
+            if case.filling.method == "centric" and case.filling.rate < 250.0:
+                self.slow.add(Path(out_dir).resolve())
             super().run_case(case, out_dir, **kw)
 
         def analyze_run(self, run_dir, out_dir, bins_deg=2.0):
-            if Path(run_dir).resolve() not in self.fast:
+            if Path(run_dir).resolve() not in self.slow:
                 return super().analyze_run(run_dir, out_dir, bins_deg)
             normals = isotropic_normals(3000, 5)
             out = Path(out_dir)
@@ -100,11 +112,11 @@ def test_sweep_reports_which_verdicts_change(tmp_path):
     smoke = ROOT / "cases" / "smoke"
     path = _write(tmp_path, f'cases = "{smoke}"\nseeds = 1\nonly = ["cylinder_centric", "cylinder_dispersed"]\n'
                             'report = "committed"\n'
-                            '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [1.0, 4.0]\n')
+                            '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [1.0, 0.25]\n')
     fake = RateSensitive()
     result = run_sweep(load_sweep(path), tmp_path / "out", PaperOptions(progress=False),
                        run_case=fake.run_case, analyze_run=fake.analyze_run)
-    assert list(result.tables) == [BASELINE, "centric rate x4"]
+    assert list(result.tables) == [BASELINE, "centric rate x0.25"]
     # the changed point reran only the centric case (1 seed): 2 baseline runs + 1
     assert len(fake.runs) == 3
     ring = next(r for r in result.rows if r["claim"] == "equator_excess" and r["case"] == "cylinder_centric")
@@ -174,7 +186,7 @@ def _ledger_sweep(tmp_path: Path) -> Path:
     smoke = ROOT / "cases" / "smoke"
     return _write(tmp_path, f'cases = "{smoke}"\nseeds = 2\nonly = ["cylinder_centric", "cylinder_dispersed"]\n'
                             'ledger = "ledger"\n'
-                            '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [1.0, 4.0]\n')
+                            '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [1.0, 0.25]\n')
 
 
 def test_a_sweep_goes_on_from_its_ledger_on_a_machine_without_its_run_folders(tmp_path):
@@ -186,7 +198,7 @@ def test_a_sweep_goes_on_from_its_ledger_on_a_machine_without_its_run_folders(tm
     fake = FingerprintedFake()
     options = PaperOptions(progress=False, engine="minidem")
     first = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
-    # baseline 2 cases x 2 seeds + the centric case at x4, 2 seeds
+    # baseline 2 cases x 2 seeds + the centric case at x0.25, 2 seeds
     assert len(fake.runs) == 6 and not first.pending
     entries = sorted((tmp_path / "ledger").glob("*.json"))
     assert len(entries) == 6
@@ -216,19 +228,19 @@ def test_a_run_budget_leaves_points_pending_not_judged_on_fewer_seeds(tmp_path):
     fake = FingerprintedFake()
     options = PaperOptions(progress=False, engine="minidem", max_new_runs=5)
     part = run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
-    # 4 baseline runs, then 1 of the 2 the x4 point needs: the point is pending, not judged
+    # 4 baseline runs, then 1 of the 2 the x0.25 point needs: the point is pending, not judged
     assert len(fake.runs) == 5
-    assert list(part.tables) == [BASELINE] and part.pending == {"centric rate x4": "1 of 2 runs"}
-    assert "centric rate x4: 1 of 2 runs" in (tmp_path / "out" / "sweep.md").read_text()
+    assert list(part.tables) == [BASELINE] and part.pending == {"centric rate x0.25": "1 of 2 runs"}
+    assert "centric rate x0.25: 1 of 2 runs" in (tmp_path / "out" / "sweep.md").read_text()
     whole = run_sweep(sweep, tmp_path / "out", replace_budget(options, 5), run_case=fake.run_case,
                       analyze_run=fake.analyze_run)
-    assert len(fake.runs) == 6 and not whole.pending and list(whole.tables) == [BASELINE, "centric rate x4"]
+    assert len(fake.runs) == 6 and not whole.pending and list(whole.tables) == [BASELINE, "centric rate x0.25"]
     # with no budget left, a sweep whose baseline is not complete judges nothing
     fresh = FingerprintedFake()
     none = run_sweep(sweep, tmp_path / "other", replace_budget(options, 0, ledger=tmp_path / "empty"),
                      run_case=fresh.run_case, analyze_run=fresh.analyze_run)
     assert fresh.runs == [] and none.tables == {} and none.rows == [] and set(none.pending) == {
-        BASELINE, "centric rate x4"}
+        BASELINE, "centric rate x0.25"}
 
 
 def replace_budget(options, budget, ledger=None):

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +16,7 @@ from contactnet.engines import run_case
 from contactnet.io import check_consistent, read_atoms, read_contacts
 from contactnet.physics.parameters import derive
 from contactnet.engines.run_folder import read_record
+from contactnet.errors import RunError
 
 pytestmark = pytest.mark.liggghts
 
@@ -112,3 +115,22 @@ def test_deck_variants_run_in_liggghts(tmp_path, name, variant):
     assert record.status in ("time_limit", "settled") and record.exit_code == 0
     assert record.particles_final == case.particles.count
     assert record.status == "settled" or record.steps >= 0.03 / derive(case).timestep
+
+
+def test_a_centric_inlet_below_liggghts_default_volume_limit_runs(tmp_path):
+    """The centric inlet of 1 mm spheres holds 4.7e-11 m³ of centres, below LIGGGHTS's default
+    volume_limit of 1e-10 m³ (any centric fill of spheres under ~1.6 mm is): without a limit of
+    its own the deck stopped at the first run with "Unable to calculate region volume". 0.05 s
+    at 500/s (below the one-by-one limit of 509/s at 0.5 m/s) inserts its first spheres."""
+    case = load_case(ROOT / "cases/smoke/cylinder_centric.toml").replace(
+        {"particles.diameter": 0.001, "filling.rate": 500.0, "numerics.max_time": 0.05})
+    assert derive(case).geometry.all_in_volume(case.particles.diameter / 2) < 1e-10
+    with pytest.raises(RunError, match="inserted only") as err:
+        run_case(case, tmp_path / "run", engine="liggghts", progress=False)
+    # cut short by max_time, not by the region: the run stops at the first check past 0.05 s,
+    # by which 500/s has placed one sphere per 2 ms (the first at t = 0)
+    assert "Unable to calculate region volume" not in str(err.value)
+    inserted = int(re.search(r"inserted only (\d+) of", str(err.value)).group(1))
+    params = derive(case)
+    ended = math.ceil(0.05 / (params.check_every_steps * params.timestep)) * params.check_every_steps * params.timestep
+    assert 0.8 * 500 * 0.05 <= inserted <= 500 * ended + 1, (str(err.value), ended)

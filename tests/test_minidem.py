@@ -351,8 +351,10 @@ def test_run_writes_a_run_folder_the_readers_take(tmp_path):
 @pytest.mark.parametrize("method", ["centric", "dispersed"])
 def test_rate_insertion_follows_the_filling(method):
     from contactnet.engines.minidem.insertion import Inserter
+    # one by one on the axis, 2 mm spheres at 0.5 m/s leave room for at most 259/s (centric_rate_limit)
+    rate = 500 if method == "dispersed" else 250
     text = small_case().replace('method = "in_volume"\nfill_height_in_diameters = 7.5',
-                                f'method = "{method}"\nrate = 500\ninitial_speed = 0.5')
+                                f'method = "{method}"\nrate = {rate}\ninitial_speed = 0.5')
     case = parse_case(text)
     params = derive(case)
     ins = Inserter(case, params)
@@ -363,8 +365,8 @@ def test_rate_insertion_follows_the_filling(method):
         if new is not None:
             st.append(new)
             st.x[-new.n:, 2] -= 0.02      # move them away, as falling would
-    # the rate: 500 per second for 0.04 s, to within one insertion event
-    assert abs(st.n - 500 * 0.04) <= max(1, ins.per_event)
+    # the rate for 0.04 s, to within one insertion event
+    assert abs(st.n - rate * 0.04) <= max(1, ins.per_event)
     assert np.all(st.v[:, 2] == -0.5) and len(set(st.ids)) == st.n
     geo = params.geometry
     rho = np.hypot(st.x[:, 0], st.x[:, 1])

@@ -226,7 +226,7 @@ diameter_in_diameters = 6
 height_in_diameters = 8
 [filling]
 method = "{method}"
-rate = 3000
+rate = {3000 if method == "dispersed" else 250}
 initial_speed = 0.5
 [numerics]
 timestep_rayleigh_fraction = 0.15

@@ -212,7 +212,8 @@ def test_minidem_keeps_the_class_of_a_particle_that_found_no_room(monkeypatch):
     small ones), so the counts keep the 50/50 fractions within binomial noise (4 sigma)."""
     from contactnet.case import parse_case
     from contactnet.engines.minidem import insertion
-    text = SMOKE.read_text().replace('method = "in_volume"', 'method = "centric"').replace(
+    # 200/s: the large spheres (2.4 mm) leave room one by one at 0.5 m/s up to 217/s
+    text = SMOKE.read_text().replace('method = "in_volume"', 'method = "centric"\nrate = 200').replace(
         "fill_height_in_diameters = 13.5", "drop_height_in_diameters = 13").replace("count = 300", "count = 2000")
     case = parse_case(text.replace("height_in_diameters = 14", "height_in_diameters = 40")
                       .replace("drop_height_in_diameters = 13", "drop_height_in_diameters = 39"), SMOKE)

@@ -37,6 +37,7 @@ from contactnet.engines.run_folder import write_json_atomic
 from contactnet.errors import ContactnetError
 from contactnet.paper import claims as claims_mod
 from contactnet.paper.results import CaseResult, PaperOptions
+from contactnet.physics.parameters import derive
 
 # The [filling] fields a sweep may scale, and the largest value each may take (None: the
 # container height, which a drop or fill height cannot exceed).
@@ -157,7 +158,15 @@ def changed_case(case: Case, vary: Vary, factor: float) -> Case:
         raise ContactnetError(f"{point_label(vary, factor)} gives {case.name} {vary.parameter} = {value:g}, "
                               f"above its largest possible value {limit:g}", f"{case.name}: {vary.key}",
                               "give a smaller factor in the sweep file")
-    return case.replace({vary.key: value})
+    changed = case.replace({vary.key: value})
+    try:
+        # what the engines would refuse (a centric rate the inlet cannot deliver one by one, a
+        # step past the stability limit) is refused here, before any run of the sweep
+        derive(changed)
+    except ContactnetError as exc:
+        raise ContactnetError(f"{point_label(vary, factor)} gives {case.name} a case the engines refuse: {exc.what}",
+                              f"{case.name}: {vary.key}", f"give another factor in the sweep file ({exc.fix})") from None
+    return changed
 
 
 def sweep_points(sweep: Sweep, cases: list[Case]) -> list[tuple[str, list[Case]]]:

@@ -35,6 +35,15 @@ class Geometry:
     insertion_half_width: float
     insertion_z: tuple[float, float]
 
+    def all_in_volume(self, radius: float) -> float:
+        """Volume [m³] of the part of the insertion region where a sphere of `radius` fits whole:
+        the region shrunk by the radius on every face (LIGGGHTS's all_in yes; the part its
+        region volume_mc measures). 0 when no such sphere fits."""
+        height = max(self.insertion_z[1] - self.insertion_z[0] - 2.0 * radius, 0.0)
+        inner = max(self.insertion_half_width - radius, 0.0)
+        area = math.pi * inner ** 2 if self.insertion_shape == "cylinder" else (2.0 * inner) ** 2
+        return area * height
+
 
 @dataclass(frozen=True)
 class CaseParameters:
@@ -80,6 +89,32 @@ class CaseParameters:
 def largest_diameter(case: Case) -> float:
     """The diameter of the largest particle class [m] (particles.diameter without a mixture)."""
     return case.particles.diameter if case.mixture is None else particle_classes(case).largest.diameter
+
+
+def centric_rate_limit(case: Case) -> float:
+    """The fastest centric rate [1/s] that can drop spheres one by one on the axis: between two
+    insertions the previous sphere must fall one (largest) diameter, from filling.initial_speed
+    under the case's gravity, or the next has no room at the top of the inlet: both engines then
+    insert fewer than asked (a sphere waits for room), so the fill runs at this rate whatever
+    filling.rate says. 259/s for 2 mm spheres at 0.5 m/s, the paper cases' 250/s just below it."""
+    g = case.gravity if case.has("gravity") else 0.0
+    return 1.0 / physics.free_fall_time(largest_diameter(case), case.filling.initial_speed, g)
+
+
+def _check_centric_rate(case: Case) -> None:
+    if case.filling.method != "centric" or case.filling.rate <= centric_rate_limit(case):
+        return
+    d, tau = largest_diameter(case), 1.0 / case.filling.rate
+    g = case.gravity if case.has("gravity") else 0.0
+    fallen = case.filling.initial_speed * tau + 0.5 * g * tau ** 2
+    speed = (d - 0.5 * g * tau ** 2) / tau          # the inlet speed that falls d in tau
+    raise ContactnetError(
+        f"a centric fill at {case.filling.rate:g}/s places a sphere every {tau * 1e3:.3g} ms, in which the one "
+        f"before falls {fallen * 1e3:.3g} mm from filling.initial_speed = {case.filling.initial_speed:g} m/s: "
+        f"less than a diameter ({d * 1e3:.3g} mm), so the next has no room on the axis",
+        key_location(case, "filling.rate"),
+        f"lower filling.rate to at most {math.floor(centric_rate_limit(case)):d}/s, or raise filling.initial_speed "
+        f"to at least {math.ceil(speed * 100) / 100:g} m/s (or fill by filling.method = \"dispersed\")")
 
 
 def release_height(case: Case) -> float:
@@ -197,6 +232,7 @@ def derive(case: Case, *, check_timestep: bool = True) -> CaseParameters:
                                    fastest.material, fastest.radius, v)
     if check_timestep:
         _check_timestep(case, dt, limit)
+    _check_centric_rate(case)
     check_every = max(1, round(case.numerics.check_interval / dt))
     if case.filling.method == "in_volume":
         insertion_time = 0.0

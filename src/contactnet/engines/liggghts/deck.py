@@ -31,7 +31,7 @@ from contactnet.io.pair_keywords import INTEGER_KEYWORDS, PAIR_KEYWORD_COLUMNS, 
 from contactnet.engines.liggghts.meshes import CONTAINER_MESH_NAME, container_mesh, deck_meshes, write_insertion_face
 from contactnet.case.container_mesh import write_stl
 from contactnet.physics import HERTZ_MODEL_MIN_RESTITUTION
-from contactnet.physics.parameters import CaseParameters, centric_insert_every_steps, output_every_steps
+from contactnet.physics.parameters import CaseParameters, centric_insert_every_steps, largest_diameter, output_every_steps
 from contactnet.physics.runaway import run_limits
 from contactnet.engines.run_folder import ATOM_COLUMNS, PAIR_KEYWORDS, POST_DIR
 
@@ -410,10 +410,40 @@ def _settlement_context(case: Case, params: CaseParameters) -> dict | None:
     return {"drop": drop, "steps": steps, "speed": drop / (steps * params.timestep), "floor": "floor"}
 
 
+# LIGGGHTS refuses an all_in insertion region whose Monte Carlo volume (the part where the
+# largest sphere fits whole) is below the region's volume_limit, 1e-10 m³ by default whatever
+# the particles' size (region.cpp, Region::volume_mc): the centric inlet of 2 mm spheres at
+# 1000/s is 9.4e-11 m³ and stopped every such run with "Unable to calculate region volume".
+# Where the region's volume is below VOLUME_LIMIT_MARGIN times the default (the Monte Carlo's
+# error is a few per cent), the deck sets the limit to OWN_VOLUME_LIMIT_FRACTION of it, so only
+# an empty region is refused; a region well above the default keeps it, and its deck (and the
+# fingerprint of runs made with it) is unchanged.
+LIGGGHTS_VOLUME_LIMIT = 1e-10
+VOLUME_LIMIT_MARGIN = 2.0
+OWN_VOLUME_LIMIT_FRACTION = 1e-3
+
+
+def region_volume_limit(case: Case, params: CaseParameters) -> float | None:
+    """The volume_limit an all_in insertion region (centric inlet, in-volume region) needs, or
+    None where LIGGGHTS's default serves; refuses a region no largest particle fits in."""
+    geometry = params.geometry
+    volume = geometry.all_in_volume(largest_diameter(case) / 2.0)
+    if volume <= 0.0:
+        key = "filling.fill_height_in_diameters" if case.filling.method == "in_volume" else "filling.rate"
+        raise ContactnetError(
+            f"the {case.filling.method} insertion region ({geometry.insertion_shape}, half-width "
+            f"{geometry.insertion_half_width:.4g} m, z {geometry.insertion_z[0]:.4g}-{geometry.insertion_z[1]:.4g} m) "
+            f"has no room for a whole sphere of the largest diameter {largest_diameter(case):.4g} m",
+            key_location(case, key), "make the region larger than the largest particle")
+    return None if volume >= VOLUME_LIMIT_MARGIN * LIGGGHTS_VOLUME_LIMIT else OWN_VOLUME_LIMIT_FRACTION * volume
+
+
 def _filling_context(case: Case, params: CaseParameters) -> dict:
-    """The template variables of the case's filling method (in_volume needs none)."""
+    """The template variables of the case's filling method."""
     if case.filling.method == "centric":
-        return {"centric": _centric_schedule(case, params)}
+        return {"centric": _centric_schedule(case, params), "region_volume_limit": region_volume_limit(case, params)}
+    if case.filling.method == "in_volume":
+        return {"region_volume_limit": region_volume_limit(case, params)}
     if case.filling.method == "dispersed":
         speed = case.filling.initial_speed
         if speed < STREAM_MIN_SPEED:
