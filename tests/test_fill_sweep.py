@@ -40,10 +40,13 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     assert all(c.filling.rate == pytest.approx(20000.0) for c in fast)
     # the case text a run records is the changed case, not the baseline's (Case.replace edits it)
     assert all("rate = 20000" in c.text for c in fast)
-    # the production time step at a third (0.05 t_R), every case, one seed per case
-    step = dict(points)["all numerics.timestep_rayleigh_fraction x0.333333"]
-    assert len(step) == 6 and all(c.numerics.timestep_rayleigh_fraction == pytest.approx(0.05) for c in step)
-    assert point_seeds(sweep)["all numerics.timestep_rayleigh_fraction x0.333333"] == 1
+    # the production time step at a third (0.05 t_R) for every case: three seeds of the
+    # in-volume fills (one seed changed their verdicts), one of the others
+    labels = [f"{m} numerics.timestep_rayleigh_fraction x0.333333" for m in ("centric", "dispersed", "in_volume")]
+    step = [c for label in labels for c in dict(points)[label]]
+    assert sorted(c.name for c in step) == sorted(c.name for c in cases)
+    assert all(c.numerics.timestep_rayleigh_fraction == pytest.approx(0.05) for c in step)
+    assert [point_seeds(sweep)[label] for label in labels] == [1, 1, 3]
     assert point_seeds(sweep)["dispersed rate x10"] == 3
 
 
