@@ -47,6 +47,10 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     assert sorted(c.name for c in step) == sorted(c.name for c in cases)
     assert all(c.numerics.timestep_rayleigh_fraction == pytest.approx(0.05) for c in step)
     assert [point_seeds(sweep)[label] for label in labels] == [1, 1, 3]
+    # 100/s takes 30 s to insert 3000 spheres: the point's runs get 60 s, the baseline's keep 30 s
+    slow = dict(points)["centric rate x0.4"]
+    assert all(c.numerics.max_time == 60.0 and c.filling.rate == pytest.approx(100.0) for c in slow)
+    assert all(c.numerics.max_time == 30.0 for c in points[0][1] if c.filling.method == "centric")
     assert point_seeds(sweep)["dispersed rate x10"] == 3
 
 
@@ -60,6 +64,29 @@ def test_a_point_the_engines_refuse_is_refused_before_any_run(tmp_path):
     with pytest.raises(ContactnetError, match="centric rate x4 gives cuboid_centric a case the engines refuse") as err:
         sweep_points(sweep, load_cases(sweep.cases_dir))
     assert err.value.where == "cuboid_centric: filling.rate" and "at most 259/s" in err.value.fix
+
+
+def test_a_point_whose_fill_outlasts_max_time_is_refused_unless_its_table_gives_one(tmp_path):
+    """A run still inserting at numerics.max_time stops unsettled and the point is never judged:
+    the smoke centric fill at 250/s x 0.05 (12.5/s) takes 24 s for 300 spheres, past the case's
+    5 s. Refused with the max_time to give; with `max_time` in its table the point's cases have it."""
+    from contactnet.paper.fill_sweep import fill_end
+    smoke = ROOT / "cases" / "smoke"
+    table = '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [0.05]\n'
+    sweep = load_sweep(_write(tmp_path, f'cases = "{smoke}"\nseeds = 1\n' + table))
+    cases = load_cases(sweep.cases_dir)
+    with pytest.raises(ContactnetError, match="past numerics.max_time = 5 s") as err:
+        sweep_points(sweep, cases)
+    assert err.value.where == "cuboid_centric: numerics.max_time" and "max_time = 40" in err.value.fix
+    # 24.07 s: 25 s is enough to be judged (the check is on the fill, not on the settling), 24 s is not
+    longer = load_sweep(_write(tmp_path, f'cases = "{smoke}"\nseeds = 1\n' + table + "max_time = 25\n"))
+    slow = dict(sweep_points(longer, cases))["centric rate x0.05"]
+    assert all(c.numerics.max_time == 25.0 and 24.0 < fill_end(c) < 25.0 for c in slow)
+    with pytest.raises(ContactnetError, match="past numerics.max_time = 24 s"):
+        sweep_points(load_sweep(_write(tmp_path, f'cases = "{smoke}"\nseeds = 1\n' + table + "max_time = 24\n")),
+                     cases)
+    with pytest.raises(ContactnetError, match="vary.0..max_time"):
+        load_sweep(_write(tmp_path, f'cases = "{smoke}"\n' + table + "max_time = -1\n"))
 
 
 def _write(tmp_path: Path, text: str) -> Path:

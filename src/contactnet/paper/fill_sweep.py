@@ -24,6 +24,7 @@ ledger: the run folders under the output folder are not).
 
 from __future__ import annotations
 
+import math
 import os
 import tomllib
 from dataclasses import dataclass, field, replace
@@ -59,6 +60,7 @@ class Vary:
     factors: tuple[float, ...]
     why: str = ""
     seeds: int | None = None     # seeds of its points (default: the sweep's)
+    max_time: float | None = None    # numerics.max_time of its points' cases (a slower fill needs longer)
 
     @property
     def key(self) -> str:
@@ -122,8 +124,13 @@ def load_sweep(path: Path) -> Sweep:
                 or not all(isinstance(f, (int, float)) and not isinstance(f, bool) and f > 0 for f in factors)):
             raise _error(path, f"{key}.factors", f"{factors!r} is not a list of positive numbers",
                          "give factors = [0.5, 1.0, 2.0]")
+        max_time = item.get("max_time")
+        if max_time is not None and (not isinstance(max_time, (int, float)) or isinstance(max_time, bool)
+                                     or not max_time > 0):
+            raise _error(path, f"{key}.max_time", f"{max_time!r} is not a positive number of seconds",
+                         "give max_time = 60.0, or leave it out for each case's own numerics.max_time")
         vary.append(Vary(filling, parameter, tuple(float(f) for f in factors), str(item.get("why", "")),
-                         point_seeds))
+                         point_seeds, None if max_time is None else float(max_time)))
     if not vary:
         raise _error(path, "vary", "no [[vary]] table: nothing to sweep", "add a [[vary]] table (see the module doc)")
     ledger = data.get("ledger")
@@ -158,7 +165,7 @@ def changed_case(case: Case, vary: Vary, factor: float) -> Case:
         raise ContactnetError(f"{point_label(vary, factor)} gives {case.name} {vary.parameter} = {value:g}, "
                               f"above its largest possible value {limit:g}", f"{case.name}: {vary.key}",
                               "give a smaller factor in the sweep file")
-    changed = case.replace({vary.key: value})
+    changed = case.replace({vary.key: value, **({"numerics.max_time": vary.max_time} if vary.max_time else {})})
     try:
         # what the engines would refuse (a centric rate the inlet cannot deliver one by one, a
         # step past the stability limit) is refused here, before any run of the sweep
@@ -166,7 +173,28 @@ def changed_case(case: Case, vary: Vary, factor: float) -> Case:
     except ContactnetError as exc:
         raise ContactnetError(f"{point_label(vary, factor)} gives {case.name} a case the engines refuse: {exc.what}",
                               f"{case.name}: {vary.key}", f"give another factor in the sweep file ({exc.fix})") from None
+    # a point is judged on settled runs: a fill still inserting at max_time cannot settle
+    filled = fill_end(changed)
+    if filled >= changed.numerics.max_time:
+        raise ContactnetError(
+            f"{point_label(vary, factor)} gives {case.name} a fill that ends {filled:.3g} s after the start "
+            f"(the last of {changed.particles.count} spheres inserted and fallen), past numerics.max_time = "
+            f"{changed.numerics.max_time:g} s: its runs would stop before settling",
+            f"{case.name}: numerics.max_time",
+            f"give the [[vary]] table max_time = {5 * math.ceil(1.5 * filled / 5):g} (seconds; its points only)")
     return changed
+
+
+def fill_end(case: Case) -> float:
+    """When the last sphere of a case's fill has been inserted and has fallen to the floor [s]:
+    count / rate for a centric or dispersed fill (0 in volume), plus a free fall from the release
+    height at the inlet speed."""
+    from contactnet import physics
+    from contactnet.physics.parameters import release_height
+    f = case.filling
+    g = case.gravity if case.has("gravity") else 0.0
+    inserting = 0.0 if f.method == "in_volume" else case.particles.count / f.rate
+    return inserting + physics.free_fall_time(release_height(case), f.initial_speed, g)
 
 
 def sweep_points(sweep: Sweep, cases: list[Case]) -> list[tuple[str, list[Case]]]:
@@ -240,6 +268,7 @@ def markdown(result: SweepResult) -> str:
                      + f" | {'**changes**' if row['changes'] else ''} |")
     settings = "\n".join(f"- {v.filling} {v.parameter}: factors {', '.join(f'{f:g}' for f in v.factors)}"
                          + (f", {v.seeds} seed(s) per point" if v.seeds else "")
+                         + (f", numerics.max_time {v.max_time:g} s" if v.max_time else "")
                          + (f" ({v.why})" if v.why else "") for v in result.sweep.vary)
     changed = sorted({f"{r['claim']} ({r['case']})" for r in result.rows if r["changes"]})
     fewer = {point: ref for point, ref in result.references.items() if ref != BASELINE}
