@@ -104,7 +104,8 @@ class _Stopped(Exception):
 
 # resamples per pass of the compiled sums over the contacts at most (measure_noise_kernels: 75 ms
 # a resample one at a time, 19 ms in blocks of 64 on 900 000 contacts); their counts are held as
-# bytes, (M + N) bytes a resample: 210 MB a block of 64 at a million particles
+# bytes, (M + N) bytes a resample: 210 MB a block of 64 at a million particles, a block per thread
+# (1 M analysis: peak RSS 2.23 GB against 2.21 GB before the blocks)
 BLOCK = 64
 
 
