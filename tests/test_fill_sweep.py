@@ -70,7 +70,7 @@ def test_a_point_whose_fill_outlasts_max_time_is_refused_unless_its_table_gives_
     """A run still inserting at numerics.max_time stops unsettled and the point is never judged:
     the smoke centric fill at 250/s x 0.05 (12.5/s) takes 24 s for 300 spheres, past the case's
     5 s. Refused with the max_time to give; with `max_time` in its table the point's cases have it."""
-    from contactnet.paper.fill_sweep import fill_end
+    from contactnet.physics.parameters import fill_end_time as fill_end
     smoke = ROOT / "cases" / "smoke"
     table = '[[vary]]\nfilling = "centric"\nparameter = "rate"\nfactors = [0.05]\n'
     sweep = load_sweep(_write(tmp_path, f'cases = "{smoke}"\nseeds = 1\n' + table))

@@ -38,7 +38,7 @@ from contactnet.engines.run_folder import write_json_atomic
 from contactnet.errors import ContactnetError
 from contactnet.paper import claims as claims_mod
 from contactnet.paper.results import CaseResult, PaperOptions
-from contactnet.physics.parameters import derive
+from contactnet.physics.parameters import derive, fill_end_time
 
 # The [filling] fields a sweep may scale, and the largest value each may take (None: the
 # container height, which a drop or fill height cannot exceed).
@@ -174,7 +174,7 @@ def changed_case(case: Case, vary: Vary, factor: float) -> Case:
         raise ContactnetError(f"{point_label(vary, factor)} gives {case.name} a case the engines refuse: {exc.what}",
                               f"{case.name}: {vary.key}", f"give another factor in the sweep file ({exc.fix})") from None
     # a point is judged on settled runs: a fill still inserting at max_time cannot settle
-    filled = fill_end(changed)
+    filled = fill_end_time(changed)
     if filled >= changed.numerics.max_time:
         raise ContactnetError(
             f"{point_label(vary, factor)} gives {case.name} a fill that ends {filled:.3g} s after the start "
@@ -183,18 +183,6 @@ def changed_case(case: Case, vary: Vary, factor: float) -> Case:
             f"{case.name}: numerics.max_time",
             f"give the [[vary]] table max_time = {5 * math.ceil(1.5 * filled / 5):g} (seconds; its points only)")
     return changed
-
-
-def fill_end(case: Case) -> float:
-    """When the last sphere of a case's fill has been inserted and has fallen to the floor [s]:
-    count / rate for a centric or dispersed fill (0 in volume), plus a free fall from the release
-    height at the inlet speed."""
-    from contactnet import physics
-    from contactnet.physics.parameters import release_height
-    f = case.filling
-    g = case.gravity if case.has("gravity") else 0.0
-    inserting = 0.0 if f.method == "in_volume" else case.particles.count / f.rate
-    return inserting + physics.free_fall_time(release_height(case), f.initial_speed, g)
 
 
 def sweep_points(sweep: Sweep, cases: list[Case]) -> list[tuple[str, list[Case]]]:

@@ -117,6 +117,16 @@ def _check_centric_rate(case: Case) -> None:
         f"to at least {math.ceil(speed * 100) / 100:g} m/s (or fill by filling.method = \"dispersed\")")
 
 
+def fill_end_time(case: Case) -> float:
+    """When the last sphere of a case's fill has been inserted and has fallen to the floor [s]:
+    count / rate for a centric or dispersed fill (0 in volume), plus a free fall from the release
+    height at the inlet speed. A run whose numerics.max_time ends before this cannot settle."""
+    f = case.filling
+    g = case.gravity if case.has("gravity") else 0.0
+    inserting = 0.0 if f.method == "in_volume" else case.particles.count / f.rate
+    return inserting + physics.free_fall_time(release_height(case), f.initial_speed, g)
+
+
 def release_height(case: Case) -> float:
     """Height [m] particles start from: the fill height of an in-volume fill, else the drop height."""
     f = case.filling
