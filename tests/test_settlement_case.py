@@ -79,9 +79,10 @@ def test_check_refuses_a_bad_settlement_with_exit_status_2_and_no_traceback(tmp_
 
 
 # Hashes of shipped cases computed with main at 0fb6eed, before cases had a settlement field:
-# a case without [settlement] must keep them (its runs stay reusable).
+# a case without [settlement] must keep them (its runs stay reusable). (The paper's in-volume
+# cases left this list when their time step went to 0.05 t_R, issue 18: their hash changed by design.)
 EARLIER_HASHES = {"examples/annotated.toml": "e88fb98e07f3283c", "examples/hopper_silo_smoke.toml": "ba4c01e2b019dd5d",
-                  "paper/cylinder_in_volume.toml": "f0e155fcb8164e4e", "smoke/cuboid_centric.toml": "5211f5403334afbb"}
+                  "paper/cylinder_dispersed.toml": "fea97e2f529cbaee", "smoke/cuboid_centric.toml": "5211f5403334afbb"}
 
 
 def test_cases_without_a_settlement_keep_their_hash_and_one_with_it_differs():
