@@ -273,6 +273,26 @@ def test_a_run_budget_leaves_points_pending_not_judged_on_fewer_seeds(tmp_path):
         BASELINE, "centric rate x0.25"}
 
 
+def test_a_complete_point_waits_for_an_incomplete_baseline_without_raising(tmp_path):
+    """The baseline's runs changed (a case edit) while a point's runs are all in the ledger: the
+    report says the point waits for the baseline (this raised a KeyError once, when the paper's
+    in-volume cases changed their step and the sweep was reported with --max-runs 0)."""
+    sweep = load_sweep(_ledger_sweep(tmp_path))
+    fake = FingerprintedFake()
+    options = PaperOptions(progress=False, engine="minidem")
+    run_sweep(sweep, tmp_path / "out", options, run_case=fake.run_case, analyze_run=fake.analyze_run)
+    # the dispersed case's baseline entries made from another deck: its baseline must be run again
+    for entry in (tmp_path / "ledger").glob("cylinder_dispersed-*.json"):
+        entry.unlink()
+    import shutil
+    shutil.rmtree(tmp_path / "out")
+    waiting = run_sweep(sweep, tmp_path / "out", replace_budget(options, 0), run_case=fake.run_case,
+                        analyze_run=fake.analyze_run)
+    assert len(fake.runs) == 6 and waiting.tables == {}
+    assert waiting.pending == {BASELINE: "2 of 4 runs", "centric rate x0.25": "all 2 runs in, waiting for the baseline"}
+    assert "waiting for the baseline" in (tmp_path / "out" / "sweep.md").read_text()
+
+
 def replace_budget(options, budget, ledger=None):
     from dataclasses import replace
     return replace(options, max_new_runs=budget, **({"ledger_dir": ledger} if ledger else {}))

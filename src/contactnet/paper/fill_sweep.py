@@ -340,7 +340,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
         if label == BASELINE:
             baseline = {r.name: r for r in results}
         elif BASELINE in pending:
-            pending[label] += " (all in), waiting for the baseline"
+            # this point is complete (else it is pending above), but it is judged against the baseline
+            pending[label] = f"all {seeds * len(point_cases)} runs in, waiting for the baseline"
             continue
         reference = baseline_label(seeds, sweep.seeds)
         if label != BASELINE:
