@@ -40,13 +40,19 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     assert all(c.filling.rate == pytest.approx(20000.0) for c in fast)
     # the case text a run records is the changed case, not the baseline's (Case.replace edits it)
     assert all("rate = 20000" in c.text for c in fast)
-    # the production time step at a third (0.05 t_R) for every case: three seeds of the
-    # in-volume fills (one seed changed their verdicts), one of the others
-    labels = [f"{m} numerics.timestep_rayleigh_fraction x0.333333" for m in ("centric", "dispersed", "in_volume")]
+    # the two production steps against each other in every case: the centric and dispersed fills
+    # (production 0.15 t_R) at a third, one seed each; the in-volume fills (production 0.05 t_R,
+    # their bands depend on the step) at three times, three seeds
+    by_case = {c.name: c.numerics.timestep_rayleigh_fraction for c in cases}
+    assert {n: f for n, f in by_case.items()} == {n: (0.05 if "in_volume" in n else 0.15) for n in by_case}
+    labels = [f"{m} numerics.timestep_rayleigh_fraction x{f}" for m, f in
+              (("centric", "0.333333"), ("dispersed", "0.333333"), ("in_volume", "3"))]
     step = [c for label in labels for c in dict(points)[label]]
     assert sorted(c.name for c in step) == sorted(c.name for c in cases)
-    assert all(c.numerics.timestep_rayleigh_fraction == pytest.approx(0.05) for c in step)
+    assert all(c.numerics.timestep_rayleigh_fraction == pytest.approx(0.15 if c.filling.method == "in_volume" else 0.05)
+               for c in step)
     assert [point_seeds(sweep)[label] for label in labels] == [1, 1, 3]
+    assert point_seeds(sweep).get("centric rate x0.4", sweep.seeds) == 3
     # 100/s takes 30 s to insert 3000 spheres: the point's runs get 60 s, the baseline's keep 30 s
     slow = dict(points)["centric rate x0.4"]
     assert all(c.numerics.max_time == 60.0 and c.filling.rate == pytest.approx(100.0) for c in slow)
