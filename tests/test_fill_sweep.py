@@ -161,6 +161,14 @@ def test_sweep_reports_which_verdicts_change(tmp_path):
     assert not unchanged["changes"]
     md = (tmp_path / "out" / "sweep.md").read_text()
     assert "**changes**" in md and "equator_excess (cylinder_centric)" in md
+    # the measures behind it: the isotropic fill's equator excess moved, in the centric case only
+    # (the point reran nothing else); one seed against one: the bootstrap noise alone
+    shifts = result.shifts["centric rate x0.25"]
+    assert {s.case for s in shifts} == {"cylinder_centric"}
+    equator = next(s for s in shifts if s.measure == "equator_excess")
+    assert equator.moved and equator.seeds == (1, 1) and equator.difference < 0
+    assert "## Measures that moved" in md and "### centric rate x0.25" in md
+    assert json.loads((tmp_path / "out" / "sweep.json").read_text())["shifts"]["centric rate x0.25"]
     assert json.loads((tmp_path / "out" / "sweep.json").read_text())["rows"] == json.loads(json.dumps(result.rows))
     # the report folder the file names (beside the sweep file) gets the same two files
     committed = path.parent / "committed"

@@ -37,6 +37,7 @@ from contactnet.case.model import FILLING_METHODS
 from contactnet.engines.run_folder import write_json_atomic
 from contactnet.errors import ContactnetError
 from contactnet.paper import claims as claims_mod
+from contactnet.paper import sweep_shifts
 from contactnet.paper.results import CaseResult, PaperOptions
 from contactnet.physics.parameters import derive, fill_end_time
 
@@ -211,6 +212,7 @@ class SweepResult:
     failed: list[str]
     pending: dict[str, str] = field(default_factory=dict)    # point -> "k of n runs" (not judged yet)
     references: dict[str, str] = field(default_factory=dict)  # point -> the table it is compared with
+    shifts: dict[str, list[sweep_shifts.Shift]] = field(default_factory=dict)  # point -> its measures against the baseline
 
 
 def baseline_label(seeds: int, sweep_seeds: int) -> str:
@@ -272,7 +274,8 @@ def markdown(result: SweepResult) -> str:
     return (f"# Fill-settings sweep: {result.sweep.source.name}\n\nCases {cases} (from the sweep file), "
             f"{result.sweep.seeds} seed(s) per point; one setting varied at a time around the baseline "
             f"(each case as its file says):\n{settings}\n\n" + "\n".join(lines)
-            + "\n\nVerdicts that change with a fill setting: " + (", ".join(changed) or "none") + pending + "\n")
+            + "\n\nVerdicts that change with a fill setting: " + (", ".join(changed) or "none") + pending + "\n"
+            + ("\n" + sweep_shifts.markdown(result.shifts, full=list(fewer)) if result.shifts else ""))
 
 
 def _available(case: Case, k: int, runs_dir: Path, options: PaperOptions, engine: str) -> bool:
@@ -324,6 +327,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
     failed: list[str] = []
     pending: dict[str, str] = {}
     references: dict[str, str] = {}
+    shifts: dict[str, list[sweep_shifts.Shift]] = {}
     budget = options.max_new_runs
     seeds_of = point_seeds(sweep)
     for label, point_cases in sweep_points(sweep, cases):
@@ -351,13 +355,18 @@ def run_sweep(sweep: Sweep, out_dir: Path, options: PaperOptions, *, run_case: C
         if reference not in tables and label != BASELINE:
             # the baseline on the point's own (first) seeds, for a point of fewer seeds
             tables[reference] = claims_mod.claims_table({n: r.measures() for n, r in on_seeds.items()}, kinds)
+        if label != BASELINE:
+            shifts[label] = sweep_shifts.measure_shifts({r.name: r.measures() for r in results},
+                                                        {n: r.measures() for n, r in baseline.items()},
+                                                        cell_deg=options.bins_deg)
         merged = {**on_seeds, **{r.name: r for r in results}}
         per_case = {name: r.measures() for name, r in merged.items()}
         tables[label] = claims_mod.claims_table(per_case, kinds)
     result = SweepResult(sweep, tables, verdict_rows(tables, references) if BASELINE in tables else [], failed,
-                         pending, references)
+                         pending, references, shifts)
     record = {"sweep": sweep.source.name, "cases": sweep.cases_dir.name, "seeds": sweep.seeds, "rows": result.rows,
-              "failed": failed, "pending": pending, "tables": {k: t.to_json() for k, t in tables.items()}}
+              "failed": failed, "pending": pending, "tables": {k: t.to_json() for k, t in tables.items()},
+              "shifts": {k: [s.to_json() for s in v] for k, v in shifts.items()}}
     for folder in dict.fromkeys([out, *([sweep.report] if sweep.report else [])]):
         folder.mkdir(parents=True, exist_ok=True)
         # the ledger as seen from the folder: a committed report names no machine's paths
