@@ -92,9 +92,9 @@ def test_five_percent_of_comparisons_move_when_nothing_changed():
         assert moves / draws == pytest.approx(0.05, abs=0.006), n_point
 
 
-def test_ring_statistics_and_measures_a_run_lacks_are_not_compared():
-    base = runs([1.0, 1.1, 0.9], extra={"ring_robust_p": 0.01, "crystal_fraction": 0.1})
-    point = runs([1.0], extra={"ring_robust_p": 0.5})
+def test_ring_statistics_mirror_images_and_measures_a_run_lacks_are_not_compared():
+    base = runs([1.0, 1.1, 0.9], extra={"ring_robust_p": 0.01, "crystal_fraction": 0.1, "lower_band_contrast": 1.0})
+    point = runs([1.0], extra={"ring_robust_p": 0.5, "lower_band_contrast": 2.0})
     names = {s.measure for s in measure_shifts({"c": point}, {"c": base}, cell_deg=2.0)}
     assert names == {"equator_excess"}
     # a case the baseline does not have is skipped, not an error

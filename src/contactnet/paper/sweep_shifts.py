@@ -33,8 +33,10 @@ from contactnet.paper.verdicts import summarise
 CONFIDENCE = 0.95          # two-sided: a move is a shift outside the 95 % interval of the noise
 
 # The ring's harmonics are decided per seed against their own null (ring_null.py): a harmonic
-# number or a p-value has no mean and σ to compare.
-_NOT_COMPARED_PREFIX = "ring_"
+# number or a p-value has no mean and σ to compare. The lower band's measures are the upper's
+# mirror images (the map holds n and −n: the same contrast, the peak at 180° minus the upper's),
+# so comparing both would count one shift twice.
+_NOT_COMPARED_PREFIXES = ("ring_", "lower_band_")
 
 
 @dataclass(frozen=True)
@@ -59,8 +61,9 @@ class Shift:
 
 
 def compared_measures(runs: Sequence[RunMeasures]) -> list[str]:
-    """The measures every run has, in the runs' order, without the per-seed ring statistics."""
-    keys = [k for k in runs[0].values if not k.startswith(_NOT_COMPARED_PREFIX)]
+    """The measures every run has, in the runs' order, without the per-seed ring statistics and
+    the lower band's mirror images."""
+    keys = [k for k in runs[0].values if not k.startswith(_NOT_COMPARED_PREFIXES)]
     return [k for k in keys if all(k in r.values and k in r.sigmas for r in runs)]
 
 
