@@ -97,6 +97,9 @@ def test_ring_statistics_mirror_images_and_measures_a_run_lacks_are_not_compared
     point = runs([1.0], extra={"ring_robust_p": 0.5, "lower_band_contrast": 2.0})
     names = {s.measure for s in measure_shifts({"c": point}, {"c": base}, cell_deg=2.0)}
     assert names == {"equator_excess"}
+    # a measure a run could not take (NaN) is no comparison, rather than a silent "not moved"
+    nan = measure_shifts({"c": runs([float("nan")])}, {"c": base}, cell_deg=2.0)
+    assert nan == []
     # a case the baseline does not have is skipped, not an error
     assert measure_shifts({"other": point}, {"c": base}, cell_deg=2.0) == []
 

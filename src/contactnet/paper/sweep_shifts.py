@@ -99,6 +99,8 @@ def measure_shifts(point: Mapping[str, Sequence[RunMeasures]],
             if len(runs) == 1:
                 p_sigma = b_sigma     # one seed has no spread: the baseline's fill noise stands in
             sigma = math.sqrt(b_sigma ** 2 / len(base) + p_sigma ** 2 / len(runs))
+            if not all(math.isfinite(x) for x in (b_mean, p_mean, sigma)):
+                continue      # a measure a run could not take (no spots to offset): no shift to speak of
             shifts.append(Shift(case, key, b_mean, p_mean, p_mean - b_mean, sigma,
                                 critical_t(len(runs), len(base)) * sigma, (len(runs), len(base))))
     return shifts
