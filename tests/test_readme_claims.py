@@ -35,3 +35,21 @@ def test_every_claim_and_case_of_the_reproduction_is_a_row_of_the_table():
         assert f"**{claim['verdict']}**" in row
         for case, cell in claim["cells"].items():
             assert f"{case.replace('_', ' ')}: " in row and f"({cell['verdict']})" in row
+
+
+def test_the_committed_reproduction_was_made_from_the_committed_cases():
+    """results/paper names the hash of every case it ran (report_cases): each must be the hash of
+    cases/paper as committed, the modulus variant's that of its case with the 'standard' formula,
+    so that an edited case (a new time step, say) cannot leave a stale reproduction behind."""
+    from contactnet.case import load_case
+    from contactnet.case.fingerprint import case_hash
+    from contactnet.paper.reproduce import with_standard_modulus
+    claims = json.loads((ROOT / "results" / "paper" / "claims.json").read_text(encoding="utf-8"))
+    made_from = claims["report_cases"]
+    suffix = "_standard_modulus"
+    expected = {}
+    for name in made_from:
+        case = load_case(ROOT / "cases" / "paper" / f"{name.removesuffix(suffix)}.toml")
+        expected[name] = case_hash(with_standard_modulus(case) if name.endswith(suffix) else case)
+    assert made_from == expected, "results/paper is stale: rerun  contactnet paper -o results/paper --force ..."
+    assert len(made_from) == 7       # the six cases and the modulus variant
