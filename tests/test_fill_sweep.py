@@ -41,8 +41,8 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     # the case text a run records is the changed case, not the baseline's (Case.replace edits it)
     assert all("rate = 20000" in c.text for c in fast)
     # the two production steps against each other in every case: the centric and dispersed fills
-    # (production 0.15 t_R) at a third, one seed each; the in-volume fills (production 0.05 t_R,
-    # their bands depend on the step) at three times, three seeds
+    # (production 0.15 t_R) at a third, the dispersed with one seed, the centric with three; the
+    # in-volume fills (production 0.05 t_R) at three times, three seeds
     by_case = {c.name: c.numerics.timestep_rayleigh_fraction for c in cases}
     assert {n: f for n, f in by_case.items()} == {n: (0.05 if "in_volume" in n else 0.15) for n in by_case}
     labels = [f"{m} numerics.timestep_rayleigh_fraction x{f}" for m, f in
@@ -51,7 +51,7 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     assert sorted(c.name for c in step) == sorted(c.name for c in cases)
     assert all(c.numerics.timestep_rayleigh_fraction == pytest.approx(0.15 if c.filling.method == "in_volume" else 0.05)
                for c in step)
-    assert [point_seeds(sweep)[label] for label in labels] == [1, 1, 3]
+    assert [point_seeds(sweep)[label] for label in labels] == [3, 1, 3]
     assert point_seeds(sweep).get("centric rate x0.4", sweep.seeds) == 3
     # 100/s takes 30 s to insert 3000 spheres: the point's runs get 60 s, the baseline's keep 30 s
     slow = dict(points)["centric rate x0.4"]
