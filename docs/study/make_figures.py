@@ -12,7 +12,7 @@ import pandas as pd
 from contactnet.study.report import pareto_figure
 
 HERE = Path(__file__).resolve().parent
-STUDIES = ("timestep", "stiffness")
+STUDIES = ("timestep", "timestep_full", "stiffness")
 
 
 def stated_noise(markdown: str) -> dict[str, float]:
