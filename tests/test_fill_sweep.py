@@ -60,6 +60,23 @@ def test_shipped_sweep_covers_every_open_setting_at_full_size():
     assert point_seeds(sweep)["dispersed rate x10"] == 3
 
 
+def test_a_point_scales_to_the_value_a_case_file_would_give():
+    """0.15 x 1/3 in floating point is 0.049999999999999996: the point's case must be the case
+    whose file says 0.05 (same hash, so the same fingerprint and a reusable run), and 38 d x 0.7
+    is 26.6 d."""
+    from contactnet.case import load_case
+    from contactnet.case.fingerprint import case_hash
+    from contactnet.paper.fill_sweep import Vary, changed_case
+    centric = load_case(ROOT / "cases" / "paper" / "cylinder_centric.toml")
+    step = Vary("centric", "numerics.timestep_rayleigh_fraction", (1 / 3,))
+    scaled = changed_case(centric, step, 1 / 3)
+    assert scaled.numerics.timestep_rayleigh_fraction == 0.05
+    assert case_hash(scaled) == case_hash(centric.replace({"numerics.timestep_rayleigh_fraction": 0.05}))
+    in_volume = load_case(ROOT / "cases" / "paper" / "cylinder_in_volume.toml")
+    height = changed_case(in_volume, Vary("in_volume", "fill_height_in_diameters", (0.7,)), 0.7)
+    assert height.filling.fill_height_in_diameters == 26.6
+
+
 def test_a_point_the_engines_refuse_is_refused_before_any_run(tmp_path):
     """Centric rate x4 (1000/s) cannot be delivered one by one from a 0.5 m/s inlet (the sphere
     before falls 0.5 mm of its 2 mm between two): run, it would fill at ~259/s and be judged as

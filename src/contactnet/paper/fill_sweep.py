@@ -159,7 +159,10 @@ def changed_case(case: Case, vary: Vary, factor: float) -> Case:
     if current is None:
         raise ContactnetError(f"{case.name} gives no {vary.key} to scale", f"{case.name}: {vary.key}",
                               f"give {vary.key} in the case file")
-    value = current * factor
+    # the product as a person writes it (12 significant digits): 0.15 x 1/3 is 0.05, not
+    # 0.049999999999999996, so a point's case is the case a file giving that value would be, and
+    # its runs carry that case's fingerprint (a reproduction made at 0.05 t_R can reuse them)
+    value = float(f"{current * factor:.12g}")
     limit = {**SWEEPABLE, **OTHER_SWEEPABLE}[vary.parameter]
     limit = case.container.height_in_diameters if limit is None else limit
     if value > limit:
