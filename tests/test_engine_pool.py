@@ -126,6 +126,32 @@ def test_a_signal_stops_the_running_calls_and_starts_no_other(tmp_path, signum):
         assert not _alive(int(marker.read_text()))
 
 
+def test_a_signal_swallowed_in_a_finaliser_still_stops_the_calls(tmp_path):
+    """A handler's Interrupted raised while the main thread runs a __del__ is swallowed by Python
+    ("Exception ignored in ...") and only noted as pending (interrupt.check_interrupt); the pool
+    must raise it within its wake-up interval. Seen once in CI under load as a SIGTERM that did
+    not stop the calls ("DID NOT RAISE"). Simulated here by setting what the handler sets."""
+    from contactnet.engines import interrupt
+    markers = [tmp_path / f"started{i}" for i in range(3)]
+
+    def swallow_when_started() -> None:
+        deadline = time.monotonic() + 120
+        while not all(m.exists() for m in markers[:2]) and time.monotonic() < deadline:
+            time.sleep(0.02)
+        interrupt._pending = signal.SIGTERM      # the handler ran; its exception went nowhere
+
+    threading.Thread(target=swallow_when_started, daemon=True).start()
+    t0 = time.monotonic()
+    with signals_interrupt(), pytest.raises(Interrupted) as info:
+        run_calls(_waits, [(m,) for m in markers], _labels(3), 2, what="paper", where=str(tmp_path), fix=RESUME)
+    assert time.monotonic() - t0 < 30                   # not after the 60 s sleeps
+    assert info.value.signum == signal.SIGTERM
+    assert info.value.what == "paper stopped (0 finished, 2 interrupted, 1 not started)"
+    assert [m.exists() for m in markers] == [True, True, False]
+    for marker in markers[:2]:
+        assert not _alive(int(marker.read_text()))
+
+
 def test_calls_that_finished_before_the_signal_are_named(tmp_path):
     markers = [tmp_path / f"started{i}" for i in range(2)]
     _signal_when(markers[1:], signal.SIGTERM)

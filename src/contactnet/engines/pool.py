@@ -31,7 +31,8 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from contactnet.engines.interrupt import HANDLED_SIGNALS, Interrupted, signals_ignored, signals_interrupt
+from contactnet.engines.interrupt import (HANDLED_SIGNALS, Interrupted, check_interrupt, signals_ignored,
+                                         signals_interrupt)
 from contactnet.engines.process import descendants
 from contactnet.errors import ContactnetError, SetupError
 
@@ -190,6 +191,7 @@ def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[s
     try:
         if in_process:
             for i, args in enumerate(calls):
+                check_interrupt()       # one swallowed during the last call must not start the next
                 started.add(i)
                 finished(i, fn(*args))
         else:
@@ -212,6 +214,10 @@ def _run_in_workers(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequ
             for conn in wait(list(running), timeout=_WAKE):
                 worker = running.pop(conn)
                 _take(worker.receive(), worker.index, labels, finished)
+            # a signal whose Interrupted the handler raised inside a finaliser (a __del__, a
+            # weakref callback running at that moment) was swallowed as "unraisable": raise it
+            # here, else the calls would run to their end with the user's Ctrl-C lost
+            check_interrupt()
     except BaseException as exc:
         with signals_ignored():
             _stop(running, _signal_of(exc), finished)

@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from contactnet.engines.interrupt import check_interrupt
 from contactnet.errors import SetupError
 
 
@@ -91,6 +92,9 @@ def run_streaming(cmd: list[str], cwd: Path, on_line: Callable[[str], None], lab
     try:
         for line in proc.stdout:
             on_line(line)
+            # a signal whose Interrupted was swallowed in a finaliser is raised here, at the next
+            # line, rather than lost while the engine runs to its end
+            check_interrupt()
         return proc.wait()
     except BaseException:
         stop_tree(proc)
