@@ -45,3 +45,39 @@ def test_a_delivered_signal_leaves_nothing_pending():
             os.kill(os.getpid(), signal.SIGTERM)
             signal.pause()
     check_interrupt()            # the exception reached its handler: no second raise
+
+
+def test_an_interrupted_caught_inside_the_block_is_not_raised_again():
+    """An Interrupted that reached an except clause (the run's clean-up, a test's pytest.raises)
+    was delivered: a later check_interrupt(), in the block or after it, must not raise it again.
+    (A pending signal left by one test once stopped the whole CI run at the next test's check.)"""
+    with signals_interrupt():
+        with pytest.raises(Interrupted):
+            os.kill(os.getpid(), signal.SIGHUP)
+            signal.pause()
+        check_interrupt()
+    check_interrupt()
+
+
+def test_a_swallowed_signal_in_an_inner_block_is_left_for_the_outer_one():
+    """A run's block inside a command's: a signal swallowed at the end of the run is raised by the
+    command's loop; once the outermost block ends, nothing is pending."""
+    with signals_interrupt():
+        with signals_interrupt():
+            _sigterm_in_callback()
+        with pytest.raises(Interrupted) as info:
+            check_interrupt()
+        assert info.value.signum == signal.SIGTERM
+    with signals_interrupt():
+        pass
+    check_interrupt()
+
+
+def test_a_signal_swallowed_when_the_block_ends_goes_nowhere():
+    import time
+    from contactnet.engines import interrupt
+    with signals_interrupt():
+        time.sleep(0)
+        _sigterm_in_callback()      # swallowed, and the block ends without a check
+    assert interrupt._pending is None
+    check_interrupt()

@@ -63,10 +63,15 @@ class Interrupted(KeyboardInterrupt):
         return "\n".join(lines)
 
 
-# The signal the last handler raised for. Python cannot raise out of a ctypes callback (numba
-# compiles through one), so a signal arriving there is printed and swallowed; long loops call
-# check_interrupt() to raise it after all.
+# The signal whose Interrupted was swallowed. Python cannot raise out of a ctypes callback (numba
+# compiles through one), a __del__ or a weakref callback: a handler's exception raised while one
+# runs is handed to sys.unraisablehook and the code goes on. The block's hook notes the signal
+# here, and long loops (the mini DEM's steps, the pool's wait, an engine's output) call
+# check_interrupt() to raise it after all. Only a swallowed exception is noted: one that reached
+# an except clause (the run's own clean-up, a test's pytest.raises) must not be raised again.
 _pending: int | None = None
+# how many signals_interrupt blocks are open in the main thread (a run's inside a command's)
+_depth = 0
 
 
 def check_interrupt() -> None:
@@ -98,12 +103,10 @@ def signals_interrupt() -> Iterator[None]:
 
     def handler(signum, frame):
         nonlocal last
-        global _pending
         now = time.monotonic()
         if last is not None and now - last < CLEANUP_GRACE:
             return
         last = now
-        _pending = signum
         raise Interrupted(signum)
 
     # a signal ignored on purpose (nohup's SIGHUP) stays ignored
@@ -111,19 +114,31 @@ def signals_interrupt() -> Iterator[None]:
     previous_hook = sys.unraisablehook
 
     def quiet_hook(unraisable):
-        # an Interrupted swallowed in a ctypes callback is raised again by check_interrupt():
-        # its "Exception ignored" traceback would only alarm the user
-        if not isinstance(unraisable.exc_value, Interrupted):
+        # an Interrupted swallowed in a ctypes callback or a finaliser is noted for check_interrupt()
+        # to raise; its "Exception ignored" traceback would only alarm the user
+        global _pending
+        if isinstance(unraisable.exc_value, Interrupted):
+            _pending = unraisable.exc_value.signum
+        else:
             previous_hook(unraisable)
 
+    global _depth
     sys.unraisablehook = quiet_hook
-    _delivered()
+    if _depth == 0:
+        _delivered()
+    _depth += 1
     try:
         yield
     except KeyboardInterrupt:
         _delivered()
         raise
     finally:
+        _depth -= 1
+        # a signal still pending when the outermost block ends is not raised after it (nothing
+        # outside asked for Interrupted): no later check_interrupt() may see a stale one; an
+        # inner block (a run inside a command's) leaves it for the outer block's loop
+        if _depth == 0:
+            _delivered()
         sys.unraisablehook = previous_hook
         for s, h in previous.items():
             signal.signal(s, h)
