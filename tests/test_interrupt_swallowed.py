@@ -68,16 +68,12 @@ def test_a_swallowed_signal_in_an_inner_block_is_left_for_the_outer_one():
         with pytest.raises(Interrupted) as info:
             check_interrupt()
         assert info.value.signum == signal.SIGTERM
-    with signals_interrupt():
-        pass
     check_interrupt()
 
 
 def test_a_signal_swallowed_when_the_block_ends_goes_nowhere():
-    import time
     from contactnet.engines import interrupt
     with signals_interrupt():
-        time.sleep(0)
         _sigterm_in_callback()      # swallowed, and the block ends without a check
     assert interrupt._pending is None
     check_interrupt()

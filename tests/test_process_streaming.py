@@ -17,7 +17,7 @@ from contactnet.engines.process import run_streaming
 
 def test_a_swallowed_signal_stops_the_stream_at_the_next_line(tmp_path: Path):
     # the command prints a line every 0.1 s for 30 s and writes its pid first
-    script = ("import os, sys, time\nopen('pid', 'w').write(str(os.getpid()))\n"
+    script = ("import os, time\nopen('pid', 'w').write(str(os.getpid()))\n"
               "for i in range(300):\n    print(i, flush=True)\n    time.sleep(0.1)\n")
     seen: list[str] = []
 
