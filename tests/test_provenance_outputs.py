@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from contactnet import __version__
-from contactnet.analysis import plots
+from contactnet.analysis import outputs, plots
 from contactnet.analysis.export import read_provenance
 from contactnet.analysis.pipeline import analyze, analyze_run
 from contactnet.case import load_case
@@ -29,12 +29,15 @@ def footers(monkeypatch):
     """The text lines each saved figure carries (the figures are not written)."""
     seen: dict[str, list[str]] = {}
 
-    def capture(fig, stem):
+    def capture(fig, stem, dpi=130):
         seen[str(stem)] = [t.get_text() for t in fig.texts]
         import matplotlib.pyplot as plt
         plt.close(fig)
         return [Path(f"{stem}.png"), Path(f"{stem}.pdf")]
     monkeypatch.setattr(plots, "save_figure", capture)
+    # the figures drawn in this process, where `seen` is (with more cores they are drawn in
+    # worker processes: analysis.outputs)
+    monkeypatch.setattr(outputs, "thread_count", lambda: 1)
     return seen
 
 

@@ -18,7 +18,7 @@ import os
 import queue
 import signal
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import TypeVar
 
 T = TypeVar("T")
@@ -35,6 +35,28 @@ def thread_count() -> int:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:                      # pragma: no cover - not on Linux
         return max(1, os.cpu_count() or 1)
+
+
+def balanced_groups(seconds: Sequence[float], groups: int, setup: float = 0.0,
+                    needs_setup: Sequence[bool] | None = None) -> list[list[int]]:
+    """The indices of tasks taking `seconds` each, split into at most `groups` non-empty groups
+    of about equal time: longest first, each to the group that would end soonest with it
+    (Graham's LPT rule; without setup, within 4/3 of the best split). A group pays `setup` once if it holds a
+    task of `needs_setup` (an import that each process does once). Within a group the tasks
+    keep their order."""
+    needs = list(needs_setup) if needs_setup is not None else [False] * len(seconds)
+    count = max(1, min(int(groups), len(seconds)))
+    members: list[list[int]] = [[] for _ in range(count)]
+    load = [0.0] * count
+    has_setup = [False] * count
+    for k in sorted(range(len(seconds)), key=lambda k: -seconds[k]):
+        def end(g: int) -> float:
+            return load[g] + seconds[k] + (setup if needs[k] and not has_setup[g] else 0.0)
+        g = min(range(count), key=end)
+        load[g] = end(g)
+        has_setup[g] = has_setup[g] or needs[k]
+        members[g].append(k)
+    return [sorted(group) for group in members if group]
 
 
 _helper = threading.local()     # in a run_chunks thread: .stop, that call's stop flag

@@ -38,6 +38,7 @@ SUMMARY_FILE = "summary.json"
 CONTACTS_FILE = "contacts.csv.gz"
 PARTICLES_VTU = "particles.vtu"
 CONTACTS_VTU = "contacts.vtu"
+FIGURE_FORMATS = ("png", "pdf")     # every figure of an analysis is written in each of these (analysis.plots)
 CONTACT_COLUMNS = ("id_i", "id_j", "nx", "ny", "nz", "phi", "theta", "overlap", "normal_force")
 
 

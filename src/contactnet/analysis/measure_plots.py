@@ -19,9 +19,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from contactnet.analysis.measures import NetworkMeasures  # noqa: E402
-from contactnet.analysis.plots import FIGURE_FORMATS, savefig_options  # noqa: E402
+from contactnet.analysis.plots import save_figure  # noqa: E402
 from contactnet.analysis.order import CRYSTAL_Q6, LATTICE_Q4_Q6  # noqa: E402
-from contactnet.atomic import atomic_path  # noqa: E402
 
 
 MIN_CONTACTS_FOR_K = 20
@@ -137,15 +136,4 @@ def measures_figure(measures: NetworkMeasures, normal_force: np.ndarray, out_dir
     if footer:
         fig.get_layout_engine().set(rect=(0, 0.025, 1, 0.975))
         fig.text(0.01, 0.004, footer, fontsize=6, color="0.4", ha="left", va="bottom")
-    written = []
-    for ext in FIGURE_FORMATS:
-        path = Path(out_dir) / f"{stem}.{ext}"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, **savefig_options(ext))
-        written.append(path)
-        # the first format's draw laid the panels out; the next formats keep that layout instead
-        # of solving it again (constrained layout is most of a draw: ~0.1-0.9 s of the PDF's
-        # 1-1.8 s measured under load)
-        fig.set_layout_engine("none")
-    plt.close(fig)
-    return written
+    return save_figure(fig, Path(out_dir) / stem, dpi=110)

@@ -9,15 +9,16 @@ and container; `analyze_frames(atoms, pairs, out_dir)` does the work on frames a
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from contactnet.analysis import export, vtk_scene
+from contactnet.analysis import vtk_scene
 from contactnet.analysis.contacts import DEFAULT_RELATIVE_TOLERANCE, ContactSet, build_contacts, print_precision_tolerance
-from contactnet.analysis.folder import take_folder, write_manifest
+from contactnet.analysis.outputs import write_outputs
+from contactnet.analysis.result import AnalysisResult
 from contactnet.analysis.voronoi_choice import VORONOI_AUTO_LIMIT, voronoi_choice
 from contactnet.errors import ContactnetError
 from contactnet.io import (ATOMS, CONTACTS, DumpSeries, Format, check_consistent, names_compute_columns,
@@ -28,17 +29,13 @@ from contactnet.case.materials import RAPESEED, Material
 from contactnet.physics import ContactLaw, contact_law
 from contactnet.physics.class_laws import ClassLaws
 from contactnet.analysis.measures import NetworkMeasures, network_measures
-from contactnet.analysis.mixture import (MIXTURE_MAPS_FILE, MixtureMeasures, mixture_figure, mixture_measures,
-                                        write_mixture_maps)
-from contactnet.analysis.projection import ContactMap, angles, binning, cells, project
+from contactnet.analysis.mixture import mixture_measures
+from contactnet.analysis.projection import angles, binning, cells, project
 from contactnet.analysis.provenance import Provenance, of_dumps, of_run
-from contactnet.analysis.walls import (NEEDS_MESH_WALLS, WALL_CONTACTS_VTU, WALL_MAP_FILE, WallAnalysis, WallInputs,
-                                       analyze_walls, hydraulic_radius, write_wall_files)
+from contactnet.analysis.walls import NEEDS_MESH_WALLS, WallInputs, analyze_walls, hydraulic_radius
 from contactnet.engines.run_folder import PAIR_KEYWORDS, is_run_folder, read_record
-from contactnet.analysis.stats import (ContainerGeometry, Coordination, Fabric, MapNoise, PackingProfile, ThetaProfile,
-                    ContactOwners, RATTLER_MIN_CONTACTS, bootstrap_noise, coordination, equator_fraction, fabric,
-                    packing_profile,
-                    theta_profile)
+from contactnet.analysis.stats import (ContainerGeometry, ContactOwners, RATTLER_MIN_CONTACTS, bootstrap_noise,
+                                      coordination, equator_fraction, fabric, packing_profile, theta_profile)
 
 Progress = Callable[[str], None]
 SUMMARY_KEYS = ("n_particles", "n_contacts", "coordination_number", "coordination_number_without_rattlers",
@@ -57,28 +54,6 @@ def _stderr(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-@dataclass
-class AnalysisResult:
-    """Everything one analysis computed, and the files it wrote (name -> path)."""
-
-    atoms: AtomFrame
-    contacts: ContactSet
-    map: ContactMap
-    coordination: Coordination
-    packing: PackingProfile | None
-    fabric: Fabric
-    theta_profile: ThetaProfile
-    equator_fraction: float
-    noise: MapNoise
-    summary: dict[str, Any]
-    files: dict[str, Path] = field(default_factory=dict)
-    notes: list[str] = field(default_factory=list)
-    provenance: Provenance | None = None
-    measures: NetworkMeasures | None = None
-    mixture: MixtureMeasures | None = None
-    walls: WallAnalysis | None = None
-    tangential_force: np.ndarray | None = None    # (M, 3) on particle j, from the solver's force (vtk_scene)
-    container: ContainerGeometry | None = None
 
 
 # --------------------------------------------------------------------------- input files
@@ -327,16 +302,6 @@ def analyze_frames(atoms: AtomFrame, pairs: ContactFrame | None, out_dir: str | 
     return result
 
 
-def container_file(result: AnalysisResult, out_dir: Path) -> Path | None:
-    """container.vtu in out_dir: the container's walls up to its height (the run's case), else
-    up to the bed's top; None without a container or particles."""
-    container, atoms = result.container, result.atoms
-    if container is None or atoms.n == 0:
-        return None
-    height = container.height or float(np.max(atoms.positions[:, 2] + atoms.radii)) - container.floor_z
-    return vtk_scene.write_container(Path(out_dir) / vtk_scene.CONTAINER_VTU, container, height)
-
-
 def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: ContactSet,
                    container: ContainerGeometry | None, resamples: int = 0, seed: int = 1,
                    voronoi: bool = True) -> NetworkMeasures | None:
@@ -361,93 +326,6 @@ def frame_measures(atoms: AtomFrame, pairs: ContactFrame | None, contacts: Conta
                             diameter=2.0 * float(np.mean(atoms.radii)),
                             radii=np.asarray(atoms.radii, float) if voronoi else None,
                             index_i=i, index_j=j, resamples=resamples, seed=seed)
-
-
-def measure_arrays(result: AnalysisResult) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """Per-particle and per-contact ParaView arrays: the contact force vectors (on particle j,
-    normal and tangential parts) and the network measures."""
-    contacts = result.contacts
-    vectors = {"normal_force_vector": vtk_scene.normal_force_vectors(contacts.normal, contacts.normal_force),
-               "tangential_force_vector": (result.tangential_force if result.tangential_force is not None
-                                           else np.zeros((contacts.n, 3)))}
-    m = result.measures
-    if m is None:
-        return {}, vectors
-    kinds = {"none": -1, "disordered": 0, "fcc": 1, "hcp": 2}
-    particle = {"q4": np.nan_to_num(m.order.q4), "q6": np.nan_to_num(m.order.q6),
-                "w6": np.nan_to_num(m.order.w6), "neighbours": m.order.neighbours,
-                "order_kind": np.array([kinds[k] for k in m.order.kind], dtype=np.int64)}
-    if m.voronoi is not None:
-        particle["voronoi_fraction"] = m.voronoi.packing.local_fraction
-        particle["voronoi_volume"] = m.voronoi.packing.cell_volume
-    contact = {**vectors, "strong": m.regions["whole"].networks.strong.astype(np.int64),
-               "bulk": m.bulk_contacts.astype(np.int64)}
-    return particle, contact
-
-
-def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.ndarray,
-                  figures: bool = True) -> dict[str, Path]:
-    """Every export and figure of one analysis into out_dir (created if needed). The folder is
-    the analysis's own: the previous analysis's set is removed first (analysis.folder)."""
-    if figures:  # matplotlib (a second of imports) only for an analysis that draws
-        from contactnet.analysis import plots
-        from contactnet.analysis.measure_plots import measures_figure
-        from contactnet.analysis.wall_plots import wall_figure
-    step = result.atoms.timestep
-    stems = {"network": f"network_{step}", "density": f"density_{step}"} if figures else {}
-    if figures and result.measures is not None:
-        stems["measures"] = f"measures_{step}"
-    if figures and result.mixture is not None:
-        stems["mixture"] = f"mixture_{step}"
-    if figures and result.walls is not None:
-        stems["walls"] = f"wall_loads_{step}"
-    planned = [export.MAPS_FILE, export.CONTACTS_FILE, export.PARTICLES_VTU, export.CONTACTS_VTU,
-               vtk_scene.CONTAINER_VTU, export.SUMMARY_FILE] + [f"{stem}.{ext}" for stem in stems.values()
-                                                                for ext in plots.FIGURE_FORMATS]
-    if result.mixture is not None:
-        planned.append(MIXTURE_MAPS_FILE)
-    if result.walls is not None:
-        planned += [WALL_CONTACTS_VTU, WALL_MAP_FILE]
-    take_folder(out_dir, planned)
-    made_by = result.provenance
-    files = {
-        "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map, made_by),
-        "contacts": export.write_contacts_csv(out_dir / export.CONTACTS_FILE, result.contacts, phi, theta, made_by),
-    }
-    if result.mixture is not None:
-        files["mixture_maps"] = write_mixture_maps(out_dir / MIXTURE_MAPS_FILE, result.mixture)
-    particle_arrays, contact_arrays = measure_arrays(result)
-    files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
-        out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
-    if result.walls is not None:
-        files.update(write_wall_files(out_dir, result.walls))
-    surface = container_file(result, out_dir)
-    if surface is not None:
-        files["container_vtu"] = surface
-    if figures:
-        title = (f"step {step}: {result.atoms.n} particles, {result.contacts.n} contacts "
-                 f"({result.contacts.source}), Z = {result.coordination.mean:.2f}")
-        footer = made_by.line() if made_by is not None else None
-        net = plots.network_figure(result.map, result.atoms.positions, result.atoms.radii, title,
-                                   out_dir / stems["network"], footer)
-        den = plots.density_figure(result.map, result.theta_profile.density, result.noise.theta_profile_std,
-                                   title, out_dir / stems["density"], footer)
-        files.update({"network_png": net[0], "network_pdf": net[1], "density_png": den[0], "density_pdf": den[1]})
-        if result.measures is not None:
-            mea = measures_figure(result.measures, result.contacts.normal_force, out_dir, footer or "",
-                                  stems["measures"])
-            files.update({"measures_png": mea[0], "measures_pdf": mea[1]})
-        if result.mixture is not None:
-            mix = mixture_figure(result.mixture, out_dir / stems["mixture"], footer or "")
-            files.update({f"mixture_{p.suffix[1:]}": p for p in mix})
-        if result.walls is not None:
-            wal = wall_figure(result.walls, title, out_dir / stems["walls"], footer)
-            files.update({"walls_png": wal[0], "walls_pdf": wal[1]})
-    result.summary["output_files"] = {k: v.name for k, v in files.items()}
-    files["summary"] = export.write_summary(out_dir / export.SUMMARY_FILE, result.summary)
-    # the set as written (the planned one names the same files; this keeps the manifest exact)
-    write_manifest(out_dir, [p.name for p in files.values()])
-    return files
 
 
 def reject_folders(paths: Sequence[str | Path]) -> None:

@@ -23,9 +23,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.layout_engine import ConstrainedLayoutEngine  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from contactnet.atomic import atomic_path  # noqa: E402
+from contactnet.analysis.export import FIGURE_FORMATS  # noqa: E402
 from contactnet.analysis.projection import ISOTROPIC_DENSITY, ContactMap  # noqa: E402
 
 BAR_CELL_DEG = 10.0
@@ -163,7 +165,6 @@ def add_footer(fig, text: str) -> None:
     fig.text(0.005, 0.003, text, fontsize=FOOTER_FONT_SIZE, color="0.35", ha="left", va="bottom")
 
 
-FIGURE_FORMATS = ("png", "pdf")     # every figure of an analysis is written in each of these
 # zlib level of the PNGs: the same pixels as the default 6, ~0.1-0.3 s less per figure (the
 # 14x10 in network figure at 130 dpi: 0.67-0.79 s against 0.82-1.0 s a save, loaded machine),
 # files ~16 % larger (505 against 435 kB)
@@ -175,14 +176,27 @@ def savefig_options(ext: str) -> dict:
     return {"pil_kwargs": {"compress_level": PNG_COMPRESSION}} if ext == "png" else {}
 
 
-def save_figure(fig, stem: Path) -> list[Path]:
-    """Save as stem.png and stem.pdf (FIGURE_FORMATS), each through a temporary name."""
+def _drop_done_layout(fig) -> None:
+    """Take away the placeholder layout engine `fig.tight_layout()` leaves behind. savefig draws
+    the whole figure once more, text and all, before it renders, whenever the figure has a
+    layout engine, even one that lays nothing out. Without it the files are byte for byte
+    the same (PNG and PDF compared) and a save takes ~35 % less (the network figure: 0.30 ->
+    0.20 s a PNG, 0.31 -> 0.18 s a PDF)."""
+    if not isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine):
+        fig.set_layout_engine(None)
+
+
+def save_figure(fig, stem: Path, dpi: int = 130) -> list[Path]:
+    """Save as stem.png and stem.pdf (FIGURE_FORMATS), each through a temporary name. A
+    constrained layout is solved by the first save and kept for the others."""
     out = []
     for ext in FIGURE_FORMATS:
+        _drop_done_layout(fig)
         path = Path(f"{stem}.{ext}")
         with atomic_path(path) as tmp:
-            fig.savefig(tmp, format=ext, dpi=130, **savefig_options(ext))
+            fig.savefig(tmp, format=ext, dpi=dpi, **savefig_options(ext))
         out.append(path)
+        fig.set_layout_engine(None)     # laid out now: the next format keeps this layout
     plt.close(fig)
     return out
 

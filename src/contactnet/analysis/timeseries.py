@@ -30,8 +30,9 @@ from tqdm import tqdm
 
 from contactnet.analysis import export, plots, vtk_scene
 from contactnet.analysis.folder import take_folder
-from contactnet.analysis.pipeline import (AnalysisResult, analyze_frames, container_file, default_pair_keywords, measure_arrays,
-                                          reject_folders, run_inputs)
+from contactnet.analysis.outputs import container_file, measure_arrays
+from contactnet.analysis.pipeline import (AnalysisResult, analyze_frames, default_pair_keywords, reject_folders,
+                                          run_inputs)
 from contactnet.analysis.projection import angles
 from contactnet.analysis.provenance import Provenance
 from contactnet.analysis.stats import equator_fraction
