@@ -26,15 +26,16 @@ from contactnet.analysis.result import AnalysisResult
 from contactnet.analysis.walls import WALL_CONTACTS_VTU, WALL_MAP_FILE, write_wall_files
 from contactnet.parallel import balanced_groups, thread_count
 
-# Expected seconds of each task, to balance the groups (not a limit: a wrong guess only costs
-# balance). Figures: measured at 2744 spheres on an idle core (analysis.plots after the layout
-# fix, min of 3): measures 0.53-0.65 s, network 0.47-0.48 s, density 0.40-0.44 s; the mixture
-# and wall figures are smaller than the density figure. A group that draws also imports
-# matplotlib (0.20-0.25 s). The exports grow with the frame: ~1.2e-5 s a particle
-# (contacts.csv.gz ~2 s and the VTU files ~1.6 s at 300k particles, docs/scaling.md).
-TASK_SECONDS = {"measures": 0.6, "network": 0.5, "density": 0.45, "mixture": 0.35, "walls": 0.3}
+# Expected seconds of each task, (fixed, per particle), to balance the groups (not a limit: a
+# wrong guess only costs balance). Measured in one process on lattice frames (tasks.py-style
+# timing of outputs._exports and _figure, min of 2, load 1-2) at 2744 and 300 763 particles:
+# network 0.47 / 2.1 s (its 3D scatter of every sphere), measures 0.60 / 1.22 s, density
+# 0.42 / 0.47 s, the exports 0.03 / 2.05 s (contacts.csv.gz and the VTU files). The mixture and
+# wall figures are taken as the density figure. A group that draws also imports matplotlib
+# (0.20-0.25 s).
+TASK_SECONDS = {"exports": (0.0, 6.8e-6), "network": (0.45, 5.5e-6), "measures": (0.59, 2.1e-6),
+                "density": (0.42, 1.7e-7), "mixture": (0.42, 1.7e-7), "walls": (0.42, 1.7e-7)}
 MATPLOTLIB_IMPORT_SECONDS = 0.22
-EXPORT_SECONDS_PER_PARTICLE = 1.2e-5
 # the file keys of each figure, in the order save_figure returns its files (export.FIGURE_FORMATS)
 FIGURE_STEMS = {"network": "network", "density": "density", "measures": "measures", "mixture": "mixture",
                 "walls": "wall_loads"}
@@ -144,7 +145,8 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     take_folder(out_dir, planned)
     tasks = [("exports", _exports, (result, out_dir, phi, theta))] + [
         (kind, _figure, (kind, result, stems[kind])) for kind in kinds]
-    seconds = [EXPORT_SECONDS_PER_PARTICLE * result.atoms.n] + [TASK_SECONDS[kind] for kind in kinds]
+    seconds = [fixed + per_particle * result.atoms.n
+               for fixed, per_particle in (TASK_SECONDS[name] for name, _, _ in tasks)]
     draws = [False] + [True] * len(kinds)
     groups = balanced_groups(seconds, cores or thread_count(), setup=MATPLOTLIB_IMPORT_SECONDS, needs_setup=draws)
     calls = [([tasks[k] for k in group],) for group in groups]
