@@ -22,7 +22,8 @@ printed as well (time_window says how), with its ratio.
 
 The timing process runs in a session of its own, as the driver starts LIGGGHTS in one
 (in_own_session says why). Peak memory is that of whole processes: one child per engine and size runs the settled window
-once and reports its peak RSS (resource.getrusage): for the mini DEM the Python process that
+once and reports its peak RSS (resource.getrusage), after an untimed child has run it (so that
+numba's cache holds every kernel and the measured child does not compile): for the mini DEM the Python process that
 steps it, for LIGGGHTS the liggghts process the driver starts.
 
     .venv/bin/python benchmarks/bench_minidem.py [--sizes 300,3000,10000,30000] [--steps 2000]
@@ -211,6 +212,10 @@ def peak_rss_mb(base: Path, n: int, steps: int, engine: str, initial: Path, work
     code = _MEMORY_CHILD.format(bench_dir=str(Path(__file__).parent), base=str(base), n=n, steps=steps,
                                 work=str(work / f"memory_{engine}"), engine=engine, initial=str(initial))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT / "src"), os.environ.get("PYTHONPATH", "")]))
+    # once untimed first: a child that finds a kernel missing from numba's on-disk cache compiles
+    # it, and LLVM's compilation then sets the peak (10k spheres: 295 MB with an empty cache
+    # against 211 MB with a full one); LIGGGHTS's peak has no compiler in it either
+    subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
     usage = json.loads(out.stdout.strip().splitlines()[-1])
     # ru_maxrss is in kB on Linux; LIGGGHTS is the driver's child, the mini DEM the child itself
