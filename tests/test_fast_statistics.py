@@ -193,3 +193,20 @@ def test_numpy_splitmix_streams_are_the_kernels_on_a_large_set(batch_numbers, mo
     small_out, small_weights = numpy_resample_particles(seeds, 3000, starts, cell_of, counts, size)
     np.testing.assert_array_equal(small_out, out)
     np.testing.assert_array_equal(small_weights, weights)
+
+
+@pytest.mark.parametrize("chunk_draws", [9000, 1, 10 ** 9])
+def test_the_compiled_resamples_in_chunks_on_threads_are_the_numpy_maps_to_the_bit(chunk_draws, monkeypatch):
+    """particle_resamples takes the compiled resamples in chunks on both cores (each resample
+    has its own seed, each chunk its own rows): in chunks of 3 resamples (the last one short),
+    one at a time, or all in one, the maps are those of the numpy draws, bit for bit."""
+    from contactnet.analysis import resample
+    normals, i, j = _random_contacts(3000, 9000, seed=9)
+    grid = binning(2.0)
+    index = cells(normals, grid).index
+    monkeypatch.setattr(resample, "SMALL_DRAWS", 10 ** 12)
+    want = particle_resamples(index, i, j, 3000, grid, 20, np.random.default_rng(11))
+    monkeypatch.setattr(resample, "SMALL_DRAWS", -1)
+    monkeypatch.setattr(resample, "CHUNK_DRAWS", chunk_draws)
+    got = particle_resamples(index, i, j, 3000, grid, 20, np.random.default_rng(11))
+    np.testing.assert_array_equal(got, want)

@@ -174,6 +174,18 @@ _CHILD = textwrap.dedent("""
             i, j = rng.integers(0, n, m), rng.integers(0, n, m)
             # two blocks of 64 resamples, one per thread: without the parts, a stop waits for a block
             return lambda: measure_noise.dyadic_bootstrap(statistic, i, j, n, 128, seed=1, threads=2)
+        if step == "map":
+            from contactnet.analysis.projection import binning, cells
+            from contactnet.analysis.resample import particle_resamples
+            rng = np.random.default_rng(3)
+            n = int(100_000 * scale)
+            normals = rng.normal(size=(3 * n, 3))
+            normals /= np.linalg.norm(normals, axis=1)[:, None]
+            i, j = rng.integers(0, n, 3 * n), rng.integers(0, n, 3 * n)
+            grid = binning(2.0)
+            index = cells(normals, grid).index
+            # 200 resamples in chunks of CHUNK_DRAWS draws (20 resamples of 100k particles)
+            return lambda: particle_resamples(index, i, j, n, grid, 200, np.random.default_rng(1))
         from contactnet.io.fastparse import parse_rows
         row = b"12345 1 0.0123456 -0.0234567 0.0345678 0.00123 -0.00234 1.2e-05 0.00150 \\n"
         count = int(2_000_000 * scale)
@@ -206,7 +218,7 @@ _CHILD = textwrap.dedent("""
 """)
 
 
-@pytest.mark.parametrize("step", ["contacts", "parse", "noise"])
+@pytest.mark.parametrize("step", ["contacts", "parse", "noise", "map"])
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_during_the_threaded_step_stops_it_promptly(step, signum):
     env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
@@ -230,8 +242,9 @@ def test_a_signal_during_the_threaded_step_stops_it_promptly(step, signum):
     latency = float(last.split()[3]) - sent         # signal sent -> threads joined, exception caught
     # Without the stop flag the helper threads take the remaining chunks (about half a call)
     # before the wait ends. With it, they end their chunk (~5 ms of work: 20k spheres or 10k
-    # rows, or for the network noise the part of a pass over 10k contacts; a few times that on
-    # a machine loaded 5x) and take no other.
+    # rows, or for the network noise the part of a pass over 10k contacts, or for the map
+    # bootstrap 20 resamples of 100k particles; a few times that on a machine loaded 5x) and
+    # take no other.
     assert took > 0.6, took            # a call long enough for the bound to mean something
     assert latency < took / 4, (latency, took)
 

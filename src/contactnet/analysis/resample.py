@@ -9,9 +9,11 @@ aggregated once and each resample works on the aggregate:
 - over particles: each particle's views (n of the contacts where it is i, -n where it is j)
   are aggregated once into (particle, map cell, count) rows sorted by particle; a resample
   draws N particles with replacement and adds each drawn particle's rows. O(N + views drawn)
-  per resample (the draws themselves are O(N): the model has a weight per particle), in one
-  compiled loop (one core: see analysis.touching on numba's threads). Each resample has its own
-  seed drawn from the caller's generator.
+  per resample (the draws themselves are O(N): the model has a weight per particle), in a
+  compiled loop. Each resample has its own seed drawn from the caller's generator, so the
+  resamples are independent of one another: they are taken in chunks on both cores
+  (parallel.run_chunks, plain threads rather than numba's: see analysis.touching), each chunk
+  writing its own rows of the maps, and the maps are the same on any number of threads.
 
 Small sets (up to SMALL_DRAWS draws of particles over all resamples) take numpy_resample_particles:
 the same splitmix64 streams (counter-based: the k-th state is seed + k·golden, wrapping, so a
@@ -28,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from contactnet.analysis.projection import Binning, mirror_map
+from contactnet.parallel import run_chunks
 
 
 # Up to this many draws (resamples x particles) the particle resamples are drawn in numpy.
@@ -39,6 +42,10 @@ from contactnet.analysis.projection import Binning, mirror_map
 SMALL_DRAWS = 4_000_000
 _BATCH_NUMBERS = 2_000_000     # resamples drawn at once: their (batch, views) arrays ~16 MB each
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+# particle draws per chunk of compiled resamples on a thread: ~10-20 ms of work (a draw and its
+# views ~5-10 ns; 300 763 particles: 0.68 s for 200 resamples on one core), so that a Ctrl-C
+# waits for one chunk, and enough chunks for two threads to finish together
+CHUNK_DRAWS = 2_000_000
 
 
 def _kernels():
@@ -100,7 +107,13 @@ def particle_resamples(index: np.ndarray, index_i: np.ndarray, index_j: np.ndarr
     else:
         out = np.zeros((resamples, size))
         weights = np.zeros(resamples)
-        _kernels()(seeds, n_particles, starts, cells, counts, size, out, weights)
+        kernel = _kernels()
+        per_chunk = max(1, CHUNK_DRAWS // max(n_particles, 1))
+
+        def chunk(k: int) -> None:
+            rows = slice(k * per_chunk, min((k + 1) * per_chunk, resamples))
+            kernel(seeds[rows], n_particles, starts, cells, counts, size, out[rows], weights[rows])
+        run_chunks(chunk, -(-resamples // per_chunk))
     maps = out.reshape(resamples, *grid.shape)
     positive = weights > 0
     maps[positive] /= weights[positive, None, None]
