@@ -27,6 +27,9 @@ dyadic variance is 0.24-0.58 of the contact bootstrap's, the normal-force anisot
 (2000 resamples). As a difference of two variances each known to sqrt(2/B), the dyadic one is
 uncertain by about ±0.15 of the contact variance at the default B = 200, so a small one can
 come out as 0 (clipped): a figure for a paper wants `--bootstrap 2000`.
+
+From DELTA_FROM_CONTACTS contacts on, the same errors come from the delta method
+(measure_noise_delta: the bootstraps linearised, one pass over the contacts instead of B).
 """
 
 from __future__ import annotations
@@ -205,29 +208,93 @@ CONTACT_MEASURES = ("a_c", "a_n", "a_t", "strong_pressure_share", "strong_deviat
 SMALL_CONTACTS = 20_000
 
 
+# From this many contacts network_noise takes the delta method's errors (measure_noise_delta),
+# below it the bootstraps', where their cost is under a second. Measured (network_noise at
+# B = 200 on tests/test_measure_noise_delta.py's network, 3 regions, 4 layers, best of 3, load
+# 1.1-1.4 on 2 cores): 69 000 contacts 0.37 s wall (0.60 s CPU) by bootstrap, 0.07 s by the
+# delta method; 153 000: 0.77 s (1.26 s CPU) / 0.14 s; 287 000: 1.39 s (2.33 s CPU) / 0.27 s.
+# The paper's 3000-sphere beds (~7000 contacts) stay on the bootstrap.
+DELTA_FROM_CONTACTS = 150_000
+
+
+def _delta():
+    """measure_noise_delta (imported at first use: it imports this module)."""
+    from contactnet.analysis import measure_noise_delta
+    return measure_noise_delta
+
+
 def _kernels():
     """The compiled sums of the resamples (numba imported at first use, not when contactnet is)."""
     from contactnet.analysis import measure_noise_kernels
     return measure_noise_kernels
 
 
-def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
-                       layer: np.ndarray, n_layers: int) -> Callable[[np.ndarray], np.ndarray]:
-    """The contact measures of every region and Janssen's K of every layer, as one row per
-    row of contact weights (B, M). The weighted sums are compiled loops (measure_noise_kernels),
-    up to SMALL_CONTACTS contacts numpy's matrix products (_numpy_sums: the same sums in another
-    order); the measures come from them by the formulas of anisotropy and networks."""
+@dataclass(frozen=True)
+class ContactColumns:
+    """The contacts' numbers that the contact measures sum, as contiguous arrays (built once per
+    frame for the bootstrap's statistic and the delta method alike): region membership
+    (M, R) uint8, n⊗n, f_t⊗n and f⊗l flattened (M, 9), f_n (M,), stress layer (M,) (-1: none)."""
+
+    member: np.ndarray
+    nn: np.ndarray
+    ftn: np.ndarray
+    terms: np.ndarray
+    fn: np.ndarray
+    layer: np.ndarray
+    n_layers: int
+
+
+def contact_columns(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
+                    layer: np.ndarray, n_layers: int) -> ContactColumns:
+    """The ContactColumns of contacts with unit normals (M, 3), normal forces (M,), tangential
+    forces (M, 3), f⊗l (M, 3, 3), regions (name -> (M,) bool) and stress layers (M,)."""
     member = np.ascontiguousarray(np.column_stack([np.asarray(inside, bool) for inside in regions.values()])
                                   .reshape(len(normal_force), len(regions)).astype(np.uint8))
-    empty = ~member.any(axis=0)
     normals = np.asarray(normals, dtype=float).reshape(-1, 3)
     nn = np.ascontiguousarray((normals[:, :, None] * normals[:, None, :]).reshape(-1, 9))
     ftn = np.ascontiguousarray((np.asarray(tangential, float).reshape(-1, 3)[:, :, None]
                                 * normals[:, None, :]).reshape(-1, 9))
     flat = np.ascontiguousarray(np.asarray(terms, dtype=float).reshape(-1, 9))
     fn = np.ascontiguousarray(normal_force, dtype=float)
-    layer = np.ascontiguousarray(layer, dtype=np.int64)
-    r = len(regions)
+    return ContactColumns(member, nn, ftn, flat, fn, np.ascontiguousarray(layer, dtype=np.int64), n_layers)
+
+
+def region_measures(total: np.ndarray, s_nn: np.ndarray, s_terms: np.ndarray, s_chi_n: np.ndarray,
+                    s_chi_t: np.ndarray, s_strong: np.ndarray) -> np.ndarray:
+    """The CONTACT_MEASURES (B, 5) of one region from its sums (B,) and (B, 9): Σu, Σu n⊗n,
+    Σu f⊗l, Σu f_n n⊗n/(1 + a^c:nn), Σu f_t⊗n/(1 + a^c:nn) and the strong contacts' Σu f⊗l,
+    by the formulas of anisotropy and networks; NaN where Σu <= 0."""
+    b = len(total)
+    a_c = contact_anisotropy(total, s_nn)
+    a_n, a_t, _ = force_anisotropies(total, s_chi_n, s_chi_t)
+    pressure, deviator_share = stress_shares(s_terms, s_strong)
+    columns = np.column_stack([magnitudes(a_c.reshape(b, 3, 3)), magnitudes(a_n), magnitudes(a_t),
+                               pressure, deviator_share])
+    columns[total <= 0] = np.nan
+    return columns
+
+
+def janssen_of_sums(diagonal_sums: np.ndarray) -> np.ndarray:
+    """Janssen's K = (Σ σ_xx + Σ σ_yy) / (2 Σ σ_zz) from a layer's diagonal sums (3, ...) of
+    Σu f⊗l (the volume cancels); NaN without σ_zz."""
+    return _ratio(diagonal_sums[0] + diagonal_sums[1], 2.0 * diagonal_sums[2])
+
+
+def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
+                       layer: np.ndarray, n_layers: int) -> Callable[[np.ndarray], np.ndarray]:
+    """_statistic_of the contacts' ContactColumns (contact_columns takes these arguments)."""
+    return _statistic_of(contact_columns(regions, normals, normal_force, tangential, terms, layer, n_layers))
+
+
+def _statistic_of(contacts: ContactColumns) -> Callable[[np.ndarray], np.ndarray]:
+    """The contact measures of every region and Janssen's K of every layer, as one row per
+    row of contact weights (B, M). The weighted sums are compiled loops (measure_noise_kernels),
+    up to SMALL_CONTACTS contacts numpy's matrix products (_numpy_sums: the same sums in another
+    order); the measures come from them by the formulas of anisotropy and networks."""
+    member, nn, ftn, flat, fn, layer, n_layers = (contacts.member, contacts.nn, contacts.ftn, contacts.terms,
+                                                  contacts.fn, contacts.layer, contacts.n_layers)
+    empty = ~member.any(axis=0)
+    r = member.shape[1]
     small = len(fn) <= SMALL_CONTACTS
     if small:
         numpy_linear, numpy_density = _numpy_sums(member, nn, fn, ftn, flat, layer, n_layers)
@@ -276,13 +343,8 @@ def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, ta
             if empty[k]:
                 out.append(np.full((b, len(CONTACT_MEASURES)), np.nan))
                 continue
-            a_n, a_t, _ = force_anisotropies(total[k], s_chi_n[k], s_chi_t[k])
-            pressure, deviator_share = stress_shares(s_terms[k], s_strong[k])
-            columns = np.column_stack([magnitudes(a_c[k].reshape(b, 3, 3)), magnitudes(a_n), magnitudes(a_t),
-                                       pressure, deviator_share])
-            columns[total[k] <= 0] = np.nan
-            out.append(columns)
-        out.append(_ratio(layers[0] + layers[1], 2.0 * layers[2]) if n_layers else np.zeros((b, 0)))
+            out.append(region_measures(total[k], s_nn[k], s_terms[k], s_chi_n[k], s_chi_t[k], s_strong[k]))
+        out.append(janssen_of_sums(layers) if n_layers else np.zeros((b, 0)))
         return np.concatenate(out, axis=1)
 
     def statistic(u: np.ndarray) -> np.ndarray:
@@ -351,12 +413,17 @@ class NetworkNoise:
     janssen_layers: list[Spread]
     bond_order: dict[str, Spread]
     voronoi: dict[str, dict[str, Spread]] | None
+    delta: bool = False           # the delta method's errors (above DELTA_FROM_CONTACTS), not the bootstrap's
 
     def to_json(self) -> dict:
         def block(d: dict[str, Spread]) -> dict:
             return {k: v.to_json() for k, v in d.items()}
-        return {"method": "contact measures: particle (dyadic) bootstrap, sqrt(Var_particles - Var_contacts); "
-                          "per-particle measures: bootstrap over particles; band = value ± 1.96 se",
+        method = ("delta method (influence functions, measure_noise_delta; no resamples): contact measures "
+                  "sqrt(A - C) of the dyadic variance, per-particle measures over particles"
+                  if self.delta else
+                  "contact measures: particle (dyadic) bootstrap, sqrt(Var_particles - Var_contacts); "
+                  "per-particle measures: bootstrap over particles")
+        return {"method": method + "; band = value ± 1.96 se",
                 "resamples": self.resamples, "seed": self.seed,
                 "regions": {k: block(v) for k, v in self.regions.items()},
                 "janssen_ratio_layers": [s.to_json() for s in self.janssen_layers],
@@ -375,11 +442,15 @@ def network_noise(*, index_i: np.ndarray, index_j: np.ndarray, n_particles: int,
     f ⊗ l (M, 3, 3); their regions (name -> (M,) bool) and stress layer (M,) (-1: none) of
     n_layers; per particle (N,) q6 and order kind, and the Voronoi solid and cell volumes and
     local fractions with the particles' regions (None without a Voronoi)."""
-    statistic = _contact_statistic(contact_regions, normals, normal_force, tangential, terms, layer, n_layers)
+    contacts = contact_columns(contact_regions, normals, normal_force, tangential, terms, layer, n_layers)
+    statistic = _statistic_of(contacts)
     m = len(index_i)
     ones = np.ones(m)
     value = statistic(ones[None, :])[0]
-    if m and resamples >= 2:
+    delta = m >= DELTA_FROM_CONTACTS
+    if m and resamples >= 2 and delta:
+        se, se_c = _delta().contact_errors(contacts, index_i, index_j, n_particles)
+    elif m and resamples >= 2:
         se, se_c = dyadic_bootstrap(statistic, index_i, index_j, n_particles, resamples, seed)
     else:
         se = se_c = np.full(len(value), np.nan)
@@ -388,28 +459,30 @@ def network_noise(*, index_i: np.ndarray, index_j: np.ndarray, n_particles: int,
     regions = {name: dict(zip(CONTACT_MEASURES, spreads[r * k:(r + 1) * k])) for r, name in enumerate(contact_regions)}
     layers = spreads[len(contact_regions) * k:]
 
-    has = np.isfinite(q6)
-    q6_clean = np.nan_to_num(q6)
-    fcc, hcp = (kind == "fcc").astype(float), (kind == "hcp").astype(float)
+    # each per-particle measure is a ratio Σ w a / Σ w b over the particles
+    has = np.isfinite(q6).astype(float)
+    numerators = [np.nan_to_num(q6) * has, (kind == "fcc") * has, (kind == "hcp") * has]
+    denominators = [has, has, has]
     particle_regions = particle_regions or {}
     with_voronoi = solid is not None and cell_volume is not None and local_fraction is not None
-    masks = [mask.astype(float) for mask in particle_regions.values()] if with_voronoi else []
+    for mask in ([mask.astype(float) for mask in particle_regions.values()] if with_voronoi else []):
+        numerators += [mask * solid, mask * local_fraction]
+        denominators += [mask * cell_volume, mask]
 
     def particle_statistic(w: np.ndarray) -> np.ndarray:
-        wh = w * has
-        out = [weighted_mean(q6_clean, wh), weighted_mean(fcc, wh), weighted_mean(hcp, wh)]
-        for mask in masks:
-            wm = w * mask
-            out.extend([_ratio(wm @ solid, wm @ cell_volume), weighted_mean(local_fraction, wm)])
-        return np.column_stack(out)
+        return np.column_stack([_ratio(w @ a, w @ b) for a, b in zip(numerators, denominators)])
 
     p_value = particle_statistic(np.ones((1, n_particles)))[0]
-    p_se = (particle_bootstrap(particle_statistic, n_particles, resamples, seed + 1)
-            if n_particles and resamples >= 2 else np.full(len(p_value), np.nan))
+    if n_particles and resamples >= 2 and delta:
+        p_se = _delta().ratio_errors(numerators, denominators)
+    elif n_particles and resamples >= 2:
+        p_se = particle_bootstrap(particle_statistic, n_particles, resamples, seed + 1)
+    else:
+        p_se = np.full(len(p_value), np.nan)
     p_spreads = [Spread(float(v), float(s)) for v, s in zip(p_value, p_se)]
     bond = dict(zip(("mean_q6", "fcc_fraction", "hcp_fraction"), p_spreads[:3]))
     voronoi = None
     if with_voronoi:
         voronoi = {name: {"packing_fraction": p_spreads[3 + 2 * r], "mean_local_fraction": p_spreads[4 + 2 * r]}
                    for r, name in enumerate(particle_regions)}
-    return NetworkNoise(resamples, seed, regions, layers, bond, voronoi)
+    return NetworkNoise(resamples, seed, regions, layers, bond, voronoi, delta)
