@@ -459,18 +459,23 @@ def network_noise(*, index_i: np.ndarray, index_j: np.ndarray, n_particles: int,
     regions = {name: dict(zip(CONTACT_MEASURES, spreads[r * k:(r + 1) * k])) for r, name in enumerate(contact_regions)}
     layers = spreads[len(contact_regions) * k:]
 
-    # each per-particle measure is a ratio Σ w a / Σ w b over the particles
+    # each per-particle measure is a ratio Σ w a / Σ w b over the particles; a mean over the
+    # particles of a set (b its 0/1 indicator) sums its weights, as the bootstrap always has
+    # (a dot product adds in another order: the errors would move at rounding level)
     has = np.isfinite(q6).astype(float)
     numerators = [np.nan_to_num(q6) * has, (kind == "fcc") * has, (kind == "hcp") * has]
     denominators = [has, has, has]
+    indicator = [True, True, True]
     particle_regions = particle_regions or {}
     with_voronoi = solid is not None and cell_volume is not None and local_fraction is not None
     for mask in ([mask.astype(float) for mask in particle_regions.values()] if with_voronoi else []):
         numerators += [mask * solid, mask * local_fraction]
         denominators += [mask * cell_volume, mask]
+        indicator += [False, True]
 
     def particle_statistic(w: np.ndarray) -> np.ndarray:
-        return np.column_stack([_ratio(w @ a, w @ b) for a, b in zip(numerators, denominators)])
+        return np.column_stack([_ratio(w @ a, (w * b).sum(axis=1) if counted else w @ b)
+                                for a, b, counted in zip(numerators, denominators, indicator)])
 
     p_value = particle_statistic(np.ones((1, n_particles)))[0]
     if n_particles and resamples >= 2 and delta:
