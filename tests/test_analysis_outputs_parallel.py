@@ -170,3 +170,19 @@ def test_a_constrained_layout_is_solved_before_the_engine_is_dropped(tmp_path):
     assert fig.get_layout_engine() is None
     # the solved panels differ from the defaults by far more than rounding (figure fractions)
     assert max(abs(a - b) for d, s in zip(default, solved) for a, b in zip(d, s)) > 0.01
+
+
+def _analyse_into(out: str) -> list[str]:
+    """In a pool worker: an analysis with figures into out; the names written."""
+    result = _analysis(None)
+    files = outputs.write_outputs(result, Path(out), *angles(result.contacts.normal), figures=True)
+    return sorted(p.name for p in files.values())
+
+
+def test_an_analysis_inside_a_pool_worker_writes_its_files_in_that_process(tmp_path):
+    """`study` and `paper --jobs N` analyse in the pool's workers, daemonic processes that may
+    not start their own (multiprocessing refuses): there the files are written in the worker."""
+    from contactnet.engines.pool import run_calls
+    [names] = run_calls(_analyse_into, [(str(tmp_path / "out"),)], ["point 0"], 1, what="w", where="here",
+                        fix="again")
+    assert {"network_7.png", "measures_7.pdf", "contacts.csv.gz", "summary.json"} <= set(names)

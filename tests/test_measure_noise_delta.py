@@ -24,8 +24,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from contactnet.analysis import measure_noise, measure_noise_delta
-from contactnet.analysis.measure_noise import (CONTACT_MEASURES, contact_columns, dyadic_bootstrap, network_noise,
-                                               particle_bootstrap, _statistic_of)
+from contactnet.analysis.contact_sums import CONTACT_MEASURES, contact_columns
+from contactnet.analysis.measure_noise import dyadic_bootstrap, network_noise, particle_bootstrap, _statistic_of
 from contactnet.analysis.measure_noise_delta import contact_errors, dyadic_errors, ratio_errors
 
 B = 2000

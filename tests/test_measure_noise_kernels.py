@@ -18,7 +18,8 @@ from scipy.special import sph_harm_y
 
 from contactnet.analysis.anisotropy import anisotropy_tensors, magnitudes
 from contactnet.analysis import measure_noise
-from contactnet.analysis.measure_noise import CONTACT_MEASURES, _contact_statistic, _ratio
+from contactnet.analysis.contact_sums import CONTACT_MEASURES, safe_ratio as _ratio
+from contactnet.analysis.measure_noise import _contact_statistic
 from contactnet.analysis.networks import strong_shares
 from contactnet.analysis.order import _angles, harmonics
 

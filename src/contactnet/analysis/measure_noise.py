@@ -42,8 +42,10 @@ from typing import Callable
 
 import numpy as np
 
-from contactnet.analysis.anisotropy import DENSITY_FLOOR, contact_anisotropy, force_anisotropies, magnitudes
-from contactnet.analysis.networks import stress_shares
+from contactnet.analysis import measure_noise_delta
+from contactnet.analysis.anisotropy import DENSITY_FLOOR, contact_anisotropy
+from contactnet.analysis.contact_sums import (CONTACT_MEASURES, ContactColumns, contact_columns, janssen_of_sums,
+                                              region_measures, safe_ratio)
 from contactnet.parallel import run_chunks, stopping
 
 Z_95 = 1.959964
@@ -192,15 +194,7 @@ def particle_bootstrap(statistic: Callable[[np.ndarray], np.ndarray], n_particle
 
 def weighted_mean(values: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """Σ w v / Σ w for each row of weights (B, N): (B,), NaN where the weights sum to nothing."""
-    return _ratio(weights @ values, weights.sum(axis=1))
-
-
-def _ratio(numerator: np.ndarray, denominator: np.ndarray) -> np.ndarray:
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(denominator > 0, numerator / np.where(denominator > 0, denominator, 1.0), np.nan)
-
-
-CONTACT_MEASURES = ("a_c", "a_n", "a_t", "strong_pressure_share", "strong_deviator_share")
+    return safe_ratio(weights @ values, weights.sum(axis=1))
 
 
 # Up to this many contacts the resamples' sums are numpy matrix products (_numpy_sums), above the
@@ -217,67 +211,10 @@ SMALL_CONTACTS = 20_000
 DELTA_FROM_CONTACTS = 150_000
 
 
-def _delta():
-    """measure_noise_delta (imported at first use: it imports this module)."""
-    from contactnet.analysis import measure_noise_delta
-    return measure_noise_delta
-
-
 def _kernels():
     """The compiled sums of the resamples (numba imported at first use, not when contactnet is)."""
     from contactnet.analysis import measure_noise_kernels
     return measure_noise_kernels
-
-
-@dataclass(frozen=True)
-class ContactColumns:
-    """The contacts' numbers that the contact measures sum, as contiguous arrays (built once per
-    frame for the bootstrap's statistic and the delta method alike): region membership
-    (M, R) uint8, n⊗n, f_t⊗n and f⊗l flattened (M, 9), f_n (M,), stress layer (M,) (-1: none)."""
-
-    member: np.ndarray
-    nn: np.ndarray
-    ftn: np.ndarray
-    terms: np.ndarray
-    fn: np.ndarray
-    layer: np.ndarray
-    n_layers: int
-
-
-def contact_columns(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
-                    layer: np.ndarray, n_layers: int) -> ContactColumns:
-    """The ContactColumns of contacts with unit normals (M, 3), normal forces (M,), tangential
-    forces (M, 3), f⊗l (M, 3, 3), regions (name -> (M,) bool) and stress layers (M,)."""
-    member = np.ascontiguousarray(np.column_stack([np.asarray(inside, bool) for inside in regions.values()])
-                                  .reshape(len(normal_force), len(regions)).astype(np.uint8))
-    normals = np.asarray(normals, dtype=float).reshape(-1, 3)
-    nn = np.ascontiguousarray((normals[:, :, None] * normals[:, None, :]).reshape(-1, 9))
-    ftn = np.ascontiguousarray((np.asarray(tangential, float).reshape(-1, 3)[:, :, None]
-                                * normals[:, None, :]).reshape(-1, 9))
-    flat = np.ascontiguousarray(np.asarray(terms, dtype=float).reshape(-1, 9))
-    fn = np.ascontiguousarray(normal_force, dtype=float)
-    return ContactColumns(member, nn, ftn, flat, fn, np.ascontiguousarray(layer, dtype=np.int64), n_layers)
-
-
-def region_measures(total: np.ndarray, s_nn: np.ndarray, s_terms: np.ndarray, s_chi_n: np.ndarray,
-                    s_chi_t: np.ndarray, s_strong: np.ndarray) -> np.ndarray:
-    """The CONTACT_MEASURES (B, 5) of one region from its sums (B,) and (B, 9): Σu, Σu n⊗n,
-    Σu f⊗l, Σu f_n n⊗n/(1 + a^c:nn), Σu f_t⊗n/(1 + a^c:nn) and the strong contacts' Σu f⊗l,
-    by the formulas of anisotropy and networks; NaN where Σu <= 0."""
-    b = len(total)
-    a_c = contact_anisotropy(total, s_nn)
-    a_n, a_t, _ = force_anisotropies(total, s_chi_n, s_chi_t)
-    pressure, deviator_share = stress_shares(s_terms, s_strong)
-    columns = np.column_stack([magnitudes(a_c.reshape(b, 3, 3)), magnitudes(a_n), magnitudes(a_t),
-                               pressure, deviator_share])
-    columns[total <= 0] = np.nan
-    return columns
-
-
-def janssen_of_sums(diagonal_sums: np.ndarray) -> np.ndarray:
-    """Janssen's K = (Σ σ_xx + Σ σ_yy) / (2 Σ σ_zz) from a layer's diagonal sums (3, ...) of
-    Σu f⊗l (the volume cancels); NaN without σ_zz."""
-    return _ratio(diagonal_sums[0] + diagonal_sums[1], 2.0 * diagonal_sums[2])
 
 
 def _contact_statistic(regions: dict[str, np.ndarray], normals, normal_force, tangential, terms,
@@ -449,7 +386,7 @@ def network_noise(*, index_i: np.ndarray, index_j: np.ndarray, n_particles: int,
     value = statistic(ones[None, :])[0]
     delta = m >= DELTA_FROM_CONTACTS
     if m and resamples >= 2 and delta:
-        se, se_c = _delta().contact_errors(contacts, index_i, index_j, n_particles)
+        se, se_c = measure_noise_delta.contact_errors(contacts, index_i, index_j, n_particles)
     elif m and resamples >= 2:
         se, se_c = dyadic_bootstrap(statistic, index_i, index_j, n_particles, resamples, seed)
     else:
@@ -474,12 +411,12 @@ def network_noise(*, index_i: np.ndarray, index_j: np.ndarray, n_particles: int,
         indicator += [False, True]
 
     def particle_statistic(w: np.ndarray) -> np.ndarray:
-        return np.column_stack([_ratio(w @ a, (w * b).sum(axis=1) if counted else w @ b)
+        return np.column_stack([safe_ratio(w @ a, (w * b).sum(axis=1) if counted else w @ b)
                                 for a, b, counted in zip(numerators, denominators, indicator)])
 
     p_value = particle_statistic(np.ones((1, n_particles)))[0]
     if n_particles and resamples >= 2 and delta:
-        p_se = _delta().ratio_errors(numerators, denominators)
+        p_se = measure_noise_delta.ratio_errors(numerators, denominators)
     elif n_particles and resamples >= 2:
         p_se = particle_bootstrap(particle_statistic, n_particles, resamples, seed + 1)
     else:

@@ -15,7 +15,7 @@ changes nothing for them; for a statistic linear in u it is what makes A - C the
 variance (tests/test_measure_noise_delta.py). se = sqrt(max(A - C, 0)), se_contacts = sqrt(C),
 as the bootstrap's sqrt(max(Var_p - Var_c, 0)) and sqrt(Var_c).
 
-A region's measures are F(L, D) (measure_noise.region_measures) of its linear sums L = Σ u x_c,
+A region's measures are F(L, D) (contact_sums.region_measures) of its linear sums L = Σ u x_c,
 x_c = [1, n⊗n, f_n, f⊗l], and its density sums D = Σ u y_c, y_c = [f_n n⊗n / d_c, f_t⊗n / d_c,
 s_c f⊗l] with d_c = max(1 + a^c:n⊗n, DENSITY_FLOOR) and s_c = [f_n > <f_n>]. D depends on u
 directly and through a^c(L) and the mean force <f_n> = Σu f_n / Σu (the cut of the strong set):
@@ -62,7 +62,7 @@ import numpy as np
 from scipy import sparse
 
 from contactnet.analysis.anisotropy import DENSITY_FLOOR, contact_anisotropy
-from contactnet.analysis.measure_noise import CONTACT_MEASURES, ContactColumns, janssen_of_sums, region_measures
+from contactnet.analysis.contact_sums import CONTACT_MEASURES, ContactColumns, janssen_of_sums, region_measures
 from contactnet.parallel import run_chunks
 
 # relative step of the central differences on the aggregate sums (module docstring: the se

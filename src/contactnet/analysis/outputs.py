@@ -121,6 +121,14 @@ def _figure(kind: str, result: AnalysisResult, stem: Path) -> dict[str, Path]:
     return {f"{kind}_{p.suffix[1:]}": p for p in paths}
 
 
+def _free_cores() -> int:
+    """The cores this analysis may spread its files over: one inside a worker of a pool
+    (engines.pool: `study` or `paper --jobs N`), whose siblings have the other cores, and which
+    as a daemonic process may not start processes of its own; else the cores it may use."""
+    import multiprocessing
+    return 1 if multiprocessing.current_process().daemon else thread_count()
+
+
 def _run_group(tasks: list[tuple[str, Callable[..., dict[str, Path]], tuple]]) -> dict[str, dict[str, Path]]:
     """In one process: every task of a group, each one's files under its name."""
     return {name: fn(*args) for name, fn, args in tasks}
@@ -148,7 +156,7 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     seconds = [fixed + per_particle * result.atoms.n
                for fixed, per_particle in (TASK_SECONDS[name] for name, _, _ in tasks)]
     draws = [False] + [True] * len(kinds)
-    groups = balanced_groups(seconds, cores or thread_count(), setup=MATPLOTLIB_IMPORT_SECONDS, needs_setup=draws)
+    groups = balanced_groups(seconds, cores or _free_cores(), setup=MATPLOTLIB_IMPORT_SECONDS, needs_setup=draws)
     calls = [([tasks[k] for k in group],) for group in groups]
     labels = [" + ".join(tasks[k][0] for k in group) for group in groups]
     done: dict[str, dict[str, Path]] = {}
