@@ -59,7 +59,6 @@ of threads. Times against the bootstrap: measure_noise.DELTA_FROM_CONTACTS.
 from __future__ import annotations
 
 import numpy as np
-from scipy import sparse
 
 from contactnet.analysis.anisotropy import DENSITY_FLOOR, contact_anisotropy
 from contactnet.analysis.contact_sums import CONTACT_MEASURES, ContactColumns, janssen_of_sums, region_measures
@@ -248,6 +247,7 @@ def dyadic_errors(g: np.ndarray, index_i: np.ndarray, index_j: np.ndarray, n_par
 def _layer_errors(contacts: ContactColumns, index_i: np.ndarray, index_j: np.ndarray,
                   n_particles: int) -> tuple[np.ndarray, np.ndarray]:
     """dyadic_errors of the layers' K, whose influences are one number per contact."""
+    from scipy import sparse        # here: a small analysis never comes this way, nor imports scipy
     placed, g = layer_influences(contacts)
     layer, n_layers = contacts.layer[placed], contacts.n_layers
     # a particle's sum per layer: (N, L) sparse, a particle's entries in one layer summed as it
