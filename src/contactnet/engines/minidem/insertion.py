@@ -15,7 +15,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from contactnet.case import Case, particle_classes
 from contactnet.case.size_distribution import draw_class_counts
@@ -62,7 +61,12 @@ def place_without_overlap(rng: np.random.Generator, region: Region, radii: np.nd
     largest = float(radii.max()) if radii.size else region.radius
     nearby = existing[np.abs(existing[:, 2] - 0.5 * sum(region.z)) < 0.5 * (region.z[1] - region.z[0]) + 4 * largest] \
         if existing.size else existing.reshape(0, 3)
-    fixed = cKDTree(nearby) if len(nearby) else None
+    fixed = None
+    if len(nearby):
+        # here, not at the top: only an insertion beside spheres already in place needs the tree,
+        # and scipy.spatial costs a mini DEM run ~0.12 s and ~20 MB (an in-volume fill never needs it)
+        from scipy.spatial import cKDTree
+        fixed = cKDTree(nearby)
     most_existing = float(existing_radius.max()) if existing_radius.size else largest
     placed: list[np.ndarray] = []
     placed_radius: list[float] = []
