@@ -186,3 +186,21 @@ def test_an_analysis_inside_a_pool_worker_writes_its_files_in_that_process(tmp_p
     [names] = run_calls(_analyse_into, [(str(tmp_path / "out"),)], ["point 0"], 1, what="w", where="here",
                         fix="again")
     assert {"network_7.png", "measures_7.pdf", "contacts.csv.gz", "summary.json"} <= set(names)
+
+
+def test_a_worker_killed_from_outside_is_a_setup_error_naming_the_folder_and_what_to_do(tmp_path, monkeypatch):
+    """The OOM killer's SIGKILL leaves no result: the error names the folder and the files that
+    were being written, and says how to go on for an analysis (not a study's --jobs)."""
+    from contactnet.errors import SetupError
+
+    def killed(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+    monkeypatch.setattr(plots, "density_figure", killed)
+    result = _analysis(None)
+    with pytest.raises(SetupError) as info:
+        outputs.write_outputs(result, tmp_path / "out", *angles(result.contacts.normal), figures=True, cores=2)
+    assert "ended by signal 9 without a result" in info.value.what and "density" in info.value.what
+    assert str(tmp_path / "out") in info.value.where
+    assert "--no-figures" in info.value.fix and "--jobs" not in info.value.fix
+    assert not descendants(os.getpid())

@@ -158,11 +158,13 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     draws = [False] + [True] * len(kinds)
     groups = balanced_groups(seconds, cores or _free_cores(), setup=MATPLOTLIB_IMPORT_SECONDS, needs_setup=draws)
     calls = [([tasks[k] for k in group],) for group in groups]
-    labels = [" + ".join(tasks[k][0] for k in group) for group in groups]
+    labels = [f"{out_dir}: " + " + ".join(tasks[k][0] for k in group) for group in groups]
     done: dict[str, dict[str, Path]] = {}
     for written in run_calls(_run_group, calls, labels, len(calls), in_process=len(calls) == 1,
                              what="writing the analysis files", where=str(out_dir),
-                             fix="analyse again: the folder's files are each complete or absent"):
+                             fix="analyse again: the folder's files are each complete or absent",
+                             died_fix="analyse again; if the machine ran out of memory (the OOM killer), free some "
+                                      "or analyse with --no-figures (the figures are drawn in processes of their own)"):
         done.update(written)
     files = {key: path for name, _, _ in tasks for key, path in done[name].items()}
     result.summary["output_files"] = {k: v.name for k, v in files.items()}

@@ -43,6 +43,8 @@ STOP_GRACE = 10.0
 # how to resume a study or reproduction that was interrupted
 RESUME = ("run the same command again: the finished points are reused (by their fingerprint) "
           "and only the others are run")
+# what to do about a worker that died without a result (study and paper: their --jobs)
+DIED_FIX = "run the same command again; if the machine ran out of memory (the OOM killer), give fewer --jobs"
 # how often the pool looks at its workers while it is stopping them (s)
 _POLL = 0.05
 # the longest the pool's process sleeps between two looks at its workers (s): a signal that
@@ -170,7 +172,7 @@ class _Worker:
 
 def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[str], jobs: int, *,
               what: str, where: str, fix: str, on_result: Callable[[int, Any], None] | None = None,
-              in_process: bool = False) -> list[Any]:
+              in_process: bool = False, died_fix: str = DIED_FIX) -> list[Any]:
     """fn(*args) for every args of `calls`, `jobs` at once in worker processes (one after
     another in this process with in_process), and their results in the order of `calls`.
     on_result(index, result) is called here once as each one finishes.
@@ -178,7 +180,8 @@ def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[s
     fn and its results must be picklable, and fn must stop on Interrupted (the run life cycle
     does). An interruption raises Interrupted whose message says `what` was stopped, which
     calls (by `labels`) finished, were interrupted or never started, `where`, and the `fix`
-    (how to resume). Any other error of a call stops the others the same way and goes on.
+    (how to resume). Any other error of a call stops the others the same way and goes on; a
+    worker that died without a result (the OOM killer) is a SetupError whose fix is `died_fix`.
     """
     results: dict[int, Any] = {}
     started: set[int] = set()
@@ -195,14 +198,14 @@ def run_calls(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[s
                 started.add(i)
                 finished(i, fn(*args))
         else:
-            _run_in_workers(fn, calls, labels, jobs, finished, started)
+            _run_in_workers(fn, calls, labels, jobs, finished, started, died_fix)
     except KeyboardInterrupt as exc:
         raise _summary(_signal_of(exc), labels, results, started, what, where, fix) from None
     return [results[i] for i in range(len(calls))]
 
 
 def _run_in_workers(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[str], jobs: int,
-                    finished: Callable[[int, Any], None], started: set[int]) -> None:
+                    finished: Callable[[int, Any], None], started: set[int], died_fix: str = DIED_FIX) -> None:
     queued = list(range(len(calls)))
     running: dict[Connection, _Worker] = {}
     try:
@@ -213,7 +216,7 @@ def _run_in_workers(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequ
                 running[worker.conn] = worker
             for conn in wait(list(running), timeout=_WAKE):
                 worker = running.pop(conn)
-                _take(worker.receive(), worker.index, labels, finished)
+                _take(worker.receive(), worker.index, labels, finished, died_fix)
             # a signal whose Interrupted the handler raised inside a finaliser (a __del__, a
             # weakref callback running at that moment) was swallowed as "unraisable": raise it
             # here, else the calls would run to their end with the user's Ctrl-C lost
@@ -224,7 +227,8 @@ def _run_in_workers(fn: Callable[..., Any], calls: Sequence[tuple], labels: Sequ
         raise
 
 
-def _take(message: tuple, index: int, labels: Sequence[str], finished: Callable[[int, Any], None]) -> None:
+def _take(message: tuple, index: int, labels: Sequence[str], finished: Callable[[int, Any], None],
+          died_fix: str = DIED_FIX) -> None:
     """Hand a worker's result to `finished`, or raise its error here."""
     kind, value = message[0], message[1]
     if kind == "ok":
@@ -233,8 +237,7 @@ def _take(message: tuple, index: int, labels: Sequence[str], finished: Callable[
     if kind == "died":
         how = f"by signal {-value}" if value is not None and value < 0 else f"with exit status {value}"
         raise SetupError(f"the worker process of {labels[index]} ended {how} without a result", labels[index],
-                         "run the same command again; if the machine ran out of memory (the OOM killer), "
-                         "give fewer --jobs")
+                         died_fix)
     if not isinstance(value, (ContactnetError, KeyboardInterrupt)):
         value.__cause__ = RemoteTraceback(message[2])     # a bug: keep where it happened
     raise value
