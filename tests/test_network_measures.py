@@ -283,20 +283,47 @@ def test_power_spectrum_of_isotropic_normals_stays_at_the_noise_level():
 
 @pytest.mark.parametrize("n", [2, 500, 3000])
 def test_neighbours_without_scipy_are_the_k_d_trees_pairs_in_the_same_order(n, monkeypatch):
-    """The small sets' numpy cell search and scipy's k-d tree give the same pairs, sorted by
-    (i, j), and the same bond vectors, bit for bit; and they are the definition |xj - xi| <= cutoff
-    (random points: no distance within an ulp of the cutoff, where the two tests could differ)."""
+    """The small sets' numpy cell search, the compiled cell search of larger sets and scipy's k-d
+    tree give the same pairs, sorted by (i, j), and the same bond vectors, bit for bit; and they
+    are the definition |xj - xi| <= cutoff (random points: no distance within an ulp of the
+    cutoff, where the tests could differ)."""
+    from scipy.spatial import cKDTree
+
     from contactnet.analysis import touching
     rng = np.random.default_rng(n)
     positions = rng.uniform(0.0, (n / 0.3) ** (1 / 3), (n, 3))      # ~4 neighbours within 1 each
     monkeypatch.setattr(touching, "SMALL_SPHERES", 2**62)
     small = neighbours_within(positions, 1.0)
     monkeypatch.setattr(touching, "SMALL_SPHERES", -1)
-    tree = neighbours_within(positions, 1.0)
-    for got, want in zip(small, tree):
+    compiled = neighbours_within(positions, 1.0)
+    for got, want in zip(small, compiled):
         assert got.dtype == want.dtype and np.array_equal(got, want)
+    pairs = cKDTree(positions).query_pairs(1.0, output_type="ndarray").astype(np.int64).reshape(-1, 2)
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
+    assert np.array_equal(small[0], pairs[:, 0]) and np.array_equal(small[1], pairs[:, 1])
+    assert np.array_equal(small[2], positions[pairs[:, 1]] - positions[pairs[:, 0]])
     if n <= 500:
         d = np.linalg.norm(positions[None] - positions[:, None], axis=2)
         i, j = np.nonzero(np.triu(d <= 1.0, k=1))
         assert np.array_equal(small[0], i) and np.array_equal(small[1], j)
         assert np.array_equal(small[2], positions[j] - positions[i])      # from i to j
+
+
+def test_the_bond_order_in_chunks_adds_up_to_the_bond_order_in_one(monkeypatch):
+    """Large sets take their bond vectors in chunks (HARMONICS_CHUNK), each summed over the
+    particles it holds: a jittered lattice of 9261 particles (~110 000 bond vectors) in chunks
+    of 5000 gives the one-chunk q_l and w_l up to the regrouping of a particle's ~12 terms (a
+    few ulps; 1e-12 relative leaves room for w_l's cubes)."""
+    from contactnet.analysis import order as order_module
+    rng = np.random.default_rng(4)
+    g = np.arange(21, dtype=float)
+    positions = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3)
+    positions += rng.normal(scale=0.05, size=positions.shape)
+    i, j, bond = neighbours_within(positions, 1.45)
+    whole = bond_order(len(positions), i, j, bond)
+    monkeypatch.setattr(order_module, "HARMONICS_CHUNK", 5000)
+    chunked = bond_order(len(positions), i, j, bond)
+    assert 2 * len(i) > 10 * 5000                                   # many chunks, each particle in several
+    assert np.isfinite(whole.q6).all() and whole.q6.std() > 0
+    for name in ("q4", "q6", "w4", "w6"):
+        np.testing.assert_allclose(getattr(chunked, name), getattr(whole, name), rtol=1e-12, atol=1e-14)

@@ -158,15 +158,22 @@ def bond_order(n_particles: int, index_i: np.ndarray, index_j: np.ndarray, bond:
     owners = np.concatenate([index_i, index_j])
     vectors = np.concatenate([unit, -unit])
     counts = np.bincount(owners, minlength=n_particles).astype(float)
+    # each chunk's sums are taken over the particles it holds (its owners renumbered 0..U-1):
+    # the same additions in the same order as a bincount over all N particles, which costs
+    # O(N) a chunk and made the bond order O(N²) (1 M particles: 30 chunks, 6 GB of zeroed
+    # counts for l = 6); a particle absent from a chunk would only have had +0 added
+    chunks = []
+    for start in range(0, len(vectors), HARMONICS_CHUNK):
+        held, renumbered = np.unique(owners[start:start + HARMONICS_CHUNK], return_inverse=True)
+        chunks.append((start, held, renumbered))
     values: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for l in (4, 6):
         rows = np.zeros((2 * l + 1, n_particles), dtype=complex)     # one order per row, as summed
-        for start in range(0, len(vectors), HARMONICS_CHUNK):
+        for start, held, renumbered in chunks:
             y = harmonics(l, vectors[start:start + HARMONICS_CHUNK])
-            mine = owners[start:start + HARMONICS_CHUNK]
             for k in range(2 * l + 1):
-                rows[k] += (np.bincount(mine, y[:, k].real, n_particles)
-                            + 1j * np.bincount(mine, y[:, k].imag, n_particles))
+                rows[k, held] += (np.bincount(renumbered, y[:, k].real, len(held))
+                                  + 1j * np.bincount(renumbered, y[:, k].imag, len(held)))
         qlm = np.ascontiguousarray(rows.T)
         with np.errstate(invalid="ignore", divide="ignore"):
             qlm = qlm / counts[:, None]
@@ -193,29 +200,18 @@ def neighbours_within(positions: np.ndarray, cutoff: float) -> tuple[np.ndarray,
     """All pairs closer than `cutoff` [m]: (index_i, index_j, bond vectors from i to j), i < j,
     ordered by (i, j), so the bond order's sums run in one order whichever search found them.
 
-    Up to touching.SMALL_SPHERES points the pairs come from the numpy cell search of contact
-    detection (spheres of radius cutoff / 2: reach exactly the cutoff), above from scipy's k-d tree.
-    Measured (jittered lattices, cutoff 1.2 d, loaded machine, best of 5): 2744 points 16 ms
-    numpy / 2 ms k-d tree, 29 791 points 151 / 28 ms; importing scipy.spatial costs 0.2-0.7 s,
-    which numpy's extra reaches near 30 000 points. The two differ
-    only for a distance within an ulp of the cutoff (sqrt(d²) against d² <= cutoff²)."""
-    positions = np.asarray(positions, dtype=float).reshape(-1, 3)
+    The pairs are those of contact detection's cell search (analysis.touching) for spheres of
+    radius cutoff / 2, which reach exactly the cutoff: in numpy up to touching.SMALL_SPHERES
+    points, compiled on both cores above, the same pairs either way. scipy's k-d tree
+    (query_pairs) finds the same pairs but for a distance within an ulp of the cutoff (d <= r
+    against sqrt(d²) <= r) and took longer: jittered lattices, cutoff 1.2 d, idle machine,
+    300 763 points 0.41 s with its lexsort against 0.13 s, 1 M points 1.51 s against 0.41 s
+    (the same 2 970 000 pairs)."""
+    positions = np.ascontiguousarray(np.asarray(positions, dtype=float).reshape(-1, 3))
     n = len(positions)
     if n < 2:
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3))
-    small = None
-    if n <= touching.SMALL_SPHERES:
-        small = touching.numpy_touching_pairs(np.ascontiguousarray(positions), np.full(n, 0.5 * cutoff),
-                                              np.arange(n), 0.0)
-    if small is not None:
-        i, j = small[0], small[1]
-    else:
-        from scipy.spatial import cKDTree
-        pairs = cKDTree(positions).query_pairs(cutoff, output_type="ndarray")
-        if pairs.size == 0:
-            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 3))
-        order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-        i, j = pairs[order, 0].astype(np.int64), pairs[order, 1].astype(np.int64)
+    i, j, _, _ = touching.touching_pairs(positions, np.full(n, 0.5 * cutoff), np.arange(n), 0.0)
     return i, j, positions[j] - positions[i]
 
 
