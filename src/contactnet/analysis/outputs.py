@@ -99,7 +99,7 @@ def _exports(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.n
 
 
 def _figure(kind: str, result: AnalysisResult, stem: Path) -> dict[str, Path]:
-    # matplotlib (a second of imports) only in a process that draws
+    # matplotlib (~0.2 s of imports) only in a process that draws
     from contactnet.analysis import plots
     atoms, footer = result.atoms, (result.provenance.line() if result.provenance is not None else None)
     title = (f"step {atoms.timestep}: {atoms.n} particles, {result.contacts.n} contacts "
