@@ -204,3 +204,21 @@ def test_a_worker_killed_from_outside_is_a_setup_error_naming_the_folder_and_wha
     assert str(tmp_path / "out") in info.value.where
     assert "--no-figures" in info.value.fix and "--jobs" not in info.value.fix
     assert not descendants(os.getpid())
+
+
+def test_a_small_set_of_exports_is_written_here_without_a_fork(tmp_path, monkeypatch):
+    """Below PARALLEL_FROM_SECONDS of expected work (64 spheres without figures: microseconds)
+    a worker's fork would cost more than it saves: the files are written in this process."""
+    seen: list[int] = []
+    real = outputs._paraview
+
+    def noting(*args):
+        seen.append(os.getpid())
+        return real(*args)
+
+    monkeypatch.setattr(outputs, "_paraview", noting)
+    monkeypatch.setattr(outputs, "thread_count", lambda: 2)         # as on a machine with two cores
+    result = _analysis(None)
+    outputs.write_outputs(result, tmp_path / "out", *angles(result.contacts.normal), figures=False)
+    assert seen == [os.getpid()]
+    assert (tmp_path / "out" / "particles.vtu").is_file() and (tmp_path / "out" / "contacts.csv.gz").is_file()

@@ -27,14 +27,19 @@ from contactnet.analysis.walls import WALL_CONTACTS_VTU, WALL_MAP_FILE, write_wa
 from contactnet.parallel import balanced_groups, thread_count
 
 # Expected seconds of each task, (fixed, per particle), to balance the groups (not a limit: a
-# wrong guess only costs balance). Measured in one process on lattice frames (tasks.py-style
-# timing of outputs._exports and _figure, min of 2, load 1-2) at 2744 and 300 763 particles:
-# network 0.47 / 2.1 s (its 3D scatter of every sphere), measures 0.60 / 1.22 s, density
-# 0.42 / 0.47 s, the exports 0.03 / 2.05 s (contacts.csv.gz and the VTU files). The mixture and
-# wall figures are taken as the density figure. A group that draws also imports matplotlib
-# (0.20-0.25 s).
-TASK_SECONDS = {"exports": (0.0, 6.8e-6), "network": (0.45, 5.5e-6), "measures": (0.59, 2.1e-6),
-                "density": (0.42, 1.7e-7), "mixture": (0.42, 1.7e-7), "walls": (0.42, 1.7e-7)}
+# wrong guess only costs balance). Measured in one process on lattice frames (outputs._figure
+# and the exports timed alone, min of 2) at 2744 and 300 763 particles: network 0.47 / 2.1 s
+# (its 3D scatter of every sphere), measures 0.60 / 1.22 s, density 0.42 / 0.47 s (load 1-2);
+# at 300 763 on an idle machine the tables (maps.npz, contacts.csv.gz) 0.65 s and the ParaView
+# files 0.80 s. The mixture and wall figures are taken as the density figure. A group that
+# draws also imports matplotlib (0.20-0.25 s).
+TASK_SECONDS = {"tables": (0.0, 2.2e-6), "paraview": (0.0, 2.7e-6), "network": (0.45, 5.5e-6),
+                "measures": (0.59, 2.1e-6), "density": (0.42, 1.7e-7), "mixture": (0.42, 1.7e-7),
+                "walls": (0.42, 1.7e-7)}
+# below this many expected seconds in all, the tasks run here: a worker's fork and the pool's
+# import (~0.03 s) would cost more than they save (an analysis of 2744 spheres without figures:
+# ~0.01 s of exports)
+PARALLEL_FROM_SECONDS = 0.3
 MATPLOTLIB_IMPORT_SECONDS = 0.22
 # the file keys of each figure, in the order save_figure returns its files (export.FIGURE_FORMATS)
 FIGURE_STEMS = {"network": "network", "density": "density", "measures": "measures", "mixture": "mixture",
@@ -79,7 +84,8 @@ def figure_kinds(result: AnalysisResult) -> list[str]:
             + (["mixture"] if result.mixture is not None else []) + (["walls"] if result.walls is not None else []))
 
 
-def _exports(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.ndarray) -> dict[str, Path]:
+def _tables(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.ndarray) -> dict[str, Path]:
+    """maps.npz, contacts.csv.gz and, for a mixture, mixture_maps.npz."""
     made_by = result.provenance
     files = {
         "maps": export.write_maps(out_dir / export.MAPS_FILE, result.map, made_by),
@@ -87,9 +93,14 @@ def _exports(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta: np.n
     }
     if result.mixture is not None:
         files["mixture_maps"] = write_mixture_maps(out_dir / MIXTURE_MAPS_FILE, result.mixture)
+    return files
+
+
+def _paraview(result: AnalysisResult, out_dir: Path) -> dict[str, Path]:
+    """The VTU files: particles, contacts, wall contacts (and their map) and the container."""
     particle_arrays, contact_arrays = measure_arrays(result)
-    files["particles_vtu"], files["contacts_vtu"] = export.write_paraview(
-        out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)
+    files = dict(zip(("particles_vtu", "contacts_vtu"), export.write_paraview(
+        out_dir, result.atoms, result.contacts, result.coordination.per_particle, particle_arrays, contact_arrays)))
     if result.walls is not None:
         files.update(write_wall_files(out_dir, result.walls))
     surface = container_file(result, out_dir)
@@ -151,12 +162,13 @@ def write_outputs(result: AnalysisResult, out_dir: Path, phi: np.ndarray, theta:
     if result.walls is not None:
         planned += [WALL_CONTACTS_VTU, WALL_MAP_FILE]
     take_folder(out_dir, planned)
-    tasks = [("exports", _exports, (result, out_dir, phi, theta))] + [
+    tasks = [("tables", _tables, (result, out_dir, phi, theta)), ("paraview", _paraview, (result, out_dir))] + [
         (kind, _figure, (kind, result, stems[kind])) for kind in kinds]
     seconds = [fixed + per_particle * result.atoms.n
                for fixed, per_particle in (TASK_SECONDS[name] for name, _, _ in tasks)]
-    draws = [False] + [True] * len(kinds)
-    groups = balanced_groups(seconds, cores or _free_cores(), setup=MATPLOTLIB_IMPORT_SECONDS, needs_setup=draws)
+    draws = [False, False] + [True] * len(kinds)
+    cores = cores or (_free_cores() if sum(seconds) >= PARALLEL_FROM_SECONDS else 1)
+    groups = balanced_groups(seconds, cores, setup=MATPLOTLIB_IMPORT_SECONDS, needs_setup=draws)
     calls = [([tasks[k] for k in group],) for group in groups]
     labels = [f"{out_dir}: " + " + ".join(tasks[k][0] for k in group) for group in groups]
     done: dict[str, dict[str, Path]] = {}
