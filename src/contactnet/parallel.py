@@ -41,9 +41,9 @@ def balanced_groups(seconds: Sequence[float], groups: int, setup: float = 0.0,
                     needs_setup: Sequence[bool] | None = None) -> list[list[int]]:
     """The indices of tasks taking `seconds` each, split into at most `groups` non-empty groups
     of about equal time: longest first, each to the group that would end soonest with it
-    (Graham's LPT rule; without setup, within 4/3 of the best split). A group pays `setup` once if it holds a
-    task of `needs_setup` (an import that each process does once). Within a group the tasks
-    keep their order."""
+    (Graham's LPT rule; without setup, within 4/3 of the best split). A group pays `setup` once
+    if it holds a task of `needs_setup` (an import that each process does once). Within a group
+    the tasks keep their order."""
     needs = list(needs_setup) if needs_setup is not None else [False] * len(seconds)
     count = max(1, min(int(groups), len(seconds)))
     members: list[list[int]] = [[] for _ in range(count)]

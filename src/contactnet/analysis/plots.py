@@ -190,8 +190,8 @@ def save_figure(fig, stem: Path, dpi: int = 130) -> list[Path]:
     """Save as stem.png and stem.pdf (FIGURE_FORMATS), each through a temporary name. A
     constrained layout is solved by the first save and kept for the others."""
     out = []
+    _drop_done_layout(fig)
     for ext in FIGURE_FORMATS:
-        _drop_done_layout(fig)
         path = Path(f"{stem}.{ext}")
         with atomic_path(path) as tmp:
             fig.savefig(tmp, format=ext, dpi=dpi, **savefig_options(ext))
